@@ -1,0 +1,23 @@
+# fuzzygeo_core: the geometry library. Links no gRPC or protobuf.
+add_library(fuzzygeo_core STATIC
+  mesh/mesh.cc
+  mesh/mesh_data.cc
+  mesh/mesh_hash.cc
+  mesh/mesh_io.cc
+  mesh/mesh_scan.cc
+  mesh/mesh_topology.cc
+  mesh/operators.cc
+  mesh/generators.cc
+  geodesic/distance_solver.cc
+  geodesic/dijkstra.cc
+  geodesic/heat_method.cc
+  geodesic/fuzzy_geodesic.cc
+  io/field_io.cc
+  util/file_util.cc
+  util/sparse_cholesky.cc
+)
+target_include_directories(fuzzygeo_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(fuzzygeo_core PRIVATE ${FUZZYGEO_WARNINGS})
+target_link_libraries(fuzzygeo_core
+  PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::span
+  PRIVATE OpenMeshCore OpenSSL::Crypto fuzzygeo_cholmod absl::str_format ${CMAKE_DL_LIBS})

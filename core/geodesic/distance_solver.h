@@ -1,0 +1,75 @@
+// Geodesic distance fields from many sources behind one interface, selectable by name.
+//
+//   dijkstra   shortest paths on the mesh's edge graph with Euclidean edge lengths (what the
+//              paper uses); exact on the graph, 5-8% longer than surface geodesics on average.
+//   heat       the heat method (Crane, Weischedel, Wardetzky 2013); see heat_method.h.
+//
+// A solver is built once per mesh and answers queries from any number of threads (every
+// query method is const and allocates its own scratch), so the server caches it.
+#ifndef FUZZYGEO_CORE_GEODESIC_DISTANCE_SOLVER_H_
+#define FUZZYGEO_CORE_GEODESIC_DISTANCE_SOLVER_H_
+
+#include <memory>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "absl/types/span.h"
+#include "core/mesh/mesh_data.h"
+#include "core/util/sparse_cholesky.h"
+
+namespace fuzzygeo {
+
+enum class DistanceMethod { kDijkstra, kHeat };
+
+absl::StatusOr<DistanceMethod> ParseDistanceMethod(absl::string_view name);
+absl::string_view DistanceMethodName(DistanceMethod method);
+
+struct DistanceOptions {
+  DistanceMethod method = DistanceMethod::kHeat;
+  // Heat method only. Time step t = heat_time_factor * mean_edge_length^2 (Crane et al.'s
+  // recommendation is 1; see heat_method.h for the measured trade-off).
+  double heat_time_factor = 1.0;
+  // Heat method only: the sparse factorisation used for both linear systems.
+  CholeskyBackend heat_backend = CholeskyBackend::kCholmod;
+  // Heat method only: right-hand sides solved together per batch (bounds memory at
+  // about 8 * (#V + 3 #F) * batch bytes).
+  int heat_batch = 32;
+
+  // A short stable key for caches, e.g. "heat:t=1:cholmod".
+  std::string CacheKey() const;
+};
+
+class DistanceSolver {
+ public:
+  virtual ~DistanceSolver() = default;
+
+  // Distances in the mesh's length unit: a #V x k matrix whose column j holds d(., sources[j]).
+  // Vertices on another connected component than the source get +infinity.
+  // InvalidArgument if a source is out of range.
+  absl::StatusOr<Eigen::MatrixXd> Distances(absl::Span<const VertexId> sources) const;
+
+  virtual DistanceMethod method() const = 0;
+  // Bytes held by the solver beyond the MeshData it shares, for cache accounting.
+  virtual size_t MemoryBytes() const = 0;
+  const MeshData& mesh_data() const { return *data_; }
+  const std::shared_ptr<const MeshData>& mesh_data_ptr() const { return data_; }
+
+ protected:
+  explicit DistanceSolver(std::shared_ptr<const MeshData> data) : data_(std::move(data)) {}
+  // Sources are valid here. Must be thread-safe.
+  virtual Eigen::MatrixXd ComputeDistances(absl::Span<const VertexId> sources) const = 0;
+
+ private:
+  std::shared_ptr<const MeshData> data_;
+};
+
+// Builds (precomputes / factors) the solver selected by options.method.
+absl::StatusOr<std::shared_ptr<const DistanceSolver>> CreateDistanceSolver(
+    std::shared_ptr<const MeshData> data, const DistanceOptions& options = {});
+
+}  // namespace fuzzygeo
+
+#endif  // FUZZYGEO_CORE_GEODESIC_DISTANCE_SOLVER_H_

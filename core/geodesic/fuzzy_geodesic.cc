@@ -1,0 +1,70 @@
+#include "core/geodesic/fuzzy_geodesic.h"
+
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+
+namespace fuzzygeo {
+
+double PointSetDistances::Diameter() const {
+  return pairwise.size() == 0 ? 0.0 : pairwise.maxCoeff();
+}
+
+absl::StatusOr<PointSetDistances> ComputePointSetDistances(const DistanceSolver& solver,
+                                                           absl::Span<const VertexId> points) {
+  if (points.empty()) return absl::InvalidArgumentError("points: the point set is empty");
+  if (absl::Status s = ValidatePointSet(solver.mesh_data(), points, "points"); !s.ok()) return s;
+  PointSetDistances out;
+  out.points.assign(points.begin(), points.end());
+  absl::StatusOr<Eigen::MatrixXd> fields = solver.Distances(points);
+  if (!fields.ok()) return fields.status();
+  out.fields = *std::move(fields);
+  const int m = out.size();
+  out.pairwise.resize(m, m);
+  for (int i = 0; i < m; ++i) {
+    out.pairwise(i, i) = 0.0;
+    for (int j = i + 1; j < m; ++j) {
+      const double d = 0.5 * (out.fields(points[j], i) + out.fields(points[i], j));
+      out.pairwise(i, j) = out.pairwise(j, i) = d;
+    }
+  }
+  return out;
+}
+
+absl::StatusOr<double> ResolveSigma(const Sigma& sigma, const PointSetDistances& distances) {
+  if (!(sigma.value > 0) || !std::isfinite(sigma.value)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(sigma.kind == Sigma::Kind::kAbsolute ? "sigma" : "sigma_fraction", " = ",
+                     sigma.value, " must be a positive finite number"));
+  }
+  if (sigma.kind == Sigma::Kind::kAbsolute) return sigma.value;
+  const double diameter = distances.Diameter();
+  if (!(diameter > 0)) {
+    return absl::InvalidArgumentError(
+        "sigma_fraction needs a point set with a positive geodesic diameter (at least two "
+        "distinct points); give an absolute sigma instead");
+  }
+  return sigma.value * diameter;
+}
+
+Eigen::VectorXd FuzzyGeodesic(const Eigen::Ref<const Eigen::VectorXd>& d_p,
+                              const Eigen::Ref<const Eigen::VectorXd>& d_q, double d_pq,
+                              double sigma) {
+  // Vertices on another component have infinite distances: the detour is infinite and G = 0.
+  return (-((d_p + d_q).array() - d_pq).abs() / sigma).exp().matrix();
+}
+
+Eigen::VectorXd FuzzyGeodesic(const PointSetDistances& distances, int i, int j, double sigma) {
+  return FuzzyGeodesic(distances.fields.col(i), distances.fields.col(j),
+                       distances.pairwise(i, j), sigma);
+}
+
+Eigen::VectorXd FuzzyGeodesicSum(const PointSetDistances& distances, double sigma) {
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(distances.fields.rows());
+  for (int i = 0; i < distances.size(); ++i) {
+    for (int j = i + 1; j < distances.size(); ++j) sum += FuzzyGeodesic(distances, i, j, sigma);
+  }
+  return sum;
+}
+
+}  // namespace fuzzygeo

@@ -1,0 +1,203 @@
+#include "core/geodesic/heat_method.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "absl/strings/str_cat.h"
+
+namespace fuzzygeo {
+
+HeatDistanceSolver::HeatDistanceSolver(std::shared_ptr<const MeshData> data,
+                                       const DistanceOptions& options)
+    : DistanceSolver(std::move(data)), options_(options) {}
+
+absl::StatusOr<std::shared_ptr<const HeatDistanceSolver>> HeatDistanceSolver::Create(
+    std::shared_ptr<const MeshData> data, const DistanceOptions& options) {
+  if (!(options.heat_time_factor > 0) || !std::isfinite(options.heat_time_factor)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "heat_time_factor = ", options.heat_time_factor, " must be a positive finite number"));
+  }
+  if (options.heat_batch < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("heat_batch = ", options.heat_batch, " must be at least 1"));
+  }
+  std::shared_ptr<HeatDistanceSolver> solver(new HeatDistanceSolver(data, options));
+  const Mesh& mesh = data->mesh;
+  const MeshTopology& topology = data->topology;
+  const int nv = mesh.num_vertices();
+  const double h = data->stats.mean_edge_length;
+  const double area = data->vertex_areas.sum();
+  if (!(h > 0) || !(area > 0)) {
+    return absl::InvalidArgumentError(
+        "the heat method needs a mesh with positive edge lengths and area (all faces are "
+        "degenerate)");
+  }
+  solver->time_step_ = options.heat_time_factor * h * h;
+
+  const SparseMatrix L = CotanLaplacian(mesh, topology);
+  // Massless vertices get a tiny mass so both systems stay positive definite; their values
+  // are replaced afterwards.
+  const double mass_floor = 1e-12 * area / nv;
+  Eigen::VectorXd mass = data->vertex_areas;
+  for (int v = 0; v < nv; ++v) {
+    if (!(mass[v] > 0)) {
+      mass[v] = mass_floor;
+      solver->massless_vertices_.push_back(v);
+    }
+  }
+  SparseMatrix M(nv, nv);
+  {
+    std::vector<Eigen::Triplet<double>> diag;
+    diag.reserve(nv);
+    for (int v = 0; v < nv; ++v) diag.emplace_back(v, v, mass[v]);
+    M.setFromTriplets(diag.begin(), diag.end());
+  }
+  const SparseMatrix heat_matrix = M + solver->time_step_ * L;
+  const SparseMatrix poisson_matrix = L + (1e-6 / area) * M;
+
+  // Same sparsity pattern: one fill-reducing analysis serves both factorisations.
+  auto factors =
+      SparseCholesky::FactorSamePattern(heat_matrix, poisson_matrix, options.heat_backend);
+  if (!factors.ok()) return factors.status();
+  solver->heat_ = std::move(factors->first);
+  solver->poisson_ = std::move(factors->second);
+
+  const Eigen::VectorXd face_areas = FaceAreas(mesh);
+  solver->faces_.reserve(mesh.num_faces());
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    if (topology.face_degenerate[f]) continue;
+    FaceBasis b;
+    for (int c = 0; c < 3; ++c) b.v[c] = mesh.faces(f, c);
+    b.grad = HatGradients(mesh.vertices.row(b.v[0]), mesh.vertices.row(b.v[1]),
+                          mesh.vertices.row(b.v[2]));
+    b.area = face_areas[f];
+    solver->faces_.push_back(b);
+  }
+
+  if (!solver->massless_vertices_.empty()) {
+    const Eigen::VectorXd lengths = EdgeLengths(mesh, topology);
+    solver->neighbor_length_.resize(topology.neighbors.size());
+    for (size_t k = 0; k < topology.neighbors.size(); ++k) {
+      solver->neighbor_length_[k] = lengths[topology.neighbor_edge[k]];
+    }
+  }
+  return std::shared_ptr<const HeatDistanceSolver>(std::move(solver));
+}
+
+size_t HeatDistanceSolver::MemoryBytes() const {
+  return sizeof(*this) + heat_->MemoryBytes() + poisson_->MemoryBytes() +
+         faces_.size() * sizeof(FaceBasis) + neighbor_length_.size() * sizeof(double) +
+         massless_vertices_.size() * sizeof(VertexId);
+}
+
+Eigen::MatrixXd HeatDistanceSolver::ComputeDistances(absl::Span<const VertexId> sources) const {
+  const int nv = mesh_data().num_vertices();
+  Eigen::MatrixXd out(nv, static_cast<int>(sources.size()));
+  for (size_t start = 0; start < sources.size(); start += options_.heat_batch) {
+    const size_t count = std::min<size_t>(options_.heat_batch, sources.size() - start);
+    out.middleCols(start, count) = SolveBatch(sources.subspan(start, count));
+  }
+  return out;
+}
+
+Eigen::MatrixXd HeatDistanceSolver::SolveBatch(absl::Span<const VertexId> sources) const {
+  const MeshData& data = mesh_data();
+  const int nv = data.num_vertices();
+  const int k = static_cast<int>(sources.size());
+  // A massless source (touching only degenerate faces) emits heat from its nearest neighbour
+  // with area instead; the edge length is added back below.
+  std::vector<VertexId> emitter(sources.begin(), sources.end());
+  std::vector<double> emitter_offset(k, 0.0);
+  if (!massless_vertices_.empty()) {
+    const MeshTopology& t = data.topology;
+    for (int j = 0; j < k; ++j) {
+      if (data.vertex_areas[sources[j]] > 0) continue;
+      double best = std::numeric_limits<double>::infinity();
+      for (int32_t e = t.offsets[sources[j]]; e < t.offsets[sources[j] + 1]; ++e) {
+        if (data.vertex_areas[t.neighbors[e]] > 0 && neighbor_length_[e] < best) {
+          best = neighbor_length_[e];
+          emitter[j] = t.neighbors[e];
+          emitter_offset[j] = best;
+        }
+      }
+    }
+  }
+  // Per-thread buffers kept between queries: a batch of 32 sources on a 10k-vertex mesh
+  // needs ~10 MB of temporaries, and fresh allocations of that size cost more in page
+  // faults than the solves themselves.
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  struct Workspace {
+    Eigen::MatrixXd rhs, u, divergence, phi;
+    RowMajor u_rows, divergence_rows;
+    Eigen::ArrayXd gx, gy, gz, scale;
+  };
+  thread_local Workspace w;
+  w.rhs.setZero(nv, k);
+  for (int j = 0; j < k; ++j) w.rhs(emitter[j], j) = 1.0;
+
+  // 1. Heat flow.
+  heat_->Solve(w.rhs, &w.u);
+  // 2 + 3. Per face: X = -grad u / |grad u|, accumulated straight into the integrated
+  // divergence sum_f area_f * grad phi_i . X_f at its three vertices. Row-major so that the k
+  // values of one vertex are contiguous.
+  w.u_rows = w.u;
+  w.divergence_rows.setZero(nv, k);
+  w.gx.resize(k);
+  w.gy.resize(k);
+  w.gz.resize(k);
+  w.scale.resize(k);
+  for (const FaceBasis& b : faces_) {
+    const auto u0 = w.u_rows.row(b.v[0]).array(), u1 = w.u_rows.row(b.v[1]).array(),
+               u2 = w.u_rows.row(b.v[2]).array();
+    w.gx = u0 * b.grad(0, 0) + u1 * b.grad(0, 1) + u2 * b.grad(0, 2);
+    w.gy = u0 * b.grad(1, 0) + u1 * b.grad(1, 1) + u2 * b.grad(1, 2);
+    w.gz = u0 * b.grad(2, 0) + u1 * b.grad(2, 1) + u2 * b.grad(2, 2);
+    w.scale = (w.gx.square() + w.gy.square() + w.gz.square()).sqrt();
+    // -area / |grad u|, or 0 where the gradient vanished (or underflowed).
+    w.scale = (w.scale > 0 && w.scale < std::numeric_limits<double>::infinity())
+                  .select(-b.area / w.scale, 0.0);
+    for (int c = 0; c < 3; ++c) {
+      w.divergence_rows.row(b.v[c]).array() +=
+          w.scale * (w.gx * b.grad(0, c) + w.gy * b.grad(1, c) + w.gz * b.grad(2, c));
+    }
+  }
+  w.divergence = w.divergence_rows;
+  poisson_->Solve(w.divergence, &w.phi);
+  Eigen::MatrixXd& phi = w.phi;
+
+  const auto& component = data.topology.component;
+  const double inf = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < k; ++j) {
+    const double offset = phi(emitter[j], j) - emitter_offset[j];
+    const int source_component = component[sources[j]];
+    for (int v = 0; v < nv; ++v) {
+      phi(v, j) = component[v] != source_component ? inf : std::max(0.0, phi(v, j) - offset);
+    }
+    phi(sources[j], j) = 0.0;
+    if (!massless_vertices_.empty()) {
+      // Bellman-Ford sweeps restricted to the massless vertices, which usually touch a
+      // vertex with area directly.
+      const MeshTopology& t = data.topology;
+      for (VertexId v : massless_vertices_) {
+        if (v != sources[j] && component[v] == source_component) phi(v, j) = inf;
+      }
+      for (int sweep = 0; sweep < 8; ++sweep) {
+        bool changed = false;
+        for (VertexId v : massless_vertices_) {
+          for (int32_t e = t.offsets[v]; e < t.offsets[v + 1]; ++e) {
+            const double candidate = phi(t.neighbors[e], j) + neighbor_length_[e];
+            if (candidate < phi(v, j)) {
+              phi(v, j) = candidate;
+              changed = true;
+            }
+          }
+        }
+        if (!changed) break;
+      }
+    }
+  }
+  return phi;  // a copy: the workspace stays with the thread
+}
+
+}  // namespace fuzzygeo

@@ -1,0 +1,41 @@
+// Reading meshes (OFF, OBJ, PLY, STL through OpenMesh) and writing them (OFF, PLY).
+#ifndef FUZZYGEO_CORE_MESH_MESH_IO_H_
+#define FUZZYGEO_CORE_MESH_MESH_IO_H_
+
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "core/mesh/mesh.h"
+
+namespace fuzzygeo {
+
+enum class MeshFormat { kOff, kObj, kPly, kStl };
+
+// "off", ".OFF", "ply", ... (case-insensitive, optional leading dot).
+absl::StatusOr<MeshFormat> ParseMeshFormat(absl::string_view name);
+// The format named by a file's extension.
+absl::StatusOr<MeshFormat> MeshFormatFromPath(absl::string_view path);
+absl::string_view MeshFormatName(MeshFormat format);  // "off", "obj", "ply", "stl"
+
+// Parses a mesh from bytes in a declared format. Polygons are fan-triangulated; vertex order is
+// kept exactly (STL, which has no shared vertices, gets its vertices merged by position in
+// order of first appearance). Every face the file declares ends up in the mesh, including faces
+// on non-manifold edges that OpenMesh's own mesh kernel would drop.
+// Errors (InvalidArgument), each naming the defect and where it is: empty data, data the
+// reader cannot parse, fewer faces read than the header declares, a face index out of range,
+// a face with fewer than 3 vertices, non-finite coordinates.
+// Thread-safe (OpenMesh's readers are not, so reads are serialised internally).
+absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat format);
+
+// Reads a file; the format comes from the extension. NotFound if the file cannot be opened.
+absl::StatusOr<Mesh> ReadMeshFromFile(const std::string& path);
+
+// ASCII OFF and PLY with every coordinate printed round-trip exact (%.17g).
+std::string EncodeMeshOff(const Mesh& mesh);
+std::string EncodeMeshPly(const Mesh& mesh);
+absl::Status WriteMeshFile(const Mesh& mesh, const std::string& path);  // by extension
+
+}  // namespace fuzzygeo
+
+#endif  // FUZZYGEO_CORE_MESH_MESH_IO_H_

@@ -1,0 +1,583 @@
+#include "core/mesh/mesh_scan.h"
+
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+
+namespace fuzzygeo {
+namespace {
+
+constexpr const char* kAxis[] = {"x", "y", "z"};
+
+absl::Status Bad(long line, absl::string_view what) {
+  return absl::InvalidArgumentError(absl::StrCat("line ", line, ": ", what));
+}
+
+std::string Quote(absl::string_view token) {
+  if (token.size() > 32) token = token.substr(0, 32);
+  std::string out = "'";
+  for (char c : token) out += absl::ascii_isprint(static_cast<unsigned char>(c)) ? c : '?';
+  return out + "'";
+}
+
+// Splits text into lines (1-based numbers), dropping '#' comments when asked.
+class Lines {
+ public:
+  Lines(absl::string_view text, bool strip_comments)
+      : text_(text), strip_comments_(strip_comments) {}
+  // Next line with at least one token; false at the end.
+  bool Next(std::vector<absl::string_view>* tokens) {
+    while (pos_ < text_.size()) {
+      size_t end = text_.find('\n', pos_);
+      if (end == absl::string_view::npos) end = text_.size();
+      absl::string_view line = text_.substr(pos_, end - pos_);
+      pos_ = end + 1;
+      ++number_;
+      if (strip_comments_) {
+        const size_t hash = line.find('#');
+        if (hash != absl::string_view::npos) line = line.substr(0, hash);
+      }
+      *tokens = absl::StrSplit(line, absl::ByAnyChar(" \t\r\f\v"), absl::SkipEmpty());
+      if (!tokens->empty()) return true;
+    }
+    return false;
+  }
+  long number() const { return number_; }
+
+ private:
+  absl::string_view text_;
+  bool strip_comments_;
+  size_t pos_ = 0;
+  long number_ = 0;
+};
+
+// Whitespace tokens with line numbers (ASCII PLY bodies are token streams).
+class Tokens {
+ public:
+  explicit Tokens(absl::string_view text) : text_(text) {}
+  bool Next(absl::string_view* token) {
+    while (pos_ < text_.size() && absl::ascii_isspace(static_cast<unsigned char>(text_[pos_]))) {
+      if (text_[pos_] == '\n') ++line_;
+      ++pos_;
+    }
+    if (pos_ >= text_.size()) return false;
+    const size_t start = pos_;
+    while (pos_ < text_.size() && !absl::ascii_isspace(static_cast<unsigned char>(text_[pos_]))) {
+      ++pos_;
+    }
+    *token = text_.substr(start, pos_ - start);
+    return true;
+  }
+  long line() const { return line_; }
+
+ private:
+  absl::string_view text_;
+  size_t pos_ = 0;
+  long line_ = 1;
+};
+
+absl::Status ParseCoordinates(absl::Span<const absl::string_view> tokens, long line, long vertex) {
+  for (int c = 0; c < 3; ++c) {
+    double x;
+    if (!absl::SimpleAtod(tokens[c], &x)) {
+      return Bad(line, absl::StrCat("vertex ", vertex, ": ", kAxis[c], " coordinate ",
+                                    Quote(tokens[c]), " is not a number"));
+    }
+    if (!std::isfinite(x)) {
+      return Bad(line, absl::StrCat("vertex ", vertex, " has a non-finite coordinate (",
+                                    kAxis[c], " = ", tokens[c], ")"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CheckIndex(long value, long num_vertices, long line, long face) {
+  if (value < 0 || value >= num_vertices) {
+    return Bad(line, absl::StrCat("face ", face, " refers to vertex ", value,
+                                  ", which is out of range: the data has ", num_vertices,
+                                  " vertices (valid ids 0..", num_vertices - 1, ")"));
+  }
+  return absl::OkStatus();
+}
+
+// A count from a header must be possible at all given the data size (each record takes at
+// least `min_bytes`): this is what keeps a corrupt header from reserving gigabytes.
+absl::Status CheckCount(long count, size_t min_bytes, size_t data_bytes, absl::string_view what) {
+  if (count < 0) return absl::InvalidArgumentError(absl::StrCat("negative ", what, " count"));
+  if (static_cast<double>(count) * min_bytes > static_cast<double>(data_bytes)) {
+    return absl::InvalidArgumentError(absl::StrCat("the header declares ", count, " ", what,
+                                                   " but the data has only ", data_bytes,
+                                                   " bytes: it is truncated or the header is wrong"));
+  }
+  return absl::OkStatus();
+}
+
+// ---------------------------------------------------------------------------------- OFF
+
+absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes) {
+  Lines lines(bytes, /*strip_comments=*/true);
+  std::vector<absl::string_view> t;
+  if (!lines.Next(&t)) return absl::InvalidArgumentError("no OFF header");
+  const absl::string_view keyword = t[0];
+  // [ST][C][N][4][n]OFF; the dimension variants (4, n) are not surface meshes we read.
+  if (!absl::EndsWith(keyword, "OFF") || keyword.find_first_not_of("STCN") < keyword.size() - 3) {
+    return Bad(lines.number(),
+               absl::StrCat("expected the OFF keyword (OFF, COFF, NOFF, STOFF, ...), found ",
+                            Quote(keyword)));
+  }
+  DeclaredMesh d;
+  if (t.size() >= 2 && t[1] == "BINARY") {
+    return absl::InvalidArgumentError("binary OFF is not supported: convert it to ASCII OFF or PLY");
+  }
+  std::vector<absl::string_view> counts(t.begin() + 1, t.end());
+  if (counts.empty()) {
+    if (!lines.Next(&t)) return absl::InvalidArgumentError("the OFF header has no counts line");
+    counts = t;
+  }
+  if (counts.size() < 2 || !absl::SimpleAtoi(counts[0], &d.vertices) ||
+      !absl::SimpleAtoi(counts[1], &d.faces)) {
+    return Bad(lines.number(), "expected the counts '#vertices #faces #edges'");
+  }
+  if (absl::Status s = CheckCount(d.vertices, 6, bytes.size(), "vertices"); !s.ok()) return s;
+  if (absl::Status s = CheckCount(d.faces, 8, bytes.size(), "faces"); !s.ok()) return s;
+  for (long v = 0; v < d.vertices; ++v) {
+    if (!lines.Next(&t)) {
+      return absl::InvalidArgumentError(absl::StrCat("the OFF header declares ", d.vertices,
+                                                     " vertices but the data ends after ", v));
+    }
+    if (t.size() < 3) {
+      return Bad(lines.number(), absl::StrCat("vertex ", v, " has ", t.size(),
+                                              " coordinates, expected 3"));
+    }
+    if (absl::Status s = ParseCoordinates(t, lines.number(), v); !s.ok()) return s;
+  }
+  for (long f = 0; f < d.faces; ++f) {
+    if (!lines.Next(&t)) {
+      return absl::InvalidArgumentError(absl::StrCat("the OFF header declares ", d.faces,
+                                                     " faces but the data ends after ", f));
+    }
+    long n;
+    if (!absl::SimpleAtoi(t[0], &n)) {
+      return Bad(lines.number(), absl::StrCat("face ", f, ": vertex count ", Quote(t[0]),
+                                              " is not an integer"));
+    }
+    if (n < 3) {
+      return Bad(lines.number(), absl::StrCat("face ", f, " has ", n,
+                                              " vertices; a face needs at least 3"));
+    }
+    if (static_cast<long>(t.size()) < n + 1) {
+      return Bad(lines.number(), absl::StrCat("face ", f, " declares ", n, " vertices but lists ",
+                                              t.size() - 1));
+    }
+    for (long j = 1; j <= n; ++j) {
+      long idx;
+      if (!absl::SimpleAtoi(t[j], &idx)) {
+        return Bad(lines.number(), absl::StrCat("face ", f, ": vertex index ", Quote(t[j]),
+                                                " is not an integer"));
+      }
+      if (absl::Status s = CheckIndex(idx, d.vertices, lines.number(), f); !s.ok()) return s;
+    }
+  }
+  return d;
+}
+
+// ---------------------------------------------------------------------------------- OBJ
+
+absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes) {
+  Lines lines(bytes, /*strip_comments=*/true);
+  std::vector<absl::string_view> t;
+  DeclaredMesh d;
+  struct PendingCheck {
+    long line, face, index;  // index is OBJ's 1-based one
+  };
+  // Positive indices may refer to vertices defined later: checked against the final count.
+  std::vector<PendingCheck> forward;
+  while (lines.Next(&t)) {
+    if (t[0] == "v") {
+      if (t.size() < 4) {
+        return Bad(lines.number(), absl::StrCat("vertex ", d.vertices, " has ", t.size() - 1,
+                                                " coordinates, expected 3"));
+      }
+      if (absl::Status s = ParseCoordinates(absl::MakeSpan(t).subspan(1), lines.number(),
+                                            d.vertices);
+          !s.ok()) {
+        return s;
+      }
+      ++d.vertices;
+    } else if (t[0] == "f") {
+      if (t.size() < 4) {
+        return Bad(lines.number(), absl::StrCat("face ", d.faces, " has ", t.size() - 1,
+                                                " vertices; a face needs at least 3"));
+      }
+      for (size_t j = 1; j < t.size(); ++j) {
+        const absl::string_view ref = t[j].substr(0, t[j].find('/'));
+        long idx;
+        if (!absl::SimpleAtoi(ref, &idx) || idx == 0) {
+          return Bad(lines.number(), absl::StrCat("face ", d.faces, ": vertex reference ",
+                                                  Quote(t[j]), " is not a valid OBJ index"));
+        }
+        // OBJ indices are 1-based; negative ones count back from the last vertex so far.
+        if (idx < 0 && d.vertices + idx < 0) {
+          return Bad(lines.number(), absl::StrCat("face ", d.faces, " refers to vertex ", idx,
+                                                  ", which is out of range: only ", d.vertices,
+                                                  " vertices precede it"));
+        }
+        if (idx > 0) forward.push_back({lines.number(), d.faces, idx});
+      }
+      ++d.faces;
+    }
+  }
+  for (const PendingCheck& p : forward) {
+    if (p.index > d.vertices) {
+      return Bad(p.line, absl::StrCat("face ", p.face, " refers to vertex ", p.index,
+                                      ", which is out of range: the data has ", d.vertices,
+                                      " vertices (OBJ indices 1..", d.vertices, ")"));
+    }
+  }
+  if (d.vertices == 0) return absl::InvalidArgumentError("the OBJ data has no 'v' lines");
+  return d;
+}
+
+// ---------------------------------------------------------------------------------- PLY
+
+enum class PlyType { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat32, kFloat64 };
+
+bool ParsePlyType(absl::string_view name, PlyType* type) {
+  static const struct {
+    const char* name;
+    PlyType type;
+  } kTypes[] = {{"char", PlyType::kInt8},    {"int8", PlyType::kInt8},
+                {"uchar", PlyType::kUint8},  {"uint8", PlyType::kUint8},
+                {"short", PlyType::kInt16},  {"int16", PlyType::kInt16},
+                {"ushort", PlyType::kUint16}, {"uint16", PlyType::kUint16},
+                {"int", PlyType::kInt32},    {"int32", PlyType::kInt32},
+                {"uint", PlyType::kUint32},  {"uint32", PlyType::kUint32},
+                {"float", PlyType::kFloat32}, {"float32", PlyType::kFloat32},
+                {"double", PlyType::kFloat64}, {"float64", PlyType::kFloat64}};
+  for (const auto& t : kTypes) {
+    if (name == t.name) {
+      *type = t.type;
+      return true;
+    }
+  }
+  return false;
+}
+
+size_t PlySize(PlyType t) {
+  switch (t) {
+    case PlyType::kInt8: case PlyType::kUint8: return 1;
+    case PlyType::kInt16: case PlyType::kUint16: return 2;
+    case PlyType::kInt32: case PlyType::kUint32: case PlyType::kFloat32: return 4;
+    case PlyType::kFloat64: return 8;
+  }
+  return 0;
+}
+
+struct PlyProperty {
+  std::string name;
+  PlyType type = PlyType::kFloat32;
+  bool is_list = false;
+  PlyType count_type = PlyType::kUint8;
+};
+
+struct PlyElement {
+  std::string name;
+  long count = 0;
+  std::vector<PlyProperty> properties;
+};
+
+// Reads one binary value as double; false if out of data.
+class BinaryCursor {
+ public:
+  BinaryCursor(absl::string_view data, bool big_endian) : data_(data), big_endian_(big_endian) {}
+  bool Read(PlyType type, double* out) {
+    const size_t n = PlySize(type);
+    if (pos_ + n > data_.size()) return false;
+    unsigned char b[8];
+    std::memcpy(b, data_.data() + pos_, n);
+    if (big_endian_) std::reverse(b, b + n);
+    pos_ += n;
+    switch (type) {
+      case PlyType::kInt8: *out = static_cast<int8_t>(b[0]); break;
+      case PlyType::kUint8: *out = b[0]; break;
+      case PlyType::kInt16: { int16_t v; std::memcpy(&v, b, 2); *out = v; break; }
+      case PlyType::kUint16: { uint16_t v; std::memcpy(&v, b, 2); *out = v; break; }
+      case PlyType::kInt32: { int32_t v; std::memcpy(&v, b, 4); *out = v; break; }
+      case PlyType::kUint32: { uint32_t v; std::memcpy(&v, b, 4); *out = v; break; }
+      case PlyType::kFloat32: { float v; std::memcpy(&v, b, 4); *out = v; break; }
+      case PlyType::kFloat64: { double v; std::memcpy(&v, b, 8); *out = v; break; }
+    }
+    return true;
+  }
+  size_t offset() const { return pos_; }
+
+ private:
+  absl::string_view data_;
+  bool big_endian_;
+  size_t pos_ = 0;
+};
+
+absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
+  const size_t header_end = bytes.find("end_header");
+  if (!absl::StartsWith(bytes, "ply") || header_end == absl::string_view::npos) {
+    return absl::InvalidArgumentError(
+        "not a PLY file: it must start with 'ply' and have an 'end_header' line");
+  }
+  size_t body = bytes.find('\n', header_end);
+  body = body == absl::string_view::npos ? bytes.size() : body + 1;
+  const size_t body_bytes = bytes.size() - body;
+  Lines header(bytes.substr(0, header_end + 10), /*strip_comments=*/false);
+  std::vector<absl::string_view> t;
+  std::string format;
+  std::vector<PlyElement> elements;
+  while (header.Next(&t)) {
+    if (t[0] == "ply" || t[0] == "comment" || t[0] == "obj_info" || t[0] == "end_header") continue;
+    if (t[0] == "format") {
+      if (t.size() < 2) return Bad(header.number(), "incomplete 'format' line");
+      format = std::string(t[1]);
+    } else if (t[0] == "element") {
+      PlyElement e;
+      if (t.size() != 3 || !absl::SimpleAtoi(t[2], &e.count)) {
+        return Bad(header.number(), "expected 'element NAME COUNT'");
+      }
+      e.name = std::string(t[1]);
+      if (absl::Status s = CheckCount(e.count, 1, body_bytes, absl::StrCat("'", e.name, "' records"));
+          !s.ok()) {
+        return s;
+      }
+      elements.push_back(std::move(e));
+    } else if (t[0] == "property") {
+      if (elements.empty()) return Bad(header.number(), "'property' before any 'element'");
+      PlyProperty p;
+      if (t.size() == 5 && t[1] == "list") {
+        p.is_list = true;
+        if (!ParsePlyType(t[2], &p.count_type) || !ParsePlyType(t[3], &p.type)) {
+          return Bad(header.number(), absl::StrCat("unknown list type in ", Quote(t[2]), " ",
+                                                   Quote(t[3])));
+        }
+        p.name = std::string(t[4]);
+      } else if (t.size() == 3) {
+        if (!ParsePlyType(t[1], &p.type)) {
+          return Bad(header.number(), absl::StrCat("unknown property type ", Quote(t[1])));
+        }
+        p.name = std::string(t[2]);
+      } else {
+        return Bad(header.number(), "expected 'property TYPE NAME' or 'property list T T NAME'");
+      }
+      elements.back().properties.push_back(std::move(p));
+    } else {
+      return Bad(header.number(), absl::StrCat("unknown PLY header keyword ", Quote(t[0])));
+    }
+  }
+  const bool ascii = format == "ascii";
+  const bool big = format == "binary_big_endian";
+  if (!ascii && !big && format != "binary_little_endian") {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "unknown PLY format ", Quote(format),
+        ": expected ascii, binary_little_endian or binary_big_endian"));
+  }
+  DeclaredMesh d;
+  d.binary = !ascii;
+  const PlyElement* vertex = nullptr;
+  const PlyElement* face = nullptr;
+  for (const auto& e : elements) {
+    if (e.name == "vertex") vertex = &e;
+    if (e.name == "face") face = &e;
+  }
+  if (vertex == nullptr) return absl::InvalidArgumentError("the PLY header has no vertex element");
+  int axis_property[3] = {-1, -1, -1};
+  for (size_t i = 0; i < vertex->properties.size(); ++i) {
+    for (int c = 0; c < 3; ++c) {
+      if (vertex->properties[i].name == kAxis[c] && !vertex->properties[i].is_list) {
+        axis_property[c] = static_cast<int>(i);
+      }
+    }
+  }
+  for (int c = 0; c < 3; ++c) {
+    if (axis_property[c] < 0) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("the PLY vertex element has no '", kAxis[c], "' property"));
+    }
+  }
+  int index_property = -1;
+  if (face != nullptr) {
+    for (size_t i = 0; i < face->properties.size(); ++i) {
+      const auto& p = face->properties[i];
+      if (p.is_list && (p.name == "vertex_indices" || p.name == "vertex_index")) {
+        index_property = static_cast<int>(i);
+      }
+    }
+    if (index_property < 0) {
+      return absl::InvalidArgumentError(
+          "the PLY face element has no 'vertex_indices' list property");
+    }
+  }
+  d.vertices = vertex->count;
+  d.faces = face == nullptr ? 0 : face->count;
+
+  Tokens tokens(bytes.substr(body));
+  BinaryCursor cursor(bytes.substr(body), big);
+  const long first_line = header.number() + 1;
+  auto where = [&]() {
+    return ascii ? absl::StrCat("line ", first_line + tokens.line() - 1, ": ")
+                 : absl::StrCat("byte ", body + cursor.offset(), ": ");
+  };
+  // Reads the next value of the body; InvalidArgument at the end of the data.
+  auto next = [&](PlyType type, const PlyElement& e, long record, double* out) -> absl::Status {
+    if (ascii) {
+      absl::string_view tok;
+      if (!tokens.Next(&tok)) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "the PLY header declares ", e.count, " ", e.name, " records but the data ends in ",
+            e.name, " ", record));
+      }
+      if (!absl::SimpleAtod(tok, out)) {
+        return absl::InvalidArgumentError(absl::StrCat(where(), e.name, " ", record, ": ",
+                                                       Quote(tok), " is not a number"));
+      }
+      return absl::OkStatus();
+    }
+    if (!cursor.Read(type, out)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "the PLY header declares ", e.count, " ", e.name, " records but the data ends in ",
+          e.name, " ", record));
+    }
+    return absl::OkStatus();
+  };
+  for (const PlyElement& e : elements) {
+    for (long r = 0; r < e.count; ++r) {
+      for (size_t pi = 0; pi < e.properties.size(); ++pi) {
+        const PlyProperty& p = e.properties[pi];
+        double value;
+        if (!p.is_list) {
+          if (absl::Status s = next(p.type, e, r, &value); !s.ok()) return s;
+          if (&e == vertex) {
+            for (int c = 0; c < 3; ++c) {
+              if (axis_property[c] == static_cast<int>(pi) && !std::isfinite(value)) {
+                return absl::InvalidArgumentError(
+                    absl::StrCat(where(), "vertex ", r, " has a non-finite coordinate (",
+                                 kAxis[c], " = ", value, ")"));
+              }
+            }
+          }
+          continue;
+        }
+        double count;
+        if (absl::Status s = next(p.count_type, e, r, &count); !s.ok()) return s;
+        const bool indices = &e == face && static_cast<int>(pi) == index_property;
+        if (count < 0 || count != std::floor(count) ||
+            count * PlySize(p.type) > static_cast<double>(body_bytes)) {
+          return absl::InvalidArgumentError(
+              absl::StrCat(where(), e.name, " ", r, ": invalid list length ", count));
+        }
+        if (indices && count < 3) {
+          return absl::InvalidArgumentError(absl::StrCat(
+              where(), "face ", r, " has ", count, " vertices; a face needs at least 3"));
+        }
+        for (long k = 0; k < static_cast<long>(count); ++k) {
+          if (absl::Status s = next(p.type, e, r, &value); !s.ok()) return s;
+          if (indices && (value < 0 || value >= d.vertices || value != std::floor(value))) {
+            return absl::InvalidArgumentError(absl::StrCat(
+                where(), "face ", r, " refers to vertex ", value,
+                ", which is out of range: the data has ", d.vertices, " vertices (valid ids 0..",
+                d.vertices - 1, ")"));
+          }
+        }
+      }
+    }
+  }
+  return d;
+}
+
+// ---------------------------------------------------------------------------------- STL
+
+bool IsBinaryStl(absl::string_view bytes) {
+  if (bytes.size() < 84) return false;
+  uint32_t n = 0;
+  std::memcpy(&n, bytes.data() + 80, 4);
+  return bytes.size() == 84 + 50 * static_cast<uint64_t>(n);
+}
+
+absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes) {
+  DeclaredMesh d;
+  if (IsBinaryStl(bytes)) {
+    d.binary = true;
+    uint32_t n = 0;
+    std::memcpy(&n, bytes.data() + 80, 4);
+    if (n == 0) return absl::InvalidArgumentError("the binary STL data has no facets");
+    for (uint32_t f = 0; f < n; ++f) {
+      for (int k = 0; k < 9; ++k) {
+        float x;
+        std::memcpy(&x, bytes.data() + 84 + 50 * static_cast<size_t>(f) + 12 + 4 * k, 4);
+        if (!std::isfinite(x)) {
+          return absl::InvalidArgumentError(absl::StrCat(
+              "facet ", f, ": corner ", k / 3, " has a non-finite coordinate (", kAxis[k % 3],
+              " = ", x, ")"));
+        }
+      }
+    }
+    d.faces = n;
+    d.vertices = 3L * n;
+    return d;
+  }
+  Lines lines(bytes, /*strip_comments=*/false);
+  std::vector<absl::string_view> t;
+  if (!lines.Next(&t) || t[0] != "solid") {
+    return absl::InvalidArgumentError(
+        "not an STL file: ASCII STL starts with 'solid', and the size does not match a binary "
+        "STL (84 + 50 * facets bytes)");
+  }
+  int corners = -1;  // -1: outside a facet
+  while (lines.Next(&t)) {
+    const absl::string_view k = t[0];
+    if (k == "facet") {
+      if (corners >= 0) return Bad(lines.number(), "'facet' inside another facet");
+      corners = 0;
+    } else if (k == "vertex") {
+      if (corners < 0) return Bad(lines.number(), "'vertex' outside a facet");
+      if (t.size() != 4) return Bad(lines.number(), "expected 'vertex X Y Z'");
+      if (absl::Status s = ParseCoordinates(absl::MakeSpan(t).subspan(1), lines.number(),
+                                            d.vertices);
+          !s.ok()) {
+        return s;
+      }
+      ++corners;
+      ++d.vertices;
+    } else if (k == "endfacet") {
+      if (corners != 3) {
+        return Bad(lines.number(), absl::StrCat("facet ", d.faces, " has ", std::max(corners, 0),
+                                                " vertices; STL facets are triangles"));
+      }
+      ++d.faces;
+      corners = -1;
+    } else if (k == "endsolid") {
+      break;
+    } else if (k != "outer" && k != "endloop") {
+      return Bad(lines.number(), absl::StrCat("unexpected ", Quote(k), " in ASCII STL"));
+    }
+  }
+  if (corners >= 0) return absl::InvalidArgumentError("the ASCII STL data ends inside a facet");
+  if (d.faces == 0) return absl::InvalidArgumentError("the ASCII STL data has no facets");
+  return d;
+}
+
+}  // namespace
+
+absl::StatusOr<DeclaredMesh> ScanMeshBytes(absl::string_view bytes, MeshFormat format) {
+  switch (format) {
+    case MeshFormat::kOff: return ScanOff(bytes);
+    case MeshFormat::kObj: return ScanObj(bytes);
+    case MeshFormat::kPly: return ScanPly(bytes);
+    case MeshFormat::kStl: return ScanStl(bytes);
+  }
+  return absl::InvalidArgumentError("unknown mesh format");
+}
+
+}  // namespace fuzzygeo

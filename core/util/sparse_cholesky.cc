@@ -1,0 +1,257 @@
+#include "core/util/sparse_cholesky.h"
+
+#include <cholmod.h>
+#include <dlfcn.h>
+
+#include <algorithm>
+#include <limits>
+#include <mutex>
+
+#include <Eigen/SparseCholesky>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
+
+namespace fuzzygeo {
+namespace {
+
+// CHOLMOD's supernodal kernels call BLAS. With OpenBLAS (Debian's libopenblas0-pthread, the
+// thread-safe build) each call would otherwise start its own thread team, oversubscribing
+// the cores the server already spreads requests over: pin it to one thread per call.
+void PinBlasToOneThread() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    using SetThreads = void (*)(int);
+    if (auto fn = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
+      fn(1);
+    }
+  });
+}
+
+class EigenLdltCholesky final : public SparseCholesky {
+ public:
+  explicit EigenLdltCholesky(int rows) : SparseCholesky(rows) {}
+  absl::Status Init(const Eigen::SparseMatrix<double>& A) {
+    ldlt_.compute(A);
+    if (ldlt_.info() != Eigen::Success) {
+      return absl::FailedPreconditionError(
+          "sparse LDLT factorisation failed: the matrix is not positive definite");
+    }
+    if ((ldlt_.vectorD().array() <= 0).any()) {
+      return absl::FailedPreconditionError(
+          "sparse LDLT factorisation found a non-positive pivot: the matrix is not positive "
+          "definite");
+    }
+    return absl::OkStatus();
+  }
+  void Solve(const Eigen::MatrixXd& B, Eigen::MatrixXd* X) const override {
+    *X = ldlt_.solve(B);
+  }
+  CholeskyBackend backend() const override { return CholeskyBackend::kEigenLdlt; }
+  size_t MemoryBytes() const override {
+    const auto& L = ldlt_.matrixL().nestedExpression();
+    return static_cast<size_t>(L.nonZeros()) * (sizeof(double) + sizeof(int)) +
+           static_cast<size_t>(rows()) * 4 * sizeof(int);
+  }
+
+ private:
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower,
+                        Eigen::AMDOrdering<int>>
+      ldlt_;
+};
+
+// CHOLMOD keeps workspace in its cholmod_common, so a shared common would make solves race.
+// The factor is read-only once computed; every Solve gets a fresh common of its own.
+class CholmodCholesky final : public SparseCholesky {
+ public:
+  explicit CholmodCholesky(int rows) : SparseCholesky(rows) {
+    PinBlasToOneThread();
+    cholmod_start(&common_);
+  }
+  ~CholmodCholesky() override {
+    if (factor_ != nullptr) cholmod_free_factor(&factor_, &common_);
+    cholmod_finish(&common_);
+  }
+
+  // Symbolic analysis (fill-reducing ordering) of A's pattern; `symbolic` is then copied
+  // into each factor that shares it.
+  static absl::StatusOr<cholmod_factor*> Analyze(const Eigen::SparseMatrix<double>& A,
+                                                 cholmod_common* common) {
+    Eigen::SparseMatrix<double> lower = A.triangularView<Eigen::Lower>();
+    lower.makeCompressed();
+    cholmod_sparse a = View(lower);
+    cholmod_factor* f = cholmod_analyze(&a, common);
+    if (f == nullptr) {
+      return absl::InternalError(absl::StrCat("CHOLMOD analysis failed (status ", common->status,
+                                              ")"));
+    }
+    return f;
+  }
+
+  absl::Status Init(const Eigen::SparseMatrix<double>& A, const cholmod_factor* symbolic) {
+    Configure(&common_);
+    if (symbolic != nullptr) {
+      factor_ = cholmod_copy_factor(const_cast<cholmod_factor*>(symbolic), &common_);
+    } else {
+      absl::StatusOr<cholmod_factor*> f = Analyze(A, &common_);
+      if (!f.ok()) return f.status();
+      factor_ = *f;
+    }
+    if (factor_ == nullptr) return absl::InternalError("CHOLMOD could not copy the analysis");
+    Eigen::SparseMatrix<double> lower = A.triangularView<Eigen::Lower>();
+    lower.makeCompressed();
+    cholmod_sparse a = View(lower);
+    cholmod_factorize(&a, factor_, &common_);
+    if (common_.status == CHOLMOD_NOT_POSDEF || factor_->minor < factor_->n) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "CHOLMOD factorisation failed: the matrix is not positive definite (column ",
+          factor_->minor, ")"));
+    }
+    if (common_.status < CHOLMOD_OK) {
+      return absl::InternalError(absl::StrCat("CHOLMOD factorisation failed (status ",
+                                              common_.status, ")"));
+    }
+    factor_bytes_ = static_cast<size_t>(common_.lnz) * (sizeof(double) + sizeof(int)) +
+                    static_cast<size_t>(rows()) * 6 * sizeof(int);
+    return absl::OkStatus();
+  }
+
+  static void Configure(cholmod_common* common) {
+    common->final_asis = 1;
+    common->supernodal = CHOLMOD_AUTO;
+    common->quick_return_if_not_posdef = 1;
+  }
+
+  // A non-owning CHOLMOD view of the lower triangle of a compressed column matrix.
+  static cholmod_sparse View(Eigen::SparseMatrix<double>& lower) {
+    cholmod_sparse a{};
+    a.nrow = lower.rows();
+    a.ncol = lower.cols();
+    a.nzmax = lower.nonZeros();
+    a.p = lower.outerIndexPtr();
+    a.i = lower.innerIndexPtr();
+    a.x = lower.valuePtr();
+    a.stype = -1;
+    a.itype = CHOLMOD_INT;
+    a.xtype = CHOLMOD_REAL;
+    a.dtype = CHOLMOD_DOUBLE;
+    a.sorted = 1;
+    a.packed = 1;
+    return a;
+  }
+
+  void Solve(const Eigen::MatrixXd& B, Eigen::MatrixXd* X) const override {
+    // One CHOLMOD common and solve workspace per thread, reused across calls and factors
+    // (cholmod_solve2 reallocates them only when the shape changes).
+    struct Workspace {
+      cholmod_common common;
+      cholmod_dense* x = nullptr;
+      cholmod_dense* y = nullptr;
+      cholmod_dense* e = nullptr;
+      Workspace() { cholmod_start(&common); }
+      ~Workspace() {
+        cholmod_free_dense(&x, &common);
+        cholmod_free_dense(&y, &common);
+        cholmod_free_dense(&e, &common);
+        cholmod_finish(&common);
+      }
+    };
+    thread_local Workspace ws;
+    cholmod_dense b{};
+    b.nrow = B.rows();
+    b.ncol = B.cols();
+    b.nzmax = B.size();
+    b.d = B.rows();
+    b.x = const_cast<double*>(B.data());
+    b.xtype = CHOLMOD_REAL;
+    b.dtype = CHOLMOD_DOUBLE;
+    X->resize(B.rows(), B.cols());
+    if (!cholmod_solve2(CHOLMOD_A, factor_, &b, nullptr, &ws.x, nullptr, &ws.y, &ws.e,
+                        &ws.common) ||
+        ws.x == nullptr) {
+      X->setConstant(std::numeric_limits<double>::quiet_NaN());
+      return;
+    }
+    const double* src = static_cast<const double*>(ws.x->x);
+    for (int j = 0; j < B.cols(); ++j) {
+      std::copy(src + j * ws.x->d, src + j * ws.x->d + B.rows(), X->col(j).data());
+    }
+  }
+  CholeskyBackend backend() const override { return CholeskyBackend::kCholmod; }
+  size_t MemoryBytes() const override { return factor_bytes_; }
+
+ private:
+  cholmod_common common_;
+  cholmod_factor* factor_ = nullptr;
+  size_t factor_bytes_ = 0;
+};
+
+}  // namespace
+
+absl::StatusOr<CholeskyBackend> ParseCholeskyBackend(absl::string_view name) {
+  const std::string n = absl::AsciiStrToLower(name);
+  if (n == "cholmod") return CholeskyBackend::kCholmod;
+  if (n == "ldlt" || n == "eigen") return CholeskyBackend::kEigenLdlt;
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown linear solver '", name, "': expected cholmod or ldlt"));
+}
+
+absl::string_view CholeskyBackendName(CholeskyBackend backend) {
+  return backend == CholeskyBackend::kCholmod ? "cholmod" : "ldlt";
+}
+
+absl::StatusOr<std::unique_ptr<const SparseCholesky>> SparseCholesky::Factor(
+    const Eigen::SparseMatrix<double>& A, CholeskyBackend backend) {
+  if (A.rows() != A.cols() || A.rows() == 0) {
+    return absl::InvalidArgumentError("Cholesky factorisation needs a non-empty square matrix");
+  }
+  if (backend == CholeskyBackend::kCholmod) {
+    auto chol = std::make_unique<CholmodCholesky>(static_cast<int>(A.rows()));
+    if (absl::Status s = chol->Init(A, nullptr); !s.ok()) return s;
+    return std::unique_ptr<const SparseCholesky>(std::move(chol));
+  }
+  auto ldlt = std::make_unique<EigenLdltCholesky>(static_cast<int>(A.rows()));
+  if (absl::Status s = ldlt->Init(A); !s.ok()) return s;
+  return std::unique_ptr<const SparseCholesky>(std::move(ldlt));
+}
+
+absl::StatusOr<std::pair<std::unique_ptr<const SparseCholesky>, std::unique_ptr<const SparseCholesky>>>
+SparseCholesky::FactorSamePattern(const Eigen::SparseMatrix<double>& A,
+                                  const Eigen::SparseMatrix<double>& B, CholeskyBackend backend) {
+  if (A.rows() != B.rows() || A.cols() != B.cols()) {
+    return absl::InvalidArgumentError("FactorSamePattern needs two matrices of the same shape");
+  }
+  if (backend != CholeskyBackend::kCholmod) {
+    auto a = Factor(A, backend);
+    if (!a.ok()) return a.status();
+    auto b = Factor(B, backend);
+    if (!b.ok()) return b.status();
+    return std::make_pair(*std::move(a), *std::move(b));
+  }
+  if (A.rows() != A.cols() || A.rows() == 0) {
+    return absl::InvalidArgumentError("Cholesky factorisation needs a non-empty square matrix");
+  }
+  // Analyse the union of both patterns, so the shared ordering is valid for each.
+  Eigen::SparseMatrix<double> pattern = A.cwiseAbs() + B.cwiseAbs();
+  cholmod_common common;
+  cholmod_start(&common);
+  CholmodCholesky::Configure(&common);
+  absl::StatusOr<cholmod_factor*> symbolic = CholmodCholesky::Analyze(pattern, &common);
+  if (!symbolic.ok()) {
+    cholmod_finish(&common);
+    return symbolic.status();
+  }
+  const int n = static_cast<int>(A.rows());
+  auto a = std::make_unique<CholmodCholesky>(n);
+  auto b = std::make_unique<CholmodCholesky>(n);
+  absl::Status sa = a->Init(A, *symbolic);
+  absl::Status sb = sa.ok() ? b->Init(B, *symbolic) : absl::OkStatus();
+  cholmod_free_factor(&*symbolic, &common);
+  cholmod_finish(&common);
+  if (!sa.ok()) return sa;
+  if (!sb.ok()) return sb;
+  return std::make_pair(std::unique_ptr<const SparseCholesky>(std::move(a)),
+                        std::unique_ptr<const SparseCholesky>(std::move(b)));
+}
+
+}  // namespace fuzzygeo

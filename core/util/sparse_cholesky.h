@@ -1,0 +1,64 @@
+// Sparse symmetric positive-definite factorisation, factored once and then solved many times
+// from many threads. Two backends, so their cost can be compared on the same matrices:
+//   kCholmod     SuiteSparse CHOLMOD (supernodal, BLAS-3 on multi-column right-hand sides);
+//   kEigenLdlt   Eigen's SimplicialLDLT (header-only, no external library).
+#ifndef FUZZYGEO_CORE_UTIL_SPARSE_CHOLESKY_H_
+#define FUZZYGEO_CORE_UTIL_SPARSE_CHOLESKY_H_
+
+#include <memory>
+#include <utility>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+
+namespace fuzzygeo {
+
+enum class CholeskyBackend { kCholmod, kEigenLdlt };
+
+absl::StatusOr<CholeskyBackend> ParseCholeskyBackend(absl::string_view name);  // cholmod|ldlt
+absl::string_view CholeskyBackendName(CholeskyBackend backend);
+
+class SparseCholesky {
+ public:
+  virtual ~SparseCholesky() = default;
+
+  // Factors the symmetric matrix A (both triangles stored). FailedPrecondition when A is not
+  // numerically positive definite.
+  static absl::StatusOr<std::unique_ptr<const SparseCholesky>> Factor(
+      const Eigen::SparseMatrix<double>& A, CholeskyBackend backend);
+
+  // Factors A and B, which must have the same sparsity pattern (e.g. M + tL and L + eps M),
+  // sharing one symbolic analysis (fill-reducing ordering) between them.
+  static absl::StatusOr<std::pair<std::unique_ptr<const SparseCholesky>,
+                                  std::unique_ptr<const SparseCholesky>>>
+  FactorSamePattern(const Eigen::SparseMatrix<double>& A, const Eigen::SparseMatrix<double>& B,
+                    CholeskyBackend backend);
+
+  // X = A^{-1} B for a #rows x k dense B. Thread-safe: concurrent calls share the factor and
+  // use per-thread workspace, which is kept between calls so that repeated solves of the same
+  // shape allocate (and page-fault) nothing. *X is resized only when its shape differs.
+  virtual void Solve(const Eigen::MatrixXd& B, Eigen::MatrixXd* X) const = 0;
+  Eigen::MatrixXd Solve(const Eigen::MatrixXd& B) const {
+    Eigen::MatrixXd X;
+    Solve(B, &X);
+    return X;
+  }
+
+  virtual CholeskyBackend backend() const = 0;
+  // Bytes held by the factor (nonzeros of L plus index arrays), for cache accounting.
+  virtual size_t MemoryBytes() const = 0;
+  int rows() const { return rows_; }
+
+ protected:
+  explicit SparseCholesky(int rows) : rows_(rows) {}
+
+ private:
+  int rows_;
+};
+
+}  // namespace fuzzygeo
+
+#endif  // FUZZYGEO_CORE_UTIL_SPARSE_CHOLESKY_H_

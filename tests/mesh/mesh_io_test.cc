@@ -1,0 +1,296 @@
+#include <cstring>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/mesh/generators.h"
+#include "core/mesh/mesh_hash.h"
+#include "core/mesh/mesh_io.h"
+#include "core/mesh/mesh_topology.h"
+#include "core/util/file_util.h"
+#include "tests/test_data.h"
+
+namespace fuzzygeo {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string ErrorOf(absl::string_view bytes, MeshFormat format) {
+  absl::StatusOr<Mesh> m = ReadMeshFromBytes(bytes, format);
+  EXPECT_FALSE(m.ok()) << "expected an error for:\n" << bytes;
+  if (m.ok()) return "";
+  EXPECT_EQ(m.status().code(), absl::StatusCode::kInvalidArgument) << m.status();
+  return std::string(m.status().message());
+}
+
+constexpr char kTetraOff[] =
+    "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+
+TEST(MeshIoTest, ParsesFormatNames) {
+  EXPECT_EQ(*ParseMeshFormat(".OFF"), MeshFormat::kOff);
+  EXPECT_EQ(*ParseMeshFormat("ply"), MeshFormat::kPly);
+  EXPECT_EQ(*MeshFormatFromPath("/a/b.c/x.stl"), MeshFormat::kStl);
+  EXPECT_THAT(std::string(ParseMeshFormat("vtk").status().message()), HasSubstr("'vtk'"));
+  EXPECT_THAT(std::string(MeshFormatFromPath("/a.b/mesh").status().message()),
+              HasSubstr("no extension"));
+}
+
+TEST(MeshIoTest, ReadsOff) {
+  absl::StatusOr<Mesh> m = ReadMeshFromBytes(kTetraOff, MeshFormat::kOff);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(m->num_vertices(), 4);
+  EXPECT_EQ(m->num_faces(), 4);
+  EXPECT_EQ(m->faces.row(0), Eigen::RowVector3i(0, 2, 1).cast<int32_t>());
+  EXPECT_EQ(m->vertices(3, 2), 1.0);
+}
+
+TEST(MeshIoTest, KeepsDoublePrecisionThroughOffAndPly) {
+  Mesh m = MakeIcosphere(1, 1.0 / 3.0);
+  for (MeshFormat f : {MeshFormat::kOff, MeshFormat::kPly}) {
+    const std::string bytes = f == MeshFormat::kOff ? EncodeMeshOff(m) : EncodeMeshPly(m);
+    absl::StatusOr<Mesh> back = ReadMeshFromBytes(bytes, f);
+    ASSERT_TRUE(back.ok()) << back.status();
+    const double err = (back->vertices - m.vertices).cwiseAbs().maxCoeff();
+    // OpenMesh's readers parse coordinates as float: the round trip is exact to float precision.
+    EXPECT_LT(err, 1e-7) << MeshFormatName(f);
+    EXPECT_EQ(back->faces, m.faces);
+  }
+}
+
+TEST(MeshIoTest, SameArraysAsOffAndPlyHaveTheSameId) {
+  Mesh m = MakeTorus(1.5, 0.5, 12, 8);
+  // Coordinates representable in float, so both readers reproduce them bit for bit.
+  m.vertices = m.vertices.cast<float>().cast<double>();
+  absl::StatusOr<Mesh> off = ReadMeshFromBytes(EncodeMeshOff(m), MeshFormat::kOff);
+  absl::StatusOr<Mesh> ply = ReadMeshFromBytes(EncodeMeshPly(m), MeshFormat::kPly);
+  ASSERT_TRUE(off.ok() && ply.ok());
+  EXPECT_EQ(MeshContentHash(*off), MeshContentHash(*ply));
+  EXPECT_EQ(MeshContentHash(*off), MeshContentHash(m));
+}
+
+TEST(MeshIoTest, TriangulatesPolygons) {
+  constexpr char kCubeQuads[] =
+      "OFF\n8 6 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n1 0 1\n1 1 1\n0 1 1\n"
+      "4 0 3 2 1\n4 4 5 6 7\n4 0 1 5 4\n4 1 2 6 5\n4 2 3 7 6\n4 3 0 4 7\n";
+  absl::StatusOr<Mesh> m = ReadMeshFromBytes(kCubeQuads, MeshFormat::kOff);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(m->num_faces(), 12);
+  const MeshStats st = ComputeMeshStats(*m, BuildMeshTopology(*m));
+  EXPECT_NEAR(st.surface_area, 6.0, 1e-12);
+  EXPECT_EQ(st.genus, 0);
+}
+
+TEST(MeshIoTest, ReadsObjWithPolygonsAndSlashes) {
+  constexpr char kObj[] =
+      "# a square pyramid\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 0.5 1\n"
+      "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0.5 0.5\n"
+      "f 1/1 4/4 3/3 2/2\nf 1/1 2/2 5/5\nf 2 3 5\nf 3 4 5\nf 4 1 5\n";
+  absl::StatusOr<Mesh> m = ReadMeshFromBytes(kObj, MeshFormat::kObj);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(m->num_vertices(), 5);
+  EXPECT_EQ(m->num_faces(), 6);
+  EXPECT_EQ(ComputeMeshStats(*m, BuildMeshTopology(*m)).genus, 0);
+}
+
+TEST(MeshIoTest, ReadsAsciiAndBinaryStl) {
+  const Mesh tet = *ReadMeshFromBytes(kTetraOff, MeshFormat::kOff);
+  std::string ascii = "solid t\n";
+  std::string binary(80, ' ');
+  const uint32_t n = tet.num_faces();
+  binary.append(reinterpret_cast<const char*>(&n), 4);
+  for (int f = 0; f < tet.num_faces(); ++f) {
+    ascii += " facet normal 0 0 0\n  outer loop\n";
+    float normal[3] = {0, 0, 0};
+    binary.append(reinterpret_cast<const char*>(normal), 12);
+    for (int c = 0; c < 3; ++c) {
+      const auto p = tet.vertices.row(tet.faces(f, c));
+      ascii += "   vertex " + std::to_string(p[0]) + " " + std::to_string(p[1]) + " " +
+               std::to_string(p[2]) + "\n";
+      float q[3] = {static_cast<float>(p[0]), static_cast<float>(p[1]), static_cast<float>(p[2])};
+      binary.append(reinterpret_cast<const char*>(q), 12);
+    }
+    ascii += "  endloop\n endfacet\n";
+    binary.append(2, '\0');
+  }
+  ascii += "endsolid t\n";
+  for (const std::string* bytes : {&ascii, &binary}) {
+    absl::StatusOr<Mesh> m = ReadMeshFromBytes(*bytes, MeshFormat::kStl);
+    ASSERT_TRUE(m.ok()) << m.status();
+    EXPECT_EQ(m->num_faces(), 4);
+    EXPECT_EQ(m->num_vertices(), 4) << "STL vertices are merged by position";
+    const MeshStats st = ComputeMeshStats(*m, BuildMeshTopology(*m));
+    EXPECT_EQ(st.genus, 0);
+    EXPECT_NEAR(st.surface_area, 1.5 + std::sqrt(3.0) / 2, 1e-6);
+  }
+}
+
+TEST(MeshIoTest, ReadsBinaryPly) {
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 4\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  const float v[12] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1};
+  ply.append(reinterpret_cast<const char*>(v), sizeof(v));
+  const int32_t f[4][3] = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  for (const auto& face : f) {
+    ply.push_back(3);
+    ply.append(reinterpret_cast<const char*>(face), 12);
+  }
+  absl::StatusOr<Mesh> m = ReadMeshFromBytes(ply, MeshFormat::kPly);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(m->num_faces(), 4);
+  EXPECT_EQ(m->faces(3, 2), 3);
+}
+
+TEST(MeshIoTest, KeepsFacesOnNonManifoldEdges) {
+  // Three triangles on edge (0, 1): OpenMesh's kernel would drop or re-wire one of them.
+  constexpr char kFin[] =
+      "OFF\n5 3 0\n0 0 0\n1 0 0\n0 1 0\n0 -1 0\n0 0 1\n3 0 1 2\n3 1 0 3\n3 0 1 4\n";
+  absl::StatusOr<Mesh> m = ReadMeshFromBytes(kFin, MeshFormat::kOff);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(m->num_vertices(), 5) << "no vertex may be duplicated (landmark ids)";
+  EXPECT_EQ(m->num_faces(), 3);
+  EXPECT_EQ(ComputeMeshStats(*m, BuildMeshTopology(*m)).num_nonmanifold_edges, 1);
+}
+
+TEST(MeshIoErrorsTest, EmptyData) {
+  EXPECT_THAT(ErrorOf("", MeshFormat::kOff), HasSubstr("empty OFF data"));
+  EXPECT_THAT(ErrorOf("  \n\t", MeshFormat::kPly), HasSubstr("empty PLY data"));
+}
+
+TEST(MeshIoErrorsTest, Garbage) {
+  EXPECT_THAT(ErrorOf("this is not a mesh at all\n", MeshFormat::kOff),
+              HasSubstr("OFF data: line 1: expected the OFF keyword"));
+  EXPECT_THAT(ErrorOf("ply\nformat nonsense\n", MeshFormat::kPly),
+              HasSubstr("not a PLY file"));
+  EXPECT_THAT(ErrorOf("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n"
+                      "0\n1\n2\n",
+                      MeshFormat::kPly),
+              HasSubstr("no 'y' property"));
+  EXPECT_THAT(ErrorOf("solid x\n facet normal 0 0 1\n banana\n", MeshFormat::kStl),
+              HasSubstr("line 3: unexpected 'banana'"));
+  // Random bytes in every format: a clear error, quickly, and no huge allocation.
+  std::string random(3000, '\0');
+  for (size_t i = 0; i < random.size(); ++i) random[i] = static_cast<char>((i * 7919) % 251);
+  for (MeshFormat f : {MeshFormat::kOff, MeshFormat::kObj, MeshFormat::kPly, MeshFormat::kStl}) {
+    EXPECT_FALSE(ReadMeshFromBytes(random, f).ok()) << MeshFormatName(f);
+  }
+}
+
+TEST(MeshIoErrorsTest, HeaderCountsLargerThanTheData) {
+  EXPECT_THAT(ErrorOf("OFF\n1000000000 1 0\n0 0 0\n", MeshFormat::kOff),
+              HasSubstr("declares 1000000000 vertices but the data has only"));
+  EXPECT_THAT(ErrorOf("ply\nformat binary_little_endian 1.0\nelement vertex 99999999\n"
+                      "property float x\nproperty float y\nproperty float z\nend_header\n",
+                      MeshFormat::kPly),
+              HasSubstr("declares 99999999 'vertex' records"));
+}
+
+TEST(MeshIoErrorsTest, NonFiniteCoordinates) {
+  EXPECT_THAT(ErrorOf("OFF\n3 1 0\n0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n", MeshFormat::kOff),
+              HasSubstr("line 4: vertex 1 has a non-finite coordinate (y = nan)"));
+  EXPECT_THAT(ErrorOf("v 0 0 0\nv 1 inf 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::kObj),
+              HasSubstr("line 2: vertex 1 has a non-finite coordinate (y = inf)"));
+  EXPECT_THAT(ErrorOf("OFF\n3 1 0\n0 0 0\n1 zero 0\n0 1 0\n3 0 1 2\n", MeshFormat::kOff),
+              HasSubstr("line 4: vertex 1: y coordinate 'zero' is not a number"));
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  const float v[9] = {0, 0, 0, 1, 0, 0, 0, std::numeric_limits<float>::infinity(), 0};
+  ply.append(reinterpret_cast<const char*>(v), sizeof(v));
+  const int32_t f[3] = {0, 1, 2};
+  ply.push_back(3);
+  ply.append(reinterpret_cast<const char*>(f), sizeof(f));
+  EXPECT_THAT(ErrorOf(ply, MeshFormat::kPly),
+              HasSubstr("vertex 2 has a non-finite coordinate (y = inf)"));
+}
+
+TEST(MeshIoErrorsTest, FaceIndexOutOfRange) {
+  EXPECT_THAT(ErrorOf("OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 2 7\n", MeshFormat::kOff),
+              HasSubstr("line 7: face 1 refers to vertex 7, which is out of range: the data has "
+                        "3 vertices (valid ids 0..2)"));
+  EXPECT_THAT(ErrorOf("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 3 9\n", MeshFormat::kObj),
+              HasSubstr("line 5: face 1 refers to vertex 9, which is out of range: the data has "
+                        "3 vertices (OBJ indices 1..3)"));
+  EXPECT_THAT(ErrorOf("v 0 0 0\nf 1 -2 1\n", MeshFormat::kObj),
+              HasSubstr("refers to vertex -2"));
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n3 0 1 5\n";
+  EXPECT_THAT(ErrorOf(ply, MeshFormat::kPly),
+              HasSubstr("line 13: face 0 refers to vertex 5, which is out of range"));
+}
+
+TEST(MeshIoErrorsTest, MalformedFaces) {
+  EXPECT_THAT(ErrorOf("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n", MeshFormat::kOff),
+              HasSubstr("line 6: face 0 has 2 vertices; a face needs at least 3"));
+  EXPECT_THAT(ErrorOf("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4 0 1 2\n", MeshFormat::kOff),
+              HasSubstr("face 0 declares 4 vertices but lists 3"));
+  EXPECT_THAT(ErrorOf("solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+                      "endloop\nendfacet\nendsolid\n",
+                      MeshFormat::kStl),
+              HasSubstr("line 7: facet 0 has 2 vertices"));
+}
+
+TEST(MeshIoErrorsTest, TruncatedData) {
+  EXPECT_THAT(ErrorOf("OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n",
+                      MeshFormat::kOff),
+              HasSubstr("declares 4 faces but the data ends after 2"));
+  EXPECT_THAT(ErrorOf("OFF\n4 1 0\n0 0 0\n1 0 0\n", MeshFormat::kOff),
+              HasSubstr("declares 4 vertices but the data has only 22 bytes"));
+  EXPECT_THAT(ErrorOf("OFF\n4 1 0\n0 0 0\n1 0 0\n# a long comment that pads the data\n",
+                      MeshFormat::kOff),
+              HasSubstr("declares 4 vertices but the data ends after 2"));
+  const std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\n" + std::string(20, '\0');
+  EXPECT_THAT(ErrorOf(ply, MeshFormat::kPly),
+              HasSubstr("declares 3 vertex records but the data ends in vertex 1"));
+}
+
+TEST(MeshIoErrorsTest, PointCloudWithoutFaces) {
+  EXPECT_THAT(ErrorOf("OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n", MeshFormat::kOff),
+              HasSubstr("no faces"));
+}
+
+TEST(MeshIoTest, FileRoundTripAndMissingFile) {
+  const std::string path = ::testing::TempDir() + "/roundtrip.off";
+  const Mesh m = MakeIcosphere(1);
+  ASSERT_TRUE(WriteMeshFile(m, path).ok());
+  absl::StatusOr<Mesh> back = ReadMeshFromFile(path);
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(back->faces, m.faces);
+  absl::StatusOr<Mesh> missing = ReadMeshFromFile(::testing::TempDir() + "/nope.off");
+  EXPECT_EQ(missing.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(std::string(missing.status().message()), HasSubstr("nope.off"));
+}
+
+TEST(MeshIoTest, ReadsEveryShrecMeshWithItsLandmarkCoordinates) {
+  FUZZYGEO_REQUIRE_SHREC07();
+  for (int id : {1, 81, 121, 181, 281, 381}) {
+    const std::string dir = testing::Shrec07Dir();
+    absl::StatusOr<Mesh> m = ReadMeshFromFile(dir + "/meshes/" + std::to_string(id) + ".off");
+    ASSERT_TRUE(m.ok()) << m.status();
+    const MeshStats st = ComputeMeshStats(*m, BuildMeshTopology(*m));
+    EXPECT_EQ(st.num_components, 1) << id;
+    EXPECT_EQ(st.num_boundary_loops, 0) << id;
+    EXPECT_EQ(st.num_nonmanifold_edges, 0) << id;
+    // The first landmark's coordinates match the OFF vertex it names.
+    absl::StatusOr<std::string> vts = ReadFileBytes(dir + "/gt/" + std::to_string(id) + ".vts");
+    ASSERT_TRUE(vts.ok());
+    int v = -1;
+    double x, y, z;
+    ASSERT_EQ(std::sscanf(vts->c_str(), "%d %lf %lf %lf", &v, &x, &y, &z), 4);
+    ASSERT_GE(v, 0);
+    ASSERT_LT(v, m->num_vertices());
+    EXPECT_NEAR(m->vertices(v, 0), x, 1e-5);
+    EXPECT_NEAR(m->vertices(v, 1), y, 1e-5);
+    EXPECT_NEAR(m->vertices(v, 2), z, 1e-5);
+  }
+}
+
+}  // namespace
+}  // namespace fuzzygeo
