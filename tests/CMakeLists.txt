@@ -17,3 +17,17 @@ endfunction()
 fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc)
 fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_test.cc)
 fuzzygeo_test(io_test io/field_io_test.cc)
+
+if(TARGET fuzzygeo_server)
+  add_library(fuzzygeo_server_test_support STATIC server/server_process.cc)
+  target_include_directories(fuzzygeo_server_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(fuzzygeo_server_test_support PUBLIC GTest::gtest)
+  target_compile_definitions(fuzzygeo_server_test_support PRIVATE
+    FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>"
+    FUZZYGEO_CLI_BINARY="$<TARGET_FILE:fuzzygeo>")
+  fuzzygeo_test(server_test server/store_cache_test.cc)
+  target_link_libraries(server_test PRIVATE fuzzygeo_server fuzzygeo_server_test_support)
+  fuzzygeo_test(integration_test server/integration_test.cc)
+  target_link_libraries(integration_test PRIVATE fuzzygeo_server_test_support)
+  add_dependencies(integration_test fuzzygeo-server fuzzygeo)
+endif()

@@ -5,7 +5,6 @@
 #include <bit>
 #include <cstring>
 #include <memory>
-#include <vector>
 
 namespace fuzzygeo {
 namespace {
@@ -38,28 +37,58 @@ class Sha256 {
 
 }  // namespace
 
-std::string MeshContentHash(const Mesh& mesh) {
+constexpr char kMagic[] = "fuzzygeo.mesh.v1\n";
+constexpr size_t kMagicSize = sizeof(kMagic) - 1;
+
+std::string MeshContentHash(const Mesh& mesh) { return Sha256Hex(EncodeCanonicalMesh(mesh)); }
+
+std::string Sha256Hex(absl::string_view bytes) {
   Sha256 sha;
-  static constexpr char kMagic[] = "fuzzygeo.mesh.v1\n";
-  sha.Update(kMagic, sizeof(kMagic) - 1);
-  const uint64_t counts[2] = {static_cast<uint64_t>(mesh.num_vertices()),
-                              static_cast<uint64_t>(mesh.num_faces())};
-  sha.Update(counts, sizeof(counts));
-  // Stream in blocks so the hash of a large mesh needs no full copy.
-  std::vector<double> block;
-  block.reserve(3 * 4096);
-  const double* v = mesh.vertices.data();
-  const size_t nv = 3 * static_cast<size_t>(mesh.num_vertices());
-  for (size_t i = 0; i < nv;) {
-    block.clear();
-    for (; i < nv && block.size() < 3 * 4096; ++i) block.push_back(v[i] == 0.0 ? 0.0 : v[i]);
-    sha.Update(block.data(), block.size() * sizeof(double));
-  }
-  sha.Update(mesh.faces.data(), 3 * static_cast<size_t>(mesh.num_faces()) * sizeof(int32_t));
+  sha.Update(bytes.data(), bytes.size());
   return sha.HexDigest();
 }
 
-bool IsMeshId(std::string_view id) {
+std::string EncodeCanonicalMesh(const Mesh& mesh) {
+  const size_t nv = static_cast<size_t>(mesh.num_vertices());
+  const size_t nf = static_cast<size_t>(mesh.num_faces());
+  std::string out;
+  out.resize(kMagicSize + 16 + nv * 3 * sizeof(double) + nf * 3 * sizeof(int32_t));
+  char* p = out.data();
+  std::memcpy(p, kMagic, kMagicSize);
+  p += kMagicSize;
+  const uint64_t counts[2] = {nv, nf};
+  std::memcpy(p, counts, sizeof(counts));
+  p += sizeof(counts);
+  const double* v = mesh.vertices.data();  // row-major: x0 y0 z0 x1 ...
+  for (size_t i = 0; i < 3 * nv; ++i, p += sizeof(double)) {
+    const double x = v[i] == 0.0 ? 0.0 : v[i];  // -0.0 and +0.0 are one coordinate
+    std::memcpy(p, &x, sizeof(double));
+  }
+  std::memcpy(p, mesh.faces.data(), nf * 3 * sizeof(int32_t));
+  return out;
+}
+
+absl::StatusOr<Mesh> DecodeCanonicalMesh(absl::string_view bytes) {
+  if (bytes.size() < kMagicSize + 16 || bytes.substr(0, kMagicSize) != kMagic) {
+    return absl::DataLossError("not a canonical fuzzygeo mesh encoding (bad magic)");
+  }
+  uint64_t counts[2];
+  std::memcpy(counts, bytes.data() + kMagicSize, sizeof(counts));
+  const uint64_t nv = counts[0], nf = counts[1];
+  if (nv > (1u << 30) || nf > (1u << 30) ||
+      bytes.size() != kMagicSize + 16 + nv * 3 * sizeof(double) + nf * 3 * sizeof(int32_t)) {
+    return absl::DataLossError("canonical mesh encoding has the wrong size for its counts");
+  }
+  Mesh mesh;
+  mesh.vertices.resize(static_cast<Eigen::Index>(nv), 3);
+  mesh.faces.resize(static_cast<Eigen::Index>(nf), 3);
+  const char* p = bytes.data() + kMagicSize + 16;
+  std::memcpy(mesh.vertices.data(), p, nv * 3 * sizeof(double));
+  std::memcpy(mesh.faces.data(), p + nv * 3 * sizeof(double), nf * 3 * sizeof(int32_t));
+  return mesh;
+}
+
+bool IsMeshId(absl::string_view id) {
   if (id.size() != 64) return false;
   for (char c : id) {
     if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'))) return false;

@@ -3,6 +3,9 @@
 #define FUZZYGEO_CORE_MESH_MESH_HASH_H_
 
 #include <string>
+#include "absl/strings/string_view.h"
+
+#include "absl/status/statusor.h"
 
 #include "core/mesh/mesh.h"
 
@@ -14,8 +17,17 @@ namespace fuzzygeo {
 // matter; vertex and face order do (landmark ids refer to vertex order).
 std::string MeshContentHash(const Mesh& mesh);
 
+// The canonical encoding itself (the hash input), used by the server's store as the object
+// payload so that a stored object verifies against its id.
+std::string EncodeCanonicalMesh(const Mesh& mesh);
+// Parses EncodeCanonicalMesh output. DataLoss when the bytes are not a complete encoding.
+absl::StatusOr<Mesh> DecodeCanonicalMesh(absl::string_view bytes);
+
+// Lower-case hex SHA-256 of arbitrary bytes.
+std::string Sha256Hex(absl::string_view bytes);
+
 // Whether `id` has the shape of a content hash (64 lower-case hex digits).
-bool IsMeshId(std::string_view id);
+bool IsMeshId(absl::string_view id);
 
 }  // namespace fuzzygeo
 

@@ -1,0 +1,106 @@
+// The CLI's verbs, one function each, with their arguments already parsed (main.cc owns the
+// command-line parsing, so CLI11 stays in one file). Each returns the process exit code and
+// prints results on stdout (human-readable, or JSON with --json) and errors on stderr.
+#ifndef FUZZYGEO_CLIENT_COMMANDS_H_
+#define FUZZYGEO_CLIENT_COMMANDS_H_
+
+#include <string>
+#include <vector>
+
+namespace fuzzygeo::client {
+
+struct GlobalArgs {
+  std::string server;   // HOST:PORT
+  bool json = false;
+  double timeout_seconds = 0;  // 0: no client deadline
+};
+
+struct DistanceArgs {
+  std::string method = "heat";    // dijkstra | heat
+  double heat_time_factor = 0;    // 0: server default
+};
+
+struct SigmaArgs {
+  double sigma = 0;           // absolute; 0 = unset
+  double sigma_fraction = 0;  // of the point-set diameter; 0 = unset (default 0.1)
+};
+
+int Upload(const GlobalArgs& g, const std::vector<std::string>& files);
+int Info(const GlobalArgs& g, const std::string& mesh);
+int List(const GlobalArgs& g);
+int Delete(const GlobalArgs& g, const std::vector<std::string>& meshes);
+int Stats(const GlobalArgs& g);
+int Health(const GlobalArgs& g);
+
+struct FeaturesArgs {
+  std::string mesh;
+  int count = 8;
+  double time_scale = 0;
+  double min_separation = 0;
+  int num_eigenpairs = 0;
+  std::string out;  // optional: HKS field as .ply/.csv/.npy
+};
+int Features(const GlobalArgs& g, const FeaturesArgs& a);
+
+struct DistancesArgs {
+  std::string mesh;
+  std::string from;  // comma-separated vertex ids
+  DistanceArgs distance;
+  std::string out;   // .csv | .npy | .ply
+};
+int Distances(const GlobalArgs& g, const DistancesArgs& a);
+
+struct FuzzyArgs {
+  std::string mesh;
+  std::string pair;    // "P,Q"
+  std::string points;  // with sum: "a,b,c,..."
+  bool sum = false;
+  SigmaArgs sigma;
+  DistanceArgs distance;
+  std::string out;
+};
+int Fuzzy(const GlobalArgs& g, const FuzzyArgs& a);
+
+struct IcArgs {
+  std::string mesh;
+  std::string points;
+  SigmaArgs sigma;
+  std::string p = "1";           // a number >= 1 or "inf"
+  std::string weighting = "area";  // area | vertex
+  DistanceArgs distance;
+  std::string out;  // optional .csv/.npy of the P x P matrix
+};
+int Ic(const GlobalArgs& g, const IcArgs& a);
+
+struct ScoringArgs {
+  std::string scorer = "icd";  // icd | gdd
+  SigmaArgs sigma;
+  std::string p = "1";
+  std::string weighting = "area";
+  bool gdd_normalize = false;
+  DistanceArgs distance;
+};
+
+struct RankArgs {
+  std::string source, target;
+  std::string source_points, target_points;
+  ScoringArgs scoring;
+  int top = 16;
+  std::string search = "exact";  // exhaustive | exact
+  std::vector<std::string> rank_of;  // maps "a,b,c"
+};
+int Rank(const GlobalArgs& g, const RankArgs& a);
+
+struct BeamArgs {
+  std::string source, target;
+  std::string source_points, target_points;
+  ScoringArgs scoring;
+  int top = 16;
+  int prune_from = 0;
+  long width = 0;
+};
+int Beam(const GlobalArgs& g, const BeamArgs& a);
+
+}  // namespace fuzzygeo::client
+
+#endif  // FUZZYGEO_CLIENT_COMMANDS_H_

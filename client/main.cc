@@ -1,0 +1,148 @@
+// fuzzygeo: the command-line client of the fuzzygeo service.
+//
+//   fuzzygeo [--server HOST:PORT] [--json] [--timeout S] VERB ...
+//
+// The default server is $FUZZYGEO_SERVER or 127.0.0.1:50051. A MESH argument is a file path
+// (uploaded first, by content hash, if the server lacks it) or a mesh id. Point lists are
+// comma-separated vertex ids (0-based).
+#include <cstdlib>
+
+#include <CLI/CLI.hpp>
+
+#include "client/commands.h"
+
+namespace {
+
+using namespace fuzzygeo::client;
+
+void AddDistance(CLI::App* cmd, DistanceArgs* d) {
+  cmd->add_option("--method", d->method, "distance: dijkstra or heat")->capture_default_str();
+  cmd->add_option("--heat-time", d->heat_time_factor,
+                  "heat method time step factor c in t = c * mean_edge_length^2 (default 1)");
+}
+
+void AddSigma(CLI::App* cmd, SigmaArgs* s) {
+  cmd->add_option("--sigma", s->sigma, "absolute sigma of Eq. 1, in mesh units");
+  cmd->add_option("--sigma-fraction", s->sigma_fraction,
+                  "sigma as a fraction of the point set's geodesic diameter (default 0.1)");
+}
+
+void AddScoring(CLI::App* cmd, ScoringArgs* s) {
+  cmd->add_option("--scorer", s->scorer, "icd or gdd")->capture_default_str();
+  AddSigma(cmd, &s->sigma);
+  cmd->add_option("--p", s->p, "IC p-norm: a number >= 1 or inf")->capture_default_str();
+  cmd->add_option("--weighting", s->weighting, "IC weighting: area or vertex")
+      ->capture_default_str();
+  cmd->add_flag("--gdd-normalize", s->gdd_normalize,
+                "GDD: divide distances by each mesh's point-set diameter");
+  AddDistance(cmd, &s->distance);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  GlobalArgs g;
+  const char* env = std::getenv("FUZZYGEO_SERVER");
+  g.server = (env != nullptr && *env != '\0') ? env : "127.0.0.1:50051";
+
+  CLI::App app{"fuzzygeo: fuzzy geodesics and consistent sparse correspondences (client)"};
+  app.require_subcommand(1);
+  app.add_option("--server", g.server, "server HOST:PORT (default $FUZZYGEO_SERVER or 127.0.0.1:50051)");
+  app.add_flag("--json", g.json, "print JSON instead of text");
+  app.add_option("--timeout", g.timeout_seconds, "deadline of each call, in seconds (0: none)");
+
+  int code = 0;
+
+  std::vector<std::string> files;
+  auto* upload = app.add_subcommand("upload", "upload mesh files (OFF, OBJ, PLY, STL)");
+  upload->add_option("files", files, "mesh files")->required();
+  upload->callback([&] { code = Upload(g, files); });
+
+  std::string mesh;
+  auto* info = app.add_subcommand("info", "statistics of a mesh");
+  info->add_option("mesh", mesh, "mesh file or id")->required();
+  info->callback([&] { code = Info(g, mesh); });
+
+  app.add_subcommand("list", "list stored meshes")->callback([&] { code = List(g); });
+
+  std::vector<std::string> ids;
+  auto* del = app.add_subcommand("delete", "delete stored meshes");
+  del->add_option("ids", ids, "mesh ids")->required();
+  del->callback([&] { code = Delete(g, ids); });
+
+  app.add_subcommand("stats", "server statistics (cache, store, uptime)")->callback([&] {
+    code = Stats(g);
+  });
+  app.add_subcommand("health", "check the server's health service")->callback([&] {
+    code = Health(g);
+  });
+
+  FeaturesArgs fa;
+  auto* features = app.add_subcommand("features", "feature points: most persistent HKS maxima");
+  features->add_option("mesh", fa.mesh, "mesh file or id")->required();
+  features->add_option("--count", fa.count, "how many points (m)")->capture_default_str();
+  features->add_option("--time", fa.time_scale, "HKS time scale on the unit-area mesh (0: default)");
+  features->add_option("--min-separation", fa.min_separation,
+                       "minimum geodesic distance between points, as a fraction of the diameter");
+  features->add_option("--eigenpairs", fa.num_eigenpairs, "Laplace-Beltrami eigenpairs (0: default)");
+  features->add_option("--out", fa.out, "also write the HKS field (.ply, .csv, .npy)");
+  features->callback([&] { code = Features(g, fa); });
+
+  DistancesArgs da;
+  auto* distances = app.add_subcommand("distances", "geodesic distance fields");
+  distances->add_option("mesh", da.mesh, "mesh file or id")->required();
+  distances->add_option("--from", da.from, "source vertex ids, comma-separated")->required();
+  AddDistance(distances, &da.distance);
+  distances->add_option("--out", da.out, "output file: .csv, .npy (#V x sources) or .ply (1 source)")
+      ->required();
+  distances->callback([&] { code = Distances(g, da); });
+
+  FuzzyArgs fz;
+  auto* fuzzy = app.add_subcommand("fuzzy", "a fuzzy geodesic field (Eq. 1), or the sum over pairs");
+  fuzzy->add_option("mesh", fz.mesh, "mesh file or id")->required();
+  fuzzy->add_option("--pair", fz.pair, "P,Q: the two endpoints");
+  fuzzy->add_option("--points", fz.points, "with --sum: the point set");
+  fuzzy->add_flag("--sum", fz.sum, "sum of the fuzzy geodesics of all pairs (Figure 1)");
+  AddSigma(fuzzy, &fz.sigma);
+  AddDistance(fuzzy, &fz.distance);
+  fuzzy->add_option("--out", fz.out, "output file: .ply, .csv or .npy")->required();
+  fuzzy->callback([&] { code = Fuzzy(g, fz); });
+
+  IcArgs ia;
+  auto* ic = app.add_subcommand("ic", "intersection configuration of a point set (Def. 4.2)");
+  ic->add_option("mesh", ia.mesh, "mesh file or id")->required();
+  ic->add_option("--points", ia.points, "vertex ids, comma-separated")->required();
+  AddSigma(ic, &ia.sigma);
+  ic->add_option("--p", ia.p, "p-norm: a number >= 1 or inf")->capture_default_str();
+  ic->add_option("--weighting", ia.weighting, "area or vertex")->capture_default_str();
+  AddDistance(ic, &ia.distance);
+  ic->add_option("--out", ia.out, "write the P x P matrix (.csv or .npy)");
+  ic->callback([&] { code = Ic(g, ia); });
+
+  RankArgs ra;
+  auto* rank = app.add_subcommand("rank", "rank the permutations between two point sets (Sec. 5.1)");
+  rank->add_option("source", ra.source, "source mesh file or id")->required();
+  rank->add_option("target", ra.target, "target mesh file or id")->required();
+  rank->add_option("--src-points", ra.source_points, "source vertex ids")->required();
+  rank->add_option("--dst-points", ra.target_points, "target vertex ids (same count)")->required();
+  AddScoring(rank, &ra.scoring);
+  rank->add_option("--top", ra.top, "how many permutations")->capture_default_str();
+  rank->add_option("--search", ra.search, "exhaustive or exact")->capture_default_str();
+  rank->add_option("--rank-of", ra.rank_of, "report the rank of this map (repeatable)");
+  rank->callback([&] { code = Rank(g, ra); });
+
+  BeamArgs ba;
+  auto* beam = app.add_subcommand("beam", "beam search: m source points into m' target points (Sec. 5.2)");
+  beam->add_option("source", ba.source, "source mesh file or id")->required();
+  beam->add_option("target", ba.target, "target mesh file or id")->required();
+  beam->add_option("--src-points", ba.source_points, "m source vertex ids")->required();
+  beam->add_option("--dst-points", ba.target_points, "m' >= m target vertex ids")->required();
+  AddScoring(beam, &ba.scoring);
+  beam->add_option("--top", ba.top, "how many maps")->capture_default_str();
+  beam->add_option("--prune-from", ba.prune_from, "first level that is pruned (0: the paper's 5)");
+  beam->add_option("--width", ba.width, "nodes kept per level (0: the paper's rule)");
+  beam->callback([&] { code = Beam(g, ba); });
+
+  CLI11_PARSE(app, argc, argv);
+  return code;
+}

@@ -1,0 +1,377 @@
+#include "server/request_handler.h"
+
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "core/mesh/mesh_hash.h"
+#include "core/mesh/mesh_io.h"
+
+namespace fuzzygeo::server {
+namespace {
+
+constexpr char kVersion[] = "fuzzygeo 0.1.0";
+
+absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p) {
+  DistanceOptions o;
+  switch (p.method()) {
+    case v1::DISTANCE_METHOD_UNSPECIFIED:
+    case v1::DISTANCE_METHOD_HEAT: o.method = DistanceMethod::kHeat; break;
+    case v1::DISTANCE_METHOD_DIJKSTRA: o.method = DistanceMethod::kDijkstra; break;
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("distance.method = ", p.method(), " is not a known distance method"));
+  }
+  if (p.heat_time_factor() != 0) {
+    if (!(p.heat_time_factor() > 0) || !std::isfinite(p.heat_time_factor())) {
+      return absl::InvalidArgumentError(absl::StrCat("distance.heat_time_factor = ",
+                                                     p.heat_time_factor(),
+                                                     " must be a positive finite number"));
+    }
+    o.heat_time_factor = p.heat_time_factor();
+  }
+  return o;
+}
+
+Sigma FromProto(const v1::Sigma& p) {
+  switch (p.kind_case()) {
+    case v1::Sigma::kAbsolute: return Sigma::Absolute(p.absolute());
+    case v1::Sigma::kFractionOfDiameter: return Sigma::FractionOfDiameter(p.fraction_of_diameter());
+    default: return Sigma::FractionOfDiameter(0.1);
+  }
+}
+
+std::string SigmaKey(const Sigma& s) {
+  return absl::StrFormat("%s%.17g", s.kind == Sigma::Kind::kAbsolute ? "abs" : "frac", s.value);
+}
+
+std::vector<VertexId> Points(const google::protobuf::RepeatedField<int32_t>& p) {
+  return std::vector<VertexId>(p.begin(), p.end());
+}
+
+std::string PointsKey(const std::vector<VertexId>& points) { return absl::StrJoin(points, ","); }
+
+void ToProto(const MeshStats& s, v1::MeshStats* p) {
+  p->set_num_vertices(s.num_vertices);
+  p->set_num_faces(s.num_faces);
+  p->set_num_edges(s.num_edges);
+  p->set_surface_area(s.surface_area);
+  p->clear_bbox_min();
+  p->clear_bbox_max();
+  for (int c = 0; c < 3; ++c) {
+    p->add_bbox_min(s.bbox_min[c]);
+    p->add_bbox_max(s.bbox_max[c]);
+  }
+  p->set_mean_edge_length(s.mean_edge_length);
+  p->set_num_components(s.num_components);
+  p->set_genus(s.genus);
+  p->set_num_degenerate_faces(s.num_degenerate_faces);
+  p->set_num_boundary_loops(s.num_boundary_loops);
+  p->set_num_nonmanifold_edges(s.num_nonmanifold_edges);
+  p->set_num_isolated_vertices(s.num_isolated_vertices);
+}
+
+void ToProto(const StoredMeshInfo& info, v1::MeshInfo* p) {
+  p->set_mesh_id(info.id);
+  p->set_name(info.name);
+  ToProto(info.stats, p->mutable_stats());
+  p->set_stored_bytes(info.stored_bytes);
+  p->set_created_unix_ms(info.created_unix_ms);
+}
+
+absl::Status CheckMeshId(const std::string& id, absl::string_view field) {
+  if (!IsMeshId(id)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        field, " = '", id.substr(0, 80), "' is not a mesh id (64 lower-case hex digits)"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<ComputeGate::Slot> ComputeGate::Acquire(const StopCondition& stop) {
+  std::unique_lock<std::mutex> lock(mu_);
+  while (free_ == 0) {
+    cv_.wait_for(lock, std::chrono::milliseconds(50));
+    if (free_ == 0) {
+      if (absl::Status s = stop.Check(); !s.ok()) return s;
+    }
+  }
+  --free_;
+  return Slot(this);
+}
+
+void ComputeGate::Release() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++free_;
+  }
+  cv_.notify_one();
+}
+
+RequestHandler::RequestHandler(MeshStore* store, DerivedCache* cache, int compute_threads,
+                               HandlerLimits limits)
+    : store_(store), cache_(cache), gate_(compute_threads), limits_(limits) {}
+
+// ------------------------------------------------------------------------------ meshes
+
+absl::StatusOr<v1::UploadMeshResponse> RequestHandler::UploadMesh(const v1::UploadHeader& header,
+                                                                  absl::string_view bytes) {
+  absl::StatusOr<MeshFormat> format = ParseMeshFormat(header.format());
+  if (!format.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("header.format: ", format.status().message()));
+  }
+  if (static_cast<int>(header.name().size()) > limits_.max_name_bytes) {
+    return absl::InvalidArgumentError(absl::StrCat("header.name is ", header.name().size(),
+                                                   " bytes; the limit is ",
+                                                   limits_.max_name_bytes));
+  }
+  if (static_cast<int64_t>(bytes.size()) > limits_.max_mesh_bytes) {
+    return absl::ResourceExhaustedError(absl::StrCat("the mesh is ", bytes.size(),
+                                                     " bytes; the server accepts at most ",
+                                                     limits_.max_mesh_bytes, " (--max-mesh-bytes)"));
+  }
+  absl::StatusOr<Mesh> mesh = ReadMeshFromBytes(bytes, *format);
+  if (!mesh.ok()) return mesh.status();
+  if (mesh->num_vertices() > limits_.max_mesh_vertices) {
+    return absl::ResourceExhaustedError(absl::StrCat("the mesh has ", mesh->num_vertices(),
+                                                     " vertices; the server accepts at most ",
+                                                     limits_.max_mesh_vertices));
+  }
+  absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(*std::move(mesh));
+  if (!data.ok()) return data.status();
+  StoredMeshInfo info;
+  info.id = (*data)->id;
+  info.name = header.name();
+  info.stats = (*data)->stats;
+  absl::StatusOr<bool> added = store_->Put(info, (*data)->mesh);
+  if (!added.ok()) return added.status();
+  absl::StatusOr<StoredMeshInfo> stored = store_->GetInfo(info.id);
+  if (!stored.ok()) return stored.status();
+  // Seed the cache: the first request on a fresh upload should not re-read the store.
+  std::shared_ptr<const MeshData> prepared = *data;
+  (void)cache_->GetOrCompute<MeshData>("mesh", info.id + "|mesh", [&] {
+    return DerivedCache::Computed<MeshData>(std::make_pair(prepared,
+                                                           static_cast<int64_t>(prepared->MemoryBytes())));
+  });
+  v1::UploadMeshResponse response;
+  ToProto(*stored, response.mutable_mesh());
+  response.set_already_stored(!*added);
+  return response;
+}
+
+absl::StatusOr<std::shared_ptr<const MeshData>> RequestHandler::LoadMesh(const std::string& id,
+                                                                         const StopCondition& stop) {
+  if (absl::Status s = CheckMeshId(id, "mesh_id"); !s.ok()) return s;
+  return cache_->GetOrCompute<MeshData>(
+      "mesh", id + "|mesh",
+      [&]() -> DerivedCache::Computed<MeshData> {
+        absl::StatusOr<StoredMesh> stored = store_->Get(id);
+        if (!stored.ok()) return stored.status();
+        absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(std::move(stored->mesh));
+        if (!data.ok()) return data.status();
+        if ((*data)->id != id) {
+          return absl::DataLossError(absl::StrCat("stored mesh ", id, " hashes to ", (*data)->id));
+        }
+        return std::make_pair(*data, static_cast<int64_t>((*data)->MemoryBytes()));
+      },
+      stop);
+}
+
+absl::StatusOr<v1::GetMeshResponse> RequestHandler::GetMesh(const v1::GetMeshRequest& request) {
+  if (absl::Status s = CheckMeshId(request.mesh_id(), "mesh_id"); !s.ok()) return s;
+  absl::StatusOr<StoredMeshInfo> info = store_->GetInfo(request.mesh_id());
+  if (!info.ok()) return info.status();
+  v1::GetMeshResponse response;
+  ToProto(*info, response.mutable_mesh());
+  if (request.include_geometry()) {
+    absl::StatusOr<std::shared_ptr<const MeshData>> data = LoadMesh(request.mesh_id(), {});
+    if (!data.ok()) return data.status();
+    const Mesh& m = (*data)->mesh;
+    auto* g = response.mutable_geometry();
+    g->mutable_vertices()->Add(m.vertices.data(), m.vertices.data() + m.vertices.size());
+    g->mutable_faces()->Add(m.faces.data(), m.faces.data() + m.faces.size());
+  }
+  return response;
+}
+
+absl::StatusOr<v1::ListMeshesResponse> RequestHandler::ListMeshes(const v1::ListMeshesRequest&) {
+  absl::StatusOr<std::vector<StoredMeshInfo>> list = store_->List();
+  if (!list.ok()) return list.status();
+  v1::ListMeshesResponse response;
+  for (const StoredMeshInfo& info : *list) ToProto(info, response.add_meshes());
+  return response;
+}
+
+absl::StatusOr<v1::DeleteMeshResponse> RequestHandler::DeleteMesh(
+    const v1::DeleteMeshRequest& request) {
+  if (absl::Status s = CheckMeshId(request.mesh_id(), "mesh_id"); !s.ok()) return s;
+  if (absl::Status s = store_->Delete(request.mesh_id()); !s.ok()) return s;
+  cache_->EraseKeysWithPrefix(request.mesh_id() + "|");
+  return v1::DeleteMeshResponse();
+}
+
+// ------------------------------------------------------------------------------ distances
+
+absl::StatusOr<std::shared_ptr<const DistanceSolver>> RequestHandler::Solver(
+    const std::shared_ptr<const MeshData>& mesh, const DistanceOptions& options,
+    const StopCondition& stop) {
+  return cache_->GetOrCompute<DistanceSolver>(
+      "distance_solver", absl::StrCat(mesh->id, "|solver|", options.CacheKey()),
+      [&]() -> DerivedCache::Computed<DistanceSolver> {
+        absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(stop);
+        if (!slot.ok()) return slot.status();
+        absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver =
+            CreateDistanceSolver(mesh, options);
+        if (!solver.ok()) return solver.status();
+        return std::make_pair(*solver, static_cast<int64_t>((*solver)->MemoryBytes()));
+      },
+      stop);
+}
+
+absl::StatusOr<std::shared_ptr<const PointSetDistances>> RequestHandler::PointDistances(
+    const std::shared_ptr<const MeshData>& mesh, const DistanceOptions& options,
+    const std::vector<VertexId>& points, const StopCondition& stop) {
+  // Validate before touching the cache, so bad points give their own error.
+  if (points.empty()) return absl::InvalidArgumentError("points: the point set is empty");
+  if (absl::Status s = ValidatePointSet(*mesh, points, "points"); !s.ok()) return s;
+  absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver = Solver(mesh, options, stop);
+  if (!solver.ok()) return solver.status();
+  return cache_->GetOrCompute<PointSetDistances>(
+      "point_distances",
+      absl::StrCat(mesh->id, "|points|", options.CacheKey(), "|", PointsKey(points)),
+      [&]() -> DerivedCache::Computed<PointSetDistances> {
+        absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(stop);
+        if (!slot.ok()) return slot.status();
+        absl::StatusOr<PointSetDistances> d = ComputePointSetDistances(**solver, points);
+        if (!d.ok()) return d.status();
+        const int64_t bytes = static_cast<int64_t>(d->fields.size() + d->pairwise.size()) * 8;
+        return std::make_pair(std::make_shared<const PointSetDistances>(*std::move(d)), bytes);
+      },
+      stop);
+}
+
+absl::Status RequestHandler::GetDistanceFields(
+    const v1::GetDistanceFieldsRequest& request, const StopCondition& stop,
+    const std::function<absl::Status(const v1::DistanceField&)>& emit) {
+  absl::StatusOr<DistanceOptions> options = FromProto(request.distance());
+  if (!options.ok()) return options.status();
+  if (request.sources_size() == 0) return absl::InvalidArgumentError("sources: no source given");
+  if (request.sources_size() > limits_.max_distance_sources) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "sources: ", request.sources_size(), " sources; the limit per call is ",
+        limits_.max_distance_sources));
+  }
+  absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(request.mesh_id(), stop);
+  if (!mesh.ok()) return mesh.status();
+  const std::vector<VertexId> sources = Points(request.sources());
+  if (absl::Status s = ValidateVertexIds((*mesh)->mesh, sources, "sources"); !s.ok()) return s;
+  absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver = Solver(*mesh, *options, stop);
+  if (!solver.ok()) return solver.status();
+  constexpr size_t kBatch = 32;
+  for (size_t start = 0; start < sources.size(); start += kBatch) {
+    if (absl::Status s = stop.Check(); !s.ok()) return s;
+    const std::vector<VertexId> batch(sources.begin() + start,
+                                      sources.begin() + std::min(sources.size(), start + kBatch));
+    absl::StatusOr<Eigen::MatrixXd> fields;
+    {
+      absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(stop);
+      if (!slot.ok()) return slot.status();
+      fields = (*solver)->Distances(batch);
+    }
+    if (!fields.ok()) return fields.status();
+    for (size_t j = 0; j < batch.size(); ++j) {
+      v1::DistanceField field;
+      field.set_source(batch[j]);
+      field.mutable_values()->Add(fields->col(j).data(), fields->col(j).data() + fields->rows());
+      if (absl::Status s = emit(field); !s.ok()) return s;
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::GetFuzzyGeodesicResponse> RequestHandler::GetFuzzyGeodesic(
+    const v1::GetFuzzyGeodesicRequest& request, const StopCondition& stop) {
+  absl::StatusOr<DistanceOptions> options = FromProto(request.distance());
+  if (!options.ok()) return options.status();
+  const std::vector<VertexId> points = Points(request.points());
+  if (!request.sum_all_pairs() && points.size() != 2) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "points: a fuzzy geodesic needs exactly 2 points (got ", points.size(),
+        "); set sum_all_pairs for the sum over all pairs of a larger set"));
+  }
+  if (request.sum_all_pairs() && points.size() < 2) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("points: sum_all_pairs needs at least 2 points (got ", points.size(), ")"));
+  }
+  if (static_cast<int>(points.size()) > limits_.max_ic_points) {
+    return absl::ResourceExhaustedError(absl::StrCat("points: ", points.size(),
+                                                     " points; the limit is ",
+                                                     limits_.max_ic_points));
+  }
+  absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(request.mesh_id(), stop);
+  if (!mesh.ok()) return mesh.status();
+  absl::StatusOr<std::shared_ptr<const PointSetDistances>> d =
+      PointDistances(*mesh, *options, points, stop);
+  if (!d.ok()) return d.status();
+  absl::StatusOr<double> sigma = ResolveSigma(FromProto(request.sigma()), **d);
+  if (!sigma.ok()) return sigma.status();
+  const Eigen::VectorXd field = request.sum_all_pairs() ? FuzzyGeodesicSum(**d, *sigma)
+                                                        : FuzzyGeodesic(**d, 0, 1, *sigma);
+  v1::GetFuzzyGeodesicResponse response;
+  response.mutable_values()->Add(field.data(), field.data() + field.size());
+  response.set_sigma(*sigma);
+  return response;
+}
+
+// ------------------------------------------------------------------------------ IC and search
+
+absl::StatusOr<v1::GetIntersectionConfigurationResponse>
+RequestHandler::GetIntersectionConfiguration(const v1::GetIntersectionConfigurationRequest&,
+                                             const StopCondition&) {
+  return absl::UnimplementedError("GetIntersectionConfiguration lands with core/ic (issue 3)");
+}
+
+absl::StatusOr<v1::RankPermutationsResponse> RequestHandler::RankPermutations(
+    const v1::RankPermutationsRequest&, const StopCondition&) {
+  return absl::UnimplementedError("RankPermutations lands with core/search (issue 3)");
+}
+
+absl::StatusOr<v1::BeamSearchResponse> RequestHandler::BeamSearch(const v1::BeamSearchRequest&,
+                                                                  const StopCondition&) {
+  return absl::UnimplementedError("BeamSearch lands with core/search (issue 3)");
+}
+
+absl::StatusOr<v1::DetectFeaturesResponse> RequestHandler::DetectFeatures(
+    const v1::DetectFeaturesRequest&, const StopCondition&) {
+  return absl::UnimplementedError("DetectFeatures lands with core/features (issue 4)");
+}
+
+// ------------------------------------------------------------------------------ stats
+
+absl::StatusOr<v1::GetServerStatsResponse> RequestHandler::GetServerStats(
+    const v1::GetServerStatsRequest&) {
+  v1::GetServerStatsResponse response;
+  for (const CacheKindStats& k : cache_->Stats()) {
+    v1::CacheKindStats* p = response.add_cache();
+    p->set_kind(k.kind);
+    p->set_entries(k.entries);
+    p->set_bytes(k.bytes);
+    p->set_hits(k.hits);
+    p->set_misses(k.misses);
+    p->set_waits(k.waits);
+    p->set_evictions(k.evictions);
+  }
+  response.set_cache_bytes(cache_->total_bytes());
+  response.set_cache_budget_bytes(cache_->budget_bytes());
+  response.set_store_meshes(store_->num_meshes());
+  response.set_store_bytes(store_->total_bytes());
+  response.set_uptime_seconds(
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count());
+  response.set_version(kVersion);
+  response.set_requests(requests_.load());
+  return response;
+}
+
+}  // namespace fuzzygeo::server

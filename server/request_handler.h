@@ -1,0 +1,128 @@
+// The service's logic below the transport: decode a request message, validate it, call core
+// (through the store and the cache), encode the response. No gRPC types appear here, so the
+// same code is driven by the gRPC service (service.h), by tests and by fuzzers.
+#ifndef FUZZYGEO_SERVER_REQUEST_HANDLER_H_
+#define FUZZYGEO_SERVER_REQUEST_HANDLER_H_
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "absl/status/statusor.h"
+#include "core/geodesic/distance_solver.h"
+#include "core/geodesic/fuzzy_geodesic.h"
+#include "core/mesh/mesh_data.h"
+#include "core/util/stop_condition.h"
+#include "fuzzygeo/v1/service.pb.h"
+#include "server/derived_cache.h"
+#include "server/mesh_store.h"
+
+namespace fuzzygeo::server {
+
+namespace v1 = ::fuzzygeo::v1;
+
+// Limits that keep one request from taking the server down. Each refusal is
+// RESOURCE_EXHAUSTED or INVALID_ARGUMENT and names the limit.
+struct HandlerLimits {
+  int64_t max_mesh_bytes = int64_t{512} << 20;  // largest upload (file bytes)
+  int max_mesh_vertices = 5'000'000;
+  int max_distance_sources = 4096;             // per GetDistanceFields call
+  int max_ic_points = 64;                      // IC is O(m^4) entries
+  int max_exhaustive_points = 11;              // 11! = 39.9 million permutations
+  int max_exact_points = 16;
+  int max_beam_target_points = 256;
+  int64_t max_beam_width = 2'000'000;
+  int max_top_k = 10'000;
+  int max_feature_count = 1000;
+  int max_name_bytes = 1024;
+};
+
+// Bounds how many heavy computations run at once (a worker pool sized to the cores); other
+// requests wait for a slot, honouring their deadline.
+class ComputeGate {
+ public:
+  explicit ComputeGate(int slots) : free_(std::max(1, slots)) {}
+  class Slot {
+   public:
+    explicit Slot(ComputeGate* gate) : gate_(gate) {}
+    Slot(Slot&& o) noexcept : gate_(o.gate_) { o.gate_ = nullptr; }
+    Slot(const Slot&) = delete;
+    ~Slot() {
+      if (gate_ != nullptr) gate_->Release();
+    }
+
+   private:
+    ComputeGate* gate_;
+  };
+  absl::StatusOr<Slot> Acquire(const StopCondition& stop);
+
+ private:
+  void Release();
+  std::mutex mu_;
+  std::condition_variable cv_;
+  int free_;
+};
+
+class RequestHandler {
+ public:
+  RequestHandler(MeshStore* store, DerivedCache* cache, int compute_threads,
+                 HandlerLimits limits = {});
+
+  const HandlerLimits& limits() const { return limits_; }
+
+  // Uploads: the transport collects the chunks (checking limits().max_mesh_bytes as they
+  // arrive) and hands over the complete file.
+  absl::StatusOr<v1::UploadMeshResponse> UploadMesh(const v1::UploadHeader& header,
+                                                    absl::string_view bytes);
+  absl::StatusOr<v1::GetMeshResponse> GetMesh(const v1::GetMeshRequest& request);
+  absl::StatusOr<v1::ListMeshesResponse> ListMeshes(const v1::ListMeshesRequest& request);
+  absl::StatusOr<v1::DeleteMeshResponse> DeleteMesh(const v1::DeleteMeshRequest& request);
+
+  // Calls `emit` once per source, in order; stops at the first error `emit` returns.
+  absl::Status GetDistanceFields(const v1::GetDistanceFieldsRequest& request,
+                                 const StopCondition& stop,
+                                 const std::function<absl::Status(const v1::DistanceField&)>& emit);
+  absl::StatusOr<v1::GetFuzzyGeodesicResponse> GetFuzzyGeodesic(
+      const v1::GetFuzzyGeodesicRequest& request, const StopCondition& stop);
+  absl::StatusOr<v1::GetIntersectionConfigurationResponse> GetIntersectionConfiguration(
+      const v1::GetIntersectionConfigurationRequest& request, const StopCondition& stop);
+  absl::StatusOr<v1::RankPermutationsResponse> RankPermutations(
+      const v1::RankPermutationsRequest& request, const StopCondition& stop);
+  absl::StatusOr<v1::BeamSearchResponse> BeamSearch(const v1::BeamSearchRequest& request,
+                                                    const StopCondition& stop);
+  absl::StatusOr<v1::DetectFeaturesResponse> DetectFeatures(
+      const v1::DetectFeaturesRequest& request, const StopCondition& stop);
+  absl::StatusOr<v1::GetServerStatsResponse> GetServerStats(
+      const v1::GetServerStatsRequest& request);
+
+  // Counts a request for GetServerStats (called by the transport for every RPC).
+  void NoteRequest() { requests_.fetch_add(1, std::memory_order_relaxed); }
+
+  // The prepared mesh for an id (from the cache, or loaded from the store and verified).
+  absl::StatusOr<std::shared_ptr<const MeshData>> LoadMesh(const std::string& id,
+                                                           const StopCondition& stop);
+
+ private:
+  absl::StatusOr<std::shared_ptr<const DistanceSolver>> Solver(
+      const std::shared_ptr<const MeshData>& mesh, const DistanceOptions& options,
+      const StopCondition& stop);
+  absl::StatusOr<std::shared_ptr<const PointSetDistances>> PointDistances(
+      const std::shared_ptr<const MeshData>& mesh, const DistanceOptions& options,
+      const std::vector<VertexId>& points, const StopCondition& stop);
+
+  MeshStore* store_;
+  DerivedCache* cache_;
+  ComputeGate gate_;
+  HandlerLimits limits_;
+  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
+  std::atomic<int64_t> requests_{0};
+};
+
+}  // namespace fuzzygeo::server
+
+#endif  // FUZZYGEO_SERVER_REQUEST_HANDLER_H_

@@ -1,0 +1,88 @@
+#include "server/server.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/resource_quota.h>
+#include <signal.h>
+#include <spdlog/spdlog.h>
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+
+#include "absl/strings/str_cat.h"
+#include "server/service.h"
+
+namespace fuzzygeo::server {
+
+namespace {
+
+// SIGTERM/SIGINT may arrive on any thread (gRPC starts some before main), so the handler only
+// writes the signal number to a pipe; a watcher thread reads it and shuts the server down.
+int g_signal_pipe[2] = {-1, -1};
+
+void OnSignal(int sig) {
+  const char c = static_cast<char>(sig);
+  [[maybe_unused]] ssize_t n = ::write(g_signal_pipe[1], &c, 1);
+}
+
+}  // namespace
+
+absl::Status RunServer(const ServerOptions& options) {
+  if (::pipe(g_signal_pipe) != 0) return absl::InternalError("cannot create the signal pipe");
+  struct sigaction action {};
+  action.sa_handler = OnSignal;
+  sigemptyset(&action.sa_mask);
+  ::sigaction(SIGINT, &action, nullptr);
+  ::sigaction(SIGTERM, &action, nullptr);
+
+  absl::StatusOr<std::unique_ptr<MeshStore>> store = OpenMeshStore(options.store);
+  if (!store.ok()) return store.status();
+  DerivedCache cache(options.cache_bytes);
+  RequestHandler handler(store->get(), &cache, options.threads, options.limits);
+  FuzzyGeoService service(&handler, std::chrono::milliseconds(static_cast<int64_t>(
+                                        options.default_time_limit_seconds * 1000)));
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &port);
+  builder.RegisterService(&service);
+  builder.SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
+  builder.SetMaxSendMessageSize(static_cast<int>(options.max_message_bytes));
+  // gRPC threads wait for the cache and the compute gate; the gate keeps at most `threads`
+  // computations running, so allow more transport threads than cores.
+  grpc::ResourceQuota quota("fuzzygeo");
+  quota.SetMaxThreads(std::max(16, 8 * options.threads));
+  builder.SetResourceQuota(quota);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || port == 0) {
+    return absl::UnavailableError(absl::StrCat("cannot listen on ", options.listen));
+  }
+  const std::string host = options.listen.substr(0, options.listen.rfind(':'));
+  std::printf("listening on %s:%d\n", host.c_str(), port);
+  std::fflush(stdout);
+  spdlog::info("fuzzygeo-server listening on {}:{}, store {} ({} meshes), cache budget {} bytes, "
+               "{} compute threads",
+               host, port, options.store, (*store)->num_meshes(), options.cache_bytes,
+               options.threads);
+
+  std::thread waiter([&] {
+    char c = 0;
+    while (::read(g_signal_pipe[0], &c, 1) < 0 && errno == EINTR) {
+    }
+    const int sig = c;
+    spdlog::info("signal {}: shutting down (grace {} s)", sig, options.grace_seconds);
+    server->Shutdown(std::chrono::system_clock::now() +
+                     std::chrono::milliseconds(static_cast<int64_t>(options.grace_seconds * 1000)));
+  });
+  server->Wait();
+  waiter.join();
+  spdlog::info("fuzzygeo-server stopped");
+  return absl::OkStatus();
+}
+
+}  // namespace fuzzygeo::server

@@ -1,0 +1,32 @@
+// Builds and runs the gRPC server: the FuzzyGeo service, health checking and reflection, the
+// store and the cache, and graceful shutdown on SIGTERM/SIGINT.
+#ifndef FUZZYGEO_SERVER_SERVER_H_
+#define FUZZYGEO_SERVER_SERVER_H_
+
+#include <cstdint>
+#include <string>
+#include <thread>
+
+#include "absl/status/status.h"
+#include "server/request_handler.h"
+
+namespace fuzzygeo::server {
+
+struct ServerOptions {
+  std::string listen = "127.0.0.1:50051";  // HOST:PORT; port 0 picks a free port
+  std::string store = "memory";            // a folder (embedded on-disk store) or "memory"
+  int64_t cache_bytes = int64_t{2} << 30;  // derived-data cache budget
+  int64_t max_message_bytes = int64_t{64} << 20;  // per gRPC message, both directions
+  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  double grace_seconds = 10;            // in-flight calls get this long after SIGTERM
+  double default_time_limit_seconds = 600;  // for requests that set no deadline
+  HandlerLimits limits;
+};
+
+// Runs until SIGTERM or SIGINT, then stops accepting calls, lets in-flight calls finish for
+// grace_seconds and cancels the rest. Prints "listening on HOST:PORT" on stdout once bound.
+absl::Status RunServer(const ServerOptions& options);
+
+}  // namespace fuzzygeo::server
+
+#endif  // FUZZYGEO_SERVER_SERVER_H_

@@ -1,0 +1,178 @@
+#include "server/service.h"
+
+#include <spdlog/spdlog.h>
+
+#include "absl/strings/str_cat.h"
+#include "server/grpc_status.h"
+
+namespace fuzzygeo::server {
+namespace {
+
+// One log line per request: method, mesh ids, duration, status.
+class RequestLog {
+ public:
+  RequestLog(RequestHandler* handler, const char* method, std::string meshes)
+      : method_(method), meshes_(std::move(meshes)), start_(std::chrono::steady_clock::now()) {
+    handler->NoteRequest();
+  }
+  void set_meshes(std::string meshes) { meshes_ = std::move(meshes); }
+  grpc::Status Finish(const absl::Status& status) {
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
+            .count();
+    if (status.ok()) {
+      spdlog::info("{} mesh={} {:.1f} ms OK", method_, meshes_, ms);
+    } else {
+      spdlog::log(status.code() == absl::StatusCode::kInternal ||
+                          status.code() == absl::StatusCode::kDataLoss
+                      ? spdlog::level::err
+                      : spdlog::level::info,
+                  "{} mesh={} {:.1f} ms {}: {}", method_, meshes_, ms,
+                  absl::StatusCodeToString(status.code()), std::string(status.message()));
+    }
+    return ToGrpcStatus(status);
+  }
+
+ private:
+  const char* method_;
+  std::string meshes_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+std::string Short(const std::string& id) { return id.size() > 12 ? id.substr(0, 12) : id; }
+
+template <typename Response>
+absl::Status Assign(absl::StatusOr<Response> result, Response* out) {
+  if (!result.ok()) return result.status();
+  *out = *std::move(result);
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+StopCondition FuzzyGeoService::StopFor(grpc::ServerContext* ctx) const {
+  StopCondition stop;
+  const auto now_system = std::chrono::system_clock::now();
+  const auto now_steady = std::chrono::steady_clock::now();
+  auto deadline = now_steady + default_time_limit_;
+  const auto client = ctx->deadline();
+  if (client != std::chrono::system_clock::time_point::max()) {
+    deadline = std::min(deadline, now_steady + std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                   client - now_system));
+  }
+  stop.set_deadline(deadline);
+  stop.set_cancel_callback([ctx] { return ctx->IsCancelled(); });
+  return stop;
+}
+
+grpc::Status FuzzyGeoService::UploadMesh(grpc::ServerContext* ctx,
+                                         grpc::ServerReader<v1::UploadMeshRequest>* reader,
+                                         v1::UploadMeshResponse* response) {
+  RequestLog log(handler_, "UploadMesh", "-");
+  v1::UploadMeshRequest part;
+  if (!reader->Read(&part) || part.part_case() != v1::UploadMeshRequest::kHeader) {
+    return log.Finish(absl::InvalidArgumentError(
+        "the first UploadMeshRequest must carry the header (format, name)"));
+  }
+  const v1::UploadHeader header = part.header();
+  const int64_t limit = handler_->limits().max_mesh_bytes;
+  if (static_cast<int64_t>(header.total_bytes()) > limit) {
+    return log.Finish(absl::ResourceExhaustedError(
+        absl::StrCat("header.total_bytes = ", header.total_bytes(),
+                     ": the server accepts meshes of at most ", limit, " bytes (--max-mesh-bytes)")));
+  }
+  std::string bytes;
+  if (header.total_bytes() > 0) bytes.reserve(header.total_bytes());
+  while (reader->Read(&part)) {
+    if (part.part_case() != v1::UploadMeshRequest::kChunk) {
+      return log.Finish(
+          absl::InvalidArgumentError("UploadMeshRequest: only the first message may be a header"));
+    }
+    if (static_cast<int64_t>(bytes.size() + part.chunk().size()) > limit) {
+      return log.Finish(absl::ResourceExhaustedError(absl::StrCat(
+          "the upload exceeds ", limit, " bytes, the largest mesh the server accepts "
+          "(--max-mesh-bytes)")));
+    }
+    bytes += part.chunk();
+  }
+  if (ctx->IsCancelled()) return log.Finish(absl::CancelledError("the upload was cancelled"));
+  absl::StatusOr<v1::UploadMeshResponse> result = handler_->UploadMesh(header, bytes);
+  if (result.ok()) log.set_meshes(Short(result->mesh().mesh_id()));
+  return log.Finish(Assign(std::move(result), response));
+}
+
+grpc::Status FuzzyGeoService::GetMesh(grpc::ServerContext*, const v1::GetMeshRequest* request,
+                                      v1::GetMeshResponse* response) {
+  RequestLog log(handler_, "GetMesh", Short(request->mesh_id()));
+  return log.Finish(Assign(handler_->GetMesh(*request), response));
+}
+
+grpc::Status FuzzyGeoService::ListMeshes(grpc::ServerContext*, const v1::ListMeshesRequest* request,
+                                         v1::ListMeshesResponse* response) {
+  RequestLog log(handler_, "ListMeshes", "-");
+  return log.Finish(Assign(handler_->ListMeshes(*request), response));
+}
+
+grpc::Status FuzzyGeoService::DeleteMesh(grpc::ServerContext*, const v1::DeleteMeshRequest* request,
+                                         v1::DeleteMeshResponse* response) {
+  RequestLog log(handler_, "DeleteMesh", Short(request->mesh_id()));
+  return log.Finish(Assign(handler_->DeleteMesh(*request), response));
+}
+
+grpc::Status FuzzyGeoService::DetectFeatures(grpc::ServerContext* ctx,
+                                             const v1::DetectFeaturesRequest* request,
+                                             v1::DetectFeaturesResponse* response) {
+  RequestLog log(handler_, "DetectFeatures", Short(request->mesh_id()));
+  return log.Finish(Assign(handler_->DetectFeatures(*request, StopFor(ctx)), response));
+}
+
+grpc::Status FuzzyGeoService::GetDistanceFields(grpc::ServerContext* ctx,
+                                                const v1::GetDistanceFieldsRequest* request,
+                                                grpc::ServerWriter<v1::DistanceField>* writer) {
+  RequestLog log(handler_, "GetDistanceFields", Short(request->mesh_id()));
+  return log.Finish(handler_->GetDistanceFields(
+      *request, StopFor(ctx), [&](const v1::DistanceField& field) {
+        return writer->Write(field) ? absl::OkStatus()
+                                    : absl::CancelledError("the client stopped reading");
+      }));
+}
+
+grpc::Status FuzzyGeoService::GetFuzzyGeodesic(grpc::ServerContext* ctx,
+                                               const v1::GetFuzzyGeodesicRequest* request,
+                                               v1::GetFuzzyGeodesicResponse* response) {
+  RequestLog log(handler_, "GetFuzzyGeodesic", Short(request->mesh_id()));
+  return log.Finish(Assign(handler_->GetFuzzyGeodesic(*request, StopFor(ctx)), response));
+}
+
+grpc::Status FuzzyGeoService::GetIntersectionConfiguration(
+    grpc::ServerContext* ctx, const v1::GetIntersectionConfigurationRequest* request,
+    v1::GetIntersectionConfigurationResponse* response) {
+  RequestLog log(handler_, "GetIntersectionConfiguration", Short(request->mesh_id()));
+  return log.Finish(
+      Assign(handler_->GetIntersectionConfiguration(*request, StopFor(ctx)), response));
+}
+
+grpc::Status FuzzyGeoService::RankPermutations(grpc::ServerContext* ctx,
+                                               const v1::RankPermutationsRequest* request,
+                                               v1::RankPermutationsResponse* response) {
+  RequestLog log(handler_, "RankPermutations",
+                 Short(request->source().mesh_id()) + "," + Short(request->target().mesh_id()));
+  return log.Finish(Assign(handler_->RankPermutations(*request, StopFor(ctx)), response));
+}
+
+grpc::Status FuzzyGeoService::BeamSearch(grpc::ServerContext* ctx,
+                                         const v1::BeamSearchRequest* request,
+                                         v1::BeamSearchResponse* response) {
+  RequestLog log(handler_, "BeamSearch",
+                 Short(request->source().mesh_id()) + "," + Short(request->target().mesh_id()));
+  return log.Finish(Assign(handler_->BeamSearch(*request, StopFor(ctx)), response));
+}
+
+grpc::Status FuzzyGeoService::GetServerStats(grpc::ServerContext*,
+                                             const v1::GetServerStatsRequest* request,
+                                             v1::GetServerStatsResponse* response) {
+  RequestLog log(handler_, "GetServerStats", "-");
+  return log.Finish(Assign(handler_->GetServerStats(*request), response));
+}
+
+}  // namespace fuzzygeo::server

@@ -1,0 +1,177 @@
+// End-to-end tests: the real fuzzygeo-server on 127.0.0.1 port 0 and the real fuzzygeo CLI.
+#include <fstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/io/field_io.h"
+#include "core/mesh/generators.h"
+#include "core/mesh/mesh_hash.h"
+#include "core/mesh/mesh_io.h"
+#include "core/util/file_util.h"
+#include "tests/server/server_process.h"
+
+namespace fuzzygeo::testing {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string WriteMesh(const Mesh& m, const std::string& name) {
+  const std::string path = MakeTempDir("mesh") + "/" + name;
+  EXPECT_TRUE(WriteMeshFile(m, path).ok());
+  return path;
+}
+
+std::string WriteText(const std::string& text, const std::string& name) {
+  const std::string path = MakeTempDir("mesh") + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+class IntegrationTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    store_ = MakeTempDir("store");
+    server_ = std::make_unique<ServerProcess>(std::vector<std::string>{"--store", store_});
+    ASSERT_TRUE(server_->ok()) << "server did not start; log: " << server_->log_path();
+  }
+  CommandResult Cli(std::vector<std::string> args) {
+    args.insert(args.begin(), {"--server", server_->address()});
+    return RunCli(args);
+  }
+  std::string store_;
+  std::unique_ptr<ServerProcess> server_;
+};
+
+TEST_F(IntegrationTest, UploadIsIdempotentAndPersistsAcrossRestart) {
+  const Mesh sphere = MakeIcosphere(3);
+  const std::string path = WriteMesh(sphere, "sphere.off");
+  const std::string id = MeshContentHash(*ReadMeshFromFile(path));
+  CommandResult up = Cli({"--json", "upload", path});
+  ASSERT_EQ(up.exit_code, 0) << up.err;
+  EXPECT_THAT(up.out, HasSubstr("\"id\":\"" + id + "\""));
+  EXPECT_THAT(up.out, HasSubstr("\"already_stored\":false"));
+  CommandResult again = Cli({"--json", "upload", path});
+  EXPECT_THAT(again.out, HasSubstr("\"already_stored\":true"));
+  // Restart on the same store: the mesh is still there under the same id.
+  ASSERT_EQ(server_->Stop(), 0);
+  server_ = std::make_unique<ServerProcess>(std::vector<std::string>{"--store", store_});
+  ASSERT_TRUE(server_->ok());
+  CommandResult info = Cli({"--json", "info", id});
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_THAT(info.out, HasSubstr("\"vertices\":" + std::to_string(sphere.num_vertices())));
+  CommandResult list = Cli({"list"});
+  EXPECT_THAT(list.out, HasSubstr(id));
+  EXPECT_THAT(list.out, HasSubstr("1 meshes"));
+}
+
+TEST_F(IntegrationTest, UploadsAMeshLargerThanFourMebibytesInChunks) {
+  const std::string path = WriteMesh(MakeIcosphere(7), "big.off");  // 163842 vertices
+  ASSERT_GT(ReadFileBytes(path)->size(), 4u << 20);
+  CommandResult up = Cli({"--json", "upload", path});
+  ASSERT_EQ(up.exit_code, 0) << up.err;
+  EXPECT_THAT(up.out, HasSubstr("\"vertices\":163842"));
+  EXPECT_THAT(up.out, HasSubstr(MeshContentHash(*ReadMeshFromFile(path))));
+}
+
+TEST_F(IntegrationTest, DistancesAndFuzzyGeodesicsEndToEnd) {
+  const Mesh sphere = MakeIcosphere(3, 2.0);
+  const std::string path = WriteMesh(sphere, "sphere.ply");
+  const std::string dir = MakeTempDir("out");
+  CommandResult d = Cli({"distances", path, "--from", "0,5", "--method", "dijkstra", "--out",
+                         dir + "/d.npy"});
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  absl::StatusOr<Eigen::MatrixXd> fields = DecodeFieldsNpy(*ReadFileBytes(dir + "/d.npy"));
+  ASSERT_TRUE(fields.ok());
+  ASSERT_EQ(fields->rows(), sphere.num_vertices());
+  ASSERT_EQ(fields->cols(), 2);
+  EXPECT_EQ((*fields)(0, 0), 0.0);
+  EXPECT_EQ((*fields)(5, 1), 0.0);
+  EXPECT_NEAR((*fields)(5, 0), (*fields)(0, 1), 1e-12);
+  // Antipodal-ish distances on a radius-2 sphere are below pi * 2 * 1.1 (Dijkstra overshoot).
+  EXPECT_LT(fields->maxCoeff(), 2 * M_PI * 1.1);
+  CommandResult csv = Cli({"distances", path, "--from", "3", "--out", dir + "/d.csv"});
+  ASSERT_EQ(csv.exit_code, 0) << csv.err;
+  EXPECT_EQ(ReadFileBytes(dir + "/d.csv")->substr(0, 4), "d_3\n");
+  CommandResult f = Cli({"--json", "fuzzy", path, "--pair", "0,11", "--sigma-fraction", "0.1",
+                         "--out", dir + "/f.ply"});
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  EXPECT_THAT(f.out, HasSubstr("\"sigma\":"));
+  absl::StatusOr<Mesh> ply = ReadMeshFromFile(dir + "/f.ply");
+  ASSERT_TRUE(ply.ok()) << ply.status();
+  EXPECT_EQ(ply->num_faces(), sphere.num_faces());
+  CommandResult sum = Cli({"fuzzy", path, "--sum", "--points", "0,3,7,11", "--out", dir + "/s.npy"});
+  ASSERT_EQ(sum.exit_code, 0) << sum.err;
+  // Each of the 6 pair fields is <= 1 and equals 1 at its own endpoints.
+  const Eigen::MatrixXd s = *DecodeFieldsNpy(*ReadFileBytes(dir + "/s.npy"));
+  EXPECT_LE(s.maxCoeff(), 6.0);
+  EXPECT_GE(s(0, 0), 3.0 - 1e-6);
+}
+
+TEST_F(IntegrationTest, ErrorsHaveTheRightCodeAndSayWhy) {
+  const std::string garbage = WriteText("this is not a mesh\n", "garbage.off");
+  CommandResult g = Cli({"upload", garbage});
+  EXPECT_EQ(g.exit_code, 2);
+  EXPECT_THAT(g.err, HasSubstr("INVALID_ARGUMENT"));
+  EXPECT_THAT(g.err, HasSubstr("expected the OFF keyword"));
+  // OFF text declared as STL (wrong format).
+  const std::string wrong = WriteText(EncodeMeshOff(MakeIcosphere(1)), "sphere.stl");
+  CommandResult w = Cli({"upload", wrong});
+  EXPECT_EQ(w.exit_code, 2);
+  EXPECT_THAT(w.err, HasSubstr("INVALID_ARGUMENT"));
+  EXPECT_THAT(w.err, HasSubstr("STL"));
+  CommandResult unknown = Cli({"info", std::string(64, 'a')});
+  EXPECT_EQ(unknown.exit_code, 1);
+  EXPECT_THAT(unknown.err, HasSubstr("NOT_FOUND"));
+  CommandResult bad_id = Cli({"delete", "not-an-id"});
+  EXPECT_THAT(bad_id.err, HasSubstr("not a mesh id"));
+  const std::string sphere = WriteMesh(MakeIcosphere(2), "s.off");
+  CommandResult range = Cli({"distances", sphere, "--from", "0,99999", "--out",
+                             MakeTempDir("o") + "/d.csv"});
+  EXPECT_EQ(range.exit_code, 2);
+  EXPECT_THAT(range.err, HasSubstr("sources[1] = 99999 is out of range"));
+  // Points on different connected components.
+  Mesh far = MakeIcosphere(1);
+  far.vertices.col(0).array() += 5;
+  const std::string two = WriteMesh(ConcatenateMeshes({MakeIcosphere(1), far}), "two.off");
+  CommandResult comp = Cli({"fuzzy", two, "--pair", "0,50", "--out", MakeTempDir("o") + "/f.csv"});
+  EXPECT_EQ(comp.exit_code, 1);
+  EXPECT_THAT(comp.err, HasSubstr("FAILED_PRECONDITION"));
+  EXPECT_THAT(comp.err, HasSubstr("different connected components"));
+  CommandResult method = Cli({"distances", sphere, "--from", "1", "--method", "exact", "--out",
+                              MakeTempDir("o") + "/d.csv"});
+  EXPECT_EQ(method.exit_code, 2);
+  EXPECT_THAT(method.err, HasSubstr("dijkstra or heat"));
+}
+
+TEST_F(IntegrationTest, HealthAndStats) {
+  CommandResult h = Cli({"health"});
+  EXPECT_EQ(h.exit_code, 0) << h.err;
+  EXPECT_THAT(h.out, HasSubstr("SERVING"));
+  CommandResult s = Cli({"--json", "stats"});
+  EXPECT_EQ(s.exit_code, 0) << s.err;
+  EXPECT_THAT(s.out, HasSubstr("\"cache_budget_bytes\":"));
+  EXPECT_THAT(s.out, HasSubstr("\"uptime_seconds\":"));
+}
+
+TEST(IntegrationCacheTest, CacheStaysWithinItsBudgetAcrossManyMeshes) {
+  const int64_t budget = 3 << 19;  // 1.5 MiB: about 6 meshes with their solvers
+  ServerProcess server({"--store", "memory", "--cache-bytes", std::to_string(budget)});
+  ASSERT_TRUE(server.ok());
+  for (int i = 0; i < 12; ++i) {
+    Mesh m = MakeIcosphere(3, 1.0 + i);  // distinct meshes, ~650 vertices each
+    const std::string path = WriteMesh(m, "m" + std::to_string(i) + ".off");
+    CommandResult d = RunCli({"--server", server.address(), "distances", path, "--from", "0",
+                              "--out", MakeTempDir("o") + "/d.csv"});
+    ASSERT_EQ(d.exit_code, 0) << d.err;
+    CommandResult s = RunCli({"--server", server.address(), "--json", "stats"});
+    const size_t at = s.out.find("\"cache_bytes\":");
+    ASSERT_NE(at, std::string::npos);
+    EXPECT_LE(std::stoll(s.out.substr(at + 14)), budget) << s.out;
+  }
+  CommandResult s = RunCli({"--server", server.address(), "--json", "stats"});
+  EXPECT_THAT(s.out, ::testing::ContainsRegex("\"evictions\":[1-9]"));
+}
+
+}  // namespace
+}  // namespace fuzzygeo::testing

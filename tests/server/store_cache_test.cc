@@ -1,0 +1,187 @@
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <fstream>
+#include <thread>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/mesh/generators.h"
+#include "core/mesh/mesh_data.h"
+#include "core/mesh/mesh_hash.h"
+#include "server/derived_cache.h"
+#include "server/mesh_store.h"
+#include "tests/server/server_process.h"
+
+namespace fuzzygeo::server {
+namespace {
+
+using ::testing::HasSubstr;
+
+StoredMeshInfo InfoFor(const MeshData& d, const std::string& name) {
+  StoredMeshInfo info;
+  info.id = d.id;
+  info.name = name;
+  info.stats = d.stats;
+  return info;
+}
+
+TEST(FileMeshStoreTest, PutGetListDeleteAndIdempotence) {
+  const std::string dir = testing::MakeTempDir("store");
+  auto store = *FileMeshStore::Open(dir);
+  auto a = *PrepareMesh(MakeIcosphere(2));
+  auto b = *PrepareMesh(MakeTorus(2, 0.5, 12, 8));
+  EXPECT_TRUE(*store->Put(InfoFor(*a, "sphere \"a\"\nnewline"), a->mesh));
+  EXPECT_FALSE(*store->Put(InfoFor(*a, "again"), a->mesh)) << "the same mesh is stored once";
+  EXPECT_TRUE(*store->Put(InfoFor(*b, "torus"), b->mesh));
+  EXPECT_EQ(store->num_meshes(), 2);
+  absl::StatusOr<StoredMesh> got = store->Get(a->id);
+  ASSERT_TRUE(got.ok()) << got.status();
+  EXPECT_EQ(got->info.name, "sphere \"a\"\nnewline");
+  EXPECT_EQ(got->mesh.faces, a->mesh.faces);
+  EXPECT_EQ(MeshContentHash(got->mesh), a->id);
+  EXPECT_EQ(got->info.stats.num_vertices, a->stats.num_vertices);
+  EXPECT_DOUBLE_EQ(got->info.stats.surface_area, a->stats.surface_area);
+  EXPECT_EQ(store->List()->size(), 2u);
+  EXPECT_TRUE(store->Delete(a->id).ok());
+  EXPECT_EQ(store->Get(a->id).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store->Delete(a->id).code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store->num_meshes(), 1);
+}
+
+TEST(FileMeshStoreTest, SurvivesReopenRemovesTemporaryFilesAndDetectsCorruption) {
+  const std::string dir = testing::MakeTempDir("store");
+  auto a = *PrepareMesh(MakeIcosphere(1));
+  {
+    auto store = *FileMeshStore::Open(dir);
+    ASSERT_TRUE(store->Put(InfoFor(*a, "a"), a->mesh).ok());
+    // A write interrupted by a crash leaves a temporary file next to the objects.
+    std::ofstream(store->ObjectPath(a->id) + ".tmp.123.0") << "partial";
+    std::ofstream(dir + "/objects/" + a->id.substr(0, 2) + "/" + std::string(64, 'f') + ".mesh.tmp.9.9")
+        << "partial";
+  }
+  auto store = *FileMeshStore::Open(dir);
+  EXPECT_EQ(store->removed_temporary_files(), 2);
+  EXPECT_EQ(store->num_meshes(), 1);
+  ASSERT_TRUE(store->Get(a->id).ok());
+  // Flip one byte of the stored geometry: the read must fail verification, not return it.
+  const std::string path = store->ObjectPath(a->id);
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(-5, std::ios::end);
+    char c;
+    f.read(&c, 1);
+    f.seekp(-5, std::ios::end);
+    c ^= 0x40;
+    f.write(&c, 1);
+  }
+  absl::StatusOr<StoredMesh> bad = store->Get(a->id);
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_THAT(std::string(bad.status().message()), HasSubstr("does not match its id"));
+  // Truncated object.
+  ASSERT_EQ(::truncate(path.c_str(), 40), 0);
+  EXPECT_EQ(store->Get(a->id).status().code(), absl::StatusCode::kDataLoss);
+}
+
+TEST(MemoryMeshStoreTest, BehavesLikeTheFileStore) {
+  MemoryMeshStore store;
+  auto a = *PrepareMesh(MakeIcosphere(1));
+  EXPECT_TRUE(*store.Put(InfoFor(*a, "a"), a->mesh));
+  EXPECT_FALSE(*store.Put(InfoFor(*a, "a"), a->mesh));
+  EXPECT_EQ(store.Get(a->id)->mesh.faces, a->mesh.faces);
+  EXPECT_TRUE(store.Delete(a->id).ok());
+  EXPECT_EQ(store.GetInfo(a->id).status().code(), absl::StatusCode::kNotFound);
+}
+
+using Value = std::vector<int>;
+
+DerivedCache::Computed<Value> Make(int v, int64_t bytes) {
+  return std::make_pair(std::make_shared<const Value>(1, v), bytes);
+}
+
+TEST(DerivedCacheTest, ConcurrentRequestsComputeOnce) {
+  DerivedCache cache(1 << 20);
+  std::atomic<int> computations{0};
+  std::vector<std::thread> threads;
+  std::vector<int> seen(16, -1);
+  for (int t = 0; t < 16; ++t) {
+    threads.emplace_back([&, t] {
+      auto v = cache.GetOrCompute<Value>("ic", "k", [&] {
+        ++computations;
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));
+        return Make(42, 100);
+      });
+      seen[t] = v.ok() ? (**v)[0] : -2;
+    });
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(computations.load(), 1);
+  for (int v : seen) EXPECT_EQ(v, 42);
+  const auto stats = cache.Stats();
+  ASSERT_EQ(stats.size(), 1u);
+  EXPECT_EQ(stats[0].misses, 1);
+  EXPECT_EQ(stats[0].hits + stats[0].waits, 15);
+  EXPECT_EQ(stats[0].entries, 1);
+}
+
+TEST(DerivedCacheTest, LruRespectsTheByteBudget) {
+  DerivedCache cache(350);
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE(cache.GetOrCompute<Value>("x", "k" + std::to_string(k), [&] { return Make(k, 100); }).ok());
+  }
+  // Touch k0 so that k1 is the least recently used.
+  ASSERT_TRUE(cache.GetOrCompute<Value>("x", "k0", [&] { return Make(-1, 100); }).ok());
+  ASSERT_TRUE(cache.GetOrCompute<Value>("x", "k3", [&] { return Make(3, 100); }).ok());
+  EXPECT_LE(cache.total_bytes(), 350);
+  int recomputed = 0;
+  auto v0 = cache.GetOrCompute<Value>("x", "k0", [&] { ++recomputed; return Make(0, 100); });
+  EXPECT_EQ(recomputed, 0) << "k0 was used recently and must still be cached";
+  auto v1 = cache.GetOrCompute<Value>("x", "k1", [&] { ++recomputed; return Make(1, 100); });
+  EXPECT_EQ(recomputed, 1) << "k1 was the least recently used and must have been evicted";
+  EXPECT_LE(cache.total_bytes(), 350);
+  EXPECT_GE(cache.Stats()[0].evictions, 1);
+  // An entry larger than the budget is returned but not kept.
+  auto big = cache.GetOrCompute<Value>("x", "big", [&] { return Make(9, 1000); });
+  ASSERT_TRUE(big.ok());
+  EXPECT_EQ((**big)[0], 9);
+  EXPECT_LE(cache.total_bytes(), 350);
+}
+
+TEST(DerivedCacheTest, ErrorsAreReturnedNotCachedAndPrefixEraseWorks) {
+  DerivedCache cache(1000);
+  int calls = 0;
+  auto fail = [&]() -> DerivedCache::Computed<Value> {
+    ++calls;
+    return absl::InvalidArgumentError("bad");
+  };
+  EXPECT_EQ(cache.GetOrCompute<Value>("x", "e", fail).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(cache.GetOrCompute<Value>("x", "e", fail).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(calls, 2);
+  ASSERT_TRUE(cache.GetOrCompute<Value>("x", "mesh1|a", [] { return Make(1, 10); }).ok());
+  ASSERT_TRUE(cache.GetOrCompute<Value>("x", "mesh2|a", [] { return Make(2, 10); }).ok());
+  cache.EraseKeysWithPrefix("mesh1|");
+  EXPECT_EQ(cache.total_bytes(), 10);
+}
+
+TEST(DerivedCacheTest, WaiterGivesUpAtItsDeadline) {
+  DerivedCache cache(1000);
+  std::thread owner([&] {
+    (void)cache.GetOrCompute<Value>("x", "slow", [] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(800));
+      return Make(1, 10);
+    });
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  StopCondition stop;
+  stop.set_timeout(std::chrono::milliseconds(100));
+  auto r = cache.GetOrCompute<Value>("x", "slow", [] { return Make(2, 10); }, stop);
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kDeadlineExceeded);
+  owner.join();
+}
+
+}  // namespace
+}  // namespace fuzzygeo::server
