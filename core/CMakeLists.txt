@@ -12,6 +12,8 @@ add_library(fuzzygeo_core STATIC
   geodesic/dijkstra.cc
   geodesic/heat_method.cc
   geodesic/fuzzy_geodesic.cc
+  eval/figure5.cc
+  eval/manifest.cc
   io/field_io.cc
   util/file_util.cc
   util/sparse_cholesky.cc

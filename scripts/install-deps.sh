@@ -9,7 +9,7 @@ pkgs=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libeigen3-dev libopenmesh-dev libabsl-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libspectra-dev libcli11-dev libsuitesparse-dev libtbb-dev libssl-dev
+  libspectra-dev libcli11-dev libsuitesparse-dev libtbb-dev libssl-dev nlohmann-json3-dev
   # Thread-safe OpenBLAS (the pthread build) for CHOLMOD: 2-3x faster multi-source solves
   # than the reference BLAS. (The serial build is not safe for concurrent callers.)
   libopenblas0-pthread
