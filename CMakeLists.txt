@@ -34,6 +34,7 @@ find_package(TBB CONFIG REQUIRED)
 find_package(Spectra CONFIG REQUIRED)
 find_package(GTest CONFIG REQUIRED)
 find_package(benchmark CONFIG REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
 
 # CHOLMOD ships neither a CMake config nor a .pc file in Debian 12.
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)

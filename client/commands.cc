@@ -111,7 +111,9 @@ absl::StatusOr<v1::IcOptions> IcToProto(const SigmaArgs& sigma, const std::strin
   return ic;
 }
 
-absl::StatusOr<v1::ScoringOptions> ToProto(const ScoringArgs& a) {
+}  // namespace
+
+absl::StatusOr<v1::ScoringOptions> ScoringToProto(const ScoringArgs& a) {
   v1::ScoringOptions p;
   const std::string s = absl::AsciiStrToLower(a.scorer);
   if (s == "icd") {
@@ -131,6 +133,8 @@ absl::StatusOr<v1::ScoringOptions> ToProto(const ScoringArgs& a) {
   p.set_gdd_normalize(a.gdd_normalize);
   return p;
 }
+
+namespace {
 
 // The geometry of a MESH argument, for writing .ply files: read locally when it is a file,
 // else downloaded.
@@ -519,7 +523,7 @@ int Rank(const GlobalArgs& g, const RankArgs& a) {
   if (!sp.ok()) return Fail(sp.status());
   absl::StatusOr<std::vector<int32_t>> tp = ParseIds(a.target_points, "--dst-points");
   if (!tp.ok()) return Fail(tp.status());
-  absl::StatusOr<v1::ScoringOptions> scoring = ToProto(a.scoring);
+  absl::StatusOr<v1::ScoringOptions> scoring = ScoringToProto(a.scoring);
   if (!scoring.ok()) return Fail(scoring.status());
   v1::RankPermutationsRequest request;
   const std::string search = absl::AsciiStrToLower(a.search);
@@ -558,7 +562,7 @@ int Beam(const GlobalArgs& g, const BeamArgs& a) {
   if (!sp.ok()) return Fail(sp.status());
   absl::StatusOr<std::vector<int32_t>> tp = ParseIds(a.target_points, "--dst-points");
   if (!tp.ok()) return Fail(tp.status());
-  absl::StatusOr<v1::ScoringOptions> scoring = ToProto(a.scoring);
+  absl::StatusOr<v1::ScoringOptions> scoring = ScoringToProto(a.scoring);
   if (!scoring.ok()) return Fail(scoring.status());
   FuzzyGeoClient client = MakeClient(g);
   absl::StatusOr<std::string> src = client.ResolveMesh(a.source, Progress("upload " + a.source));

@@ -7,6 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "absl/status/statusor.h"
+#include "fuzzygeo/v1/service.pb.h"
+
 namespace fuzzygeo::client {
 
 struct GlobalArgs {
@@ -100,6 +103,9 @@ struct BeamArgs {
   long width = 0;
 };
 int Beam(const GlobalArgs& g, const BeamArgs& a);
+
+// The scoring flags as the request message (shared by rank, beam and eval).
+absl::StatusOr<fuzzygeo::v1::ScoringOptions> ScoringToProto(const ScoringArgs& a);
 
 }  // namespace fuzzygeo::client
 

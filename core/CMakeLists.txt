@@ -14,6 +14,7 @@ add_library(fuzzygeo_core STATIC
   geodesic/fuzzy_geodesic.cc
   eval/figure5.cc
   eval/manifest.cc
+  eval/svg_histogram.cc
   io/field_io.cc
   util/file_util.cc
   util/sparse_cholesky.cc
@@ -22,4 +23,5 @@ target_include_directories(fuzzygeo_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_core PRIVATE ${FUZZYGEO_WARNINGS})
 target_link_libraries(fuzzygeo_core
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::span
-  PRIVATE OpenMeshCore OpenSSL::Crypto fuzzygeo_cholmod absl::str_format ${CMAKE_DL_LIBS})
+  PRIVATE OpenMeshCore OpenSSL::Crypto fuzzygeo_cholmod absl::str_format nlohmann_json::nlohmann_json
+          ${CMAKE_DL_LIBS})
