@@ -210,5 +210,20 @@ TEST(MeshHashTest, DependsOnArraysAndVertexOrder) {
   EXPECT_FALSE(IsMeshId(std::string(64, 'G')));
 }
 
+TEST(MeshHashTest, CanonicalEncodingRoundTripsAndIsWhatTheIdHashes) {
+  const Mesh m = MakeTorus(1.0, 0.25, 9, 7);
+  const std::string bytes = EncodeCanonicalMesh(m);
+  EXPECT_EQ(Sha256Hex(bytes), MeshContentHash(m));
+  absl::StatusOr<Mesh> back = DecodeCanonicalMesh(bytes);
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(back->vertices, m.vertices);
+  EXPECT_EQ(back->faces, m.faces);
+  EXPECT_EQ(DecodeCanonicalMesh(bytes.substr(0, bytes.size() - 1)).status().code(),
+            absl::StatusCode::kDataLoss);
+  EXPECT_EQ(DecodeCanonicalMesh("garbage").status().code(), absl::StatusCode::kDataLoss);
+  // SHA-256 of the empty string, a fixed point of the standard.
+  EXPECT_EQ(Sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+}
+
 }  // namespace
 }  // namespace fuzzygeo
