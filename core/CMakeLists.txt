@@ -18,6 +18,7 @@ add_library(fuzzygeo_core STATIC
   io/field_io.cc
   util/file_util.cc
   util/sparse_cholesky.cc
+  features/laplace_beltrami.cc
 )
 target_include_directories(fuzzygeo_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_core PRIVATE ${FUZZYGEO_WARNINGS})
@@ -25,3 +26,4 @@ target_link_libraries(fuzzygeo_core
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::span
   PRIVATE OpenMeshCore OpenSSL::Crypto fuzzygeo_cholmod absl::str_format nlohmann_json::nlohmann_json
           ${CMAKE_DL_LIBS})
+target_link_libraries(fuzzygeo_core PRIVATE Spectra::Spectra)
