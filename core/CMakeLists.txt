@@ -19,6 +19,9 @@ add_library(fuzzygeo_core STATIC
   util/file_util.cc
   util/sparse_cholesky.cc
   features/laplace_beltrami.cc
+  features/heat_kernel_signature.cc
+  features/persistence.cc
+  features/feature_points.cc
 )
 target_include_directories(fuzzygeo_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_core PRIVATE ${FUZZYGEO_WARNINGS})

@@ -32,4 +32,5 @@ if(TARGET fuzzygeo_server)
   target_link_libraries(integration_test PRIVATE fuzzygeo_server_test_support)
   add_dependencies(integration_test fuzzygeo-server fuzzygeo)
 endif()
-fuzzygeo_test(features_test features/laplace_beltrami_test.cc)
+fuzzygeo_test(features_test features/laplace_beltrami_test.cc features/heat_kernel_signature_test.cc
+              features/persistence_test.cc features/feature_points_test.cc)
