@@ -6,3 +6,10 @@ target_compile_definitions(fuzzygeo_bench_support PRIVATE
 
 add_executable(geodesic_bench geodesic_bench.cc)
 target_link_libraries(geodesic_bench PRIVATE fuzzygeo_bench_support)
+
+add_library(fuzzygeo_feature_eval STATIC feature_eval.cc)
+target_link_libraries(fuzzygeo_feature_eval PUBLIC fuzzygeo_bench_support)
+add_executable(features_shrec07 features_shrec07.cc)
+target_link_libraries(features_shrec07 PRIVATE fuzzygeo_feature_eval)
+add_executable(features_bench features_bench.cc)
+target_link_libraries(features_bench PRIVATE fuzzygeo_bench_support)

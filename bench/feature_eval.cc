@@ -1,0 +1,105 @@
+#include "bench/feature_eval.h"
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+
+#include "absl/strings/str_cat.h"
+#include "core/geodesic/distance_solver.h"
+#include "core/mesh/mesh_data.h"
+#include "core/mesh/mesh_io.h"
+
+namespace fuzzygeo::bench {
+namespace {
+
+std::vector<int> Range(int first, int last, int skip = -1) {
+  std::vector<int> ids;
+  for (int i = first; i <= last; ++i) {
+    if (i != skip) ids.push_back(i);
+  }
+  return ids;
+}
+
+double Since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+std::vector<ExtremitySet> ShrecExtremitySets() {
+  return {
+      {"Octopus", Range(121, 140, 125), {2, 4, 6, 8, 10, 12, 14, 16}},
+      {"Human", Range(1, 20), {0, 1, 11, 12, 33}},
+      {"Ant", Range(81, 100), {0, 2, 4, 6, 8, 10, 12, 14, 20}},
+  };
+}
+
+absl::StatusOr<std::vector<VertexId>> ReadLandmarkRows(const std::string& path,
+                                                       const std::vector<int>& rows) {
+  std::ifstream in(path);
+  if (!in) return absl::NotFoundError(absl::StrCat("cannot open ", path));
+  std::vector<VertexId> all;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    long id;
+    if (fields >> id) all.push_back(static_cast<VertexId>(id));
+  }
+  std::vector<VertexId> out;
+  for (int r : rows) {
+    if (r < 0 || r >= static_cast<int>(all.size())) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(path, " has ", all.size(), " landmarks, row ", r, " is missing"));
+    }
+    out.push_back(all[r]);
+  }
+  return out;
+}
+
+absl::StatusOr<DetectionResult> EvaluateDetection(const std::string& shrec_dir,
+                                                  const ExtremitySet& set, int id,
+                                                  const SpectrumOptions& spectrum_options,
+                                                  FeatureOptions options, double radius_fraction) {
+  absl::StatusOr<Mesh> mesh = ReadMeshFromFile(absl::StrCat(shrec_dir, "/meshes/", id, ".off"));
+  if (!mesh.ok()) return mesh.status();
+  absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(*std::move(mesh));
+  if (!data.ok()) return data.status();
+  absl::StatusOr<std::vector<VertexId>> tips =
+      ReadLandmarkRows(absl::StrCat(shrec_dir, "/gt/", id, ".vts"), set.rows);
+  if (!tips.ok()) return tips.status();
+
+  DetectionResult r;
+  r.id = id;
+  r.num_vertices = (*data)->num_vertices();
+  r.num_extremities = static_cast<int>(tips->size());
+  auto start = std::chrono::steady_clock::now();
+  absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> spectrum =
+      LaplaceBeltramiSpectrum::Compute(*data, spectrum_options);
+  if (!spectrum.ok()) return spectrum.status();
+  r.spectrum_seconds = Since(start);
+  r.lambda2 = (*spectrum)->eigenvalues()[1];
+  options.count = r.num_extremities;
+  start = std::chrono::steady_clock::now();
+  absl::StatusOr<FeaturePoints> features = DetectFeaturePoints(**spectrum, options);
+  if (!features.ok()) return features.status();
+  r.detect_seconds = Since(start);
+  r.features = *std::move(features);
+
+  absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver = CreateDistanceSolver(*data);
+  if (!solver.ok()) return solver.status();
+  absl::StatusOr<Eigen::MatrixXd> d = (*solver)->Distances(*tips);
+  if (!d.ok()) return d.status();
+  for (int i = 0; i < r.num_extremities; ++i) {
+    for (int j = 0; j < r.num_extremities; ++j)
+      r.diameter = std::max(r.diameter, (*d)((*tips)[j], i));
+  }
+  for (int i = 0; i < r.num_extremities; ++i) {
+    double best = std::numeric_limits<double>::infinity();
+    for (VertexId f : r.features.vertices) best = std::min(best, (*d)(f, i));
+    r.nearest.push_back(best / r.diameter);
+    if (best <= radius_fraction * r.diameter) ++r.hits;
+  }
+  return r;
+}
+
+}  // namespace fuzzygeo::bench

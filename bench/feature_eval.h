@@ -1,0 +1,58 @@
+// Real-data check of the feature detector (issue 4): on the SHREC'07 categories with known
+// extremities, how many ground-truth extremities have a detected feature point within a
+// geodesic radius of 5% of the extremities' geodesic diameter. Shared by the
+// features_shrec07 CLI (which prints the tables) and tests/features/features_shrec07_test.
+#ifndef FUZZYGEO_BENCH_FEATURE_EVAL_H_
+#define FUZZYGEO_BENCH_FEATURE_EVAL_H_
+
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/features/feature_points.h"
+#include "core/features/laplace_beltrami.h"
+
+namespace fuzzygeo::bench {
+
+// One category: meshes and the landmark rows (0-based lines of gt/<id>.vts) that are its
+// extremities; the same lists as ../shared/data/shrec07/manifests/*.json.
+struct ExtremitySet {
+  std::string name;
+  std::vector<int> ids;
+  std::vector<int> rows;
+};
+
+// Octopus (8 arm tips, 125 excluded as the paper does), Human (toes, middle fingers, top of
+// head; all 20 meshes) and Ant (8 leg tips and the tail).
+std::vector<ExtremitySet> ShrecExtremitySets();
+
+// Vertex ids on the given rows of a .vts file (lines "vertex_id x y z").
+absl::StatusOr<std::vector<VertexId>> ReadLandmarkRows(const std::string& path,
+                                                       const std::vector<int>& rows);
+
+struct DetectionResult {
+  int id = 0;
+  int num_vertices = 0;
+  int num_extremities = 0;
+  int hits = 0;                 // extremities with a feature point within the radius
+  double diameter = 0;          // geodesic diameter of the extremities (mesh units)
+  std::vector<double> nearest;  // per extremity: distance to the nearest feature / diameter
+  double lambda2 = 0;           // unit-area
+  double spectrum_seconds = 0;  // LaplaceBeltramiSpectrum::Compute
+  double detect_seconds = 0;    // DetectFeaturePoints
+  FeaturePoints features;
+};
+
+// Loads mesh `id` of `set` from shrec_dir, computes the spectrum and the
+// set.rows.size() most persistent maxima (options.count is overridden) and scores them with
+// heat-method geodesic distances: a hit is an extremity with a feature within
+// radius_fraction * diameter.
+absl::StatusOr<DetectionResult> EvaluateDetection(const std::string& shrec_dir,
+                                                  const ExtremitySet& set, int id,
+                                                  const SpectrumOptions& spectrum_options,
+                                                  FeatureOptions options,
+                                                  double radius_fraction = 0.05);
+
+}  // namespace fuzzygeo::bench
+
+#endif  // FUZZYGEO_BENCH_FEATURE_EVAL_H_
