@@ -34,3 +34,5 @@ if(TARGET fuzzygeo_server)
 endif()
 fuzzygeo_test(features_test features/laplace_beltrami_test.cc features/heat_kernel_signature_test.cc
               features/persistence_test.cc features/feature_points_test.cc)
+fuzzygeo_test(features_shrec07_test features/features_shrec07_test.cc)
+target_link_libraries(features_shrec07_test PRIVATE fuzzygeo_feature_eval)

@@ -21,8 +21,8 @@ absl::StatusOr<FeaturePoints> DetectFeaturePoints(const LaplaceBeltramiSpectrum&
         "time = ", options.time, " must be 0 (time_factor / lambda_2) or a positive time"));
   }
   if (!(options.min_separation >= 0) || !std::isfinite(options.min_separation)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "min_separation = ", options.min_separation, " must be a non-negative finite number"));
+    return absl::InvalidArgumentError(absl::StrCat("min_separation = ", options.min_separation,
+                                                   " must be a non-negative finite number"));
   }
   const MeshData& data = spectrum.mesh_data();
   if (distances != nullptr && distances->mesh_data().id != data.id) {

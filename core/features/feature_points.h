@@ -12,10 +12,9 @@
 #ifndef FUZZYGEO_CORE_FEATURES_FEATURE_POINTS_H_
 #define FUZZYGEO_CORE_FEATURES_FEATURE_POINTS_H_
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "core/features/heat_kernel_signature.h"

@@ -10,8 +10,8 @@ namespace {
 
 absl::Status ValidateTime(double t, const std::string& field) {
   if (!(t > 0) || !std::isfinite(t)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        field, " = ", t, " must be a positive finite time (unit-area HKS time)"));
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, " = ", t, " must be a positive finite time (unit-area HKS time)"));
   }
   return absl::OkStatus();
 }
@@ -20,8 +20,8 @@ absl::Status ValidateTime(double t, const std::string& field) {
 
 absl::StatusOr<double> HksTime(const LaplaceBeltramiSpectrum& spectrum, double time_factor) {
   if (!(time_factor > 0) || !std::isfinite(time_factor)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "time_factor = ", time_factor, " must be a positive finite number"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("time_factor = ", time_factor, " must be a positive finite number"));
   }
   const double lambda2 = spectrum.eigenvalues()[1];
   if (!(lambda2 > 0)) {

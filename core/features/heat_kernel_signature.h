@@ -21,9 +21,8 @@
 #ifndef FUZZYGEO_CORE_FEATURES_HEAT_KERNEL_SIGNATURE_H_
 #define FUZZYGEO_CORE_FEATURES_HEAT_KERNEL_SIGNATURE_H_
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"

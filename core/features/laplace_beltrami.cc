@@ -3,14 +3,13 @@
 
 #include <Spectra/SymEigsShiftSolver.h>
 
+#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <exception>
 #include <limits>
 #include <vector>
-
-#include <Eigen/SparseCholesky>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -35,13 +34,14 @@ absl::Status ValidateOptions(const SpectrumOptions& o) {
         " must be at least 2 (the constant mode and lambda_2, which sets the HKS time scale)"));
   }
   if (!(o.shift < 0) || !std::isfinite(o.shift)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "shift = ", o.shift, " must be a negative finite number (L - shift M must be positive "
-        "definite)"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("shift = ", o.shift,
+                     " must be a negative finite number (L - shift M must be positive "
+                     "definite)"));
   }
   if (o.lanczos_vectors < 0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "lanczos_vectors = ", o.lanczos_vectors, " must be 0 (automatic) or positive"));
+    return absl::InvalidArgumentError(absl::StrCat("lanczos_vectors = ", o.lanczos_vectors,
+                                                   " must be 0 (automatic) or positive"));
   }
   if (o.lanczos_vectors > 0 && o.lanczos_vectors <= o.num_eigenpairs + 1) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -71,8 +71,8 @@ class ShiftInvertOperator {
  public:
   using Scalar = double;
 
-  ShiftInvertOperator(const SparseCholesky& factor, const Eigen::VectorXd& sqrt_mass,
-                      double shift, const Eigen::MatrixXd* deflate)
+  ShiftInvertOperator(const SparseCholesky& factor, const Eigen::VectorXd& sqrt_mass, double shift,
+                      const Eigen::MatrixXd* deflate)
       : factor_(factor),
         sqrt_mass_(sqrt_mass),
         deflate_(deflate),
@@ -135,9 +135,9 @@ absl::StatusOr<Eigenpairs> RunLanczos(const SparseCholesky& factor,
     if (eigs.info() != Spectra::CompInfo::Successful) {
       return absl::InternalError(absl::StrCat(
           "the Lanczos eigensolver did not converge: ", eigs.eigenvalues().size(), " of ", nev,
-          " eigenpairs after ", eigs.num_iterations(), " restarts (max_restarts = ",
-          options.max_restarts, ", tolerance = ", options.tolerance, ", lanczos_vectors = ", ncv,
-          "); raise max_restarts or lanczos_vectors"));
+          " eigenpairs after ", eigs.num_iterations(),
+          " restarts (max_restarts = ", options.max_restarts, ", tolerance = ", options.tolerance,
+          ", lanczos_vectors = ", ncv, "); raise max_restarts or lanczos_vectors"));
     }
     out.values = eigs.eigenvalues();
     out.psi = eigs.eigenvectors();
@@ -235,9 +235,9 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
   }
   const int n = static_cast<int>(active_vertex.size());
   if (n < k + 2) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "num_eigenpairs = ", k, " needs at least ", k + 2, " vertices with area; the mesh has ",
-        n));
+    return absl::FailedPreconditionError(absl::StrCat("num_eigenpairs = ", k, " needs at least ",
+                                                      k + 2, " vertices with area; the mesh has ",
+                                                      n));
   }
 
   const auto t_factor = std::chrono::steady_clock::now();
@@ -260,8 +260,8 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
     if (components != 1) {
       return absl::FailedPreconditionError(absl::StrCat(
           "the Laplace-Beltrami spectrum needs a connected mesh: its vertices with area form ",
-          components, " components (e.g. vertices ", active_vertex[a], " and ",
-          active_vertex[b], " are not connected), so lambda = 0 would be repeated; compute "
+          components, " components (e.g. vertices ", active_vertex[a], " and ", active_vertex[b],
+          " are not connected), so lambda = 0 would be repeated; compute "
           "each component separately"));
     }
   }
@@ -294,9 +294,8 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
 
   // One pair beyond k is computed: its eigenvalue bounds the gap the inertia check uses.
   const int nev = k + 1;
-  const int ncv = options.lanczos_vectors > 0
-                      ? std::min(options.lanczos_vectors, n)
-                      : std::min(n, std::max(2 * nev, nev + 31));
+  const int ncv = options.lanczos_vectors > 0 ? std::min(options.lanczos_vectors, n)
+                                              : std::min(n, std::max(2 * nev, nev + 20));
   stats.lanczos_vectors = ncv;
   auto t_lanczos = std::chrono::steady_clock::now();
   absl::StatusOr<Eigenpairs> found =
@@ -322,17 +321,16 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
     if (gap == 0) break;
     const auto t_verify = std::chrono::steady_clock::now();
     const double mu = 0.5 * (pairs.values[gap - 1] + pairs.values[gap]);
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>>
-        ldlt(shifted(mu));
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt(
+        shifted(mu));
     if (ldlt.info() != Eigen::Success || !ldlt.vectorD().allFinite()) {
-      return absl::InternalError(absl::StrFormat(
-          "the eigenvalue count check could not factor L - mu M at mu = %.6g", mu));
+      return absl::InternalError(
+          absl::StrFormat("the eigenvalue count check could not factor L - mu M at mu = %.6g", mu));
     }
     stats.eigenvalues_below = static_cast<int>((ldlt.vectorD().array() < 0).count());
     stats.verify_seconds += SecondsSince(t_verify);
     if (stats.eigenvalues_below == gap) break;
-    if (stats.eigenvalues_below < gap || stats.passes >= kMaxLanczosPasses ||
-        ncv + nev > n) {
+    if (stats.eigenvalues_below < gap || stats.passes >= kMaxLanczosPasses || ncv + nev > n) {
       return absl::InternalError(absl::StrFormat(
           "the eigensolver missed eigenvalues: %d eigenvalues lie below mu = %.6g but it "
           "returned %d after %d passes (exactly repeated eigenvalues lose copies in Lanczos; "
@@ -373,9 +371,9 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
           worst + 1, values[worst], stats.max_residual, options.max_residual));
     }
     if (!(stats.max_orthogonality_error <= 1e-6)) {
-      return absl::InternalError(absl::StrFormat(
-          "the eigenvectors are not orthonormal (max |Psi^T Psi - I| = %.3g)",
-          stats.max_orthogonality_error));
+      return absl::InternalError(
+          absl::StrFormat("the eigenvectors are not orthonormal (max |Psi^T Psi - I| = %.3g)",
+                          stats.max_orthogonality_error));
     }
   }
 

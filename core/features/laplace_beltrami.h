@@ -30,11 +30,10 @@
 #ifndef FUZZYGEO_CORE_FEATURES_LAPLACE_BELTRAMI_H_
 #define FUZZYGEO_CORE_FEATURES_LAPLACE_BELTRAMI_H_
 
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "core/mesh/mesh_data.h"
@@ -43,10 +42,12 @@
 namespace fuzzygeo {
 
 struct SpectrumOptions {
-  // k, the eigenpairs returned, the constant mode (lambda_1 = 0) included; at least 2. HKS at
-  // the default feature time needs about 20 (heat_kernel_signature.h gives the truncation
-  // bound); SOG09's small time scales need more.
-  int num_eigenpairs = 50;
+  // k, the eigenpairs returned, the constant mode (lambda_1 = 0) included; at least 2. 20 is
+  // what HKS at the default feature time needs: there exp(-lambda_20 t) is 5e-5 on a sphere
+  // (lambda_20 / lambda_2 = 10) and far less on elongated shapes, and the SHREC'07 detections
+  // are the same as with k = 30 (bench/features_bench, bench/features_shrec07). SOG09's small
+  // time scales need more.
+  int num_eigenpairs = 20;
   // Factorisation of L - shift * M (one per spectrum; the Lanczos steps are its solves).
   CholeskyBackend backend = CholeskyBackend::kCholmod;
   // sigma, in unit-area eigenvalue units; must be negative so that L - sigma M is positive
@@ -56,7 +57,9 @@ struct SpectrumOptions {
   // sigma). Very small |sigma| makes L - sigma M nearly singular (condition ~ lambda_max /
   // |sigma|), so -0.01 is a compromise.
   double shift = -0.01;
-  // Lanczos basis size (Spectra's ncv); 0 = min(#V, max(2 k + 2, k + 32)).
+  // Lanczos basis size (Spectra's ncv); 0 = min(#V, max(2 k + 2, k + 21)). Larger bases need
+  // fewer restarts but cost more per step (full reorthogonalisation): measured within 10%
+  // over 1.3-2.5 (k + 1) at k = 20-100, so Spectra's recommended 2 (k + 1) is kept.
   int lanczos_vectors = 0;
   // Implicit restarts allowed (Spectra's maxit) before giving up with an error.
   int max_restarts = 1000;
@@ -74,19 +77,19 @@ struct SpectrumOptions {
   // extra (indefinite, Eigen simplicial) factorisation; bench/features_bench measures it.
   bool verify_count = true;
 
-  // A short stable key for caches, e.g. "lb:k=50:s=-0.01:cholmod:tol=1e-10".
+  // A short stable key for caches, e.g. "lb:k=20:s=-0.01:cholmod:tol=1e-10:ncv=0:verify=1".
   std::string CacheKey() const;
 };
 
 // What the solver did, for logs and benchmarks.
 struct SpectrumStats {
-  int lanczos_vectors = 0;        // ncv used
-  int restarts = 0;               // Spectra's iterations
-  int operator_applications = 0;  // Lanczos steps = pairs of triangular solves
-  double max_residual = 0;        // largest relative residual (see SpectrumOptions)
+  int lanczos_vectors = 0;             // ncv used
+  int restarts = 0;                    // Spectra's iterations
+  int operator_applications = 0;       // Lanczos steps = pairs of triangular solves
+  double max_residual = 0;             // largest relative residual (see SpectrumOptions)
   double max_orthogonality_error = 0;  // max |Phi^T (M / A) Phi - I|
-  int passes = 0;                 // Lanczos runs: 1, plus one per deflation (see verify_count)
-  int eigenvalues_below = -1;     // the final inertia count (-1 when not verified)
+  int passes = 0;                      // Lanczos runs: 1, plus one per deflation (see verify_count)
+  int eigenvalues_below = -1;          // the final inertia count (-1 when not verified)
   double factor_seconds = 0;
   double lanczos_seconds = 0;
   double verify_seconds = 0;

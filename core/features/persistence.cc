@@ -79,9 +79,8 @@ absl::StatusOr<std::vector<PersistentMaximum>> PersistentMaxima(
   for (int v = 0; v < n; ++v) {
     if (field[v] != -std::numeric_limits<double>::infinity()) order.push_back(v);
   }
-  std::sort(order.begin(), order.end(), [&](int a, int b) {
-    return field[a] != field[b] ? field[a] > field[b] : a < b;
-  });
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return field[a] != field[b] ? field[a] > field[b] : a < b; });
   std::vector<int> rank(n, n);
   for (int i = 0; i < static_cast<int>(order.size()); ++i) rank[order[i]] = i;
 
@@ -103,8 +102,8 @@ absl::StatusOr<std::vector<PersistentMaximum>> PersistentMaxima(
       const int elder = rank[components.birth(root)] < rank[components.birth(r)]
                             ? components.birth(root)
                             : components.birth(r);
-      const int younger = elder == components.birth(root) ? components.birth(r)
-                                                          : components.birth(root);
+      const int younger =
+          elder == components.birth(root) ? components.birth(r) : components.birth(root);
       PersistentMaximum& dead = maxima[maximum_index[younger]];
       dead.persistence = dead.value - field[v];
       dead.saddle = v;

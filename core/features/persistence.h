@@ -14,10 +14,9 @@
 #ifndef FUZZYGEO_CORE_FEATURES_PERSISTENCE_H_
 #define FUZZYGEO_CORE_FEATURES_PERSISTENCE_H_
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"

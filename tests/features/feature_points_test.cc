@@ -1,12 +1,12 @@
 #include "core/features/feature_points.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <set>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "core/features/persistence.h"
 #include "core/geodesic/distance_solver.h"
@@ -39,8 +39,8 @@ FeaturePoints Detect(const LaplaceBeltramiSpectrum& s, FeatureOptions o = {}) {
 // neighbouring directions are 63 degrees apart, wider than two arm half-angles).
 StarShape SixArmStar() {
   const std::vector<Eigen::Vector3d> ico = IcosahedronDirections();
-  return MakeStar({ico[0], ico[3], ico[4], ico[7], ico[8], ico[11]},
-                  {0.8, 1.0, 1.2, 1.4, 1.6, 1.8}, 0.45, 4);
+  return MakeStar({ico[0], ico[3], ico[4], ico[7], ico[8], ico[11]}, {0.8, 1.0, 1.2, 1.4, 1.6, 1.8},
+                  0.45, 4);
 }
 
 TEST(FeaturePointsTest, MostPersistentMaximaAreExactlyTheArmTips) {
@@ -103,7 +103,7 @@ TEST(FeaturePointsTest, MinimumSeparationIsRespectedAndCanLimitTheCount) {
   }
   EXPECT_EQ(sep->vertices[0], all.vertices[0]);
 
-  o.min_separation = 100;  // nothing is that far from the first point
+  o.min_separation = 100;                   // nothing is that far from the first point
   const FeaturePoints one = Detect(*s, o);  // builds its own solver
   EXPECT_EQ(one.vertices.size(), 1u);
   EXPECT_EQ(one.vertices[0], all.vertices[0]);

@@ -1,14 +1,14 @@
 #include "core/features/heat_kernel_signature.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <thread>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
@@ -78,8 +78,7 @@ TEST_F(HksTest, IsInvariantUnderRigidMotionAndScale) {
   const Eigen::Matrix3d r =
       Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   Mesh moved = m;
-  moved.vertices = (2.5 * moved.vertices * r.transpose()).rowwise() +
-                   Eigen::RowVector3d(4, -1, 2);
+  moved.vertices = (2.5 * moved.vertices * r.transpose()).rowwise() + Eigen::RowVector3d(4, -1, 2);
   const auto a = Ellipsoid();
   const auto b = Spectrum(moved);
   const double t = *HksTime(*a);

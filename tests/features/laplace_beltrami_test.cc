@@ -1,12 +1,12 @@
 #include "core/features/laplace_beltrami.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
@@ -69,9 +69,10 @@ TEST(LaplaceBeltramiTest, FlatRectangleMatchesNeumannEigenvaluesWithinHalfAPerce
   const double coarse = RectangleError(40, 25, kWidth, kHeight, 16);
   // Halving h divides the error by about 4.
   EXPECT_GT(coarse / fine, 3.0) << "coarse " << coarse << " fine " << fine;
-  std::printf("rectangle: max relative error of lambda_2..16 %.3g%% (h = 1/40) -> %.3g%% "
-              "(h = 1/80)\n",
-              100 * coarse, 100 * fine);
+  std::printf(
+      "rectangle: max relative error of lambda_2..16 %.3g%% (h = 1/40) -> %.3g%% "
+      "(h = 1/80)\n",
+      100 * coarse, 100 * fine);
 }
 
 TEST(LaplaceBeltramiTest, SphereRecoversRepeatedEigenvaluesAndMatchesSphericalHarmonics) {
@@ -97,7 +98,9 @@ TEST(LaplaceBeltramiTest, SphereRecoversRepeatedEigenvaluesAndMatchesSphericalHa
 
 TEST(LaplaceBeltramiTest, EigenvectorsAreMassOrthonormalAtUnitAreaAndResidualsSmall) {
   auto data = Prepare(MakeEllipsoid(4, 2.0, 1.0, 0.7));
-  auto s = Spectrum(data);
+  SpectrumOptions o;
+  o.num_eigenpairs = 50;
+  auto s = Spectrum(data, o);
   ASSERT_NE(s, nullptr);
   const Eigen::MatrixXd& phi = s->eigenvectors();
   const Eigen::VectorXd mass = data->vertex_areas / s->surface_area();
@@ -148,8 +151,8 @@ TEST(LaplaceBeltramiTest, RejectsBadOptionsNamingTheField) {
   o.shift = 0;
   expect(o, "shift = 0");
   o = {};
-  o.lanczos_vectors = 30;
-  expect(o, "lanczos_vectors = 30");
+  o.lanczos_vectors = 21;  // must exceed k + 1 = 21
+  expect(o, "lanczos_vectors = 21");
   o = {};
   o.max_restarts = 0;
   expect(o, "max_restarts = 0");
@@ -209,7 +212,7 @@ TEST(LaplaceBeltramiTest, IsolatedVertexGetsZeroEntriesAndDoesNotBreakTheSolve) 
 
 TEST(LaplaceBeltramiTest, CacheKeyDistinguishesOptions) {
   SpectrumOptions a, b;
-  b.num_eigenpairs = 20;
+  b.num_eigenpairs = 30;
   EXPECT_NE(a.CacheKey(), b.CacheKey());
   EXPECT_EQ(a.CacheKey(), SpectrumOptions{}.CacheKey());
 }

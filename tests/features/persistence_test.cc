@@ -1,14 +1,14 @@
 #include "core/features/persistence.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <random>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 namespace fuzzygeo {
 namespace {
@@ -142,7 +142,9 @@ TEST(PersistenceTest, AgreesWithBruteForceOnRandomGraphs) {
       EXPECT_EQ(a.value, b.value);
       EXPECT_EQ(a.persistence, b.persistence) << "trial " << trial << " vertex " << a.vertex;
       EXPECT_EQ(a.saddle, b.saddle) << "trial " << trial << " vertex " << a.vertex;
-      if (i > 0) EXPECT_GE((*got)[i - 1].persistence, a.persistence);
+      if (i > 0) {
+        EXPECT_GE((*got)[i - 1].persistence, a.persistence);
+      }
       ++checked;
     }
   }
@@ -162,10 +164,9 @@ TEST(PersistenceTest, RejectsNanAndMismatchedSizes) {
   EXPECT_EQ(PersistentMaxima(Eigen::VectorXd::Zero(4), g.offsets, g.neighbors).status().code(),
             absl::StatusCode::kInvalidArgument);
   const std::vector<int32_t> bad_neighbors = {1, 0, 7, 1};
-  EXPECT_THAT(PersistentMaxima(Eigen::VectorXd::Zero(3), g.offsets, bad_neighbors)
-                  .status()
-                  .message(),
-              HasSubstr("neighbors[2] = 7"));
+  EXPECT_THAT(
+      PersistentMaxima(Eigen::VectorXd::Zero(3), g.offsets, bad_neighbors).status().message(),
+      HasSubstr("neighbors[2] = 7"));
 }
 
 }  // namespace
