@@ -72,6 +72,8 @@ absl::StatusOr<DetectionResult> EvaluateDetection(const std::string& shrec_dir,
   r.id = id;
   r.num_vertices = (*data)->num_vertices();
   r.num_extremities = static_cast<int>(tips->size());
+  r.data = *data;
+  r.extremities = *tips;
   auto start = std::chrono::steady_clock::now();
   absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> spectrum =
       LaplaceBeltramiSpectrum::Compute(*data, spectrum_options);

@@ -34,12 +34,14 @@ struct DetectionResult {
   int id = 0;
   int num_vertices = 0;
   int num_extremities = 0;
-  int hits = 0;                 // extremities with a feature point within the radius
-  double diameter = 0;          // geodesic diameter of the extremities (mesh units)
-  std::vector<double> nearest;  // per extremity: distance to the nearest feature / diameter
-  double lambda2 = 0;           // unit-area
-  double spectrum_seconds = 0;  // LaplaceBeltramiSpectrum::Compute
-  double detect_seconds = 0;    // DetectFeaturePoints
+  std::shared_ptr<const MeshData> data;
+  std::vector<VertexId> extremities;  // ground-truth vertices, in the order of set.rows
+  int hits = 0;                       // extremities with a feature point within the radius
+  double diameter = 0;                // geodesic diameter of the extremities (mesh units)
+  std::vector<double> nearest;        // per extremity: distance to the nearest feature / diameter
+  double lambda2 = 0;                 // unit-area
+  double spectrum_seconds = 0;        // LaplaceBeltramiSpectrum::Compute
+  double detect_seconds = 0;          // DetectFeaturePoints
   FeaturePoints features;
 };
 

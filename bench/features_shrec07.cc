@@ -5,9 +5,12 @@
 //   features_shrec07 [--time_factors=0.3,1,3] [--k=50] [--sets=Octopus,Human,Ant]
 //                    [--min_separation=0] [--per_mesh] [--ply_dir=DIR]
 //
-// --ply_dir writes <DIR>/<id>.ply per mesh: the HKS field with the chosen points in red (these
-// are derived from the licensed meshes: keep them out of the repository).
+// --ply_dir writes <DIR>/<id>_tf<factor>.ply per mesh: the HKS field (viridis), every
+// ground-truth extremity as a white disk of the hit radius and every feature point as a red dot
+// (a hit is a red dot inside a white disk). They are derived from the licensed meshes: keep them
+// out of the repository.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -20,7 +23,7 @@
 #include "absl/strings/str_split.h"
 #include "bench/bench_util.h"
 #include "bench/feature_eval.h"
-#include "core/mesh/mesh_io.h"
+#include "core/io/field_io.h"
 #include "core/util/file_util.h"
 
 namespace fuzzygeo::bench {
@@ -119,10 +122,15 @@ int Main(int argc, char** argv) {
              absl::StrFormat("%d/%d", r->hits, m), absl::StrJoin(missed, ", "),
              std::to_string(r->features.num_maxima), absl::StrFormat("%.3f", r->spectrum_seconds)});
         if (!ply_dir.empty()) {
-          absl::StatusOr<Mesh> mesh = ReadMeshFromFile(absl::StrCat(dir, "/meshes/", id, ".off"));
-          absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(*std::move(mesh));
           const std::string path = absl::StrFormat("%s/%d_tf%g.ply", ply_dir, id, factor);
-          absl::Status s = WriteFileAtomically(path, EncodeFeaturePointsPly(**data, r->features));
+          // Ground truth as white disks of the hit radius, features as red dots inside them.
+          const MeshData& data = *r->data;
+          VertexColors colors = ColorizeField(r->features.hks_field);
+          const double hit_radius = 0.05 * r->diameter / std::sqrt(data.stats.surface_area);
+          PaintVertexDisks(data, r->extremities, hit_radius, {255, 255, 255}, &colors);
+          PaintVertexDisks(data, r->features.vertices, 0.4 * hit_radius, {230, 20, 20}, &colors);
+          absl::Status s =
+              WriteFileAtomically(path, EncodeFieldPly(data.mesh, r->features.hks_field, colors));
           if (!s.ok()) std::fprintf(stderr, "%s: %s\n", path.c_str(), s.ToString().c_str());
         }
       }

@@ -1,7 +1,9 @@
 #include "core/features/feature_points.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "core/features/persistence.h"
@@ -85,15 +87,36 @@ absl::StatusOr<FeaturePoints> DetectFeaturePoints(const LaplaceBeltramiSpectrum&
   return out;
 }
 
-std::string EncodeFeaturePointsPly(const MeshData& data, const FeaturePoints& features) {
-  auto colors = ColorizeField(features.hks_field);
+void PaintVertexDisks(const MeshData& data, absl::Span<const VertexId> centers, double radius,
+                      const Eigen::Matrix<uint8_t, 1, 3>& color, VertexColors* colors) {
+  const double r = radius * std::sqrt(data.stats.surface_area);
   const MeshTopology& t = data.topology;
-  for (VertexId v : features.vertices) {
-    colors.row(v) << 230, 20, 20;
-    for (int32_t e = t.offsets[v]; e < t.offsets[v + 1]; ++e) {
-      colors.row(t.neighbors[e]) << 230, 20, 20;
+  std::vector<VertexId> stack;
+  std::vector<uint8_t> seen(data.num_vertices(), 0);
+  for (VertexId c : centers) {
+    const Eigen::RowVector3d center = data.mesh.vertices.row(c);
+    std::fill(seen.begin(), seen.end(), 0);
+    stack.assign(1, c);
+    seen[c] = 1;
+    while (!stack.empty()) {
+      const VertexId v = stack.back();
+      stack.pop_back();
+      colors->row(v) = color;
+      for (int32_t e = t.offsets[v]; e < t.offsets[v + 1]; ++e) {
+        const VertexId u = t.neighbors[e];
+        if (!seen[u] && (data.mesh.vertices.row(u) - center).norm() <= r) {
+          seen[u] = 1;
+          stack.push_back(u);
+        }
+      }
     }
   }
+}
+
+std::string EncodeFeaturePointsPly(const MeshData& data, const FeaturePoints& features,
+                                   double marker_radius) {
+  VertexColors colors = ColorizeField(features.hks_field);
+  PaintVertexDisks(data, features.vertices, marker_radius, {230, 20, 20}, &colors);
   return EncodeFieldPly(data.mesh, features.hks_field, colors);
 }
 

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "absl/types/span.h"
 #include "core/features/heat_kernel_signature.h"
 #include "core/features/laplace_beltrami.h"
 #include "core/geodesic/distance_solver.h"
@@ -54,9 +55,18 @@ absl::StatusOr<FeaturePoints> DetectFeaturePoints(const LaplaceBeltramiSpectrum&
                                                   const FeatureOptions& options = {},
                                                   const DistanceSolver* distances = nullptr);
 
-// Binary PLY of the mesh coloured by the HKS field (viridis, EncodeFieldPly) with every
-// feature vertex and its one-ring painted red, for f3d or MeshLab.
-std::string EncodeFeaturePointsPly(const MeshData& data, const FeaturePoints& features);
+using VertexColors = Eigen::Matrix<uint8_t, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+// Paints, around each center, the patch of vertices within Euclidean distance
+// radius * sqrt(surface area) that is reached along edges (so a marker does not jump to a
+// nearby other part, e.g. a neighbouring finger). `colors` is #V x 3.
+void PaintVertexDisks(const MeshData& data, absl::Span<const VertexId> centers, double radius,
+                      const Eigen::Matrix<uint8_t, 1, 3>& color, VertexColors* colors);
+
+// Binary PLY of the mesh coloured by the HKS field (viridis, EncodeFieldPly) with a red disk of
+// marker_radius * sqrt(surface area) on every feature point, for f3d or MeshLab.
+std::string EncodeFeaturePointsPly(const MeshData& data, const FeaturePoints& features,
+                                   double marker_radius = 0.015);
 
 }  // namespace fuzzygeo
 

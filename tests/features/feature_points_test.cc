@@ -157,6 +157,26 @@ TEST(FeaturePointsTest, IsolatedVerticesAreNeverChosen) {
   EXPECT_EQ(std::count(f.vertices.begin(), f.vertices.end(), nv), 0);
 }
 
+TEST(FeaturePointsTest, DisksPaintTheCenterAndStayLocal) {
+  const auto s = Spectrum(MakeEllipsoid(3, 3.0, 1.0, 0.8), 10);
+  const MeshData& data = s->mesh_data();
+  VertexColors colors = VertexColors::Zero(data.num_vertices(), 3);
+  const VertexId center = 0;
+  PaintVertexDisks(data, {center}, 0.1, {1, 2, 3}, &colors);
+  const double r = 0.1 * std::sqrt(data.stats.surface_area);
+  int painted = 0;
+  for (int v = 0; v < data.num_vertices(); ++v) {
+    const bool on = colors(v, 0) == 1 && colors(v, 1) == 2 && colors(v, 2) == 3;
+    painted += on;
+    if (on) {
+      EXPECT_LE((data.mesh.vertices.row(v) - data.mesh.vertices.row(center)).norm(), r);
+    }
+  }
+  EXPECT_TRUE(colors(center, 0) == 1);
+  EXPECT_GT(painted, 1);
+  EXPECT_LT(painted, data.num_vertices() / 4);
+}
+
 TEST(FeaturePointsTest, PlyHasTheFieldAndRedFeatures) {
   const auto s = Spectrum(MakeEllipsoid(2, 3.0, 1.0, 0.8), 10);
   const FeaturePoints f = Detect(*s);
