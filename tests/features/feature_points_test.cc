@@ -12,6 +12,7 @@
 #include "core/geodesic/distance_solver.h"
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
+#include "tests/features/spectrum_test_util.h"
 
 namespace fuzzygeo {
 namespace {
@@ -19,15 +20,7 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::UnorderedElementsAreArray;
 
-std::shared_ptr<const LaplaceBeltramiSpectrum> Spectrum(Mesh m, int k = 30) {
-  auto data = PrepareMesh(std::move(m));
-  EXPECT_TRUE(data.ok()) << data.status();
-  SpectrumOptions o;
-  o.num_eigenpairs = k;
-  auto s = LaplaceBeltramiSpectrum::Compute(*data, o);
-  EXPECT_TRUE(s.ok()) << s.status();
-  return *s;
-}
+using testing::Spectrum;
 
 FeaturePoints Detect(const LaplaceBeltramiSpectrum& s, FeatureOptions o = {}) {
   absl::StatusOr<FeaturePoints> f = DetectFeaturePoints(s, o);

@@ -12,21 +12,14 @@
 
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
+#include "tests/features/spectrum_test_util.h"
 
 namespace fuzzygeo {
 namespace {
 
 using ::testing::HasSubstr;
 
-std::shared_ptr<const LaplaceBeltramiSpectrum> Spectrum(Mesh m, int k = 30) {
-  auto data = PrepareMesh(std::move(m));
-  EXPECT_TRUE(data.ok()) << data.status();
-  SpectrumOptions o;
-  o.num_eigenpairs = k;
-  auto s = LaplaceBeltramiSpectrum::Compute(*data, o);
-  EXPECT_TRUE(s.ok()) << s.status();
-  return *s;
-}
+using testing::Spectrum;
 
 class HksTest : public ::testing::Test {
  protected:

@@ -10,25 +10,15 @@
 
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
+#include "tests/features/spectrum_test_util.h"
 
 namespace fuzzygeo {
 namespace {
 
 using ::testing::HasSubstr;
 
-std::shared_ptr<const MeshData> Prepare(Mesh m) {
-  absl::StatusOr<std::shared_ptr<const MeshData>> d = PrepareMesh(std::move(m));
-  EXPECT_TRUE(d.ok()) << d.status();
-  return *d;
-}
-
-std::shared_ptr<const LaplaceBeltramiSpectrum> Spectrum(std::shared_ptr<const MeshData> data,
-                                                        SpectrumOptions o = {}) {
-  absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
-      LaplaceBeltramiSpectrum::Compute(std::move(data), o);
-  EXPECT_TRUE(s.ok()) << s.status();
-  return s.ok() ? *s : nullptr;
-}
+using testing::Prepare;
+using testing::Spectrum;
 
 // Neumann eigenvalues of the W x H rectangle, pi^2 (a^2 / W^2 + b^2 / H^2), ascending.
 std::vector<double> RectangleEigenvalues(double w, double h, int count) {
