@@ -17,16 +17,16 @@
 // operator (C - sigma I)^-1 x = M^1/2 (L - sigma M)^-1 M^1/2 x needs one sparse Cholesky
 // factorisation of L - sigma M, which is positive definite for the negative shift sigma, and
 // two triangular solves per Lanczos step. Every result is checked before it is returned:
-// Lanczos convergence, the residual of every pair, and (optionally) Sylvester's law of inertia,
+// Lanczos convergence, the residual of every pair, and (by default) Sylvester's law of inertia,
 // which counts the eigenvalues below the returned ones exactly and so catches the copies of an
 // exactly repeated eigenvalue that a Krylov method can miss (they are then recovered by a
 // deflated second run). If lambda_k itself is repeated, the k pairs cut its eigenspace: the
 // basis chosen inside it is arbitrary (HKS at large t does not notice: exp(-lambda_k t) ~ 0).
 //
-// Domain. The vertices with positive area must form one connected component (a mesh with
-// several has a repeated zero eigenvalue per component; split it first). Vertices without area
-// (isolated, or touching only degenerate faces) have no equation of their own: their
-// eigenvector entries are the mean of their neighbours' (0 for an isolated vertex).
+// Domain. The vertices with positive area must be connected through edges of non-zero
+// cotangent weight (otherwise lambda = 0 is repeated, once per part: split the mesh first).
+// Vertices without area (isolated, or touching only degenerate faces) have no equation of their
+// own: their eigenvector entries are the mean of their neighbours' with area (0 if none).
 #ifndef FUZZYGEO_CORE_FEATURES_LAPLACE_BELTRAMI_H_
 #define FUZZYGEO_CORE_FEATURES_LAPLACE_BELTRAMI_H_
 
