@@ -40,6 +40,7 @@ Mesh Perturbed(Mesh m, double mean_edge) {
 }
 
 std::string S(double seconds) { return absl::StrFormat("%.3f", seconds); }
+std::string Ms(double seconds) { return absl::StrFormat("%.2f", seconds * 1e3); }
 
 }  // namespace
 
@@ -96,9 +97,9 @@ int Main(int argc, char** argv) {
   }
   solve.Print();
 
-  std::printf("\n## Feature detection (default options: m = 8, t = 1 / lambda_2), seconds\n\n");
-  Table detect({"mesh", "#V", "k", "spectrum", "HKS (1 t)", "HKS (16 t)", "persistence",
-                "DetectFeaturePoints", "spectrum + detect", "#maxima"});
+  std::printf("\n## Feature detection (default options: m = 8, t = 1 / lambda_2)\n\n");
+  Table detect({"mesh", "#V", "k", "spectrum s", "HKS (1 t) ms", "HKS (16 t) ms",
+                "persistence ms", "DetectFeaturePoints ms", "spectrum + detect s", "#maxima"});
   for (const Case& c : cases) {
     for (int k : {20, 50}) {
       SpectrumOptions o;
@@ -117,7 +118,7 @@ int Main(int argc, char** argv) {
           MedianSeconds([&] { maxima = *PersistentMaxima(hks, c.data->topology); }, 5 * repeats);
       const double t_detect = MedianSeconds([&] { (void)*DetectFeaturePoints(*s); }, 5 * repeats);
       detect.AddRow({c.name, std::to_string(c.data->num_vertices()), std::to_string(k),
-                     S(t_spectrum), S(t_hks), S(t_hks16), S(t_pers), S(t_detect),
+                     S(t_spectrum), Ms(t_hks), Ms(t_hks16), Ms(t_pers), Ms(t_detect),
                      S(t_spectrum + t_detect), std::to_string(maxima.size())});
     }
   }

@@ -19,6 +19,7 @@ add_library(fuzzygeo_core STATIC
   util/file_util.cc
   util/sparse_cholesky.cc
   features/laplace_beltrami.cc
+  features/shift_invert_lanczos.cc
   features/heat_kernel_signature.cc
   features/persistence.cc
   features/feature_points.cc

@@ -1,18 +1,15 @@
-// The only translation unit that includes Spectra (header-only and slow to compile).
 #include "core/features/laplace_beltrami.h"
-
-#include <Spectra/SymEigsShiftSolver.h>
 
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <exception>
 #include <limits>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/features/shift_invert_lanczos.h"
 #include "core/mesh/operators.h"
 
 namespace fuzzygeo {
@@ -63,101 +60,14 @@ absl::Status ValidateOptions(const SpectrumOptions& o) {
   return absl::OkStatus();
 }
 
-// Spectra operator for the shift-invert mode of C = D^-1 L D^-1 (D = M^1/2):
-// y = (C - sigma I)^-1 x = D (L - sigma M)^-1 D x, with the factor of L - sigma M made once.
-// With `deflate` (n x p, orthonormal columns) it acts on the complement of those columns,
-// y = P op(P x) with P = I - Q Q^T, so that Lanczos sees the eigenvectors not yet found.
-class ShiftInvertOperator {
- public:
-  using Scalar = double;
-
-  ShiftInvertOperator(const SparseCholesky& factor, const Eigen::VectorXd& sqrt_mass, double shift,
-                      const Eigen::MatrixXd* deflate)
-      : factor_(factor),
-        sqrt_mass_(sqrt_mass),
-        deflate_(deflate),
-        shift_(shift),
-        b_(sqrt_mass.size(), 1) {}
-
-  Eigen::Index rows() const { return sqrt_mass_.size(); }
-  Eigen::Index cols() const { return sqrt_mass_.size(); }
-  // Spectra passes the shift it was constructed with; the factor already holds it.
-  void set_shift(double sigma) { shift_matches_ = sigma == shift_; }
-  bool shift_matches() const { return shift_matches_; }
-
-  void perform_op(const double* x_in, double* y_out) const {
-    const Eigen::Map<const Eigen::VectorXd> x(x_in, rows());
-    Eigen::Map<Eigen::VectorXd> y(y_out, rows());
-    if (deflate_ == nullptr) {
-      b_.col(0) = sqrt_mass_.cwiseProduct(x);
-    } else {
-      b_.col(0) = sqrt_mass_.cwiseProduct(x - *deflate_ * (deflate_->transpose() * x));
-    }
-    factor_.Solve(b_, &solution_);
-    y = sqrt_mass_.cwiseProduct(solution_.col(0));
-    if (deflate_ != nullptr) y -= *deflate_ * (deflate_->transpose() * y);
-  }
-
- private:
-  const SparseCholesky& factor_;
-  const Eigen::VectorXd& sqrt_mass_;
-  const Eigen::MatrixXd* deflate_;
-  double shift_;
-  bool shift_matches_ = false;
-  mutable Eigen::MatrixXd b_, solution_;
-};
-
-struct Eigenpairs {
-  Eigen::VectorXd values;  // ascending
-  Eigen::MatrixXd psi;     // n x nev, orthonormal (standard form)
-};
-
-// One Spectra run for the nev eigenvalues nearest the shift (of the complement of `deflate`).
-absl::StatusOr<Eigenpairs> RunLanczos(const SparseCholesky& factor,
-                                      const Eigen::VectorXd& sqrt_mass,
-                                      const SpectrumOptions& options, int nev, int ncv,
-                                      const Eigen::MatrixXd* deflate, SpectrumStats* stats) {
-  Eigenpairs out;
-  try {
-    ShiftInvertOperator op(factor, sqrt_mass, options.shift, deflate);
-    Spectra::SymEigsShiftSolver<ShiftInvertOperator> eigs(op, nev, ncv, options.shift);
-    if (!op.shift_matches()) return absl::InternalError("Spectra changed the shift");
-    // Spectra's own fixed-seed start vector (what init() uses), so results are reproducible;
-    // projected onto the complement when deflating.
-    Spectra::SimpleRandom<double> rng(0);
-    Eigen::VectorXd v0 = rng.random_vec(sqrt_mass.size());
-    if (deflate != nullptr) v0 -= *deflate * (deflate->transpose() * v0);
-    eigs.init(v0.data());
-    eigs.compute(Spectra::SortRule::LargestMagn, options.max_restarts, options.tolerance,
-                 Spectra::SortRule::SmallestAlge);
-    stats->restarts += static_cast<int>(eigs.num_iterations());
-    stats->operator_applications += static_cast<int>(eigs.num_operations());
-    if (eigs.info() != Spectra::CompInfo::Successful) {
-      return absl::InternalError(absl::StrCat(
-          "the Lanczos eigensolver did not converge: ", eigs.eigenvalues().size(), " of ", nev,
-          " eigenpairs after ", eigs.num_iterations(),
-          " restarts (max_restarts = ", options.max_restarts, ", tolerance = ", options.tolerance,
-          ", lanczos_vectors = ", ncv, "); raise max_restarts or lanczos_vectors"));
-    }
-    out.values = eigs.eigenvalues();
-    out.psi = eigs.eigenvectors();
-  } catch (const std::exception& e) {
-    return absl::InternalError(absl::StrCat("the Lanczos eigensolver failed: ", e.what()));
-  }
-  if (out.values.size() != nev || !out.values.allFinite() || !out.psi.allFinite()) {
-    return absl::InternalError("the Lanczos eigensolver returned non-finite eigenpairs");
-  }
-  return out;
-}
-
 // The union of two sets of pairs, ascending, truncated to `keep`.
-Eigenpairs Merge(const Eigenpairs& a, const Eigenpairs& b, int keep) {
+LanczosEigenpairs Merge(const LanczosEigenpairs& a, const LanczosEigenpairs& b, int keep) {
   std::vector<std::pair<double, int>> order;
   for (int i = 0; i < a.values.size(); ++i) order.emplace_back(a.values[i], i);
   for (int i = 0; i < b.values.size(); ++i) order.emplace_back(b.values[i], -1 - i);
   std::sort(order.begin(), order.end());
   keep = std::min<int>(keep, static_cast<int>(order.size()));
-  Eigenpairs out;
+  LanczosEigenpairs out;
   out.values.resize(keep);
   out.psi.resize(a.psi.rows(), keep);
   for (int j = 0; j < keep; ++j) {
@@ -298,10 +208,10 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
                                               : std::min(n, std::max(2 * nev, nev + 20));
   stats.lanczos_vectors = ncv;
   auto t_lanczos = std::chrono::steady_clock::now();
-  absl::StatusOr<Eigenpairs> found =
-      RunLanczos(**factor, sqrt_mass, options, nev, ncv, nullptr, &stats);
+  absl::StatusOr<LanczosEigenpairs> found =
+      ShiftInvertLanczos(**factor, sqrt_mass, options, nev, ncv, nullptr, &stats);
   if (!found.ok()) return found.status();
-  Eigenpairs pairs = *std::move(found);
+  LanczosEigenpairs pairs = *std::move(found);
   stats.passes = 1;
   stats.lanczos_seconds += SecondsSince(t_lanczos);
 
@@ -338,8 +248,8 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
           stats.eigenvalues_below, mu, gap, stats.passes));
     }
     t_lanczos = std::chrono::steady_clock::now();
-    absl::StatusOr<Eigenpairs> more =
-        RunLanczos(**factor, sqrt_mass, options, nev, ncv, &pairs.psi, &stats);
+    absl::StatusOr<LanczosEigenpairs> more =
+        ShiftInvertLanczos(**factor, sqrt_mass, options, nev, ncv, &pairs.psi, &stats);
     if (!more.ok()) return more.status();
     pairs = Merge(pairs, *more, nev);
     ++stats.passes;
