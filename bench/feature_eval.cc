@@ -12,26 +12,15 @@
 namespace fuzzygeo::bench {
 namespace {
 
-std::vector<int> Range(int first, int last, int skip = -1) {
-  std::vector<int> ids;
-  for (int i = first; i <= last; ++i) {
-    if (i != skip) ids.push_back(i);
-  }
-  return ids;
-}
-
 double Since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 }  // namespace
 
-std::vector<ExtremitySet> ShrecExtremitySets() {
-  return {
-      {"Octopus", Range(121, 140, 125), {2, 4, 6, 8, 10, 12, 14, 16}},
-      {"Human", Range(1, 20), {0, 1, 11, 12, 33}},
-      {"Ant", Range(81, 100), {0, 2, 4, 6, 8, 10, 12, 14, 20}},
-  };
+absl::StatusOr<Manifest> LoadExtremityManifest(const std::string& shrec07_dir,
+                                               const std::string& name) {
+  return LoadManifest(absl::StrCat(shrec07_dir, "/manifests/", name, ".json"));
 }
 
 absl::StatusOr<std::vector<VertexId>> ReadLandmarkRows(const std::string& path,
@@ -56,16 +45,16 @@ absl::StatusOr<std::vector<VertexId>> ReadLandmarkRows(const std::string& path,
   return out;
 }
 
-absl::StatusOr<DetectionResult> EvaluateDetection(const std::string& shrec_dir,
-                                                  const ExtremitySet& set, int id,
+absl::StatusOr<DetectionResult> EvaluateDetection(const std::string& shrec07_dir,
+                                                  const Manifest& manifest, int id,
                                                   const SpectrumOptions& spectrum_options,
                                                   FeatureOptions options, double radius_fraction) {
-  absl::StatusOr<Mesh> mesh = ReadMeshFromFile(absl::StrCat(shrec_dir, "/meshes/", id, ".off"));
+  absl::StatusOr<Mesh> mesh = ReadMeshFromFile(manifest.MeshPath(shrec07_dir, id));
   if (!mesh.ok()) return mesh.status();
   absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(*std::move(mesh));
   if (!data.ok()) return data.status();
   absl::StatusOr<std::vector<VertexId>> tips =
-      ReadLandmarkRows(absl::StrCat(shrec_dir, "/gt/", id, ".vts"), set.rows);
+      ReadLandmarkRows(manifest.LandmarksPath(shrec07_dir, id), manifest.points);
   if (!tips.ok()) return tips.status();
 
   DetectionResult r;

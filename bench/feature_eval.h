@@ -9,22 +9,21 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/eval/manifest.h"
 #include "core/features/feature_points.h"
 #include "core/features/laplace_beltrami.h"
 
 namespace fuzzygeo::bench {
 
-// One category: meshes and the landmark rows (0-based lines of gt/<id>.vts) that are its
-// extremities; the same lists as ../shared/data/shrec07/manifests/*.json.
-struct ExtremitySet {
-  std::string name;
-  std::vector<int> ids;
-  std::vector<int> rows;
-};
+// The benchmark manifests (<shrec07>/manifests/<name>.json) whose `points` are extremities:
+// Octopus arm tips (125 excluded as in the paper), Human toes, middle fingers and top of head
+// (all 20 meshes, and the paper's 18), Ant leg tips and tail.
+inline constexpr const char* kExtremityManifests[] = {"octopus-tips", "human-extremities",
+                                                      "human-extremities-paper", "ant-extremities"};
 
-// Octopus (8 arm tips, 125 excluded as the paper does), Human (toes, middle fingers, top of
-// head; all 20 meshes) and Ant (8 leg tips and the tail).
-std::vector<ExtremitySet> ShrecExtremitySets();
+// Loads one of them from shrec07_dir/manifests (core/eval/manifest.h validates it).
+absl::StatusOr<Manifest> LoadExtremityManifest(const std::string& shrec07_dir,
+                                               const std::string& name);
 
 // Vertex ids on the given rows of a .vts file (lines "vertex_id x y z").
 absl::StatusOr<std::vector<VertexId>> ReadLandmarkRows(const std::string& path,
@@ -35,7 +34,7 @@ struct DetectionResult {
   int num_vertices = 0;
   int num_extremities = 0;
   std::shared_ptr<const MeshData> data;
-  std::vector<VertexId> extremities;  // ground-truth vertices, in the order of set.rows
+  std::vector<VertexId> extremities;  // ground-truth vertices, in the order of manifest.points
   int hits = 0;                       // extremities with a feature point within the radius
   double diameter = 0;                // geodesic diameter of the extremities (mesh units)
   std::vector<double> nearest;        // per extremity: distance to the nearest feature / diameter
@@ -45,12 +44,12 @@ struct DetectionResult {
   FeaturePoints features;
 };
 
-// Loads mesh `id` of `set` from shrec_dir, computes the spectrum and the
-// set.rows.size() most persistent maxima (options.count is overridden) and scores them with
+// Loads mesh `id` of `manifest` from shrec07_dir, computes the spectrum and the m most
+// persistent maxima (m = manifest.m(); options.count is overridden) and scores them with
 // heat-method geodesic distances: a hit is an extremity with a feature within
 // radius_fraction * diameter.
-absl::StatusOr<DetectionResult> EvaluateDetection(const std::string& shrec_dir,
-                                                  const ExtremitySet& set, int id,
+absl::StatusOr<DetectionResult> EvaluateDetection(const std::string& shrec07_dir,
+                                                  const Manifest& manifest, int id,
                                                   const SpectrumOptions& spectrum_options,
                                                   FeatureOptions options,
                                                   double radius_fraction = 0.05);

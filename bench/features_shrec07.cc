@@ -1,9 +1,10 @@
 // Feature detection on real data (issue 4): for the SHREC'07 Octopus, Human and Ant meshes, how
 // many ground-truth extremities have one of the m most persistent HKS maxima within 5% of the
-// extremities' geodesic diameter (m = number of extremities: 8, 5, 9).
+// extremities' geodesic diameter (m = number of extremities: 8, 5, 9). The meshes and
+// extremities are those of the manifests in feature_eval.h (kExtremityManifests).
 //
-//   features_shrec07 [--time_factors=0.3,1,3] [--k=50] [--sets=Octopus,Human,Ant]
-//                    [--min_separation=0] [--per_mesh] [--ply_dir=DIR]
+//   features_shrec07 [--time_factors=0.3,1,3] [--k=20] [--min_separation=0] [--per_mesh]
+//                    [--manifests=octopus-tips,human-extremities,...] [--ply_dir=DIR]
 //
 // --ply_dir writes <DIR>/<id>_tf<factor>.ply per mesh: the HKS field (viridis), every
 // ground-truth extremity as a white disk of the hit radius and every feature point as a red dot
@@ -45,7 +46,7 @@ double Median(std::vector<double> v) {
 
 int Main(int argc, char** argv) {
   std::vector<double> factors = {kDefaultHksTimeFactor};
-  std::vector<std::string> wanted = {"Octopus", "Human", "Ant"};
+  std::vector<std::string> wanted(std::begin(kExtremityManifests), std::end(kExtremityManifests));
   SpectrumOptions spectrum_options;
   FeatureOptions feature_options;
   bool per_mesh = false;
@@ -64,7 +65,7 @@ int Main(int argc, char** argv) {
       }
     } else if (Flag(argv[i], "--k", &v)) {
       if (!absl::SimpleAtoi(v, &spectrum_options.num_eigenpairs)) return 2;
-    } else if (Flag(argv[i], "--sets", &v)) {
+    } else if (Flag(argv[i], "--manifests", &v)) {
       wanted = absl::StrSplit(v, ',');
     } else if (Flag(argv[i], "--min_separation", &v)) {
       if (!absl::SimpleAtod(v, &feature_options.min_separation)) return 2;
@@ -87,11 +88,16 @@ int Main(int argc, char** argv) {
       "k = %d eigenpairs, t = time_factor / lambda_2, min_separation = %g sqrt(area), "
       "hit radius 5%% of the extremities' geodesic diameter (heat method)\n\n",
       spectrum_options.num_eigenpairs, feature_options.min_separation);
-  Table summary({"category", "m", "time_factor", "meshes", "all m hit", ">= m-1 hit", "mean hits",
+  Table summary({"manifest", "m", "time_factor", "meshes", "all m hit", ">= m-1 hit", "mean hits",
                  "median spectrum s", "median detect s"});
-  for (const ExtremitySet& set : ShrecExtremitySets()) {
-    if (std::find(wanted.begin(), wanted.end(), set.name) == wanted.end()) continue;
-    const int m = static_cast<int>(set.rows.size());
+  for (const std::string& name : wanted) {
+    absl::StatusOr<Manifest> loaded = LoadExtremityManifest(dir, name);
+    if (!loaded.ok()) {
+      std::fprintf(stderr, "%s\n", loaded.status().ToString().c_str());
+      return 1;
+    }
+    const Manifest& set = *loaded;
+    const int m = set.m();
     for (double factor : factors) {
       feature_options.time_factor = factor;
       Table meshes({"id", "#V", "lambda_2", "t", "hits", "missed (nearest / diameter)", "#maxima",
@@ -113,7 +119,7 @@ int Main(int argc, char** argv) {
         std::vector<std::string> missed;
         for (int i = 0; i < m; ++i) {
           if (r->nearest[i] > 0.05) {
-            missed.push_back(absl::StrFormat("row %d: %.3f", set.rows[i], r->nearest[i]));
+            missed.push_back(absl::StrFormat("row %d: %.3f", set.points[i], r->nearest[i]));
           }
         }
         meshes.AddRow(
