@@ -15,6 +15,11 @@ add_library(fuzzygeo_core STATIC
   io/field_io.cc
   util/file_util.cc
   util/sparse_cholesky.cc
+  ic/intersection_configuration.cc
+  ic/correspondence_scorer.cc
+  ic/icd_scorer.cc
+  ic/gdd_scorer.cc
+  eval/landmarks.cc
 )
 target_include_directories(fuzzygeo_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_core PRIVATE ${FUZZYGEO_WARNINGS})

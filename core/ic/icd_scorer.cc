@@ -1,0 +1,215 @@
+#include "core/ic/icd_scorer.h"
+
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/strings/str_cat.h"
+
+namespace fuzzygeo {
+namespace {
+
+// The weight of the term between unordered pairs a and b of one point set, from what the map
+// preserves (a pair is diagonal iff its image is; a == b iff h(a) == h(b)), so folding it into
+// both matrices gives w |A - B| = |wA - wB|.
+double TermWeight(bool a_diagonal, bool b_diagonal, bool same, const IcdOptions& options) {
+  if (!options.include_diagonal_pairs && (a_diagonal || b_diagonal)) return 0.0;
+  if (options.sum == IcdSum::kOrderedTuples) {
+    return (a_diagonal ? 1.0 : 2.0) * (b_diagonal ? 1.0 : 2.0);
+  }
+  return same ? 1.0 : 0.5;  // the full P x P sum counts {a, b} twice unless a == b
+}
+
+Eigen::MatrixXd WeightedMatrix(const IntersectionConfiguration& ic, const IcdOptions& options) {
+  const int m = ic.m;
+  std::vector<bool> diagonal(ic.num_pairs());
+  for (int i = 0; i < m; ++i) {
+    for (int j = i; j < m; ++j) diagonal[IntersectionConfiguration::PairIndex(i, j, m)] = i == j;
+  }
+  Eigen::MatrixXd w = ic.matrix;
+  for (int b = 0; b < ic.num_pairs(); ++b) {
+    for (int a = 0; a < ic.num_pairs(); ++a) {
+      w(a, b) *= TermWeight(diagonal[a], diagonal[b], a == b, options);
+    }
+  }
+  return w;
+}
+
+class IcdScorer;
+
+// The partial map lives in "order space": source point order[x] is called x, and the unordered
+// pair {x, y}, x <= y, has index y (y + 1) / 2 + x. The pairs among the first L assigned points
+// are then exactly indices [0, L (L + 1) / 2), so the inner loops read contiguous rows of the
+// (reindexed) source matrix and gather from the target matrix.
+class IcdEvaluator final : public PartialMapEvaluator {
+ public:
+  IcdEvaluator(const IcdScorer& scorer, absl::Span<const int> order);
+
+  double ExtensionCost(int q, int t) const override;
+
+ protected:
+  void OnPush(int t) override;
+  void OnPop() override {
+    const int l = level() - 1;
+    target_pairs_.resize(l * (l + 1) / 2);
+  }
+
+ private:
+  const IcdScorer& scorer_;
+  int num_pairs_;
+  std::vector<double> a_;           // P x P, row-major, order-space pair indices
+  std::vector<int> target_pairs_;   // target pair index of each assigned order-space pair
+  mutable std::vector<int> new_a_;  // scratch: L + 1 source pairs of a candidate point
+  mutable std::vector<int> new_b_;  // scratch: their target pairs
+};
+
+class IcdScorer final : public CorrespondenceScorer {
+ public:
+  IcdScorer(const IntersectionConfiguration& source, const IntersectionConfiguration& target,
+            const IcdOptions& options)
+      : m_(source.m),
+        mt_(target.m),
+        a_(WeightedMatrix(source, options)),
+        b_(WeightedMatrix(target, options)),
+        target_pair_(mt_ * mt_) {
+    for (int i = 0; i < mt_; ++i) {
+      for (int j = 0; j < mt_; ++j) {
+        target_pair_[i * mt_ + j] = IntersectionConfiguration::PairIndex(i, j, mt_);
+      }
+    }
+  }
+
+  absl::string_view name() const override { return "icd"; }
+  int source_size() const override { return m_; }
+  int target_size() const override { return mt_; }
+
+  double Score(absl::Span<const int> map) const override {
+    const int num_pairs = m_ * (m_ + 1) / 2;
+    std::vector<int> image(num_pairs);
+    for (int i = 0; i < m_; ++i) {
+      for (int j = i; j < m_; ++j) {
+        image[IntersectionConfiguration::PairIndex(i, j, m_)] = TargetPair(map[i], map[j]);
+      }
+    }
+    double sum = 0.0;
+    for (int b = 0; b < num_pairs; ++b) {
+      const double* col_a = a_.data() + static_cast<size_t>(b) * a_.rows();
+      const double* col_b = b_.data() + static_cast<size_t>(image[b]) * b_.rows();
+      for (int a = 0; a < num_pairs; ++a) sum += std::abs(col_a[a] - col_b[image[a]]);
+    }
+    return sum;
+  }
+
+  std::unique_ptr<PartialMapEvaluator> NewEvaluator(absl::Span<const int> order) const override {
+    return std::make_unique<IcdEvaluator>(*this, order);
+  }
+
+  int TargetPair(int s, int t) const { return target_pair_[s * mt_ + t]; }
+  const Eigen::MatrixXd& source_matrix() const { return a_; }
+  // Column ta of the symmetric target matrix, which is also its row.
+  const double* TargetRow(int ta) const {
+    return b_.data() + static_cast<size_t>(ta) * b_.rows();
+  }
+
+ private:
+  int m_, mt_;
+  Eigen::MatrixXd a_, b_;  // weighted IC matrices, IntersectionConfiguration::PairIndex order
+  std::vector<int> target_pair_;  // mt x mt
+};
+
+IcdEvaluator::IcdEvaluator(const IcdScorer& scorer, absl::Span<const int> order)
+    : scorer_(scorer), num_pairs_(scorer.source_size() * (scorer.source_size() + 1) / 2) {
+  const int m = scorer.source_size();
+  std::vector<int> original(num_pairs_);  // order-space pair -> IntersectionConfiguration pair
+  for (int y = 0; y < m; ++y) {
+    for (int x = 0; x <= y; ++x) {
+      original[y * (y + 1) / 2 + x] = IntersectionConfiguration::PairIndex(order[x], order[y], m);
+    }
+  }
+  const Eigen::MatrixXd& a = scorer.source_matrix();
+  a_.resize(static_cast<size_t>(num_pairs_) * num_pairs_);
+  for (int r = 0; r < num_pairs_; ++r) {
+    for (int c = 0; c < num_pairs_; ++c) {
+      a_[static_cast<size_t>(r) * num_pairs_ + c] = a(original[r], original[c]);
+    }
+  }
+  target_pairs_.reserve(num_pairs_);
+  new_a_.resize(m + 1);
+  new_b_.resize(m + 1);
+}
+
+double IcdEvaluator::ExtensionCost(int q, int t) const {
+  const int l = level();
+  const int num_old = l * (l + 1) / 2;
+  const int base = q * (q + 1) / 2;
+  absl::Span<const int> tgt = targets();
+  for (int x = 0; x < l; ++x) {
+    new_a_[x] = base + x;
+    new_b_[x] = scorer_.TargetPair(t, tgt[x]);
+  }
+  new_a_[l] = base + q;
+  new_b_[l] = scorer_.TargetPair(t, t);
+  const int* old_b = target_pairs_.data();
+  double cost = 0.0;
+  for (int k = 0; k <= l; ++k) {
+    const double* ra = a_.data() + static_cast<size_t>(new_a_[k]) * num_pairs_;
+    const double* rb = scorer_.TargetRow(new_b_[k]);
+    // Terms (new pair, assigned pair) appear twice in the full sum: (a, b) and (b, a).
+    double with_old = 0.0;
+    for (int b = 0; b < num_old; ++b) with_old += std::abs(ra[b] - rb[old_b[b]]);
+    double with_new = 0.0;
+    for (int k2 = 0; k2 <= l; ++k2) with_new += std::abs(ra[new_a_[k2]] - rb[new_b_[k2]]);
+    cost += 2.0 * with_old + with_new;
+  }
+  return cost;
+}
+
+void IcdEvaluator::OnPush(int t) {
+  const int l = level() - 1;  // order position of the point just assigned
+  absl::Span<const int> tgt = targets();
+  for (int x = 0; x < l; ++x) target_pairs_.push_back(scorer_.TargetPair(t, tgt[x]));
+  target_pairs_.push_back(scorer_.TargetPair(t, t));
+}
+
+absl::Status ValidateIc(const IntersectionConfiguration& ic, const char* name) {
+  if (ic.m < 1) return absl::InvalidArgumentError(absl::StrCat(name, ": empty point set"));
+  if (ic.matrix.rows() != ic.num_pairs() || ic.matrix.cols() != ic.num_pairs()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(name, ".matrix is ", ic.matrix.rows(), " x ", ic.matrix.cols(),
+                     " but m = ", ic.m, " needs ", ic.num_pairs(), " x ", ic.num_pairs()));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> MakeIcdScorer(
+    const IntersectionConfiguration& source, const IntersectionConfiguration& target,
+    const IcdOptions& options) {
+  if (absl::Status s = ValidateIc(source, "source"); !s.ok()) return s;
+  if (absl::Status s = ValidateIc(target, "target"); !s.ok()) return s;
+  if (source.m > target.m) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("the source has ", source.m, " points and the target ", target.m,
+                     ": an injective map needs at least as many target points"));
+  }
+  if (source.p != target.p || source.weighting != target.weighting) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "the two intersection configurations were computed with different options (p = ",
+        source.p, " vs ", target.p, ", weighting ", static_cast<int>(source.weighting), " vs ",
+        static_cast<int>(target.weighting), "): their entries are not comparable"));
+  }
+  return std::unique_ptr<CorrespondenceScorer>(new IcdScorer(source, target, options));
+}
+
+absl::StatusOr<double> IcdScore(const IntersectionConfiguration& source,
+                                const IntersectionConfiguration& target,
+                                absl::Span<const int> map, const IcdOptions& options) {
+  absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> scorer =
+      MakeIcdScorer(source, target, options);
+  if (!scorer.ok()) return scorer.status();
+  return ScoreValidatedMap(**scorer, map);
+}
+
+}  // namespace fuzzygeo

@@ -1,0 +1,119 @@
+#include "core/ic/intersection_configuration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/strings/str_cat.h"
+
+namespace fuzzygeo {
+namespace {
+
+absl::Status ValidateInputs(const MeshData& data, const PointSetDistances& d,
+                            const IcOptions& options) {
+  if (!(options.p >= 1.0)) {  // also rejects NaN
+    return absl::InvalidArgumentError(absl::StrCat(
+        "p = ", options.p, " is not a norm exponent: Definition 4.2 needs p >= 1 or +infinity"));
+  }
+  if (options.block_vertices < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("block_vertices = ", options.block_vertices, " must be at least 1"));
+  }
+  const int m = d.size();
+  if (m == 0) return absl::InvalidArgumentError("distances: the point set is empty");
+  if (d.fields.rows() != data.num_vertices() || d.fields.cols() != m) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "distances.fields is ", d.fields.rows(), " x ", d.fields.cols(), " but the mesh has ",
+        data.num_vertices(), " vertices and the point set ", m,
+        " points: the distances were computed on another mesh"));
+  }
+  if (d.pairwise.rows() != m || d.pairwise.cols() != m) {
+    return absl::InvalidArgumentError(absl::StrCat("distances.pairwise is ", d.pairwise.rows(),
+                                                   " x ", d.pairwise.cols(), ", expected ", m,
+                                                   " x ", m));
+  }
+  if (data.vertex_areas.size() != data.num_vertices()) {
+    return absl::InvalidArgumentError("mesh data has no vertex areas (use PrepareMesh)");
+  }
+  return absl::OkStatus();
+}
+
+// Column c of `out` (rows [0, n)) = scale(x) * G_ij(x)^p for the block of vertices starting at
+// row r0, for every pair c = (i, j), i <= j. exp(-p |..| / sigma) = G^p without a pow().
+void FillBlock(const PointSetDistances& d, double p_over_sigma, const Eigen::VectorXd* scale,
+               Eigen::Index r0, Eigen::Index n, Eigen::MatrixXd& out) {
+  const int m = d.size();
+  int c = 0;
+  for (int i = 0; i < m; ++i) {
+    for (int j = i; j < m; ++j, ++c) {
+      auto col = out.col(c).head(n);
+      const double dij = d.pairwise(i, j);
+      col.array() = (-p_over_sigma * ((d.fields.col(i).segment(r0, n) +
+                                       d.fields.col(j).segment(r0, n)).array() - dij).abs())
+                        .exp();
+      if (scale != nullptr) col.array() *= scale->segment(r0, n).array();
+    }
+  }
+}
+
+}  // namespace
+
+absl::StatusOr<IntersectionConfiguration> ComputeIntersectionConfiguration(
+    const MeshData& data, const PointSetDistances& distances, const IcOptions& options) {
+  if (absl::Status s = ValidateInputs(data, distances, options); !s.ok()) return s;
+  absl::StatusOr<double> sigma = ResolveSigma(options.sigma, distances);
+  if (!sigma.ok()) return sigma.status();
+
+  IntersectionConfiguration ic;
+  ic.m = distances.size();
+  ic.sigma = *sigma;
+  ic.p = options.p;
+  ic.weighting = options.weighting;
+  const int num_pairs = ic.num_pairs();
+  const Eigen::Index nv = data.num_vertices();
+  const Eigen::Index block = std::min<Eigen::Index>(options.block_vertices, nv);
+  Eigen::MatrixXd g(block, num_pairs);
+  ic.matrix = Eigen::MatrixXd::Zero(num_pairs, num_pairs);
+
+  if (std::isinf(options.p)) {
+    // ||G_a G_b||_inf = max_x G_a(x) G_b(x): a direct loop over blocks of vertices.
+    for (Eigen::Index r0 = 0; r0 < nv; r0 += block) {
+      const Eigen::Index n = std::min(block, nv - r0);
+      FillBlock(distances, 1.0 / ic.sigma, nullptr, r0, n, g);
+      for (int a = 0; a < num_pairs; ++a) {
+        for (int b = a; b < num_pairs; ++b) {
+          const double mx = g.col(a).head(n).cwiseProduct(g.col(b).head(n)).maxCoeff();
+          ic.matrix(a, b) = std::max(ic.matrix(a, b), mx);
+        }
+      }
+    }
+    ic.matrix.triangularView<Eigen::StrictlyLower>() = ic.matrix.transpose();
+    return ic;
+  }
+
+  // Finite p: IC^p = sum over blocks of H^T H, H = sqrt(w) G^p. The symmetric rank-k update
+  // computes only the lower triangle (half the flops of a GEMM of the same shape).
+  Eigen::VectorXd sqrt_w;
+  if (options.weighting == IcWeighting::kAreaNormalized) {
+    const double total = data.vertex_areas.sum();
+    if (!(total > 0)) {
+      return absl::InvalidArgumentError("the mesh has zero total area: no area weights");
+    }
+    sqrt_w = (data.vertex_areas / total).cwiseSqrt();
+  }
+  const Eigen::VectorXd* scale =
+      options.weighting == IcWeighting::kAreaNormalized ? &sqrt_w : nullptr;
+  for (Eigen::Index r0 = 0; r0 < nv; r0 += block) {
+    const Eigen::Index n = std::min(block, nv - r0);
+    FillBlock(distances, options.p / ic.sigma, scale, r0, n, g);
+    ic.matrix.selfadjointView<Eigen::Lower>().rankUpdate(g.topRows(n).transpose());
+  }
+  ic.matrix.triangularView<Eigen::StrictlyUpper>() = ic.matrix.transpose();
+  if (options.p != 1.0) ic.matrix = ic.matrix.array().pow(1.0 / options.p).matrix();
+  return ic;
+}
+
+}  // namespace fuzzygeo

@@ -1,0 +1,199 @@
+// ICD and GDD scorers against their definitions read literally, and the incremental evaluator
+// against the scorer's own Score.
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/ic/correspondence_scorer.h"
+#include "core/ic/gdd_scorer.h"
+#include "core/ic/icd_scorer.h"
+#include "tests/search/search_fixtures.h"
+
+namespace fuzzygeo {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::RandomIc;
+using testing::RandomPointSetDistances;
+
+// Definition 4.3 over all ordered (i, j, k, l), restricted to the source points in `subset`
+// (all of them for the full score).
+double LiteralIcd(const IntersectionConfiguration& s, const IntersectionConfiguration& t,
+                  const std::vector<int>& map, const std::vector<int>& subset,
+                  const IcdOptions& o) {
+  double sum = 0.0;
+  for (int i : subset) {
+    for (int j : subset) {
+      for (int k : subset) {
+        for (int l : subset) {
+          if (!o.include_diagonal_pairs && (i == j || k == l)) continue;
+          double w = 1.0;
+          if (o.sum == IcdSum::kUnorderedPairs) {
+            // Each {{i, j}, {k, l}} once: divide by how many ordered tuples name it.
+            const int pair_ij = (i == j) ? 1 : 2, pair_kl = (k == l) ? 1 : 2;
+            const bool same = std::minmax(i, j) == std::minmax(k, l);
+            w = 1.0 / (pair_ij * pair_kl * (same ? 1 : 2));
+          }
+          sum += w * std::abs(s(i, j, k, l) - t(map[i], map[j], map[k], map[l]));
+        }
+      }
+    }
+  }
+  return sum;
+}
+
+double LiteralGdd(const Eigen::MatrixXd& dx, const Eigen::MatrixXd& dy,
+                  const std::vector<int>& map, const std::vector<int>& subset) {
+  double sum = 0.0;
+  for (int i : subset) {
+    for (int j : subset) sum += std::abs(dx(i, j) - dy(map[i], map[j]));
+  }
+  return sum;
+}
+
+std::vector<int> RandomInjectiveMap(int m, int mt, std::mt19937& rng) {
+  std::vector<int> all(mt);
+  std::iota(all.begin(), all.end(), 0);
+  std::shuffle(all.begin(), all.end(), rng);
+  all.resize(m);
+  return all;
+}
+
+TEST(IcdScorerTest, ScoreIsDefinition43ReadLiterally) {
+  std::mt19937 rng(11);
+  const IntersectionConfiguration s = RandomIc(6, 1), t = RandomIc(8, 2);
+  for (IcdSum sum : {IcdSum::kOrderedTuples, IcdSum::kUnorderedPairs}) {
+    for (bool diagonal : {true, false}) {
+      IcdOptions o;
+      o.sum = sum;
+      o.include_diagonal_pairs = diagonal;
+      std::vector<int> all(6);
+      std::iota(all.begin(), all.end(), 0);
+      for (int trial = 0; trial < 5; ++trial) {
+        const std::vector<int> map = RandomInjectiveMap(6, 8, rng);
+        const double literal = LiteralIcd(s, t, map, all, o);
+        EXPECT_NEAR(*IcdScore(s, t, map, o), literal, 1e-12 * literal);
+      }
+    }
+  }
+}
+
+TEST(GddScorerTest, ScoreIsTheSumOverOrderedPairsRawOrNormalised) {
+  std::mt19937 rng(5);
+  const PointSetDistances s = RandomPointSetDistances(6, 3), t = RandomPointSetDistances(7, 4);
+  std::vector<int> all(6);
+  std::iota(all.begin(), all.end(), 0);
+  const std::vector<int> map = RandomInjectiveMap(6, 7, rng);
+  const double raw = LiteralGdd(s.pairwise, t.pairwise, map, all);
+  EXPECT_NEAR(*GddScore(s, t, map), raw, 1e-12 * raw);
+  GddOptions o;
+  o.normalization = GddNormalization::kPointSetDiameter;
+  const double normalised = LiteralGdd(s.pairwise / s.Diameter(), t.pairwise / t.Diameter(),
+                                       map, all);
+  EXPECT_NEAR(*GddScore(s, t, map, o), normalised, 1e-12 * normalised);
+}
+
+// Extension costs equal the growth of the literal partial score, for the next point and for
+// points further down the order, whatever the order.
+template <typename PartialScore>
+void CheckEvaluator(const CorrespondenceScorer& scorer, PartialScore partial, std::mt19937& rng) {
+  const int m = scorer.source_size(), mt = scorer.target_size();
+  for (int trial = 0; trial < 4; ++trial) {
+    std::vector<int> order(m);
+    std::iota(order.begin(), order.end(), 0);
+    std::shuffle(order.begin(), order.end(), rng);
+    const std::vector<int> map = RandomInjectiveMap(m, mt, rng);
+    std::unique_ptr<PartialMapEvaluator> eval = scorer.NewEvaluator(order);
+    std::vector<int> assigned;
+    double total = 0.0;
+    for (int level = 0; level < m; ++level) {
+      const double before = partial(map, assigned);
+      for (int q = level; q < m; ++q) {
+        std::vector<int> with_q = assigned;
+        with_q.push_back(order[q]);
+        const double expected = partial(map, with_q) - before;
+        EXPECT_NEAR(eval->ExtensionCost(q, map[order[q]]), expected,
+                    1e-11 * std::max(1.0, before))
+            << "level " << level << " q " << q;
+      }
+      total += eval->ExtensionCost(level, map[order[level]]);
+      eval->Push(map[order[level]]);
+      assigned.push_back(order[level]);
+    }
+    EXPECT_NEAR(total, scorer.Score(map), 1e-12 * scorer.Score(map));
+    // Popping back restores the state: the same costs again.
+    eval->Pop();
+    eval->Pop();
+    EXPECT_EQ(eval->level(), m - 2);
+    EXPECT_NEAR(eval->ExtensionCost(m - 2, map[order[m - 2]]),
+                partial(map, std::vector<int>(assigned.begin(), assigned.end() - 1)) -
+                    partial(map, std::vector<int>(assigned.begin(), assigned.end() - 2)),
+                1e-11 * scorer.Score(map));
+  }
+}
+
+TEST(IcdScorerTest, IncrementalCostsMatchTheLiteralPartialSums) {
+  std::mt19937 rng(3);
+  const IntersectionConfiguration s = RandomIc(7, 5), t = RandomIc(9, 6);
+  for (bool diagonal : {true, false}) {
+    IcdOptions o;
+    o.include_diagonal_pairs = diagonal;
+    auto scorer = *MakeIcdScorer(s, t, o);
+    CheckEvaluator(
+        *scorer,
+        [&](const std::vector<int>& map, const std::vector<int>& subset) {
+          return LiteralIcd(s, t, map, subset, o);
+        },
+        rng);
+  }
+}
+
+TEST(GddScorerTest, IncrementalCostsMatchTheLiteralPartialSums) {
+  std::mt19937 rng(4);
+  const PointSetDistances s = RandomPointSetDistances(7, 7), t = RandomPointSetDistances(9, 8);
+  auto scorer = *MakeGddScorer(s, t);
+  CheckEvaluator(
+      *scorer,
+      [&](const std::vector<int>& map, const std::vector<int>& subset) {
+        return LiteralGdd(s.pairwise, t.pairwise, map, subset);
+      },
+      rng);
+}
+
+TEST(CorrespondenceScorerTest, MapsAreValidatedWithClearMessages) {
+  EXPECT_THAT(ValidateMap({0, 1}, 3, 3, "map").message(), HasSubstr("has 2 entries"));
+  EXPECT_THAT(ValidateMap({0, 5, 1}, 3, 4, "rank_of[2]").message(),
+              HasSubstr("rank_of[2][1] = 5 is out of range: the target has 4 points"));
+  EXPECT_THAT(ValidateMap({2, 0, 2}, 3, 3, "map").message(),
+              HasSubstr("map[0] and map[2] both map to 2"));
+  EXPECT_TRUE(ValidateMap({2, 0, 1}, 3, 3, "map").ok());
+  const IntersectionConfiguration s = RandomIc(4, 1), t = RandomIc(4, 2);
+  EXPECT_EQ(IcdScore(s, t, {0, 1, 1, 2}).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(CorrespondenceScorerTest, FactoriesRejectIncompatibleInputs) {
+  const IntersectionConfiguration small = RandomIc(4, 1), large = RandomIc(6, 2);
+  EXPECT_THAT(MakeIcdScorer(large, small).status().message(),
+              HasSubstr("at least as many target points"));
+  IntersectionConfiguration other_p = RandomIc(6, 3);
+  other_p.p = 2.0;
+  EXPECT_THAT(MakeIcdScorer(small, other_p).status().message(), HasSubstr("p = 1 vs 2"));
+  IntersectionConfiguration broken = RandomIc(5, 4);
+  broken.matrix.resize(3, 3);
+  EXPECT_THAT(MakeIcdScorer(broken, large).status().message(), HasSubstr("needs 15 x 15"));
+  PointSetDistances zero = RandomPointSetDistances(3, 1);
+  zero.pairwise.setZero();
+  GddOptions o;
+  o.normalization = GddNormalization::kPointSetDiameter;
+  EXPECT_THAT(MakeGddScorer(zero, RandomPointSetDistances(3, 2), o).status().message(),
+              HasSubstr("diameter"));
+  EXPECT_TRUE(MakeGddScorer(zero, RandomPointSetDistances(3, 2)).ok());
+}
+
+}  // namespace
+}  // namespace fuzzygeo
