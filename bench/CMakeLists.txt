@@ -6,3 +6,6 @@ target_compile_definitions(fuzzygeo_bench_support PRIVATE
 
 add_executable(geodesic_bench geodesic_bench.cc)
 target_link_libraries(geodesic_bench PRIVATE fuzzygeo_bench_support)
+
+add_executable(ic_bench ic_bench.cc)
+target_link_libraries(ic_bench PRIVATE fuzzygeo_bench_support)

@@ -19,6 +19,11 @@ add_library(fuzzygeo_core STATIC
   ic/correspondence_scorer.cc
   ic/icd_scorer.cc
   ic/gdd_scorer.cc
+  search/scored_map.cc
+  search/leaf_collector.cc
+  search/assignment.cc
+  search/permutation_ranking.cc
+  search/beam_search.cc
   eval/landmarks.cc
 )
 target_include_directories(fuzzygeo_core PUBLIC ${PROJECT_SOURCE_DIR})

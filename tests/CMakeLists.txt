@@ -18,4 +18,6 @@ fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc)
 fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_test.cc)
 fuzzygeo_test(io_test io/field_io_test.cc)
 fuzzygeo_test(ic_test ic/intersection_configuration_test.cc ic/scorer_test.cc)
+fuzzygeo_test(search_test search/permutation_ranking_test.cc search/beam_search_test.cc
+              search/shrec07_ranking_test.cc)
 fuzzygeo_test(eval_test eval/landmarks_test.cc)

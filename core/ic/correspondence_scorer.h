@@ -40,6 +40,11 @@ class PartialMapEvaluator {
   // used by the lookahead bounds. O(level^3) for ICD, O(level) for GDD.
   virtual double ExtensionCost(int q, int t) const = 0;
 
+  // How much the last Push raised ExtensionCost(q, t): the terms containing both order[q] and
+  // the point assigned last, all other points assigned (q >= level() >= 1). Lets a search keep
+  // every ExtensionCost up to date in O(level^2) (ICD) / O(1) (GDD) per entry and level.
+  virtual double ExtensionCostIncrease(int q, int t) const = 0;
+
   // Assigns order[level()] -> t / undoes the last Push.
   void Push(int t) {
     targets_.push_back(t);

@@ -18,6 +18,7 @@ class GddEvaluator final : public PartialMapEvaluator {
   GddEvaluator(const GddScorer& scorer, absl::Span<const int> order);
 
   double ExtensionCost(int q, int t) const override;
+  double ExtensionCostIncrease(int q, int t) const override;
 
  protected:
   void OnPush(int) override {}
@@ -70,6 +71,11 @@ double GddEvaluator::ExtensionCost(int q, int t) const {
   double cost = 0.0;
   for (int x = 0; x < level(); ++x) cost += std::abs(dx_(x, q) - dy(tgt[x], t));
   return 2.0 * cost;  // (i, j) and (j, i); the diagonal terms are 0
+}
+
+double GddEvaluator::ExtensionCostIncrease(int q, int t) const {
+  const int p = level() - 1;
+  return 2.0 * std::abs(dx_(p, q) - scorer_.dy()(targets()[p], t));
 }
 
 absl::StatusOr<Eigen::MatrixXd> Prepare(const PointSetDistances& d, const GddOptions& options,

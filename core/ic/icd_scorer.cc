@@ -47,6 +47,7 @@ class IcdEvaluator final : public PartialMapEvaluator {
   IcdEvaluator(const IcdScorer& scorer, absl::Span<const int> order);
 
   double ExtensionCost(int q, int t) const override;
+  double ExtensionCostIncrease(int q, int t) const override;
 
  protected:
   void OnPush(int t) override;
@@ -163,6 +164,45 @@ double IcdEvaluator::ExtensionCost(int q, int t) const {
     cost += 2.0 * with_old + with_new;
   }
   return cost;
+}
+
+double IcdEvaluator::ExtensionCostIncrease(int q, int t) const {
+  const int l = level();  // order[0 .. l) assigned, p = l - 1 the last one
+  const int p = l - 1;
+  const int num_assigned = l * (l + 1) / 2;  // pairs among the assigned points
+  const int base_p = p * (p + 1) / 2;        // pairs {y, p}, y <= p: [base_p, base_p + p]
+  const int base = q * (q + 1) / 2;
+  absl::Span<const int> tgt = targets();
+  for (int x = 0; x < l; ++x) {
+    new_a_[x] = base + x;
+    new_b_[x] = scorer_.TargetPair(t, tgt[x]);
+  }
+  new_a_[l] = base + q;
+  new_b_[l] = scorer_.TargetPair(t, t);
+  const int* old_b = target_pairs_.data();
+  auto row_a = [&](int k) { return a_.data() + static_cast<size_t>(new_a_[k]) * num_pairs_; };
+  // Terms (a, b) with q in a and b among the assigned pairs, counted twice (a, b), (b, a), that
+  // contain p: a = {q, p} with any b, or a = {q, x}, x != p, with b = {y, p}.
+  double with_assigned = 0.0;
+  {
+    const double* ra = row_a(p);
+    const double* rb = scorer_.TargetRow(new_b_[p]);
+    for (int b = 0; b < num_assigned; ++b) with_assigned += std::abs(ra[b] - rb[old_b[b]]);
+  }
+  for (int k = 0; k <= l; ++k) {
+    if (k == p) continue;
+    const double* ra = row_a(k);
+    const double* rb = scorer_.TargetRow(new_b_[k]);
+    for (int b = base_p; b <= base_p + p; ++b) with_assigned += std::abs(ra[b] - rb[old_b[b]]);
+  }
+  // Terms between two pairs of q, {q, x} and {q, y}, with x = p or y = p.
+  const double* ra = row_a(p);
+  const double* rb = scorer_.TargetRow(new_b_[p]);
+  double among_new = 0.0;
+  for (int k = 0; k <= l; ++k) {
+    if (k != p) among_new += std::abs(ra[new_a_[k]] - rb[new_b_[k]]);
+  }
+  return 2.0 * with_assigned + 2.0 * among_new + std::abs(ra[new_a_[p]] - rb[new_b_[p]]);
 }
 
 void IcdEvaluator::OnPush(int t) {

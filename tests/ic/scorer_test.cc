@@ -122,8 +122,16 @@ void CheckEvaluator(const CorrespondenceScorer& scorer, PartialScore partial, st
             << "level " << level << " q " << q;
       }
       total += eval->ExtensionCost(level, map[order[level]]);
+      std::vector<double> cost_before;
+      for (int q = level + 1; q < m; ++q) cost_before.push_back(eval->ExtensionCost(q, map[order[q]]));
       eval->Push(map[order[level]]);
       assigned.push_back(order[level]);
+      for (int q = level + 1; q < m; ++q) {
+        const double after = eval->ExtensionCost(q, map[order[q]]);
+        EXPECT_NEAR(eval->ExtensionCostIncrease(q, map[order[q]]),
+                    after - cost_before[q - level - 1], 1e-11 * std::max(1.0, after))
+            << "level " << level << " q " << q;
+      }
     }
     EXPECT_NEAR(total, scorer.Score(map), 1e-12 * scorer.Score(map));
     // Popping back restores the state: the same costs again.

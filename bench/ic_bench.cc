@@ -1,0 +1,290 @@
+// Intersection configuration and permutation search benchmark, one process, single-threaded, so
+// the ratio columns are meaningful on a noisy machine:
+//   1. IC tensor time for m = 8, 18, 20 on a 25k-vertex mesh (SHREC'07 281, or a generated
+//      torus when the data is absent), next to a naive quadruple loop, the pair-by-pair dot
+//      product loop of the tests, and a plain GEMM of the same shape (fraction of the machine's
+//      GEMM throughput the IC code reaches);
+//   2. exhaustive vs exact top-16 (time and nodes) for m = 8, 9, 10 and exact top-16 for m = 12
+//      on real SHREC'07 landmark sets (generated stars when the data is absent).
+//
+//   ic_bench [--quick] [--ic | --search]
+//     --quick: fewer repetitions, no m = 10 exhaustive; --ic / --search: only that part.
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "bench/bench_util.h"
+#include "core/eval/landmarks.h"
+#include "core/geodesic/distance_solver.h"
+#include "core/geodesic/fuzzy_geodesic.h"
+#include "core/ic/gdd_scorer.h"
+#include "core/ic/icd_scorer.h"
+#include "core/ic/intersection_configuration.h"
+#include "core/mesh/generators.h"
+#include "core/mesh/mesh_data.h"
+#include "core/mesh/mesh_io.h"
+#include "core/search/permutation_ranking.h"
+
+namespace fuzzygeo::bench {
+namespace {
+
+std::string Ms(double seconds) { return absl::StrFormat("%.1f", seconds * 1e3); }
+std::string Sec(double seconds) { return absl::StrFormat("%.3f", seconds); }
+
+std::shared_ptr<const MeshData> LoadShrec(int id) {
+  const std::string path = absl::StrCat(DataRoot(), "/shrec07/meshes/", id, ".off");
+  if (!FileExists(path)) return nullptr;
+  absl::StatusOr<Mesh> mesh = ReadMeshFromFile(path);
+  if (!mesh.ok()) return nullptr;
+  return *PrepareMesh(*std::move(mesh));
+}
+
+// Landmark rows of gt/<id>.vts as vertex ids; empty when the data is absent.
+std::vector<VertexId> ShrecPoints(int id, const std::vector<int>& rows) {
+  absl::StatusOr<std::vector<VertexId>> all =
+      ReadLandmarkVertexIds(absl::StrCat(DataRoot(), "/shrec07/gt/", id, ".vts"));
+  if (!all.ok()) return {};
+  absl::StatusOr<std::vector<VertexId>> points = SelectLandmarks(*all, rows);
+  return points.ok() ? *points : std::vector<VertexId>{};
+}
+
+PointSetDistances Distances(const std::shared_ptr<const MeshData>& data,
+                            const std::vector<VertexId>& points) {
+  DistanceOptions o;
+  o.method = DistanceMethod::kDijkstra;
+  return *ComputePointSetDistances(**CreateDistanceSolver(data, o), points);
+}
+
+// Definition 4.2 with nothing precomputed: for each ordered (i, j, k, l), both fuzzy geodesics
+// evaluated at every vertex (two exp per vertex) and summed. Timed on the first `tuples` tuples.
+double NaiveTuples(const MeshData& data, const PointSetDistances& d, double sigma, int tuples) {
+  const int m = d.size();
+  const Eigen::VectorXd w = data.vertex_areas / data.vertex_areas.sum();
+  double sink = 0.0;
+  int done = 0;
+  for (int i = 0; i < m && done < tuples; ++i) {
+    for (int j = 0; j < m && done < tuples; ++j) {
+      for (int k = 0; k < m && done < tuples; ++k) {
+        for (int l = 0; l < m && done < tuples; ++l, ++done) {
+          double sum = 0.0;
+          for (int x = 0; x < data.num_vertices(); ++x) {
+            const double gij = std::exp(
+                -std::abs(d.fields(x, i) + d.fields(x, j) - d.pairwise(i, j)) / sigma);
+            const double gkl = std::exp(
+                -std::abs(d.fields(x, k) + d.fields(x, l) - d.pairwise(k, l)) / sigma);
+            sum += w[x] * gij * gkl;
+          }
+          sink += sum;
+        }
+      }
+    }
+  }
+  return sink;
+}
+
+void IcTable(bool quick) {
+  std::shared_ptr<const MeshData> data = LoadShrec(281);
+  std::string mesh_name = "SHREC'07 281 (armadillo)";
+  std::vector<VertexId> landmarks = ShrecPoints(281, [] {
+    std::vector<int> rows(28);
+    for (int i = 0; i < 28; ++i) rows[i] = i;
+    return rows;
+  }());
+  if (data == nullptr || landmarks.size() < 20) {
+    data = *PrepareMesh(MakeTorus(1.0, 0.35, 150, 150));
+    mesh_name = "generated torus 150x150 (SHREC'07 281 not found)";
+    std::mt19937 rng(5);
+    std::uniform_int_distribution<int> pick(0, data->num_vertices() - 1);
+    landmarks.clear();
+    for (int i = 0; i < 20; ++i) landmarks.push_back(pick(rng));
+  }
+  const int nv = data->num_vertices();
+  const int repeats = quick ? 3 : 5;
+  std::printf("## Intersection configuration tensor, %s, #V = %d, p = 1, area weights\n\n",
+              mesh_name.c_str(), nv);
+  std::printf(
+      "Single thread, median of %d. GEMM: Eigen X^T X with X #V x P (the same flops as a full\n"
+      "Gram product; the IC code computes only one triangle, so it can exceed 100%%). The naive\n"
+      "loop evaluates Definition 4.2 over all m^4 ordered tuples with two exp per vertex; it is\n"
+      "timed on a subset of tuples and extrapolated. The pair loop is the tests' reference: one\n"
+      "dot product of precomputed fuzzy geodesics per unordered pair of pairs.\n\n",
+      repeats);
+  Table table({"m", "P", "IC p=1 (ms)", "fuzzy geodesics only (ms)", "GEMM same shape (ms)",
+               "GEMM GFLOP/s", "IC vs GEMM", "pair loop (ms)", "naive m^4 loop (s, extrap.)",
+               "IC speedup vs naive", "IC p=inf (ms)"});
+  for (int m : {8, 18, 20}) {
+    const std::vector<VertexId> points(landmarks.begin(), landmarks.begin() + m);
+    const PointSetDistances d = Distances(data, points);
+    const int num_pairs = m * (m + 1) / 2;
+    IcOptions o;
+    const double t_ic =
+        MedianSeconds([&] { (void)ComputeIntersectionConfiguration(*data, d, o); }, repeats);
+    const double sigma = 0.1 * d.Diameter();
+    Eigen::MatrixXd g(nv, num_pairs);
+    const double t_fields = MedianSeconds(
+        [&] {
+          int c = 0;
+          for (int i = 0; i < m; ++i) {
+            for (int j = i; j < m; ++j) g.col(c++) = FuzzyGeodesic(d, i, j, sigma);
+          }
+        },
+        repeats);
+    Eigen::MatrixXd x = Eigen::MatrixXd::Random(nv, num_pairs), c(num_pairs, num_pairs);
+    const double t_gemm = MedianSeconds([&] { c.noalias() = x.transpose() * x; }, repeats);
+    const double flops = 2.0 * nv * num_pairs * num_pairs;
+    const Eigen::VectorXd w = data->vertex_areas / data->vertex_areas.sum();
+    const double t_pairs = MedianSeconds(
+        [&] {
+          for (int a = 0; a < num_pairs; ++a) {
+            for (int b = a; b < num_pairs; ++b) {
+              c(a, b) = (g.col(a).array() * g.col(b).array() * w.array()).sum();
+            }
+          }
+        },
+        quick ? 1 : 3);
+    const int tuples = 64;
+    const double t_naive_subset =
+        MedianSeconds([&] { (void)NaiveTuples(*data, d, sigma, tuples); }, 1, false);
+    const double t_naive = t_naive_subset * std::pow(m, 4) / tuples;
+    IcOptions inf = o;
+    inf.p = std::numeric_limits<double>::infinity();
+    const double t_inf = MedianSeconds(
+        [&] { (void)ComputeIntersectionConfiguration(*data, d, inf); }, quick ? 1 : 3);
+    table.AddRow({absl::StrCat(m), absl::StrCat(num_pairs), Ms(t_ic), Ms(t_fields), Ms(t_gemm),
+                  absl::StrFormat("%.1f", flops / t_gemm * 1e-9),
+                  absl::StrFormat("%.0f%%", 100 * t_gemm / t_ic), Ms(t_pairs),
+                  absl::StrFormat("%.1f", t_naive), absl::StrFormat("%.0fx", t_naive / t_ic),
+                  Ms(t_inf)});
+  }
+  table.Print();
+}
+
+struct SearchCase {
+  std::string name;
+  int m;
+  PointSetDistances source, target;
+  IntersectionConfiguration ic_source, ic_target;
+};
+
+SearchCase MakeCase(std::string name, int id_a, int id_b, const std::vector<int>& rows) {
+  SearchCase c{std::move(name), static_cast<int>(rows.size())};
+  auto a = LoadShrec(id_a), b = LoadShrec(id_b);
+  const std::vector<VertexId> pa = ShrecPoints(id_a, rows), pb = ShrecPoints(id_b, rows);
+  if (a == nullptr || b == nullptr || pa.size() != rows.size() || pb.size() != rows.size()) {
+    // No data: two deformed stars with as many arms, tips plus random vertices.
+    c.name = absl::StrCat("generated stars m=", c.m, " (SHREC'07 not found)");
+    std::mt19937 rng(c.m);
+    std::uniform_real_distribution<double> len(0.4, 1.4);
+    const std::vector<Eigen::Vector3d> dirs = IcosahedronDirections();
+    auto star = [&] {
+      std::vector<double> lengths;
+      for (size_t i = 0; i < dirs.size(); ++i) lengths.push_back(len(rng));
+      return MakeStar(dirs, lengths, 0.4, 4);
+    };
+    StarShape sa = star(), sb = star();
+    std::vector<VertexId> points(sa.tips.begin(), sa.tips.begin() + std::min(c.m, 12));
+    while (static_cast<int>(points.size()) < c.m) points.push_back(37 * points.size());
+    a = *PrepareMesh(sa.mesh);
+    b = *PrepareMesh(sb.mesh);
+    c.source = Distances(a, points);
+    c.target = Distances(b, points);
+  } else {
+    c.source = Distances(a, pa);
+    c.target = Distances(b, pb);
+  }
+  c.ic_source = *ComputeIntersectionConfiguration(*a, c.source);
+  c.ic_target = *ComputeIntersectionConfiguration(*b, c.target);
+  return c;
+}
+
+void SearchTable(bool quick) {
+  std::vector<int> identity;
+  std::vector<SearchCase> cases;
+  cases.push_back(MakeCase("octopus 122->124 tips", 122, 124, {2, 4, 6, 8, 10, 12, 14, 16}));
+  cases.push_back(MakeCase("ant 81->82 extremities", 81, 82, {0, 2, 4, 6, 8, 10, 12, 14, 20}));
+  // Human: toes, middle fingers, top of head, knees, elbows, nose (+ shoulders for 12).
+  cases.push_back(MakeCase("human 1->2", 1, 2, {0, 1, 11, 12, 33, 4, 5, 13, 14, 29}));
+  // Armadillo: the paper's beam-search set (manifest armadillo-beam, m = 10; + heels for 12).
+  cases.push_back(MakeCase("armadillo 281->282", 281, 282, {16, 26, 27, 22, 24, 18, 2, 3, 12, 13}));
+  cases.push_back(MakeCase("human 1->2", 1, 2, {0, 1, 11, 12, 33, 4, 5, 13, 14, 29, 17, 18}));
+  cases.push_back(
+      MakeCase("armadillo 281->282", 281, 282, {16, 26, 27, 22, 24, 18, 2, 3, 12, 13, 23, 25}));
+
+  std::printf("\n## Top-16 permutations: exhaustive vs exact (branch and bound), single thread\n\n");
+  std::printf(
+      "Exact search: assignment (Hungarian) lookahead bound, initial bound from a beam of 32.\n"
+      "\"same\": identical maps, scores and order. GDD distances divided by each point set's\n"
+      "diameter. Exhaustive is refused above m = 11.\n\n");
+  Table table({"case", "m", "scorer", "exhaustive (s)", "exhaustive nodes", "exact (s)",
+               "exact nodes", "speedup", "same", "identity rank"});
+  for (const SearchCase& c : cases) {
+    std::vector<int> id(c.m);
+    for (int i = 0; i < c.m; ++i) id[i] = i;
+    auto icd = *MakeIcdScorer(c.ic_source, c.ic_target);
+    GddOptions g;
+    g.normalization = GddNormalization::kPointSetDiameter;
+    auto gdd = *MakeGddScorer(c.source, c.target, g);
+    for (const CorrespondenceScorer* scorer : {icd.get(), gdd.get()}) {
+      RankOptions o;
+      o.top_k = 16;
+      RankResult exact, exhaustive;
+      const double t_exact = MedianSeconds(
+          [&] {
+            o.method = RankMethod::kExact;
+            exact = *RankPermutations(*scorer, o);
+          },
+          quick ? 1 : 3, false);
+      o.rank_of = {id};
+      const int64_t rank = RankPermutations(*scorer, o)->ranks[0].pessimistic_rank();
+      o.rank_of.clear();
+      std::string t_ex = "refused", n_ex = "-", speedup = "-", same = "-";
+      if (c.m <= kMaxExhaustivePoints && !(quick && c.m >= 10)) {
+        o.method = RankMethod::kExhaustive;
+        const double t = MedianSeconds([&] { exhaustive = *RankPermutations(*scorer, o); }, 1,
+                                       false);
+        t_ex = Sec(t);
+        n_ex = absl::StrCat(exhaustive.nodes);
+        speedup = absl::StrFormat("%.0fx", t / t_exact);
+        bool equal = exhaustive.top.size() == exact.top.size();
+        for (size_t i = 0; equal && i < exact.top.size(); ++i) {
+          equal = exact.top[i].map == exhaustive.top[i].map &&
+                  exact.top[i].score == exhaustive.top[i].score;
+        }
+        same = equal ? "yes" : "NO";
+      }
+      table.AddRow({c.name, absl::StrCat(c.m), std::string(scorer->name()), t_ex, n_ex,
+                    Sec(t_exact), absl::StrCat(exact.nodes), speedup, same,
+                    absl::StrCat(rank)});
+    }
+  }
+  table.Print();
+}
+
+}  // namespace
+
+int Main(int argc, char** argv) {
+  bool quick = false, ic = true, search = true;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--quick") == 0) {
+      quick = true;
+    } else if (std::strcmp(argv[i], "--ic") == 0) {
+      search = false;
+    } else if (std::strcmp(argv[i], "--search") == 0) {
+      ic = false;
+    } else {
+      std::fprintf(stderr, "usage: ic_bench [--quick] [--ic | --search]\n");
+      return 2;
+    }
+  }
+  if (ic) IcTable(quick);
+  if (search) SearchTable(quick);
+  return 0;
+}
+
+}  // namespace fuzzygeo::bench
+
+int main(int argc, char** argv) { return fuzzygeo::bench::Main(argc, argv); }
