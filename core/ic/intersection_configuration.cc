@@ -41,23 +41,63 @@ absl::Status ValidateInputs(const MeshData& data, const PointSetDistances& d,
   return absl::OkStatus();
 }
 
+// Largest exponent p d(s_i, s_j) / sigma for which G^p is evaluated as a product (below).
+constexpr double kMaxProductExponent = 300.0;
+
 // Column c of `out` (rows [0, n)) = scale(x) * G_ij(x)^p for the block of vertices starting at
-// row r0, for every pair c = (i, j), i <= j. exp(-p |..| / sigma) = G^p without a pow().
-void FillBlock(const PointSetDistances& d, double p_over_sigma, const Eigen::VectorXd* scale,
-               Eigen::Index r0, Eigen::Index n, Eigen::MatrixXd& out) {
-  const int m = d.size();
-  int c = 0;
-  for (int i = 0; i < m; ++i) {
-    for (int j = i; j < m; ++j, ++c) {
-      auto col = out.col(c).head(n);
-      const double dij = d.pairwise(i, j);
-      col.array() = (-p_over_sigma * ((d.fields.col(i).segment(r0, n) +
-                                       d.fields.col(j).segment(r0, n)).array() - dij).abs())
-                        .exp();
-      if (scale != nullptr) col.array() *= scale->segment(r0, n).array();
+// row r0, for every pair c = (i, j), i <= j.
+//
+// G_ij^p = exp(-p |d_i + d_j - d_ij| / sigma). When d_i(x) + d_j(x) >= d_ij (the triangle
+// inequality: exact for Dijkstra, nearly so for the heat method) that is the product
+// E_i(x) E_j(x) exp(p d_ij / sigma) with E_i = exp(-p d_i / sigma): m exponentials per vertex
+// instead of m (m + 1) / 2. Where the inequality fails the product P exceeds 1 and the true
+// value is 1 / P. `product` is false when exp(p d_ij / sigma) could overflow; then every entry
+// gets its own exponential.
+class FuzzyGeodesicBlock {
+ public:
+  FuzzyGeodesicBlock(const PointSetDistances& d, double p_over_sigma, Eigen::Index block)
+      : d_(d), p_over_sigma_(p_over_sigma) {
+    product_ = p_over_sigma * d.Diameter() <= kMaxProductExponent;
+    if (product_) e_.resize(block, d.size());
+  }
+
+  void Fill(const Eigen::VectorXd* scale, Eigen::Index r0, Eigen::Index n,
+            Eigen::MatrixXd& out) {
+    const int m = d_.size();
+    if (product_) {
+      for (int i = 0; i < m; ++i) {
+        e_.col(i).head(n).array() = (-p_over_sigma_ * d_.fields.col(i).segment(r0, n)).array().exp();
+      }
+    }
+    int c = 0;
+    for (int i = 0; i < m; ++i) {
+      for (int j = i; j < m; ++j, ++c) {
+        auto col = out.col(c).head(n);
+        const double dij = d_.pairwise(i, j);
+        if (product_) {
+          col.array() = e_.col(i).head(n).array() * e_.col(j).head(n).array() *
+                        std::exp(p_over_sigma_ * dij);
+          if (col.maxCoeff() > 1.0) {
+            for (Eigen::Index x = 0; x < n; ++x) {
+              if (col[x] > 1.0) col[x] = 1.0 / col[x];
+            }
+          }
+        } else {
+          col.array() = (-p_over_sigma_ * ((d_.fields.col(i).segment(r0, n) +
+                                            d_.fields.col(j).segment(r0, n)).array() - dij).abs())
+                            .exp();
+        }
+        if (scale != nullptr) col.array() *= scale->segment(r0, n).array();
+      }
     }
   }
-}
+
+ private:
+  const PointSetDistances& d_;
+  double p_over_sigma_;
+  bool product_;
+  Eigen::MatrixXd e_;  // block x m: E_i
+};
 
 }  // namespace
 
@@ -80,9 +120,10 @@ absl::StatusOr<IntersectionConfiguration> ComputeIntersectionConfiguration(
 
   if (std::isinf(options.p)) {
     // ||G_a G_b||_inf = max_x G_a(x) G_b(x): a direct loop over blocks of vertices.
+    FuzzyGeodesicBlock fill(distances, 1.0 / ic.sigma, block);
     for (Eigen::Index r0 = 0; r0 < nv; r0 += block) {
       const Eigen::Index n = std::min(block, nv - r0);
-      FillBlock(distances, 1.0 / ic.sigma, nullptr, r0, n, g);
+      fill.Fill(nullptr, r0, n, g);
       for (int a = 0; a < num_pairs; ++a) {
         for (int b = a; b < num_pairs; ++b) {
           const double mx = g.col(a).head(n).cwiseProduct(g.col(b).head(n)).maxCoeff();
@@ -106,9 +147,10 @@ absl::StatusOr<IntersectionConfiguration> ComputeIntersectionConfiguration(
   }
   const Eigen::VectorXd* scale =
       options.weighting == IcWeighting::kAreaNormalized ? &sqrt_w : nullptr;
+  FuzzyGeodesicBlock fill(distances, options.p / ic.sigma, block);
   for (Eigen::Index r0 = 0; r0 < nv; r0 += block) {
     const Eigen::Index n = std::min(block, nv - r0);
-    FillBlock(distances, options.p / ic.sigma, scale, r0, n, g);
+    fill.Fill(scale, r0, n, g);
     ic.matrix.selfadjointView<Eigen::Lower>().rankUpdate(g.topRows(n).transpose());
   }
   ic.matrix.triangularView<Eigen::StrictlyUpper>() = ic.matrix.transpose();

@@ -105,15 +105,25 @@ TEST(IntersectionConfigurationTest, HasTheThreeSymmetriesOfDefinition42) {
 struct GramCase {
   double p;
   IcWeighting weighting;
+  DistanceMethod method = DistanceMethod::kDijkstra;
+  double sigma_fraction = 0.1;
 };
 
 class GramMatchesQuadrupleLoopTest : public ::testing::TestWithParam<GramCase> {};
 
 TEST_P(GramMatchesQuadrupleLoopTest, To1e9Relative) {
-  const Fixture f = StarFixture();
+  Fixture f = StarFixture();
+  if (GetParam().method == DistanceMethod::kHeat) {
+    // Heat distances break the triangle inequality slightly: detours d_i + d_j - d_ij < 0 occur
+    // and must be taken in absolute value.
+    DistanceOptions d;
+    d.method = DistanceMethod::kHeat;
+    f.distances = *ComputePointSetDistances(**CreateDistanceSolver(f.data, d), f.points);
+  }
   IcOptions o;
   o.p = GetParam().p;
   o.weighting = GetParam().weighting;
+  o.sigma = Sigma::FractionOfDiameter(GetParam().sigma_fraction);
   o.block_vertices = 100;  // 642 vertices: several blocks and a partial last one
   const IntersectionConfiguration ic = *ComputeIntersectionConfiguration(*f.data, f.distances, o);
   const int m = ic.m;
@@ -124,7 +134,10 @@ TEST_P(GramMatchesQuadrupleLoopTest, To1e9Relative) {
         for (int l = 0; l < m; ++l) {
           const double ref =
               ReferenceEntry(*f.data, f.distances, ic.sigma, o.p, o.weighting, i, j, k, l);
-          ASSERT_GT(ref, 0.0);
+          if (ref < 1e-250) {  // underflow territory (tiny sigma, large p)
+            EXPECT_LT(ic(i, j, k, l), 1e-240);
+            continue;
+          }
           worst = std::max(worst, std::abs(ic(i, j, k, l) - ref) / ref);
         }
       }
@@ -139,7 +152,22 @@ INSTANTIATE_TEST_SUITE_P(
                       GramCase{1.0, IcWeighting::kVertexSum},
                       GramCase{2.0, IcWeighting::kAreaNormalized},
                       GramCase{3.5, IcWeighting::kVertexSum},
-                      GramCase{kInf, IcWeighting::kAreaNormalized}));
+                      GramCase{kInf, IcWeighting::kAreaNormalized},
+                      GramCase{1.0, IcWeighting::kAreaNormalized, DistanceMethod::kHeat},
+                      GramCase{kInf, IcWeighting::kAreaNormalized, DistanceMethod::kHeat},
+                      // p d_ij / sigma up to 320: one exponential per entry, no products.
+                      GramCase{4.0, IcWeighting::kAreaNormalized, DistanceMethod::kHeat,
+                               0.0125}));
+
+TEST(IntersectionConfigurationTest, HeatDistancesDoBreakTheTriangleInequalityHere) {
+  Fixture f = StarFixture();
+  DistanceOptions d;
+  d.method = DistanceMethod::kHeat;
+  const PointSetDistances h = *ComputePointSetDistances(**CreateDistanceSolver(f.data, d), f.points);
+  const Eigen::VectorXd detour = h.fields.col(0) + h.fields.col(1) - Eigen::VectorXd::Constant(
+      h.fields.rows(), h.pairwise(0, 1));
+  EXPECT_LT(detour.minCoeff(), 0.0);  // so the test above exercises the 1 / P correction
+}
 
 TEST(IntersectionConfigurationTest, AreaNormalizedDoesNotDependOnScale) {
   const Fixture a = StarFixture(1.0), b = StarFixture(7.5);
