@@ -107,15 +107,18 @@ void IcTable(bool quick) {
   std::printf("## Intersection configuration tensor, %s, #V = %d, p = 1, area weights\n\n",
               mesh_name.c_str(), nv);
   std::printf(
-      "Single thread, median of %d. GEMM: Eigen X^T X with X #V x P (the same flops as a full\n"
-      "Gram product; the IC code computes only one triangle, so it can exceed 100%%). The naive\n"
-      "loop evaluates Definition 4.2 over all m^4 ordered tuples with two exp per vertex; it is\n"
-      "timed on a subset of tuples and extrapolated. The pair loop is the tests' reference: one\n"
-      "dot product of precomputed fuzzy geodesics per unordered pair of pairs.\n\n",
+      "Single thread, median of %d. \"IC vs GEMM\" = GEMM time / IC time, GEMM = Eigen X^T X\n"
+      "with X #V x P random (the flops of the full Gram product; the IC code computes one\n"
+      "triangle, a symmetric rank-k update, so it can exceed 100%%). \"IC vs SYRK\" compares\n"
+      "with that rank-k update alone (the IC adds building G: m exp per vertex, P products).\n"
+      "\"G with one exp per entry\": FuzzyGeodesic() for each of the P pairs, for scale. The\n"
+      "naive loop evaluates Definition 4.2 over all m^4 ordered tuples with two exp per vertex\n"
+      "and tuple; it is timed on the first 64 tuples and extrapolated. The pair loop is the\n"
+      "tests' reference: one dot product of precomputed G columns per unordered pair of pairs.\n\n",
       repeats);
-  Table table({"m", "P", "IC p=1 (ms)", "fuzzy geodesics only (ms)", "GEMM same shape (ms)",
-               "GEMM GFLOP/s", "IC vs GEMM", "pair loop (ms)", "naive m^4 loop (s, extrap.)",
-               "IC speedup vs naive", "IC p=inf (ms)"});
+  Table table({"m", "P", "IC p=1 (ms)", "G with one exp per entry (ms)", "GEMM (ms)",
+               "GEMM GFLOP/s", "IC vs GEMM", "SYRK (ms)", "IC vs SYRK", "pair loop (ms)",
+               "naive m^4 loop (s, extrap.)", "IC vs naive", "IC p=inf (ms)"});
   for (int m : {8, 18, 20}) {
     const std::vector<VertexId> points(landmarks.begin(), landmarks.begin() + m);
     const PointSetDistances d = Distances(data, points);
@@ -135,6 +138,12 @@ void IcTable(bool quick) {
         repeats);
     Eigen::MatrixXd x = Eigen::MatrixXd::Random(nv, num_pairs), c(num_pairs, num_pairs);
     const double t_gemm = MedianSeconds([&] { c.noalias() = x.transpose() * x; }, repeats);
+    const double t_syrk = MedianSeconds(
+        [&] {
+          c.setZero();
+          c.selfadjointView<Eigen::Lower>().rankUpdate(x.transpose());
+        },
+        repeats);
     const double flops = 2.0 * nv * num_pairs * num_pairs;
     const Eigen::VectorXd w = data->vertex_areas / data->vertex_areas.sum();
     const double t_pairs = MedianSeconds(
@@ -156,7 +165,8 @@ void IcTable(bool quick) {
         [&] { (void)ComputeIntersectionConfiguration(*data, d, inf); }, quick ? 1 : 3);
     table.AddRow({absl::StrCat(m), absl::StrCat(num_pairs), Ms(t_ic), Ms(t_fields), Ms(t_gemm),
                   absl::StrFormat("%.1f", flops / t_gemm * 1e-9),
-                  absl::StrFormat("%.0f%%", 100 * t_gemm / t_ic), Ms(t_pairs),
+                  absl::StrFormat("%.0f%%", 100 * t_gemm / t_ic), Ms(t_syrk),
+                  absl::StrFormat("%.0f%%", 100 * t_syrk / t_ic), Ms(t_pairs),
                   absl::StrFormat("%.1f", t_naive), absl::StrFormat("%.0fx", t_naive / t_ic),
                   Ms(t_inf)});
   }
@@ -216,7 +226,7 @@ void SearchTable(bool quick) {
 
   std::printf("\n## Top-16 permutations: exhaustive vs exact (branch and bound), single thread\n\n");
   std::printf(
-      "Exact search: assignment (Hungarian) lookahead bound, initial bound from a beam of 32.\n"
+      "Exact search: Gilmore-Lawler lookahead bound, initial bound from a beam of 32.\n"
       "\"same\": identical maps, scores and order. GDD distances divided by each point set's\n"
       "diameter. Exhaustive is refused above m = 11.\n\n");
   Table table({"case", "m", "scorer", "exhaustive (s)", "exhaustive nodes", "exact (s)",

@@ -45,6 +45,24 @@ class PartialMapEvaluator {
   // every ExtensionCost up to date in O(level^2) (ICD) / O(1) (GDD) per entry and level.
   virtual double ExtensionCostIncrease(int q, int t) const = 0;
 
+  // The terms containing both order[q] and order[r] (q != r, both >= level()), all other points
+  // assigned, when order[q] -> t and order[r] -> u (t != u, both unused): what the pair adds on
+  // top of ExtensionCost(q, t) + ExtensionCost(r, u). Symmetric in (q, t) <-> (r, u). Used by
+  // the Gilmore-Lawler bound. O(level^2) for ICD, O(1) for GDD.
+  virtual double PairCost(int q, int t, int r, int u) const = 0;
+
+  // How much the last Push raised PairCost(q, t, r, u): the terms containing order[q], order[r]
+  // and the point assigned last, all others assigned. O(level) for ICD, 0 for GDD.
+  virtual double PairCostIncrease(int q, int t, int r, int u) const = 0;
+  // PairCostIncrease(q, t, r, us[i]) into out[i] for every us[i] != t (out[i] is unspecified
+  // where us[i] == t): the same, with the work that depends only on (q, t, r) done once.
+  virtual void PairCostIncreases(int q, int t, int r, absl::Span<const int> us,
+                                 double* out) const {
+    for (size_t i = 0; i < us.size(); ++i) {
+      if (us[i] != t) out[i] = PairCostIncrease(q, t, r, us[i]);
+    }
+  }
+
   // Assigns order[level()] -> t / undoes the last Push.
   void Push(int t) {
     targets_.push_back(t);

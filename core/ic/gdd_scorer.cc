@@ -19,6 +19,8 @@ class GddEvaluator final : public PartialMapEvaluator {
 
   double ExtensionCost(int q, int t) const override;
   double ExtensionCostIncrease(int q, int t) const override;
+  double PairCost(int q, int t, int r, int u) const override;
+  double PairCostIncrease(int, int, int, int) const override { return 0.0; }
 
  protected:
   void OnPush(int) override {}
@@ -76,6 +78,10 @@ double GddEvaluator::ExtensionCost(int q, int t) const {
 double GddEvaluator::ExtensionCostIncrease(int q, int t) const {
   const int p = level() - 1;
   return 2.0 * std::abs(dx_(p, q) - scorer_.dy()(targets()[p], t));
+}
+
+double GddEvaluator::PairCost(int q, int t, int r, int u) const {
+  return 2.0 * std::abs(dx_(q, r) - scorer_.dy()(t, u));
 }
 
 absl::StatusOr<Eigen::MatrixXd> Prepare(const PointSetDistances& d, const GddOptions& options,

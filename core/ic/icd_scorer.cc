@@ -1,5 +1,6 @@
 #include "core/ic/icd_scorer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -48,6 +49,10 @@ class IcdEvaluator final : public PartialMapEvaluator {
 
   double ExtensionCost(int q, int t) const override;
   double ExtensionCostIncrease(int q, int t) const override;
+  double PairCost(int q, int t, int r, int u) const override;
+  double PairCostIncrease(int q, int t, int r, int u) const override;
+  void PairCostIncreases(int q, int t, int r, absl::Span<const int> us,
+                         double* out) const override;
 
  protected:
   void OnPush(int t) override;
@@ -63,6 +68,13 @@ class IcdEvaluator final : public PartialMapEvaluator {
   std::vector<int> target_pairs_;   // target pair index of each assigned order-space pair
   mutable std::vector<int> new_a_;  // scratch: L + 1 source pairs of a candidate point
   mutable std::vector<int> new_b_;  // scratch: their target pairs
+  mutable std::vector<int> new_a2_, new_b2_;  // scratch: the same for a second point
+  mutable std::vector<double> scratch_a_, scratch_b_;
+
+  // The cost T(a, b) = |A(a, b) - B(ta, tb)| of one term (order-space a, b; target ta, tb).
+  double Term(int a, int ta, int b, int tb) const;
+  // Fills (pairs, targets)[0 .. level] with the pairs {x, q}, x assigned, then {q, q}.
+  void NewPairs(int q, int t, std::vector<int>& pairs, std::vector<int>& target_pairs) const;
 };
 
 class IcdScorer final : public CorrespondenceScorer {
@@ -107,6 +119,7 @@ class IcdScorer final : public CorrespondenceScorer {
   }
 
   int TargetPair(int s, int t) const { return target_pair_[s * mt_ + t]; }
+  const int* TargetPairRow(int s) const { return target_pair_.data() + s * mt_; }
   const Eigen::MatrixXd& source_matrix() const { return a_; }
   // Column ta of the symmetric target matrix, which is also its row.
   const double* TargetRow(int ta) const {
@@ -138,6 +151,8 @@ IcdEvaluator::IcdEvaluator(const IcdScorer& scorer, absl::Span<const int> order)
   target_pairs_.reserve(num_pairs_);
   new_a_.resize(m + 1);
   new_b_.resize(m + 1);
+  new_a2_.resize(m + 1);
+  new_b2_.resize(m + 1);
 }
 
 double IcdEvaluator::ExtensionCost(int q, int t) const {
@@ -203,6 +218,122 @@ double IcdEvaluator::ExtensionCostIncrease(int q, int t) const {
     if (k != p) among_new += std::abs(ra[new_a_[k]] - rb[new_b_[k]]);
   }
   return 2.0 * with_assigned + 2.0 * among_new + std::abs(ra[new_a_[p]] - rb[new_b_[p]]);
+}
+
+double IcdEvaluator::Term(int a, int ta, int b, int tb) const {
+  return std::abs(a_[static_cast<size_t>(a) * num_pairs_ + b] - scorer_.TargetRow(ta)[tb]);
+}
+
+void IcdEvaluator::NewPairs(int q, int t, std::vector<int>& pairs,
+                            std::vector<int>& target_pairs) const {
+  const int l = level();
+  const int base = q * (q + 1) / 2;
+  absl::Span<const int> tgt = targets();
+  for (int x = 0; x < l; ++x) {
+    pairs[x] = base + x;
+    target_pairs[x] = scorer_.TargetPair(t, tgt[x]);
+  }
+  pairs[l] = base + q;
+  target_pairs[l] = scorer_.TargetPair(t, t);
+}
+
+double IcdEvaluator::PairCost(int q, int t, int r, int u) const {
+  // Ordered terms (a, b) whose points cover q and r: a or b is {q, r} (with any pair of
+  // assigned points, q or r), or one is a pair of q and the other a pair of r.
+  const int l = level();
+  const int num_old = l * (l + 1) / 2;
+  NewPairs(q, t, new_a_, new_b_);
+  NewPairs(r, u, new_a2_, new_b2_);
+  const int qr = std::max(q, r) * (std::max(q, r) + 1) / 2 + std::min(q, r);
+  const int tqr = scorer_.TargetPair(t, u);
+  const double* ra = a_.data() + static_cast<size_t>(qr) * num_pairs_;
+  const double* rb = scorer_.TargetRow(tqr);
+  double with_qr = 0.0;
+  for (int b = 0; b < num_old; ++b) with_qr += std::abs(ra[b] - rb[target_pairs_[b]]);
+  for (int k = 0; k <= l; ++k) {
+    with_qr += std::abs(ra[new_a_[k]] - rb[new_b_[k]]) + std::abs(ra[new_a2_[k]] - rb[new_b2_[k]]);
+  }
+  double cross = 0.0;
+  for (int k = 0; k <= l; ++k) {
+    const double* rq = a_.data() + static_cast<size_t>(new_a_[k]) * num_pairs_;
+    const double* rbq = scorer_.TargetRow(new_b_[k]);
+    for (int k2 = 0; k2 <= l; ++k2) cross += std::abs(rq[new_a2_[k2]] - rbq[new_b2_[k2]]);
+  }
+  return std::abs(ra[qr] - rb[tqr]) + 2.0 * with_qr + 2.0 * cross;
+}
+
+double IcdEvaluator::PairCostIncrease(int q, int t, int r, int u) const {
+  // Ordered terms whose points cover p (assigned last), q and r: one of the pairs is {p, q},
+  // {p, r} or {q, r} and the other contains the remaining point.
+  const int l = level();
+  const int p = l - 1;
+  const int tp = targets()[p];
+  auto pair_index = [](int x, int y) { return std::max(x, y) * (std::max(x, y) + 1) / 2 + std::min(x, y); };
+  NewPairs(q, t, new_a_, new_b_);   // {x, q} for x < l (includes {p, q} at p), {q, q}
+  NewPairs(r, u, new_a2_, new_b2_);
+  const int pq = new_a_[p], tpq = new_b_[p];
+  const int pr = new_a2_[p], tpr = new_b2_[p];
+  const int qr = pair_index(q, r), tqr = scorer_.TargetPair(t, u);
+  double sum = 0.0;
+  // {p, q} with a pair of r: {x, r} (x < l, includes {p, r}), {r, r}, {q, r}.
+  for (int k = 0; k <= l; ++k) sum += Term(pq, tpq, new_a2_[k], new_b2_[k]);
+  sum += Term(pq, tpq, qr, tqr);
+  // {p, r} with a pair of q other than {p, q}: {x, q} (x < p), {q, q}, {q, r}.
+  for (int k = 0; k <= l; ++k) {
+    if (k != p) sum += Term(pr, tpr, new_a_[k], new_b_[k]);
+  }
+  sum += Term(pr, tpr, qr, tqr);
+  // {q, r} with a pair of p other than {p, q}, {p, r}: {x, p} (x < p), {p, p}.
+  const int base_p = p * (p + 1) / 2;
+  for (int x = 0; x <= p; ++x) sum += Term(qr, tqr, base_p + x, target_pairs_[base_p + x]);
+  (void)tp;
+  return 2.0 * sum;
+}
+
+void IcdEvaluator::PairCostIncreases(int q, int t, int r, absl::Span<const int> us,
+                                     double* out) const {
+  // PairCostIncrease with everything that does not depend on u hoisted: the source-side values
+  // of the three groups of terms, and the target pairs of q's pairs.
+  const int l = level();
+  const int p = l - 1;
+  const int tp = targets()[p];
+  absl::Span<const int> tgt = targets();
+  NewPairs(q, t, new_a_, new_b_);
+  const int base_r = r * (r + 1) / 2, base_p = p * (p + 1) / 2;
+  const int qr = std::max(q, r) * (std::max(q, r) + 1) / 2 + std::min(q, r);
+  const double* a_pq = a_.data() + static_cast<size_t>(new_a_[p]) * num_pairs_;
+  const double* a_pr = a_.data() + static_cast<size_t>(base_r + p) * num_pairs_;
+  const double* a_qr = a_.data() + static_cast<size_t>(qr) * num_pairs_;
+  const double* b_pq = scorer_.TargetRow(new_b_[p]);
+  std::vector<double>& pq_r = scratch_a_;  // A({p,q}, {x,r}) for x < l, then {r,r}
+  std::vector<double>& pr_q = scratch_b_;  // A({p,r}, {x,q}) for x < l, x != p, then {q,q}
+  pq_r.resize(l + 1);
+  pr_q.resize(l + 1);
+  for (int x = 0; x < l; ++x) pq_r[x] = a_pq[base_r + x];
+  pq_r[l] = a_pq[base_r + r];
+  for (int k = 0; k <= l; ++k) pr_q[k] = a_pr[new_a_[k]];
+  const double pq_qr = a_pq[qr], pr_qr = a_pr[qr];
+  const int* old_b = target_pairs_.data() + base_p;  // targets of {x, p}, x <= p
+  const double* qr_p = a_qr + base_p;
+  for (size_t i = 0; i < us.size(); ++i) {
+    const int u = us[i];
+    if (u == t) continue;
+    const int* tp_u = scorer_.TargetPairRow(u);
+    const int tqr = scorer_.TargetPair(t, u);
+    // {p, q} with {x, r}, {r, r}, {q, r}.
+    double sum = std::abs(pq_r[l] - b_pq[tp_u[u]]) + std::abs(pq_qr - b_pq[tqr]);
+    for (int x = 0; x < l; ++x) sum += std::abs(pq_r[x] - b_pq[tp_u[tgt[x]]]);
+    // {p, r} with {x, q} (x != p), {q, q}, {q, r}.
+    const double* b_pr = scorer_.TargetRow(tp_u[tp]);
+    sum += std::abs(pr_qr - b_pr[tqr]);
+    for (int k = 0; k <= l; ++k) {
+      if (k != p) sum += std::abs(pr_q[k] - b_pr[new_b_[k]]);
+    }
+    // {q, r} with {x, p}, {p, p}.
+    const double* b_qr = scorer_.TargetRow(tqr);
+    for (int x = 0; x <= p; ++x) sum += std::abs(qr_p[x] - b_qr[old_b[x]]);
+    out[i] = 2.0 * sum;
+  }
 }
 
 void IcdEvaluator::OnPush(int t) {

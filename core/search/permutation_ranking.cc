@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "absl/strings/str_cat.h"
@@ -19,6 +20,9 @@ using search_internal::Widen;
 
 constexpr int kMaxTopK = 100000;
 constexpr int kMaxExactPoints = 64;
+// Pair costs take (m - L)^2 (m' - L)^2 / 2 doubles per level: 2.6 MB at m = m' = 32.
+constexpr int kMaxPairBoundPoints = 32;
+constexpr int kMinPairBoundRows = 3;
 
 // m' (m' - 1) ... (m' - m + 1), saturating at `cap` + 1.
 int64_t CountInjectiveMaps(int m, int mt, int64_t cap) {
@@ -102,6 +106,11 @@ class Search {
     std::vector<int> arg1;              // per row r >= 1: column of min1
     std::vector<double> adjust, cmin;   // per column
     int chosen = -1;                    // the column of the child being searched
+    std::vector<int> parent_column;     // per column: the same target's column in the parent
+    bool has_pairs = false;             // pair_cost is valid
+    std::vector<double> pair_cost;      // c2 per pair of rows r1 < r2: f x f blocks
+    std::vector<double> gl;             // (m - L) x |free|: the Gilmore-Lawler costs
+    std::vector<double> increase;       // scratch, |free|
   };
 
   // Counts a node; false once the stop condition fired.
@@ -137,6 +146,10 @@ class Search {
   }
 
   void Exact(double g);
+  void UpdateCosts(int level, Level& s);
+  void InitPairCosts(int level, Level& s);
+  void AddPairCostIncreases(int level, Level& s);
+  void GilmoreLawlerCosts(int k, int f, Level& s);
   void ChildBoundsFromMinima(Level& s, int k, int f);
 
   const RankOptions& options_;
@@ -190,14 +203,8 @@ void Search::ChildBoundsFromMinima(Level& s, int k, int f) {
   }
 }
 
-void Search::Exact(double g) {
-  const int level = eval_->level();
-  if (level == m_) return Leaf(g);
-  Level& s = scratch_[level];
+void Search::UpdateCosts(int level, Level& s) {
   const int k = m_ - level;
-  // c(q, t) for every unassigned point q and free target t: the terms q adds against the
-  // assigned points. Row 0 (the next point) is the exact increment of each child. Derived from
-  // the parent's matrix plus the terms involving the point assigned last.
   if (level == 0) {
     s.free.resize(mt_);
     std::iota(s.free.begin(), s.free.end(), 0);
@@ -205,30 +212,146 @@ void Search::Exact(double g) {
     for (int r = 0; r < k; ++r) {
       for (int j = 0; j < mt_; ++j) s.cost[r * mt_ + j] = eval_->ExtensionCost(r, j);
     }
-  } else {
-    const Level& parent = scratch_[level - 1];
-    const int pf = static_cast<int>(parent.free.size());
-    s.free.clear();
-    for (int jj = 0; jj < pf; ++jj) {
-      if (jj != parent.chosen) s.free.push_back(parent.free[jj]);
+    return;
+  }
+  // The parent's rows 1.. become rows 0..; its chosen column goes; the point it assigned adds
+  // its terms with each (row, column).
+  const Level& parent = scratch_[level - 1];
+  const int pf = static_cast<int>(parent.free.size());
+  s.free.clear();
+  s.parent_column.clear();
+  for (int jj = 0; jj < pf; ++jj) {
+    if (jj == parent.chosen) continue;
+    s.free.push_back(parent.free[jj]);
+    s.parent_column.push_back(jj);
+  }
+  const int f = pf - 1;
+  s.cost.resize(static_cast<size_t>(k) * f);
+  for (int r = 0; r < k; ++r) {
+    const double* from = parent.cost.data() + static_cast<size_t>(r + 1) * pf;
+    double* to = s.cost.data() + static_cast<size_t>(r) * f;
+    for (int j = 0; j < f; ++j) {
+      to[j] = from[s.parent_column[j]] + eval_->ExtensionCostIncrease(level + r, s.free[j]);
     }
-    const int f = pf - 1;
-    s.cost.resize(static_cast<size_t>(k) * f);
-    for (int r = 0; r < k; ++r) {
-      const double* from = parent.cost.data() + static_cast<size_t>(r + 1) * pf;
-      double* to = s.cost.data() + static_cast<size_t>(r) * f;
-      for (int jj = 0, j = 0; jj < pf; ++jj) {
-        if (jj == parent.chosen) continue;
-        to[j++] = from[jj] + eval_->ExtensionCostIncrease(level + r, parent.free[jj]);
+  }
+}
+
+// c2 for every pair of rows r1 < r2 as an f x f block (columns j1 != j2; the diagonal unused).
+// Below the root, in two steps: the parent's blocks (rows and columns remapped), a valid lower
+// bound since the point assigned last only adds terms; then those terms (AddPairCostIncreases).
+void Search::InitPairCosts(int level, Level& s) {
+  const int k = m_ - level, f = static_cast<int>(s.free.size());
+  const size_t block = static_cast<size_t>(f) * f;
+  s.pair_cost.resize(block * k * (k - 1) / 2);
+  size_t b = 0;
+  if (level == 0) {
+    for (int r1 = 0; r1 < k; ++r1) {
+      for (int r2 = r1 + 1; r2 < k; ++r2, ++b) {
+        double* to = s.pair_cost.data() + b * block;
+        for (int j1 = 0; j1 < f; ++j1) {
+          for (int j2 = 0; j2 < f; ++j2) {
+            to[j1 * f + j2] = j1 == j2 ? 0.0 : eval_->PairCost(r1, s.free[j1], r2, s.free[j2]);
+          }
+        }
+      }
+    }
+    return;
+  }
+  const Level& parent = scratch_[level - 1];
+  const int pf = static_cast<int>(parent.free.size()), pk = k + 1;
+  for (int r1 = 0; r1 < k; ++r1) {
+    for (int r2 = r1 + 1; r2 < k; ++r2, ++b) {
+      // The parent's rows r1 + 1 < r2 + 1: block index in its triangle of pk rows.
+      const int p1 = r1 + 1, p2 = r2 + 1;
+      const size_t pb = static_cast<size_t>(p1) * (2 * pk - p1 - 1) / 2 + (p2 - p1 - 1);
+      const double* from = parent.pair_cost.data() + pb * pf * pf;
+      double* to = s.pair_cost.data() + b * block;
+      for (int j1 = 0; j1 < f; ++j1) {
+        const double* from_row = from + static_cast<size_t>(s.parent_column[j1]) * pf;
+        for (int j2 = 0; j2 < f; ++j2) to[j1 * f + j2] = from_row[s.parent_column[j2]];
       }
     }
   }
+}
+
+void Search::AddPairCostIncreases(int level, Level& s) {
+  const int k = m_ - level, f = static_cast<int>(s.free.size());
+  const size_t block = static_cast<size_t>(f) * f;
+  s.increase.resize(f);
+  size_t b = 0;
+  for (int r1 = 0; r1 < k; ++r1) {
+    for (int r2 = r1 + 1; r2 < k; ++r2, ++b) {
+      double* to = s.pair_cost.data() + b * block;
+      for (int j1 = 0; j1 < f; ++j1) {
+        eval_->PairCostIncreases(level + r1, s.free[j1], level + r2, s.free, s.increase.data());
+        double* to_row = to + static_cast<size_t>(j1) * f;
+        for (int j2 = 0; j2 < f; ++j2) {
+          if (j2 != j1) to_row[j2] += s.increase[j2];
+        }
+      }
+    }
+  }
+}
+
+// s.gl = c(r, j) + 1/2 sum_{r2 != r} min_{j2 != j} c2(r, j, r2, j2).
+void Search::GilmoreLawlerCosts(int k, int f, Level& s) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  s.gl.assign(s.cost.begin(), s.cost.end());
+  const size_t block = static_cast<size_t>(f) * f;
+  size_t b = 0;
+  s.cmin.resize(f);
+  for (int r1 = 0; r1 < k; ++r1) {
+    for (int r2 = r1 + 1; r2 < k; ++r2, ++b) {
+      const double* c2 = s.pair_cost.data() + b * block;
+      std::fill(s.cmin.begin(), s.cmin.end(), kInf);
+      for (int j1 = 0; j1 < f; ++j1) {
+        double row_min = kInf;
+        for (int j2 = 0; j2 < f; ++j2) {
+          if (j1 == j2) continue;
+          const double c = c2[j1 * f + j2];
+          row_min = std::min(row_min, c);
+          s.cmin[j2] = std::min(s.cmin[j2], c);
+        }
+        s.gl[r1 * f + j1] += 0.5 * row_min;
+      }
+      for (int j2 = 0; j2 < f; ++j2) s.gl[r2 * f + j2] += 0.5 * s.cmin[j2];
+    }
+  }
+}
+
+void Search::Exact(double g) {
+  const int level = eval_->level();
+  if (level == m_) return Leaf(g);
+  Level& s = scratch_[level];
+  const int k = m_ - level;
+  UpdateCosts(level, s);
   const int f = static_cast<int>(s.free.size());
+  // Pair costs pay off while many points are unassigned; the parent must have had them.
+  s.has_pairs = options_.bound == ExactBound::kGilmoreLawler && m_ <= kMaxPairBoundPoints &&
+                k >= kMinPairBoundRows && (level == 0 || scratch_[level - 1].has_pairs);
+  if (s.has_pairs) {
+    // Cheaper bounds first, so that nodes they prune never pay for the pair cost increases:
+    // the assignment under c, then the Gilmore-Lawler bound with the parent's pair costs.
+    const double threshold = Widen(leaves_.threshold(), kPruneSlack);
+    if (g + assignment_.Solve(s.cost.data(), k, f, f) > threshold) return;
+    InitPairCosts(level, s);
+    if (level > 0) {
+      GilmoreLawlerCosts(k, f, s);
+      if (g + assignment_.Solve(s.gl.data(), k, f, f) > threshold) return;
+      AddPairCostIncreases(level, s);
+    }
+  }
   s.bound.resize(f);
   for (int j = 0; j < f; ++j) s.bound[j] = g + s.cost[j];
   if (options_.bound != ExactBound::kPrefix && k > 1) ChildBoundsFromMinima(s, k, f);
-  if (options_.bound == ExactBound::kAssignment && k > 1) {
-    const double optimum = assignment_.Solve(s.cost.data(), k, f, f);
+  if ((options_.bound == ExactBound::kAssignment ||
+       options_.bound == ExactBound::kGilmoreLawler) && k > 1) {
+    const double* lap = s.cost.data();
+    if (s.has_pairs) {
+      GilmoreLawlerCosts(k, f, s);
+      lap = s.gl.data();
+    }
+    const double optimum = assignment_.Solve(lap, k, f, f);
     if (g + optimum > Widen(leaves_.threshold(), kPruneSlack)) return;
     // Duals: with the next point on column j, the other rows cost at least
     // (sum u - u[0]) + (sum v - v[j]).
@@ -237,7 +360,7 @@ void Search::Exact(double g) {
     const double rest_u = std::accumulate(u.begin() + 1, u.end(), 0.0);
     const double sum_v = std::accumulate(v.begin(), v.end(), 0.0);
     for (int j = 0; j < f; ++j) {
-      s.bound[j] = std::max(s.bound[j], g + s.cost[j] + rest_u + (sum_v - v[j]));
+      s.bound[j] = std::max(s.bound[j], g + lap[j] + rest_u + (sum_v - v[j]));
     }
   }
   s.children.resize(f);

@@ -7,10 +7,12 @@
 //               scores, same order) while visiting a small fraction of the tree:
 //                 - the cost of a prefix is a lower bound (every term is non-negative);
 //                 - lookahead: each unassigned point u adds at least its terms against the
-//                   assigned points, c(u, t) for the target t it gets; those sets of terms are
-//                   disjoint, so the cheapest assignment of the unassigned points to the free
-//                   targets under c (a linear assignment, Gilmore-Lawler style; or the cheaper
-//                   row and column minima) bounds the rest;
+//                   assigned points, c(u, t) for the target t it gets, and each pair of them
+//                   its terms against each other and the assigned points, c2(u, t, v, w); those
+//                   sets of terms are disjoint, so the cheapest assignment of the unassigned
+//                   points to the free targets under c(u, t) + 1/2 sum_v min_w c2(u, t, v, w)
+//                   (the Gilmore-Lawler bound of the quadratic assignment problem) bounds the
+//                   rest. Both are kept up to date incrementally down the tree;
 //                 - an initial upper bound on the K-th score from a narrow beam search.
 //
 // With fewer source than target points (m < m') both rank the injective maps instead (the
@@ -39,10 +41,15 @@ absl::StatusOr<RankMethod> ParseRankMethod(absl::string_view name);  // "exhaust
 absl::string_view RankMethodName(RankMethod method);
 
 // The lookahead of the exact search (what is added to a prefix's cost to bound its completions).
+// c(u, t): the terms an unassigned point u adds against the assigned points if u -> t;
+// c2(u, t, v, w): the terms a pair of unassigned points adds on top (u -> t, v -> w).
 enum class ExactBound {
   kPrefix,      // the prefix's own cost only
   kMinima,      // sum over unassigned points of min_t c(u, t) (and over free targets, if m = m')
   kAssignment,  // the optimal linear assignment under c (Hungarian); at least kMinima
+  // Gilmore-Lawler: the assignment under c(u, t) + 1/2 sum_v min_w c2(u, t, v, w), which also
+  // bounds the terms with two unassigned points (for m <= 32; kAssignment above).
+  kGilmoreLawler,
 };
 
 // Exhaustive search is refused above this many points: 11! = 39,916,800 permutations.
@@ -58,7 +65,7 @@ struct RankOptions {
   StopCondition stop;  // checked every 1024 nodes
 
   // Exact search only.
-  ExactBound bound = ExactBound::kAssignment;
+  ExactBound bound = ExactBound::kGilmoreLawler;
   int initial_beam_width = 32;  // beam for the initial upper bound; 0 = none
 };
 

@@ -2,6 +2,7 @@
 // against the scorer's own Score.
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <numeric>
 #include <random>
 #include <vector>
@@ -113,24 +114,52 @@ void CheckEvaluator(const CorrespondenceScorer& scorer, PartialScore partial, st
     double total = 0.0;
     for (int level = 0; level < m; ++level) {
       const double before = partial(map, assigned);
+      auto with = [&](std::initializer_list<int> positions) {
+        std::vector<int> subset = assigned;
+        for (int q : positions) subset.push_back(order[q]);
+        return partial(map, subset);
+      };
+      const double tol = 1e-11 * std::max(1.0, partial(map, order));
       for (int q = level; q < m; ++q) {
-        std::vector<int> with_q = assigned;
-        with_q.push_back(order[q]);
-        const double expected = partial(map, with_q) - before;
-        EXPECT_NEAR(eval->ExtensionCost(q, map[order[q]]), expected,
-                    1e-11 * std::max(1.0, before))
+        EXPECT_NEAR(eval->ExtensionCost(q, map[order[q]]), with({q}) - before, tol)
             << "level " << level << " q " << q;
+        for (int r = level; r < m; ++r) {
+          if (r == q) continue;
+          // Inclusion-exclusion: the terms containing both q and r.
+          EXPECT_NEAR(eval->PairCost(q, map[order[q]], r, map[order[r]]),
+                      with({q, r}) - with({q}) - with({r}) + before, tol)
+              << "level " << level << " q " << q << " r " << r;
+        }
       }
       total += eval->ExtensionCost(level, map[order[level]]);
-      std::vector<double> cost_before;
-      for (int q = level + 1; q < m; ++q) cost_before.push_back(eval->ExtensionCost(q, map[order[q]]));
+      // Each increase after a Push is the difference of the costs around it.
+      std::vector<double> cost_before, pair_before;
+      for (int q = level + 1; q < m; ++q) {
+        cost_before.push_back(eval->ExtensionCost(q, map[order[q]]));
+        for (int r = level + 1; r < m; ++r) {
+          pair_before.push_back(q == r ? 0.0 : eval->PairCost(q, map[order[q]], r, map[order[r]]));
+        }
+      }
       eval->Push(map[order[level]]);
       assigned.push_back(order[level]);
-      for (int q = level + 1; q < m; ++q) {
+      std::vector<int> all_targets(mt);
+      std::iota(all_targets.begin(), all_targets.end(), 0);
+      std::vector<double> batch(mt);
+      for (int q = level + 1, i = 0; q < m; ++q) {
         const double after = eval->ExtensionCost(q, map[order[q]]);
         EXPECT_NEAR(eval->ExtensionCostIncrease(q, map[order[q]]),
-                    after - cost_before[q - level - 1], 1e-11 * std::max(1.0, after))
+                    after - cost_before[q - level - 1], tol)
             << "level " << level << " q " << q;
+        for (int r = level + 1; r < m; ++r, ++i) {
+          if (q == r) continue;
+          const double increase = eval->PairCostIncrease(q, map[order[q]], r, map[order[r]]);
+          EXPECT_NEAR(increase,
+                      eval->PairCost(q, map[order[q]], r, map[order[r]]) - pair_before[i], tol)
+              << "level " << level << " q " << q << " r " << r;
+          // The batch form agrees for every target of r (the used ones are not asked).
+          eval->PairCostIncreases(q, map[order[q]], r, all_targets, batch.data());
+          EXPECT_NEAR(batch[map[order[r]]], increase, tol);
+        }
       }
     }
     EXPECT_NEAR(total, scorer.Score(map), 1e-12 * scorer.Score(map));

@@ -123,7 +123,8 @@ TEST(RankPermutationsTest, ExactEqualsExhaustiveOnMeshPointSets) {
         o.method = RankMethod::kExhaustive;
         const RankResult exhaustive = *RankPermutations(*scorer, o);
         o.method = RankMethod::kExact;
-        for (ExactBound bound : {ExactBound::kPrefix, ExactBound::kMinima, ExactBound::kAssignment}) {
+        for (ExactBound bound : {ExactBound::kPrefix, ExactBound::kMinima, ExactBound::kAssignment,
+                                 ExactBound::kGilmoreLawler}) {
           o.bound = bound;
           for (int beam : {0, 32}) {
             o.initial_beam_width = beam;

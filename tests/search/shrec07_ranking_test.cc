@@ -4,6 +4,8 @@
 // area-weighted 1-norm, ICD over ordered tuples, ties ranked pessimistically.
 #include <algorithm>
 #include <cstdio>
+#include <limits>
+#include <memory>
 #include <map>
 #include <string>
 #include <vector>
@@ -60,8 +62,13 @@ std::vector<std::vector<int>> ManifestArrays(const std::string& json, const std:
 struct Category {
   std::vector<int> ids;
   std::vector<std::vector<int>> correct;
+  std::map<int, std::shared_ptr<const MeshData>> meshes;
   std::map<int, PointSetDistances> distances;
   std::map<int, IntersectionConfiguration> ics;
+
+  void ComputeIcs(const IcOptions& options) {
+    for (int id : ids) ics[id] = *ComputeIntersectionConfiguration(*meshes[id], distances[id], options);
+  }
 };
 
 // Loads every mesh of a manifest: landmarks -> point set -> Dijkstra distances -> IC.
@@ -79,28 +86,28 @@ Category LoadCategory(const std::string& manifest_name) {
     const std::string name = absl::StrCat(id);
     absl::StatusOr<Mesh> mesh = ReadMeshFromFile(dir + "/meshes/" + name + ".off");
     EXPECT_TRUE(mesh.ok()) << mesh.status();
-    auto data = *PrepareMesh(*std::move(mesh));
+    c.meshes[id] = *PrepareMesh(*std::move(mesh));
     const auto landmarks = ReadLandmarkVertexIds(dir + "/gt/" + name + ".vts");
     EXPECT_TRUE(landmarks.ok()) << landmarks.status();
     const std::vector<VertexId> points = *SelectLandmarks(*landmarks, rows);
     DistanceOptions o;
     o.method = DistanceMethod::kDijkstra;
-    c.distances[id] = *ComputePointSetDistances(**CreateDistanceSolver(data, o), points);
-    c.ics[id] = *ComputeIntersectionConfiguration(*data, c.distances[id]);
+    c.distances[id] = *ComputePointSetDistances(**CreateDistanceSolver(c.meshes[id], o), points);
   }
+  c.ComputeIcs(IcOptions{});
   return c;
 }
 
-TEST(Shrec07RankingTest, OctopusTipsIdentityIsAmongTheFirst16) {
-  FUZZYGEO_REQUIRE_SHREC07();
-  const Category c = LoadCategory("octopus-tips");
-  ASSERT_EQ(c.ids.size(), 19u);
-  ASSERT_EQ(c.correct.size(), 16u);
-  const std::vector<int>& identity = c.correct[0];
-  ASSERT_EQ(identity, (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7}));
-  int pairs = 0, first_correct = 0, all_in_16 = 0, identity_in_16 = 0;
-  int64_t worst_identity = 0, nodes = 0;
+// Figure 5's statistics over every pair a < b (mapping a to b), ties ranked pessimistically.
+struct PairStats {
+  int pairs = 0, first_correct = 0, all_in_k = 0, identity_in_16 = 0;
+  int64_t worst_identity = 0, median_last = 0, max_last = 0, nodes = 0;
+};
+
+PairStats RankAllPairs(const Category& c, bool expect_identity_in_16) {
+  PairStats st;
   std::vector<int64_t> last_correct;
+  const int k = static_cast<int>(c.correct.size());
   for (size_t a = 0; a < c.ids.size(); ++a) {
     for (size_t b = a + 1; b < c.ids.size(); ++b) {
       auto scorer = *MakeIcdScorer(c.ics.at(c.ids[a]), c.ics.at(c.ids[b]));
@@ -108,38 +115,91 @@ TEST(Shrec07RankingTest, OctopusTipsIdentityIsAmongTheFirst16) {
       o.top_k = 16;
       o.rank_of = c.correct;
       const RankResult r = *RankPermutations(*scorer, o);
-      nodes += r.nodes;
-      const int64_t identity_rank = r.ranks[0].pessimistic_rank();
-      identity_in_16 += identity_rank <= 16;
-      worst_identity = std::max(worst_identity, identity_rank);
+      st.nodes += r.nodes;
+      const int64_t identity_rank = r.ranks[0].pessimistic_rank();  // correct[0] is the identity
+      if (expect_identity_in_16) {
+        EXPECT_LE(identity_rank, 16) << c.ids[a] << " -> " << c.ids[b];
+      }
+      st.identity_in_16 += identity_rank <= 16;
+      st.worst_identity = std::max(st.worst_identity, identity_rank);
       int64_t last = 0;
       for (const MapRank& rank : r.ranks) last = std::max(last, rank.pessimistic_rank());
       last_correct.push_back(last);
-      all_in_16 += last <= 16;
-      first_correct += std::find(c.correct.begin(), c.correct.end(), r.top[0].map) !=
-                       c.correct.end();
-      ++pairs;
+      st.all_in_k += last <= k;
+      st.first_correct +=
+          std::find(c.correct.begin(), c.correct.end(), r.top[0].map) != c.correct.end();
+      ++st.pairs;
     }
   }
-  EXPECT_EQ(pairs, 171);
   std::sort(last_correct.begin(), last_correct.end());
-  std::printf(
-      "octopus-tips, ICD area p=1, Dijkstra: %d pairs; identity in first 16 in %d (worst rank "
-      "%lld); first correct %.3f; all 16 correct in first 16 %.3f; rank of last correct median "
-      "%lld max %lld; exact-search nodes %lld (%.0f per pair, vs 109600 for the full tree)\n",
-      pairs, identity_in_16, static_cast<long long>(worst_identity), first_correct / double(pairs),
-      all_in_16 / double(pairs), static_cast<long long>(last_correct[last_correct.size() / 2]),
-      static_cast<long long>(last_correct.back()), static_cast<long long>(nodes),
-      nodes / double(pairs));
-  // BASELINES.md's independent reference with the same choices: 0.982 / 0.205 / 32 / 1385.
-  EXPECT_EQ(first_correct, 168);                             // 0.982
-  EXPECT_EQ(all_in_16, 35);                                  // 0.205
-  EXPECT_EQ(last_correct[last_correct.size() / 2], 32);
-  EXPECT_EQ(last_correct.back(), 1385);
-  EXPECT_GE(identity_in_16, 146);
+  st.median_last = last_correct[last_correct.size() / 2];
+  st.max_last = last_correct.back();
+  return st;
 }
 
-// Real point sets for m = 5 (human), 6 (hand), 8 (octopus), 9 (ant), both scorers.
+void Print(const char* what, const PairStats& st) {
+  std::printf(
+      "%s: %d pairs; identity in first 16 in %d (worst rank %lld); first correct %.3f; all 16 "
+      "correct in first 16 %.3f; rank of last correct median %lld max %lld; exact-search nodes "
+      "%.0f per pair (the full tree has 109600)\n",
+      what, st.pairs, st.identity_in_16, static_cast<long long>(st.worst_identity),
+      st.first_correct / double(st.pairs), st.all_in_k / double(st.pairs),
+      static_cast<long long>(st.median_last), static_cast<long long>(st.max_last),
+      st.nodes / double(st.pairs));
+}
+
+class Shrec07OctopusTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    if (testing::Shrec07Available()) category_ = new Category(LoadCategory("octopus-tips"));
+  }
+  static void TearDownTestSuite() {
+    delete category_;
+    category_ = nullptr;
+  }
+  static Category* category_;
+};
+Category* Shrec07OctopusTest::category_ = nullptr;
+
+// With p = infinity (the max norm of Definition 4.2), the identity is among the first 16
+// permutations for every one of the 171 pairs (and all 16 correct ones are for 80% of pairs,
+// the paper's "more than 70%").
+TEST_F(Shrec07OctopusTest, IdentityIsAmongTheFirst16WithTheMaxNorm) {
+  FUZZYGEO_REQUIRE_SHREC07();
+  Category& c = *category_;
+  ASSERT_EQ(c.ids.size(), 19u);
+  ASSERT_EQ(c.correct.size(), 16u);
+  ASSERT_EQ(c.correct[0], (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7}));
+  IcOptions o;
+  o.p = std::numeric_limits<double>::infinity();
+  c.ComputeIcs(o);
+  const PairStats st = RankAllPairs(c, /*expect_identity_in_16=*/true);
+  Print("octopus-tips, ICD area p=inf, Dijkstra", st);
+  EXPECT_EQ(st.pairs, 171);
+  EXPECT_EQ(st.identity_in_16, 171);
+  EXPECT_EQ(st.first_correct, 171);
+  EXPECT_GE(st.all_in_k, 137);  // 0.807
+}
+
+// With BASELINES.md's choices (p = 1) the figures equal its independent reference exactly
+// (first correct 0.982, all 16 in the first 16 0.205, last correct median 32 / max 1385); the
+// identity then falls below rank 16 in 25 of the 171 pairs (worst: 155).
+TEST_F(Shrec07OctopusTest, OneNormReproducesTheBaseline) {
+  FUZZYGEO_REQUIRE_SHREC07();
+  Category& c = *category_;
+  c.ComputeIcs(IcOptions{});
+  const PairStats st = RankAllPairs(c, /*expect_identity_in_16=*/false);
+  Print("octopus-tips, ICD area p=1, Dijkstra", st);
+  EXPECT_EQ(st.pairs, 171);
+  EXPECT_EQ(st.first_correct, 168);  // 0.982
+  EXPECT_EQ(st.all_in_k, 35);        // 0.205
+  EXPECT_EQ(st.median_last, 32);
+  EXPECT_EQ(st.max_last, 1385);
+  EXPECT_EQ(st.identity_in_16, 146);
+}
+
+// Real point sets for m = 5 (human), 6 (hand), 8 (octopus), 9 (ant): ICD with p = 1 and
+// p = infinity, GDD normalised.
 TEST(Shrec07RankingTest, ExactEqualsExhaustiveOnRealPairs) {
   FUZZYGEO_REQUIRE_SHREC07();
   for (const char* manifest : {"human-extremities", "hand-tips", "octopus-tips",
@@ -150,6 +210,11 @@ TEST(Shrec07RankingTest, ExactEqualsExhaustiveOnRealPairs) {
       const int ia = c.ids[a], ib = c.ids[a + 1];
       std::vector<std::unique_ptr<CorrespondenceScorer>> scorers;
       scorers.push_back(*MakeIcdScorer(c.ics.at(ia), c.ics.at(ib)));
+      IcOptions max_norm;
+      max_norm.p = std::numeric_limits<double>::infinity();
+      scorers.push_back(*MakeIcdScorer(
+          *ComputeIntersectionConfiguration(*c.meshes.at(ia), c.distances.at(ia), max_norm),
+          *ComputeIntersectionConfiguration(*c.meshes.at(ib), c.distances.at(ib), max_norm)));
       GddOptions g;
       g.normalization = GddNormalization::kPointSetDiameter;
       scorers.push_back(*MakeGddScorer(c.distances.at(ia), c.distances.at(ib), g));
