@@ -5,10 +5,13 @@
 //      product loop of the tests, and a plain GEMM of the same shape (fraction of the machine's
 //      GEMM throughput the IC code reaches);
 //   2. exhaustive vs exact top-16 (time and nodes) for m = 8, 9, 10 and exact top-16 for m = 12
-//      on real SHREC'07 landmark sets (generated stars when the data is absent).
+//      on real SHREC'07 landmark sets (generated stars when the data is absent);
+//   3. Section 5.2: beam search (the paper's width, and fixed widths) against the exact search
+//      over all injective maps, on the paper's armadillo (10 into 20) and fourleg (8 into 15)
+//      sets (skipped without the data).
 //
-//   ic_bench [--quick] [--ic | --search]
-//     --quick: fewer repetitions, no m = 10 exhaustive; --ic / --search: only that part.
+//   ic_bench [--quick] [--ic | --search | --beam]
+//     --quick: fewer repetitions, no m = 10 exhaustive; --ic / --search / --beam: only that part.
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -27,6 +30,7 @@
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
 #include "core/mesh/mesh_io.h"
+#include "core/search/beam_search.h"
 #include "core/search/permutation_ranking.h"
 
 namespace fuzzygeo::bench {
@@ -180,11 +184,15 @@ struct SearchCase {
   IntersectionConfiguration ic_source, ic_target;
 };
 
-SearchCase MakeCase(std::string name, int id_a, int id_b, const std::vector<int>& rows) {
+// Rows `rows` of mesh a into rows `target_rows` of mesh b (the same rows by default).
+SearchCase MakeCase(std::string name, int id_a, int id_b, const std::vector<int>& rows,
+                    std::vector<int> target_rows = {}) {
+  if (target_rows.empty()) target_rows = rows;
   SearchCase c{std::move(name), static_cast<int>(rows.size())};
   auto a = LoadShrec(id_a), b = LoadShrec(id_b);
-  const std::vector<VertexId> pa = ShrecPoints(id_a, rows), pb = ShrecPoints(id_b, rows);
-  if (a == nullptr || b == nullptr || pa.size() != rows.size() || pb.size() != rows.size()) {
+  const std::vector<VertexId> pa = ShrecPoints(id_a, rows), pb = ShrecPoints(id_b, target_rows);
+  if (a == nullptr || b == nullptr || pa.size() != rows.size() ||
+      pb.size() != target_rows.size()) {
     // No data: two deformed stars with as many arms, tips plus random vertices.
     c.name = absl::StrCat("generated stars m=", c.m, " (SHREC'07 not found)");
     std::mt19937 rng(c.m);
@@ -274,24 +282,77 @@ void SearchTable(bool quick) {
   table.Print();
 }
 
+void BeamTable(bool quick) {
+  if (LoadShrec(281) == nullptr) {
+    std::printf("\nnote: SHREC'07 data not found, beam-search table skipped\n");
+    return;
+  }
+  std::vector<SearchCase> cases;
+  // The manifests armadillo-beam and fourleg-beam: m = 10 into m' = 20, m = 8 into m' = 15.
+  cases.push_back(MakeCase("armadillo 281->282", 281, 282, {16, 26, 27, 22, 24, 18, 2, 3, 12, 13},
+                           {16, 26, 27, 22, 24, 18, 2, 3, 12, 13, 23, 25, 6, 7, 20, 21, 10, 11,
+                            17, 19}));
+  cases.push_back(MakeCase("fourleg 381->382", 381, 382, {0, 1, 5, 7, 9, 11, 12, 13},
+                           {0, 1, 5, 7, 9, 11, 12, 13, 4, 6, 8, 10, 15, 16, 14}));
+  std::printf("\n## Section 5.2: beam search vs exact search over injective maps (ICD, p = 1)\n\n");
+  std::printf(
+      "Beam: full expansion of levels 1-4, then the width given (paper: 1/m' of level 5, then\n"
+      "fixed). Exact: the branch and bound of the permutation ranking on injective maps, top 5.\n"
+      "\"right\": source points mapped to their ground-truth target in the best map.\n\n");
+  Table table({"case", "m -> m'", "search", "width", "time (s)", "nodes", "best ICD",
+               "right", "truth ICD"});
+  for (const SearchCase& c : cases) {
+    auto icd = *MakeIcdScorer(c.ic_source, c.ic_target);
+    std::vector<int> truth(c.m);
+    for (int i = 0; i < c.m; ++i) truth[i] = i;
+    const std::string sizes = absl::StrCat(c.m, " -> ", icd->target_size());
+    auto right = [&](const std::vector<int>& map) {
+      int n = 0;
+      for (int i = 0; i < c.m; ++i) n += map[i] == i;
+      return absl::StrCat(n, "/", c.m);
+    };
+    for (int64_t width : {int64_t{0}, int64_t{2000}, int64_t{20000}}) {
+      if (quick && width == 0) continue;
+      BeamOptions o;
+      o.beam_width = width;
+      o.top_k = 5;
+      BeamResult r;
+      const double t = MedianSeconds([&] { r = *BeamSearch(*icd, o); }, 1, false);
+      table.AddRow({c.name, sizes, "beam", absl::StrCat(r.beam_width), Sec(t),
+                    absl::StrCat(r.nodes), absl::StrFormat("%.4f", r.top[0].score),
+                    right(r.top[0].map), absl::StrFormat("%.4f", icd->Score(truth))});
+    }
+    RankOptions o;
+    o.top_k = 5;
+    RankResult r;
+    const double t = MedianSeconds([&] { r = *RankPermutations(*icd, o); }, 1, false);
+    table.AddRow({c.name, sizes, "exact", "-", Sec(t), absl::StrCat(r.nodes),
+                  absl::StrFormat("%.4f", r.top[0].score), right(r.top[0].map),
+                  absl::StrFormat("%.4f", icd->Score(truth))});
+  }
+  table.Print();
+}
+
 }  // namespace
 
 int Main(int argc, char** argv) {
-  bool quick = false, ic = true, search = true;
+  bool quick = false, ic = true, search = true, beam = true;
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--quick") == 0) {
+    const std::string arg = argv[i];
+    if (arg == "--quick") {
       quick = true;
-    } else if (std::strcmp(argv[i], "--ic") == 0) {
-      search = false;
-    } else if (std::strcmp(argv[i], "--search") == 0) {
-      ic = false;
+    } else if (arg == "--ic" || arg == "--search" || arg == "--beam") {
+      ic = arg == "--ic";
+      search = arg == "--search";
+      beam = arg == "--beam";
     } else {
-      std::fprintf(stderr, "usage: ic_bench [--quick] [--ic | --search]\n");
+      std::fprintf(stderr, "usage: ic_bench [--quick] [--ic | --search | --beam]\n");
       return 2;
     }
   }
   if (ic) IcTable(quick);
   if (search) SearchTable(quick);
+  if (beam) BeamTable(quick);
   return 0;
 }
 

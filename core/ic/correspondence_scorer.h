@@ -81,6 +81,8 @@ class PartialMapEvaluator {
   std::vector<int> targets_;
 };
 
+// Immutable once built: Score and NewEvaluator may be called from any number of threads (each
+// evaluator then belongs to one).
 class CorrespondenceScorer {
  public:
   virtual ~CorrespondenceScorer() = default;

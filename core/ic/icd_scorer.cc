@@ -71,8 +71,10 @@ class IcdEvaluator final : public PartialMapEvaluator {
   mutable std::vector<int> new_a2_, new_b2_;  // scratch: the same for a second point
   mutable std::vector<double> scratch_a_, scratch_b_;
 
-  // The cost T(a, b) = |A(a, b) - B(ta, tb)| of one term (order-space a, b; target ta, tb).
-  double Term(int a, int ta, int b, int tb) const;
+  // Order-space index of the unordered pair {x, y}.
+  static int OrderPair(int x, int y) {
+    return std::max(x, y) * (std::max(x, y) + 1) / 2 + std::min(x, y);
+  }
   // Fills (pairs, targets)[0 .. level] with the pairs {x, q}, x assigned, then {q, q}.
   void NewPairs(int q, int t, std::vector<int>& pairs, std::vector<int>& target_pairs) const;
 };
@@ -158,14 +160,7 @@ IcdEvaluator::IcdEvaluator(const IcdScorer& scorer, absl::Span<const int> order)
 double IcdEvaluator::ExtensionCost(int q, int t) const {
   const int l = level();
   const int num_old = l * (l + 1) / 2;
-  const int base = q * (q + 1) / 2;
-  absl::Span<const int> tgt = targets();
-  for (int x = 0; x < l; ++x) {
-    new_a_[x] = base + x;
-    new_b_[x] = scorer_.TargetPair(t, tgt[x]);
-  }
-  new_a_[l] = base + q;
-  new_b_[l] = scorer_.TargetPair(t, t);
+  NewPairs(q, t, new_a_, new_b_);
   const int* old_b = target_pairs_.data();
   double cost = 0.0;
   for (int k = 0; k <= l; ++k) {
@@ -186,14 +181,7 @@ double IcdEvaluator::ExtensionCostIncrease(int q, int t) const {
   const int p = l - 1;
   const int num_assigned = l * (l + 1) / 2;  // pairs among the assigned points
   const int base_p = p * (p + 1) / 2;        // pairs {y, p}, y <= p: [base_p, base_p + p]
-  const int base = q * (q + 1) / 2;
-  absl::Span<const int> tgt = targets();
-  for (int x = 0; x < l; ++x) {
-    new_a_[x] = base + x;
-    new_b_[x] = scorer_.TargetPair(t, tgt[x]);
-  }
-  new_a_[l] = base + q;
-  new_b_[l] = scorer_.TargetPair(t, t);
+  NewPairs(q, t, new_a_, new_b_);
   const int* old_b = target_pairs_.data();
   auto row_a = [&](int k) { return a_.data() + static_cast<size_t>(new_a_[k]) * num_pairs_; };
   // Terms (a, b) with q in a and b among the assigned pairs, counted twice (a, b), (b, a), that
@@ -220,10 +208,6 @@ double IcdEvaluator::ExtensionCostIncrease(int q, int t) const {
   return 2.0 * with_assigned + 2.0 * among_new + std::abs(ra[new_a_[p]] - rb[new_b_[p]]);
 }
 
-double IcdEvaluator::Term(int a, int ta, int b, int tb) const {
-  return std::abs(a_[static_cast<size_t>(a) * num_pairs_ + b] - scorer_.TargetRow(ta)[tb]);
-}
-
 void IcdEvaluator::NewPairs(int q, int t, std::vector<int>& pairs,
                             std::vector<int>& target_pairs) const {
   const int l = level();
@@ -244,7 +228,7 @@ double IcdEvaluator::PairCost(int q, int t, int r, int u) const {
   const int num_old = l * (l + 1) / 2;
   NewPairs(q, t, new_a_, new_b_);
   NewPairs(r, u, new_a2_, new_b2_);
-  const int qr = std::max(q, r) * (std::max(q, r) + 1) / 2 + std::min(q, r);
+  const int qr = OrderPair(q, r);
   const int tqr = scorer_.TargetPair(t, u);
   const double* ra = a_.data() + static_cast<size_t>(qr) * num_pairs_;
   const double* rb = scorer_.TargetRow(tqr);
@@ -263,50 +247,30 @@ double IcdEvaluator::PairCost(int q, int t, int r, int u) const {
 }
 
 double IcdEvaluator::PairCostIncrease(int q, int t, int r, int u) const {
-  // Ordered terms whose points cover p (assigned last), q and r: one of the pairs is {p, q},
-  // {p, r} or {q, r} and the other contains the remaining point.
-  const int l = level();
-  const int p = l - 1;
-  const int tp = targets()[p];
-  auto pair_index = [](int x, int y) { return std::max(x, y) * (std::max(x, y) + 1) / 2 + std::min(x, y); };
-  NewPairs(q, t, new_a_, new_b_);   // {x, q} for x < l (includes {p, q} at p), {q, q}
-  NewPairs(r, u, new_a2_, new_b2_);
-  const int pq = new_a_[p], tpq = new_b_[p];
-  const int pr = new_a2_[p], tpr = new_b2_[p];
-  const int qr = pair_index(q, r), tqr = scorer_.TargetPair(t, u);
-  double sum = 0.0;
-  // {p, q} with a pair of r: {x, r} (x < l, includes {p, r}), {r, r}, {q, r}.
-  for (int k = 0; k <= l; ++k) sum += Term(pq, tpq, new_a2_[k], new_b2_[k]);
-  sum += Term(pq, tpq, qr, tqr);
-  // {p, r} with a pair of q other than {p, q}: {x, q} (x < p), {q, q}, {q, r}.
-  for (int k = 0; k <= l; ++k) {
-    if (k != p) sum += Term(pr, tpr, new_a_[k], new_b_[k]);
-  }
-  sum += Term(pr, tpr, qr, tqr);
-  // {q, r} with a pair of p other than {p, q}, {p, r}: {x, p} (x < p), {p, p}.
-  const int base_p = p * (p + 1) / 2;
-  for (int x = 0; x <= p; ++x) sum += Term(qr, tqr, base_p + x, target_pairs_[base_p + x]);
-  (void)tp;
-  return 2.0 * sum;
+  double out = 0.0;
+  PairCostIncreases(q, t, r, absl::MakeConstSpan(&u, 1), &out);
+  return out;
 }
 
 void IcdEvaluator::PairCostIncreases(int q, int t, int r, absl::Span<const int> us,
                                      double* out) const {
-  // PairCostIncrease with everything that does not depend on u hoisted: the source-side values
-  // of the three groups of terms, and the target pairs of q's pairs.
+  // The ordered terms whose points cover p (assigned last), q and r: one pair is {p, q}, {p, r}
+  // or {q, r} and the other contains the remaining point, each unordered pair of pairs twice.
+  // Everything that does not depend on u is hoisted out of the loop: the source-side values of
+  // the three groups and the target pairs of q's pairs.
   const int l = level();
   const int p = l - 1;
   const int tp = targets()[p];
   absl::Span<const int> tgt = targets();
   NewPairs(q, t, new_a_, new_b_);
   const int base_r = r * (r + 1) / 2, base_p = p * (p + 1) / 2;
-  const int qr = std::max(q, r) * (std::max(q, r) + 1) / 2 + std::min(q, r);
+  const int qr = OrderPair(q, r);
   const double* a_pq = a_.data() + static_cast<size_t>(new_a_[p]) * num_pairs_;
   const double* a_pr = a_.data() + static_cast<size_t>(base_r + p) * num_pairs_;
   const double* a_qr = a_.data() + static_cast<size_t>(qr) * num_pairs_;
   const double* b_pq = scorer_.TargetRow(new_b_[p]);
   std::vector<double>& pq_r = scratch_a_;  // A({p,q}, {x,r}) for x < l, then {r,r}
-  std::vector<double>& pr_q = scratch_b_;  // A({p,r}, {x,q}) for x < l, x != p, then {q,q}
+  std::vector<double>& pr_q = scratch_b_;  // A({p,r}, {x,q}) for x < l, then {q,q}
   pq_r.resize(l + 1);
   pr_q.resize(l + 1);
   for (int x = 0; x < l; ++x) pq_r[x] = a_pq[base_r + x];

@@ -20,6 +20,7 @@ namespace {
 
 using ::testing::HasSubstr;
 using testing::RandomIc;
+using testing::RandomInjectiveMap;
 using testing::RandomPointSetDistances;
 
 // Definition 4.3 over all ordered (i, j, k, l), restricted to the source points in `subset`
@@ -55,14 +56,6 @@ double LiteralGdd(const Eigen::MatrixXd& dx, const Eigen::MatrixXd& dy,
     for (int j : subset) sum += std::abs(dx(i, j) - dy(map[i], map[j]));
   }
   return sum;
-}
-
-std::vector<int> RandomInjectiveMap(int m, int mt, std::mt19937& rng) {
-  std::vector<int> all(mt);
-  std::iota(all.begin(), all.end(), 0);
-  std::shuffle(all.begin(), all.end(), rng);
-  all.resize(m);
-  return all;
 }
 
 TEST(IcdScorerTest, ScoreIsDefinition43ReadLiterally) {

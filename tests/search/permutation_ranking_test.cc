@@ -22,6 +22,7 @@ namespace {
 using ::testing::HasSubstr;
 using testing::MakeStarPair;
 using testing::RandomIc;
+using testing::RandomInjectiveMap;
 using testing::RandomPointSetDistances;
 
 // Every injective map of m points into mt, in lexicographic order.
@@ -65,14 +66,6 @@ void ExpectSameResult(const RankResult& a, const RankResult& b, const std::strin
     EXPECT_EQ(a.ranks[i].better, b.ranks[i].better) << what << " rank_of[" << i << "]";
     EXPECT_EQ(a.ranks[i].tied, b.ranks[i].tied) << what << " rank_of[" << i << "]";
   }
-}
-
-std::vector<int> RandomMap(int m, int mt, std::mt19937& rng) {
-  std::vector<int> all(mt);
-  std::iota(all.begin(), all.end(), 0);
-  std::shuffle(all.begin(), all.end(), rng);
-  all.resize(m);
-  return all;
 }
 
 TEST(RankPermutationsTest, ExhaustiveMatchesBruteForceTopAndRanks) {
@@ -119,7 +112,7 @@ TEST(RankPermutationsTest, ExactEqualsExhaustiveOnMeshPointSets) {
       for (const auto& scorer : scorers) {
         RankOptions o;
         o.top_k = 16;
-        o.rank_of = {p.truth, RandomMap(m, m, rng)};
+        o.rank_of = {p.truth, RandomInjectiveMap(m, m, rng)};
         o.method = RankMethod::kExhaustive;
         const RankResult exhaustive = *RankPermutations(*scorer, o);
         o.method = RankMethod::kExact;
@@ -158,7 +151,7 @@ TEST(RankPermutationsTest, ExactEqualsExhaustiveOnRandomMatricesAndInjectiveMaps
           if (m + extra > 9) continue;  // keep exhaustive quick
           RankOptions o;
           o.top_k = 16;
-          o.rank_of = {RandomMap(m, mt, rng)};
+          o.rank_of = {RandomInjectiveMap(m, mt, rng)};
           o.method = RankMethod::kExhaustive;
           const RankResult exhaustive = *RankPermutations(*scorer, o);
           o.method = RankMethod::kExact;

@@ -47,6 +47,15 @@ inline PointSetDistances RandomPointSetDistances(int m, unsigned seed) {
   return d;
 }
 
+// A random injective map of m points into mt.
+inline std::vector<int> RandomInjectiveMap(int m, int mt, std::mt19937& rng) {
+  std::vector<int> all(mt);
+  std::iota(all.begin(), all.end(), 0);
+  std::shuffle(all.begin(), all.end(), rng);
+  all.resize(m);
+  return all;
+}
+
 // Two stars with the same six arm directions but random arm lengths, built on the same icosphere
 // (so vertex v of one corresponds to vertex v of the other). The source point set is m random
 // vertices; the target holds the same vertices plus mt - m others, shuffled. `truth` maps each
