@@ -20,9 +20,20 @@ using search_internal::Widen;
 
 constexpr int kMaxTopK = 100000;
 constexpr int kMaxExactPoints = 64;
-// Pair costs take (m - L)^2 (m' - L)^2 / 2 doubles per level: 2.6 MB at m = m' = 32.
-constexpr int kMaxPairBoundPoints = 32;
+// Pair costs take (m - L) (m - L - 1) / 2 * (m' - L)^2 doubles at level L: 4 MB at the root for
+// m = m' = 32, 27 MB over all levels. Above this budget the search uses kAssignment.
+constexpr double kMaxPairBoundBytes = 256e6;
+// Below this many unassigned points the pair costs are not worth their upkeep.
 constexpr int kMinPairBoundRows = 3;
+
+double PairBoundBytes(int m, int mt) {
+  double bytes = 0.0;
+  for (int level = 0; level < m; ++level) {
+    const double k = m - level, f = mt - level;
+    bytes += 8.0 * k * (k - 1) / 2 * f * f;
+  }
+  return bytes;
+}
 
 // m' (m' - 1) ... (m' - m + 1), saturating at `cap` + 1.
 int64_t CountInjectiveMaps(int m, int mt, int64_t cap) {
@@ -84,7 +95,9 @@ class Search {
         eval_(scorer.NewEvaluator(order_)),
         used_(mt_, 0),
         map_(m_),
-        scratch_(m_) {}
+        scratch_(m_),
+        pair_bound_(options.bound == ExactBound::kGilmoreLawler &&
+                    PairBoundBytes(m_, mt_) <= kMaxPairBoundBytes) {}
 
   absl::Status Run() {
     if (options_.method == RankMethod::kExhaustive) {
@@ -161,6 +174,7 @@ class Search {
   std::vector<int> map_;
   std::vector<Level> scratch_;
   AssignmentSolver assignment_;
+  const bool pair_bound_;  // the Gilmore-Lawler bound is asked for and fits the memory budget
   int64_t nodes_ = 0;
   absl::Status status_;
 };
@@ -327,8 +341,8 @@ void Search::Exact(double g) {
   UpdateCosts(level, s);
   const int f = static_cast<int>(s.free.size());
   // Pair costs pay off while many points are unassigned; the parent must have had them.
-  s.has_pairs = options_.bound == ExactBound::kGilmoreLawler && m_ <= kMaxPairBoundPoints &&
-                k >= kMinPairBoundRows && (level == 0 || scratch_[level - 1].has_pairs);
+  s.has_pairs = pair_bound_ && k >= kMinPairBoundRows &&
+                (level == 0 || scratch_[level - 1].has_pairs);
   if (s.has_pairs) {
     // Cheaper bounds first, so that nodes they prune never pay for the pair cost increases:
     // the assignment under c, then the Gilmore-Lawler bound with the parent's pair costs.

@@ -48,7 +48,8 @@ enum class ExactBound {
   kMinima,      // sum over unassigned points of min_t c(u, t) (and over free targets, if m = m')
   kAssignment,  // the optimal linear assignment under c (Hungarian); at least kMinima
   // Gilmore-Lawler: the assignment under c(u, t) + 1/2 sum_v min_w c2(u, t, v, w), which also
-  // bounds the terms with two unassigned points (for m <= 32; kAssignment above).
+  // bounds the terms with two unassigned points. Needs about m^5 / 10 doubles (m = m'; 27 MB at
+  // m = 32); kAssignment is used instead above 256 MB.
   kGilmoreLawler,
 };
 

@@ -163,6 +163,24 @@ TEST(RankPermutationsTest, ExactEqualsExhaustiveOnRandomMatricesAndInjectiveMaps
   }
 }
 
+TEST(RankPermutationsTest, ExactEqualsExhaustiveOnTinyPointSets) {
+  for (auto [m, mt] : {std::pair{1, 1}, std::pair{1, 4}, std::pair{2, 2}, std::pair{2, 5},
+                       std::pair{3, 3}, std::pair{3, 4}}) {
+    auto scorer = *MakeIcdScorer(RandomIc(m, m), RandomIc(mt, 10 + mt));
+    RankOptions o;
+    o.top_k = 16;
+    o.rank_of = {std::vector<int>(m)};
+    std::iota(o.rank_of[0].begin(), o.rank_of[0].end(), 0);
+    o.method = RankMethod::kExhaustive;
+    const RankResult exhaustive = *RankPermutations(*scorer, o);
+    o.method = RankMethod::kExact;
+    ExpectSameResult(exhaustive, *RankPermutations(*scorer, o), absl::StrCat(m, " into ", mt));
+    int64_t maps = 1;
+    for (int i = 0; i < m; ++i) maps *= mt - i;
+    EXPECT_EQ(static_cast<int64_t>(exhaustive.top.size()), std::min<int64_t>(16, maps));
+  }
+}
+
 // The cycle graph C8: d(i, j) = min(|i - j|, 8 - |i - j|), integers, so GDD has exact ties: the
 // 16 symmetries of the octagon (dihedral group D8) all score 0, and many wrong maps tie too.
 TEST(RankPermutationsTest, ExactTiesAreBrokenByTheMapAndCountedAsTies) {
