@@ -23,6 +23,16 @@ add_library(fuzzygeo_core STATIC
   features/heat_kernel_signature.cc
   features/persistence.cc
   features/feature_points.cc
+  ic/intersection_configuration.cc
+  ic/correspondence_scorer.cc
+  ic/icd_scorer.cc
+  ic/gdd_scorer.cc
+  search/scored_map.cc
+  search/leaf_collector.cc
+  search/assignment.cc
+  search/permutation_ranking.cc
+  search/beam_search.cc
+  eval/landmarks.cc
 )
 target_include_directories(fuzzygeo_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_core PRIVATE ${FUZZYGEO_WARNINGS})

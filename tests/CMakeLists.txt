@@ -36,3 +36,7 @@ fuzzygeo_test(features_test features/laplace_beltrami_test.cc features/heat_kern
               features/persistence_test.cc features/feature_points_test.cc)
 fuzzygeo_test(features_shrec07_test features/features_shrec07_test.cc)
 target_link_libraries(features_shrec07_test PRIVATE fuzzygeo_feature_eval)
+fuzzygeo_test(ic_test ic/intersection_configuration_test.cc ic/scorer_test.cc)
+fuzzygeo_test(search_test search/permutation_ranking_test.cc search/beam_search_test.cc
+              search/shrec07_ranking_test.cc)
+fuzzygeo_test(eval_test eval/landmarks_test.cc)
