@@ -15,3 +15,8 @@ add_executable(features_bench features_bench.cc)
 target_link_libraries(features_bench PRIVATE fuzzygeo_bench_support)
 add_executable(ic_bench ic_bench.cc)
 target_link_libraries(ic_bench PRIVATE fuzzygeo_bench_support)
+
+if(TARGET fuzzygeo_server)
+  add_executable(service_bench service_bench.cc)
+  target_link_libraries(service_bench PRIVATE fuzzygeo_bench_support fuzzygeo_server fuzzygeo_client)
+endif()

@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "client/commands.h"
+#include "client/eval.h"
 
 namespace {
 
@@ -142,6 +143,29 @@ int main(int argc, char** argv) {
   beam->add_option("--prune-from", ba.prune_from, "first level that is pruned (0: the paper's 5)");
   beam->add_option("--width", ba.width, "nodes kept per level (0: the paper's rule)");
   beam->callback([&] { code = Beam(g, ba); });
+
+  EvalArgs ea;
+  ea.scoring.gdd_normalize = true;
+  auto* eval = app.add_subcommand(
+      "eval", "run benchmark manifests through the server (Figure 5, Section 5.2)");
+  eval->add_option("manifests", ea.manifests,
+                   "manifest files, or names in DATA/shrec07/manifests (e.g. octopus-tips)")
+      ->required();
+  eval->add_option("--data", ea.data, "data root holding shrec07/ (default $FUZZYGEO_DATA or ../shared/data)");
+  eval->add_option("--scorer", ea.scorers, "comma-separated scorers: icd,gdd")->capture_default_str();
+  eval->add_option("--report", ea.report_dir, "write per-pair JSON, summary.md and SVG histograms here");
+  eval->add_option("--jobs", ea.jobs, "requests in flight")->capture_default_str();
+  AddSigma(eval, &ea.scoring.sigma);
+  eval->add_option("--p", ea.scoring.p, "IC p-norm: a number >= 1 or inf")->capture_default_str();
+  eval->add_option("--weighting", ea.scoring.weighting, "IC weighting: area or vertex")
+      ->capture_default_str();
+  eval->add_flag("--gdd-normalize,!--gdd-raw", ea.scoring.gdd_normalize,
+                 "GDD on distances divided by each mesh's point-set diameter (default on)");
+  AddDistance(eval, &ea.scoring.distance);
+  eval->add_option("--prune-from", ea.prune_from, "beam manifests: first pruned level (0: 5)");
+  eval->add_option("--width", ea.beam_width, "beam manifests: nodes per level (0: the paper's rule)");
+  eval->add_option("--max-pairs", ea.max_pairs, "only the first N pairs of each manifest (0: all)");
+  eval->callback([&] { code = Eval(g, ea); });
 
   CLI11_PARSE(app, argc, argv);
   return code;

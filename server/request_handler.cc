@@ -1,12 +1,19 @@
 #include "server/request_handler.h"
 
 #include <cmath>
+#include <limits>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "core/mesh/mesh_hash.h"
+#include "core/features/feature_points.h"
+#include "core/features/laplace_beltrami.h"
+#include "core/ic/gdd_scorer.h"
+#include "core/ic/icd_scorer.h"
 #include "core/mesh/mesh_io.h"
+#include "core/search/beam_search.h"
+#include "core/search/permutation_ranking.h"
 
 namespace fuzzygeo::server {
 namespace {
@@ -327,25 +334,308 @@ absl::StatusOr<v1::GetFuzzyGeodesicResponse> RequestHandler::GetFuzzyGeodesic(
 
 // ------------------------------------------------------------------------------ IC and search
 
+absl::StatusOr<std::shared_ptr<const IntersectionConfiguration>> RequestHandler::Ic(
+    const std::shared_ptr<const MeshData>& mesh, const DistanceOptions& distance,
+    const IcOptions& ic, const std::vector<VertexId>& points, const StopCondition& stop) {
+  absl::StatusOr<std::shared_ptr<const PointSetDistances>> d =
+      PointDistances(mesh, distance, points, stop);
+  if (!d.ok()) return d.status();
+  const std::string key = absl::StrFormat(
+      "%s|ic|%s|%s|%s|p=%.17g|w=%d", mesh->id, distance.CacheKey(), PointsKey(points),
+      SigmaKey(ic.sigma), ic.p, static_cast<int>(ic.weighting));
+  return cache_->GetOrCompute<IntersectionConfiguration>(
+      "ic", key,
+      [&]() -> DerivedCache::Computed<IntersectionConfiguration> {
+        absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(stop);
+        if (!slot.ok()) return slot.status();
+        absl::StatusOr<IntersectionConfiguration> c =
+            ComputeIntersectionConfiguration(*mesh, **d, ic);
+        if (!c.ok()) return c.status();
+        const int64_t bytes = static_cast<int64_t>(c->MemoryBytes());
+        return std::make_pair(std::make_shared<const IntersectionConfiguration>(*std::move(c)),
+                              bytes);
+      },
+      stop);
+}
+
+absl::StatusOr<IcOptions> RequestHandler::IcFromProto(const v1::IcOptions& p) const {
+  IcOptions o;
+  o.sigma = FromProto(p.sigma());
+  if (p.p_norm_infinity()) {
+    o.p = std::numeric_limits<double>::infinity();
+  } else if (p.p_norm() != 0) {
+    if (!(p.p_norm() >= 1) || !std::isfinite(p.p_norm())) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "ic.p_norm = ", p.p_norm(), " must be a finite number >= 1 (or set p_norm_infinity)"));
+    }
+    o.p = p.p_norm();
+  }
+  switch (p.weighting()) {
+    case v1::IC_WEIGHTING_UNSPECIFIED:
+    case v1::IC_WEIGHTING_AREA_NORMALIZED: o.weighting = IcWeighting::kAreaNormalized; break;
+    case v1::IC_WEIGHTING_VERTEX_SUM: o.weighting = IcWeighting::kVertexSum; break;
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("ic.weighting = ", p.weighting(), " is not a known weighting"));
+  }
+  return o;
+}
+
 absl::StatusOr<v1::GetIntersectionConfigurationResponse>
-RequestHandler::GetIntersectionConfiguration(const v1::GetIntersectionConfigurationRequest&,
-                                             const StopCondition&) {
-  return absl::UnimplementedError("GetIntersectionConfiguration lands with core/ic (issue 3)");
+RequestHandler::GetIntersectionConfiguration(const v1::GetIntersectionConfigurationRequest& request,
+                                             const StopCondition& stop) {
+  absl::StatusOr<DistanceOptions> distance = FromProto(request.distance());
+  if (!distance.ok()) return distance.status();
+  absl::StatusOr<IcOptions> ic = IcFromProto(request.ic());
+  if (!ic.ok()) return ic.status();
+  const std::vector<VertexId> points = Points(request.points());
+  if (points.size() < 2) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "points: an intersection configuration needs at least 2 points (got ", points.size(), ")"));
+  }
+  if (static_cast<int>(points.size()) > limits_.max_ic_points) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "points: ", points.size(), " points; the limit is ", limits_.max_ic_points,
+        " (the tensor has m^2 (m+1)^2 / 4 entries)"));
+  }
+  absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(request.mesh_id(), stop);
+  if (!mesh.ok()) return mesh.status();
+  absl::StatusOr<std::shared_ptr<const IntersectionConfiguration>> c =
+      Ic(*mesh, *distance, *ic, points, stop);
+  if (!c.ok()) return c.status();
+  v1::GetIntersectionConfigurationResponse response;
+  const int P = (*c)->num_pairs();
+  response.set_m((*c)->m);
+  response.set_num_pairs(P);
+  response.set_sigma((*c)->sigma);
+  auto* out = response.mutable_matrix();
+  out->Reserve(P * P);
+  for (int i = 0; i < P; ++i) {
+    for (int j = 0; j < P; ++j) out->Add((*c)->matrix(i, j));
+  }
+  return response;
+}
+
+absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> RequestHandler::Scorer(
+    const v1::PointSet& source, const v1::PointSet& target, const v1::ScoringOptions& scoring,
+    const StopCondition& stop) {
+  absl::StatusOr<DistanceOptions> distance = FromProto(scoring.distance());
+  if (!distance.ok()) return distance.status();
+  absl::StatusOr<std::shared_ptr<const MeshData>> a = LoadMesh(source.mesh_id(), stop);
+  if (!a.ok()) {
+    return absl::Status(a.status().code(), absl::StrCat("source: ", a.status().message()));
+  }
+  absl::StatusOr<std::shared_ptr<const MeshData>> b = LoadMesh(target.mesh_id(), stop);
+  if (!b.ok()) {
+    return absl::Status(b.status().code(), absl::StrCat("target: ", b.status().message()));
+  }
+  const std::vector<VertexId> sp = Points(source.points()), tp = Points(target.points());
+  auto prefixed = [](const absl::Status& s, const char* side) {
+    return absl::Status(s.code(), absl::StrCat(side, ".", s.message()));
+  };
+  if (scoring.scorer() == v1::SCORER_GDD) {
+    absl::StatusOr<std::shared_ptr<const PointSetDistances>> da =
+        PointDistances(*a, *distance, sp, stop);
+    if (!da.ok()) return prefixed(da.status(), "source");
+    absl::StatusOr<std::shared_ptr<const PointSetDistances>> db =
+        PointDistances(*b, *distance, tp, stop);
+    if (!db.ok()) return prefixed(db.status(), "target");
+    GddOptions o;
+    o.normalization = scoring.gdd_normalize() ? GddNormalization::kPointSetDiameter
+                                              : GddNormalization::kNone;
+    return MakeGddScorer(**da, **db, o);
+  }
+  if (scoring.scorer() != v1::SCORER_UNSPECIFIED && scoring.scorer() != v1::SCORER_ICD) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("scoring.scorer = ", scoring.scorer(), " is not a known scorer"));
+  }
+  absl::StatusOr<IcOptions> ic = IcFromProto(scoring.ic());
+  if (!ic.ok()) return ic.status();
+  absl::StatusOr<std::shared_ptr<const IntersectionConfiguration>> ia =
+      Ic(*a, *distance, *ic, sp, stop);
+  if (!ia.ok()) return prefixed(ia.status(), "source");
+  absl::StatusOr<std::shared_ptr<const IntersectionConfiguration>> ib =
+      Ic(*b, *distance, *ic, tp, stop);
+  if (!ib.ok()) return prefixed(ib.status(), "target");
+  return MakeIcdScorer(**ia, **ib);
 }
 
 absl::StatusOr<v1::RankPermutationsResponse> RequestHandler::RankPermutations(
-    const v1::RankPermutationsRequest&, const StopCondition&) {
-  return absl::UnimplementedError("RankPermutations lands with core/search (issue 3)");
+    const v1::RankPermutationsRequest& request, const StopCondition& stop) {
+  const int m = request.source().points_size();
+  if (m < 2) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("source.points: ranking needs at least 2 points (got ", m, ")"));
+  }
+  if (request.target().points_size() != m) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "target.points has ", request.target().points_size(), " points but source.points has ",
+        m, ": permutations need two point sets of the same size (use BeamSearch for m < m')"));
+  }
+  RankOptions options;
+  options.method = request.search() == v1::SEARCH_METHOD_EXHAUSTIVE ? RankMethod::kExhaustive
+                                                                    : RankMethod::kExact;
+  if (options.method == RankMethod::kExhaustive && m > limits_.max_exhaustive_points) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "search = EXHAUSTIVE enumerates all m! permutations: m = ", m, " exceeds the limit of ",
+        limits_.max_exhaustive_points, " points; use search = EXACT (branch and bound)"));
+  }
+  if (options.method == RankMethod::kExact && m > limits_.max_exact_points) {
+    return absl::ResourceExhaustedError(absl::StrCat("search = EXACT: m = ", m,
+                                                     " exceeds the limit of ",
+                                                     limits_.max_exact_points, " points"));
+  }
+  options.top_k = request.top_k() == 0 ? 16 : request.top_k();
+  if (options.top_k < 0 || options.top_k > limits_.max_top_k) {
+    return absl::InvalidArgumentError(absl::StrCat("top_k = ", request.top_k(),
+                                                   " must be between 1 and ", limits_.max_top_k));
+  }
+  for (const v1::Map& map : request.rank_of()) {
+    options.rank_of.emplace_back(map.map().begin(), map.map().end());
+  }
+  options.stop = stop;
+  absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> scorer =
+      Scorer(request.source(), request.target(), request.scoring(), stop);
+  if (!scorer.ok()) return scorer.status();
+  absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(stop);
+  if (!slot.ok()) return slot.status();
+  absl::StatusOr<RankResult> result = fuzzygeo::RankPermutations(**scorer, options);
+  if (!result.ok()) return result.status();
+  v1::RankPermutationsResponse response;
+  for (const ScoredMap& sm : result->top) {
+    v1::ScoredMap* out = response.add_results();
+    out->mutable_map()->Add(sm.map.begin(), sm.map.end());
+    out->set_score(sm.score);
+  }
+  for (const MapRank& r : result->ranks) {
+    v1::PermutationRank* out = response.add_ranks();
+    out->set_better(r.better);
+    out->set_tied(r.tied);
+    out->set_rank(r.rank());
+    out->set_score(r.score);
+  }
+  response.set_nodes(result->nodes);
+  return response;
 }
 
-absl::StatusOr<v1::BeamSearchResponse> RequestHandler::BeamSearch(const v1::BeamSearchRequest&,
-                                                                  const StopCondition&) {
-  return absl::UnimplementedError("BeamSearch lands with core/search (issue 3)");
+absl::StatusOr<v1::BeamSearchResponse> RequestHandler::BeamSearch(
+    const v1::BeamSearchRequest& request, const StopCondition& stop) {
+  const int m = request.source().points_size(), mt = request.target().points_size();
+  if (m < 2) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("source.points: beam search needs at least 2 points (got ", m, ")"));
+  }
+  if (mt < m) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "target.points has ", mt, " points, fewer than source.points (", m,
+        "): maps are injective, so m' >= m"));
+  }
+  if (mt > limits_.max_beam_target_points) {
+    return absl::ResourceExhaustedError(absl::StrCat("target.points: m' = ", mt,
+                                                     " exceeds the limit of ",
+                                                     limits_.max_beam_target_points, " points"));
+  }
+  if (request.beam_width() < 0 || request.beam_width() > limits_.max_beam_width) {
+    return absl::ResourceExhaustedError(absl::StrCat("beam_width = ", request.beam_width(),
+                                                     " must be between 0 (the paper's rule) and ",
+                                                     limits_.max_beam_width));
+  }
+  if (request.prune_from_level() < 0 || request.prune_from_level() > m) {
+    return absl::InvalidArgumentError(absl::StrCat("prune_from_level = ",
+                                                   request.prune_from_level(),
+                                                   " must be between 1 and m = ", m,
+                                                   " (0 means the paper's 5)"));
+  }
+  BeamOptions options;
+  options.prune_from_level = request.prune_from_level() == 0 ? std::min(5, m)
+                                                             : request.prune_from_level();
+  options.beam_width = request.beam_width();
+  options.top_k = request.top_k() == 0 ? 16 : request.top_k();
+  if (options.top_k < 1 || options.top_k > limits_.max_top_k) {
+    return absl::InvalidArgumentError(absl::StrCat("top_k = ", request.top_k(),
+                                                   " must be between 1 and ", limits_.max_top_k));
+  }
+  options.stop = stop;
+  absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> scorer =
+      Scorer(request.source(), request.target(), request.scoring(), stop);
+  if (!scorer.ok()) return scorer.status();
+  absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(stop);
+  if (!slot.ok()) return slot.status();
+  absl::StatusOr<fuzzygeo::BeamResult> result = fuzzygeo::BeamSearch(**scorer, options);
+  if (!result.ok()) return result.status();
+  v1::BeamSearchResponse response;
+  for (const ScoredMap& sm : result->top) {
+    v1::ScoredMap* out = response.add_results();
+    out->mutable_map()->Add(sm.map.begin(), sm.map.end());
+    out->set_score(sm.score);
+  }
+  response.set_nodes(result->nodes);
+  return response;
 }
+
+// ------------------------------------------------------------------------------ features
 
 absl::StatusOr<v1::DetectFeaturesResponse> RequestHandler::DetectFeatures(
-    const v1::DetectFeaturesRequest&, const StopCondition&) {
-  return absl::UnimplementedError("DetectFeatures lands with core/features (issue 4)");
+    const v1::DetectFeaturesRequest& request, const StopCondition& stop) {
+  if (request.count() < 1 || request.count() > limits_.max_feature_count) {
+    return absl::InvalidArgumentError(absl::StrCat("count = ", request.count(),
+                                                   " must be between 1 and ",
+                                                   limits_.max_feature_count));
+  }
+  if (!(request.time_scale() >= 0) || !std::isfinite(request.time_scale())) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "time_scale = ", request.time_scale(), " must be >= 0 (0 = the default time)"));
+  }
+  if (!(request.min_separation() >= 0 && request.min_separation() < 1)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("min_separation = ", request.min_separation(),
+                     " must be a fraction of the geodesic diameter in [0, 1)"));
+  }
+  SpectrumOptions so;
+  if (request.num_eigenpairs() != 0) so.num_eigenpairs = request.num_eigenpairs();
+  if (so.num_eigenpairs < 2 || so.num_eigenpairs > limits_.max_eigenpairs) {
+    return absl::InvalidArgumentError(absl::StrCat("num_eigenpairs = ", so.num_eigenpairs,
+                                                   " must be between 2 and ",
+                                                   limits_.max_eigenpairs));
+  }
+  absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(request.mesh_id(), stop);
+  if (!mesh.ok()) return mesh.status();
+  absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> spectrum =
+      cache_->GetOrCompute<LaplaceBeltramiSpectrum>(
+          "spectrum", absl::StrCat((*mesh)->id, "|spectrum|", so.CacheKey()),
+          [&]() -> DerivedCache::Computed<LaplaceBeltramiSpectrum> {
+            absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(stop);
+            if (!slot.ok()) return slot.status();
+            absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
+                LaplaceBeltramiSpectrum::Compute(*mesh, so);
+            if (!s.ok()) return s.status();
+            return std::make_pair(*s, static_cast<int64_t>((*s)->MemoryBytes()));
+          },
+          stop);
+  if (!spectrum.ok()) return spectrum.status();
+  FeatureOptions fo;
+  fo.count = request.count();
+  fo.time = request.time_scale();
+  fo.min_separation = request.min_separation();
+  std::shared_ptr<const DistanceSolver> solver;
+  if (fo.min_separation > 0) {
+    absl::StatusOr<std::shared_ptr<const DistanceSolver>> s = Solver(*mesh, fo.distance, stop);
+    if (!s.ok()) return s.status();
+    solver = *s;
+  }
+  absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(stop);
+  if (!slot.ok()) return slot.status();
+  absl::StatusOr<FeaturePoints> f = DetectFeaturePoints(**spectrum, fo, solver.get());
+  if (!f.ok()) return f.status();
+  v1::DetectFeaturesResponse response;
+  response.mutable_vertices()->Add(f->vertices.begin(), f->vertices.end());
+  response.mutable_hks()->Add(f->hks.begin(), f->hks.end());
+  response.mutable_persistence()->Add(f->persistence.begin(), f->persistence.end());
+  response.set_time_scale(f->time);
+  if (request.include_hks_field()) {
+    response.mutable_hks_field()->Add(f->hks_field.data(), f->hks_field.data() + f->hks_field.size());
+  }
+  return response;
 }
 
 // ------------------------------------------------------------------------------ stats

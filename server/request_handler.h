@@ -16,6 +16,8 @@
 #include "absl/status/statusor.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/geodesic/fuzzy_geodesic.h"
+#include "core/ic/correspondence_scorer.h"
+#include "core/ic/intersection_configuration.h"
 #include "core/mesh/mesh_data.h"
 #include "core/util/stop_condition.h"
 #include "fuzzygeo/v1/service.pb.h"
@@ -39,6 +41,7 @@ struct HandlerLimits {
   int64_t max_beam_width = 2'000'000;
   int max_top_k = 10'000;
   int max_feature_count = 1000;
+  int max_eigenpairs = 500;
   int max_name_bytes = 1024;
 };
 
@@ -114,6 +117,16 @@ class RequestHandler {
   absl::StatusOr<std::shared_ptr<const PointSetDistances>> PointDistances(
       const std::shared_ptr<const MeshData>& mesh, const DistanceOptions& options,
       const std::vector<VertexId>& points, const StopCondition& stop);
+
+  // The ICD or GDD scorer of a (source, target) pair, from cached tensors or distances (the
+  // scorer copies what it needs).
+  absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> Scorer(const v1::PointSet& source, const v1::PointSet& target,
+                                        const v1::ScoringOptions& scoring,
+                                        const StopCondition& stop);
+  absl::StatusOr<std::shared_ptr<const IntersectionConfiguration>> Ic(
+      const std::shared_ptr<const MeshData>& mesh, const DistanceOptions& distance,
+      const IcOptions& ic, const std::vector<VertexId>& points, const StopCondition& stop);
+  absl::StatusOr<IcOptions> IcFromProto(const v1::IcOptions& p) const;
 
   MeshStore* store_;
   DerivedCache* cache_;

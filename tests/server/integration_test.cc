@@ -1,5 +1,9 @@
 // End-to-end tests: the real fuzzygeo-server on 127.0.0.1 port 0 and the real fuzzygeo CLI.
 #include <fstream>
+#include <thread>
+
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -152,6 +156,125 @@ TEST_F(IntegrationTest, HealthAndStats) {
   EXPECT_EQ(s.exit_code, 0) << s.err;
   EXPECT_THAT(s.out, HasSubstr("\"cache_budget_bytes\":"));
   EXPECT_THAT(s.out, HasSubstr("\"uptime_seconds\":"));
+}
+
+// Two 8-arm stars with the same arm directions and slightly different arm lengths: the
+// identity map between their tips is the right correspondence.
+struct StarPair {
+  std::string a, b;
+  std::string a_tips, b_tips;
+};
+
+StarPair MakeStarPair() {
+  const auto dirs = IcosahedronDirections();
+  const std::vector<Eigen::Vector3d> arms(dirs.begin(), dirs.begin() + 8);
+  const StarShape a = MakeStar(arms, {1.2, 1.4, 1.6, 1.8, 2.0, 2.2, 2.4, 2.6}, 0.45, 3);
+  const StarShape b = MakeStar(arms, {1.3, 1.4, 1.7, 1.8, 1.9, 2.3, 2.4, 2.5}, 0.45, 3);
+  auto join = [](const std::vector<VertexId>& v) {
+    std::string s;
+    for (size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + std::to_string(v[i]);
+    return s;
+  };
+  return {WriteMesh(a.mesh, "star_a.off"), WriteMesh(b.mesh, "star_b.off"), join(a.tips),
+          join(b.tips)};
+}
+
+TEST_F(IntegrationTest, IcRankBeamAndFeaturesEndToEnd) {
+  const StarPair s = MakeStarPair();
+  CommandResult ic = Cli({"--json", "ic", s.a, "--points", s.a_tips});
+  ASSERT_EQ(ic.exit_code, 0) << ic.err;
+  EXPECT_THAT(ic.out, HasSubstr("\"m\":8,\"num_pairs\":36"));
+  CommandResult exact = Cli({"--json", "rank", s.a, s.b, "--src-points", s.a_tips, "--dst-points",
+                             s.b_tips, "--top", "5", "--search", "exact", "--rank-of",
+                             "0,1,2,3,4,5,6,7"});
+  ASSERT_EQ(exact.exit_code, 0) << exact.err;
+  EXPECT_THAT(exact.out, HasSubstr("{\"results\":[{\"map\":[0,1,2,3,4,5,6,7],\"score\":"));
+  EXPECT_THAT(exact.out, HasSubstr("\"ranks\":[{\"rank\":1,"));
+  CommandResult exhaustive = Cli({"--json", "rank", s.a, s.b, "--src-points", s.a_tips,
+                                  "--dst-points", s.b_tips, "--top", "5", "--search",
+                                  "exhaustive", "--rank-of", "0,1,2,3,4,5,6,7"});
+  ASSERT_EQ(exhaustive.exit_code, 0) << exhaustive.err;
+  // Same maps and scores; only the node counts differ.
+  EXPECT_EQ(exact.out.substr(0, exact.out.find("\"nodes\"")),
+            exhaustive.out.substr(0, exhaustive.out.find("\"nodes\"")));
+  CommandResult gdd = Cli({"--json", "rank", s.a, s.b, "--src-points", s.a_tips, "--dst-points",
+                           s.b_tips, "--scorer", "gdd", "--top", "1"});
+  ASSERT_EQ(gdd.exit_code, 0) << gdd.err;
+  EXPECT_THAT(gdd.out, HasSubstr("\"map\":[0,1,2,3,4,5,6,7]"));
+  // Beam search into the same 8 tips, pruned from level 3 to 500 nodes per level: it finds
+  // the exact ranking's best map.
+  CommandResult beam = Cli({"--json", "beam", s.a, s.b, "--src-points", s.a_tips, "--dst-points",
+                            s.b_tips, "--top", "1", "--prune-from", "3", "--width", "500"});
+  ASSERT_EQ(beam.exit_code, 0) << beam.err;
+  EXPECT_THAT(beam.out, HasSubstr("\"map\":[0,1,2,3,4,5,6,7]"));
+  // m < m': six of A's tips into all eight of B's, without pruning.
+  std::vector<std::string> tips = absl::StrSplit(s.a_tips, ',');
+  tips.resize(6);
+  CommandResult partial = Cli({"--json", "beam", s.a, s.b, "--src-points", absl::StrJoin(tips, ","),
+                               "--dst-points", s.b_tips, "--top", "2", "--prune-from", "6"});
+  ASSERT_EQ(partial.exit_code, 0) << partial.err;
+  // 8 * 7 * 6 * 5 * 4 * 3 = 20160 leaves, plus the inner levels.
+  EXPECT_THAT(partial.out, ::testing::ContainsRegex("\"nodes\":2[0-9]{4}"));
+  EXPECT_EQ(std::count(partial.out.begin(), partial.out.end(), '['), 3) << "two maps";
+  CommandResult features = Cli({"--json", "features", s.a, "--count", "8"});
+  ASSERT_EQ(features.exit_code, 0) << features.err;
+  // The 8 most persistent HKS maxima are the arm tips.
+  for (const std::string& tip : std::vector<std::string>(absl::StrSplit(s.a_tips, ','))) {
+    EXPECT_THAT(features.out, ::testing::ContainsRegex("\"vertices\":\\[[0-9,]*\\b" + tip + "\\b"))
+        << tip;
+  }
+  const std::string dir = MakeTempDir("out");
+  CommandResult hks = Cli({"features", s.a, "--count", "3", "--out", dir + "/hks.ply"});
+  ASSERT_EQ(hks.exit_code, 0) << hks.err;
+  EXPECT_TRUE(ReadMeshFromFile(dir + "/hks.ply").ok());
+}
+
+TEST_F(IntegrationTest, SearchLimitsAndDeadlines) {
+  const Mesh sphere = MakeIcosphere(3);
+  const std::string path = WriteMesh(sphere, "sphere.off");
+  const std::string twelve = "0,1,2,3,4,5,6,7,8,9,10,11";
+  CommandResult big = Cli({"rank", path, path, "--src-points", twelve, "--dst-points", twelve,
+                           "--search", "exhaustive"});
+  EXPECT_EQ(big.exit_code, 1);
+  EXPECT_THAT(big.err, HasSubstr("RESOURCE_EXHAUSTED"));
+  EXPECT_THAT(big.err, HasSubstr("exceeds the limit of 11 points"));
+  CommandResult sizes = Cli({"rank", path, path, "--src-points", "0,1,2", "--dst-points", "0,1"});
+  EXPECT_EQ(sizes.exit_code, 2);
+  EXPECT_THAT(sizes.err, HasSubstr("target.points has 2 points but source.points has 3"));
+  CommandResult range = Cli({"rank", path, path, "--src-points", "0,1,99999", "--dst-points",
+                             "0,1,2"});
+  EXPECT_EQ(range.exit_code, 2);
+  EXPECT_THAT(range.err, HasSubstr("99999 is out of range"));
+  // 11! = 39.9 million permutations take far longer than half a second.
+  const std::string eleven = "0,1,2,3,4,5,6,7,8,9,10";
+  const auto start = std::chrono::steady_clock::now();
+  CommandResult slow = Cli({"--timeout", "1.5", "rank", path, path, "--src-points", eleven,
+                            "--dst-points", eleven, "--search", "exhaustive", "--top", "3"});
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(slow.exit_code, 1);
+  EXPECT_THAT(slow.err, HasSubstr("DEADLINE_EXCEEDED"));
+  EXPECT_LT(seconds, 10.0);
+  // The server is still responsive after the stopped search.
+  EXPECT_EQ(Cli({"health"}).exit_code, 0);
+}
+
+TEST_F(IntegrationTest, SixteenClientsAskingForOneIcComputeItOnce) {
+  const StarPair s = MakeStarPair();
+  ASSERT_EQ(Cli({"upload", s.a}).exit_code, 0);
+  std::vector<std::thread> clients;
+  std::vector<int> codes(16, -1);
+  for (int i = 0; i < 16; ++i) {
+    clients.emplace_back([&, i] {
+      codes[i] = Cli({"ic", s.a, "--points", s.a_tips, "--method", "dijkstra"}).exit_code;
+    });
+  }
+  for (auto& t : clients) t.join();
+  for (int c : codes) EXPECT_EQ(c, 0);
+  CommandResult stats = Cli({"--json", "stats"});
+  EXPECT_THAT(stats.out, HasSubstr("{\"kind\":\"ic\",\"entries\":1,"));
+  EXPECT_THAT(stats.out, ::testing::ContainsRegex("\"kind\":\"ic\",\"entries\":1,\"bytes\":[0-9]+,"
+                                                  "\"hits\":[0-9]+,\"misses\":1,"));
 }
 
 TEST(IntegrationCacheTest, CacheStaysWithinItsBudgetAcrossManyMeshes) {
