@@ -18,5 +18,6 @@ target_link_libraries(ic_bench PRIVATE fuzzygeo_bench_support)
 
 if(TARGET fuzzygeo_server)
   add_executable(service_bench service_bench.cc)
-  target_link_libraries(service_bench PRIVATE fuzzygeo_bench_support fuzzygeo_server fuzzygeo_client)
+  target_link_libraries(service_bench PRIVATE fuzzygeo_bench_support fuzzygeo_server fuzzygeo_client
+                        spdlog::spdlog)
 endif()

@@ -8,6 +8,7 @@
 // Uses SHREC'07 octopus meshes 121/122 and their tip landmarks when available, else two
 // generated star shapes.
 #include <grpcpp/grpcpp.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <atomic>
@@ -96,6 +97,7 @@ double Percentile(std::vector<double> v, double q) {
 }  // namespace
 
 int Main(int argc, char** argv) {
+  spdlog::set_level(spdlog::level::warn);  // no per-request log lines in the tables
   std::string data = DataRoot();
   int repeats = 30;
   for (int i = 1; i + 1 < argc; ++i) {

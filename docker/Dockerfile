@@ -1,7 +1,7 @@
 # fuzzygeo container: build on debian:bookworm, run on debian:bookworm-slim with only the
 # runtime libraries, as a non-root user, with the mesh store on a volume.
 #
-#   podman build --network host -f docker/Dockerfile -t fuzzygeo .
+#   podman build --format docker --network host -f docker/Dockerfile -t fuzzygeo .
 #   podman run --rm --network host -v fuzzygeo-store:/var/lib/fuzzygeo/store fuzzygeo
 # Arguments after the image name replace the default ones (listen address, store).
 FROM debian:bookworm AS build
@@ -10,8 +10,11 @@ WORKDIR /src
 COPY scripts/install-deps.sh scripts/install-deps.sh
 RUN scripts/install-deps.sh && rm -rf /var/lib/apt/lists/*
 COPY . .
-RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
- && cmake --build /build -j2 --target fuzzygeo-server fuzzygeo \
+# ccache in a build cache mount: rebuilding the image after a source change recompiles only
+# what changed.
+RUN --mount=type=cache,target=/root/.ccache \
+    CCACHE_BASEDIR=/src cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
+ && CCACHE_BASEDIR=/src cmake --build /build -j2 --target fuzzygeo-server fuzzygeo \
  && strip /build/server/fuzzygeo-server /build/client/fuzzygeo
 
 FROM debian:bookworm-slim
@@ -27,7 +30,8 @@ COPY --from=build /build/server/fuzzygeo-server /build/client/fuzzygeo /usr/loca
 USER fuzzygeo
 VOLUME /var/lib/fuzzygeo/store
 EXPOSE 50051
+# FUZZYGEO_HEALTH_PORT: set it when the server listens on another port.
 HEALTHCHECK --interval=10s --timeout=5s --start-period=5s --retries=3 \
-  CMD ["fuzzygeo", "--server", "127.0.0.1:50051", "--timeout", "4", "health"]
+  CMD fuzzygeo --server "127.0.0.1:${FUZZYGEO_HEALTH_PORT:-50051}" --timeout 4 health
 ENTRYPOINT ["fuzzygeo-server"]
 CMD ["--listen", "0.0.0.0:50051", "--store", "/var/lib/fuzzygeo/store"]

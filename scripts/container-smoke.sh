@@ -8,17 +8,19 @@ cd "$(dirname "$0")/.."
 if [ -f ../shared/tools/container-base.sh ]; then bash ../shared/tools/container-base.sh >/dev/null; fi
 port=${SMOKE_PORT:-50061}
 name=fuzzygeo-smoke
-podman build --network host -f docker/Dockerfile -t fuzzygeo .
+podman build --format docker --network host -f docker/Dockerfile -t fuzzygeo .
 podman rm -f "$name" >/dev/null 2>&1 || true
 data=${FUZZYGEO_DATA:-$(cd .. && pwd)/shared/data}
 mount=()
 if [ -d "$data/shrec07/meshes" ]; then mount=(-v "$data:/data:ro"); fi
-podman run -d --name "$name" --network host "${mount[@]}" fuzzygeo \
+podman run -d --name "$name" --network host -e FUZZYGEO_HEALTH_PORT="$port" "${mount[@]}" fuzzygeo \
   --listen "127.0.0.1:$port" --store /var/lib/fuzzygeo/store
 trap 'podman logs "$name" 2>&1 | tail -20; podman rm -f "$name" >/dev/null' EXIT
 cli() { podman exec "$name" fuzzygeo --server "127.0.0.1:$port" "$@"; }
 for i in $(seq 1 50); do cli --timeout 2 health >/dev/null 2>&1 && break; sleep 0.2; done
 cli health
+# The image's HEALTHCHECK, run by hand (podman's timers need systemd, which this host lacks).
+podman healthcheck run "$name" && echo "container healthcheck: healthy"
 if [ ${#mount[@]} -gt 0 ]; then
   a=/data/shrec07/meshes/121.off; b=/data/shrec07/meshes/122.off
   pa=$(awk 'NR==3||NR==5||NR==7||NR==9||NR==11||NR==13||NR==15||NR==17 {print $1}' "$data/shrec07/gt/121.vts" | paste -sd,)
