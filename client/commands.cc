@@ -14,7 +14,10 @@
 #include "absl/strings/str_split.h"
 #include "client/client.h"
 #include "client/json_writer.h"
+#include "core/eval/correspondence_picture.h"
 #include "core/io/field_io.h"
+#include "core/mesh/mesh_data.h"
+#include "core/util/file_util.h"
 #include "core/mesh/mesh_hash.h"
 #include "core/mesh/mesh_io.h"
 
@@ -196,6 +199,32 @@ void JsonMeshInfo(JsonWriter& j, const v1::MeshInfo& m) {
   j.Key("nonmanifold_edges").Int(s.num_nonmanifold_edges());
   j.Key("isolated_vertices").Int(s.num_isolated_vertices());
   j.Key("stored_bytes").Int(m.stored_bytes()).EndObject();
+}
+
+// Writes both meshes side by side with result `which` (1-based) drawn in matching colours.
+absl::Status WritePicture(FuzzyGeoClient& client, const std::string& source_arg,
+                          const std::string& source_id, const std::string& target_arg,
+                          const std::string& target_id, const std::vector<int32_t>& source_points,
+                          const std::vector<int32_t>& target_points,
+                          const google::protobuf::RepeatedPtrField<v1::ScoredMap>& results,
+                          int which, const std::string& path) {
+  if (which < 1 || which > results.size()) {
+    return absl::InvalidArgumentError(absl::StrCat("--picture-result = ", which, ": there are ",
+                                                   results.size(), " results"));
+  }
+  absl::StatusOr<Mesh> a = GeometryOf(client, source_arg, source_id);
+  if (!a.ok()) return a.status();
+  absl::StatusOr<Mesh> b = GeometryOf(client, target_arg, target_id);
+  if (!b.ok()) return b.status();
+  absl::StatusOr<std::shared_ptr<const MeshData>> da = PrepareMesh(*std::move(a));
+  if (!da.ok()) return da.status();
+  absl::StatusOr<std::shared_ptr<const MeshData>> db = PrepareMesh(*std::move(b));
+  if (!db.ok()) return db.status();
+  const auto& map = results[which - 1].map();
+  absl::StatusOr<std::string> ply = EncodeCorrespondencePly(
+      **da, **db, source_points, target_points, std::vector<int>(map.begin(), map.end()));
+  if (!ply.ok()) return ply.status();
+  return WriteFileAtomically(path, *ply);
 }
 
 void PrintJson(const JsonWriter& j) { std::printf("%s\n", j.str().c_str()); }
@@ -553,6 +582,13 @@ int Rank(const GlobalArgs& g, const RankArgs& a) {
   request.set_top_k(a.top);
   absl::StatusOr<v1::RankPermutationsResponse> r = client.RankPermutations(request);
   if (!r.ok()) return Fail(r.status());
+  if (!a.picture.empty()) {
+    if (absl::Status s = WritePicture(client, a.source, *src, a.target, *dst, *sp, *tp,
+                                      r->results(), a.picture_result, a.picture);
+        !s.ok()) {
+      return Fail(s);
+    }
+  }
   PrintScoredMaps(g, r->results(), r->nodes(), &*r);
   return 0;
 }
@@ -580,6 +616,13 @@ int Beam(const GlobalArgs& g, const BeamArgs& a) {
   request.set_beam_width(a.width);
   absl::StatusOr<v1::BeamSearchResponse> r = client.BeamSearch(request);
   if (!r.ok()) return Fail(r.status());
+  if (!a.picture.empty()) {
+    if (absl::Status s = WritePicture(client, a.source, *src, a.target, *dst, *sp, *tp,
+                                      r->results(), a.picture_result, a.picture);
+        !s.ok()) {
+      return Fail(s);
+    }
+  }
   PrintScoredMaps(g, r->results(), r->nodes(), nullptr);
   return 0;
 }

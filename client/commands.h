@@ -91,6 +91,8 @@ struct RankArgs {
   int top = 16;
   std::string search = "exact";  // exhaustive | exact
   std::vector<std::string> rank_of;  // maps "a,b,c"
+  std::string picture;  // optional: both meshes with the matched points coloured (.ply)
+  int picture_result = 1;  // which result to draw (1 = the best)
 };
 int Rank(const GlobalArgs& g, const RankArgs& a);
 
@@ -101,6 +103,8 @@ struct BeamArgs {
   int top = 16;
   int prune_from = 0;
   long width = 0;
+  std::string picture;
+  int picture_result = 1;
 };
 int Beam(const GlobalArgs& g, const BeamArgs& a);
 

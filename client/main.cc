@@ -130,6 +130,8 @@ int main(int argc, char** argv) {
   rank->add_option("--top", ra.top, "how many permutations")->capture_default_str();
   rank->add_option("--search", ra.search, "exhaustive or exact")->capture_default_str();
   rank->add_option("--rank-of", ra.rank_of, "report the rank of this map (repeatable)");
+  rank->add_option("--picture", ra.picture, "write both meshes with matched points coloured (.ply)");
+  rank->add_option("--picture-result", ra.picture_result, "which result to draw (1 = best)");
   rank->callback([&] { code = Rank(g, ra); });
 
   BeamArgs ba;
@@ -142,6 +144,8 @@ int main(int argc, char** argv) {
   beam->add_option("--top", ba.top, "how many maps")->capture_default_str();
   beam->add_option("--prune-from", ba.prune_from, "first level that is pruned (0: the paper's 5)");
   beam->add_option("--width", ba.width, "nodes kept per level (0: the paper's rule)");
+  beam->add_option("--picture", ba.picture, "write both meshes with matched points coloured (.ply)");
+  beam->add_option("--picture-result", ba.picture_result, "which result to draw (1 = best)");
   beam->callback([&] { code = Beam(g, ba); });
 
   EvalArgs ea;

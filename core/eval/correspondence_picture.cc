@@ -1,0 +1,69 @@
+#include "core/eval/correspondence_picture.h"
+
+#include "absl/strings/str_cat.h"
+#include "core/features/feature_points.h"
+#include "core/io/field_io.h"
+#include "core/mesh/generators.h"
+
+namespace fuzzygeo {
+
+Eigen::Matrix<uint8_t, 1, 3> PaletteColor(int i) {
+  // Tableau 20, strong colours first.
+  static constexpr uint8_t kColors[20][3] = {
+      {31, 119, 180},  {255, 127, 14},  {44, 160, 44},   {214, 39, 40},   {148, 103, 189},
+      {140, 86, 75},   {227, 119, 194}, {188, 189, 34},  {23, 190, 207},  {127, 127, 127},
+      {174, 199, 232}, {255, 187, 120}, {152, 223, 138}, {255, 152, 150}, {197, 176, 213},
+      {196, 156, 148}, {247, 182, 210}, {219, 219, 141}, {158, 218, 229}, {199, 199, 199}};
+  const auto* c = kColors[((i % 20) + 20) % 20];
+  return Eigen::Matrix<uint8_t, 1, 3>(c[0], c[1], c[2]);
+}
+
+absl::StatusOr<std::string> EncodeCorrespondencePly(const MeshData& a, const MeshData& b,
+                                                    absl::Span<const VertexId> a_points,
+                                                    absl::Span<const VertexId> b_points,
+                                                    absl::Span<const int> map, double radius) {
+  if (map.size() != a_points.size()) {
+    return absl::InvalidArgumentError(absl::StrCat("the map has ", map.size(),
+                                                   " entries for ", a_points.size(),
+                                                   " source points"));
+  }
+  for (size_t i = 0; i < map.size(); ++i) {
+    if (map[i] < 0 || map[i] >= static_cast<int>(b_points.size())) {
+      return absl::InvalidArgumentError(absl::StrCat("map[", i, "] = ", map[i],
+                                                     " is not a target position"));
+    }
+  }
+  if (absl::Status s = ValidateVertexIds(a.mesh, a_points, "a_points"); !s.ok()) return s;
+  if (absl::Status s = ValidateVertexIds(b.mesh, b_points, "b_points"); !s.ok()) return s;
+  VertexColors ca(a.num_vertices(), 3), cb(b.num_vertices(), 3);
+  ca.rowwise() = Eigen::Matrix<uint8_t, 1, 3>(200, 200, 200);
+  cb.rowwise() = Eigen::Matrix<uint8_t, 1, 3>(200, 200, 200);
+  for (size_t i = 0; i < map.size(); ++i) {
+    const VertexId pa[1] = {a_points[i]};
+    const VertexId pb[1] = {b_points[map[i]]};
+    PaintVertexDisks(a, pa, radius, PaletteColor(static_cast<int>(i)), &ca);
+    PaintVertexDisks(b, pb, radius, PaletteColor(static_cast<int>(i)), &cb);
+  }
+  // B at A's scale, to A's right with a gap of 10% of A's width.
+  const Eigen::RowVector3d a_min = a.mesh.vertices.colwise().minCoeff();
+  const Eigen::RowVector3d a_max = a.mesh.vertices.colwise().maxCoeff();
+  const Eigen::RowVector3d b_min = b.mesh.vertices.colwise().minCoeff();
+  const Eigen::RowVector3d b_max = b.mesh.vertices.colwise().maxCoeff();
+  const double scale = (a_max - a_min).norm() / std::max(1e-300, (b_max - b_min).norm());
+  Mesh moved = b.mesh;
+  const Eigen::RowVector3d b_center = 0.5 * (b_min + b_max);
+  const Eigen::RowVector3d a_center = 0.5 * (a_min + a_max);
+  for (int v = 0; v < moved.num_vertices(); ++v) {
+    moved.vertices.row(v) = (moved.vertices.row(v) - b_center) * scale + a_center;
+  }
+  const double a_width = a_max.x() - a_min.x();
+  const double b_width = (b_max.x() - b_min.x()) * scale;
+  moved.vertices.col(0).array() += 0.55 * (a_width + b_width) + 0.1 * a_width;
+  const Mesh both = ConcatenateMeshes({a.mesh, moved});
+  VertexColors colors(both.num_vertices(), 3);
+  colors << ca, cb;
+  const Eigen::VectorXd value = Eigen::VectorXd::Zero(both.num_vertices());
+  return EncodeFieldPly(both, value, colors);
+}
+
+}  // namespace fuzzygeo
