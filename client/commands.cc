@@ -87,7 +87,8 @@ absl::StatusOr<v1::Sigma> ToProto(const SigmaArgs& a) {
 }
 
 absl::StatusOr<v1::IcOptions> IcToProto(const SigmaArgs& sigma, const std::string& p_text,
-                                        const std::string& weighting) {
+                                        const std::string& weighting,
+                                        const std::string& normalize) {
   v1::IcOptions ic;
   absl::StatusOr<v1::Sigma> s = ToProto(sigma);
   if (!s.ok()) return s.status();
@@ -111,6 +112,15 @@ absl::StatusOr<v1::IcOptions> IcToProto(const SigmaArgs& sigma, const std::strin
     return absl::InvalidArgumentError(
         absl::StrCat("--weighting: '", weighting, "' is not area or vertex"));
   }
+  const std::string n = absl::AsciiStrToLower(normalize);
+  if (n == "none") {
+    ic.set_normalization(v1::IC_NORMALIZATION_NONE);
+  } else if (n == "cosine") {
+    ic.set_normalization(v1::IC_NORMALIZATION_COSINE);
+  } else {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--normalize: '", normalize, "' is not none or cosine"));
+  }
   return ic;
 }
 
@@ -130,7 +140,7 @@ absl::StatusOr<v1::ScoringOptions> ScoringToProto(const ScoringArgs& a) {
   absl::StatusOr<v1::DistanceOptions> d = ToProto(a.distance);
   if (!d.ok()) return d.status();
   *p.mutable_distance() = *d;
-  absl::StatusOr<v1::IcOptions> ic = IcToProto(a.sigma, a.p, a.weighting);
+  absl::StatusOr<v1::IcOptions> ic = IcToProto(a.sigma, a.p, a.weighting, a.normalize);
   if (!ic.ok()) return ic.status();
   *p.mutable_ic() = *ic;
   p.set_gdd_normalize(a.gdd_normalize);
@@ -505,7 +515,7 @@ int Ic(const GlobalArgs& g, const IcArgs& a) {
   if (!points.ok()) return Fail(points.status());
   absl::StatusOr<v1::DistanceOptions> d = ToProto(a.distance);
   if (!d.ok()) return Fail(d.status());
-  absl::StatusOr<v1::IcOptions> ic = IcToProto(a.sigma, a.p, a.weighting);
+  absl::StatusOr<v1::IcOptions> ic = IcToProto(a.sigma, a.p, a.weighting, a.normalize);
   if (!ic.ok()) return Fail(ic.status());
   FuzzyGeoClient client = MakeClient(g);
   absl::StatusOr<std::string> id = client.ResolveMesh(a.mesh, Progress("upload " + a.mesh));

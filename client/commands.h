@@ -70,6 +70,7 @@ struct IcArgs {
   SigmaArgs sigma;
   std::string p = "1";           // a number >= 1 or "inf"
   std::string weighting = "area";  // area | vertex
+  std::string normalize = "none";  // none | cosine
   DistanceArgs distance;
   std::string out;  // optional .csv/.npy of the P x P matrix
 };
@@ -80,6 +81,7 @@ struct ScoringArgs {
   SigmaArgs sigma;
   std::string p = "1";
   std::string weighting = "area";
+  std::string normalize = "none";  // IC normalization: none | cosine
   bool gdd_normalize = false;
   DistanceArgs distance;
 };

@@ -477,7 +477,8 @@ int Eval(const GlobalArgs& g, const EvalArgs& a) {
                                                     ? a.scoring.sigma.sigma_fraction
                                                     : 0.1,
                                                 " of the point-set diameter"),
-      ", IC p = ", a.scoring.p, ", weighting ", a.scoring.weighting, ", GDD ",
+      ", IC p = ", a.scoring.p, ", weighting ", a.scoring.weighting, ", normalization ",
+      a.scoring.normalize, ", GDD ",
       a.scoring.gdd_normalize ? "normalised by each mesh's point-set diameter" : "raw");
   if (!a.report_dir.empty()) {
     if (absl::Status s = WriteReport(a.report_dir, results, total, settings); !s.ok()) return Fail(s);

@@ -5,6 +5,7 @@
 // The default server is $FUZZYGEO_SERVER or 127.0.0.1:50051. A MESH argument is a file path
 // (uploaded first, by content hash, if the server lacks it) or a mesh id. Point lists are
 // comma-separated vertex ids (0-based).
+#include <cstdio>
 #include <cstdlib>
 
 #include <CLI/CLI.hpp>
@@ -33,6 +34,8 @@ void AddScoring(CLI::App* cmd, ScoringArgs* s) {
   AddSigma(cmd, &s->sigma);
   cmd->add_option("--p", s->p, "IC p-norm: a number >= 1 or inf")->capture_default_str();
   cmd->add_option("--weighting", s->weighting, "IC weighting: area or vertex")
+      ->capture_default_str();
+  cmd->add_option("--normalize", s->normalize, "IC normalization: none or cosine")
       ->capture_default_str();
   cmd->add_flag("--gdd-normalize", s->gdd_normalize,
                 "GDD: divide distances by each mesh's point-set diameter");
@@ -116,6 +119,7 @@ int main(int argc, char** argv) {
   AddSigma(ic, &ia.sigma);
   ic->add_option("--p", ia.p, "p-norm: a number >= 1 or inf")->capture_default_str();
   ic->add_option("--weighting", ia.weighting, "area or vertex")->capture_default_str();
+  ic->add_option("--normalize", ia.normalize, "none or cosine")->capture_default_str();
   AddDistance(ic, &ia.distance);
   ic->add_option("--out", ia.out, "write the P x P matrix (.csv or .npy)");
   ic->callback([&] { code = Ic(g, ia); });
@@ -159,17 +163,50 @@ int main(int argc, char** argv) {
   eval->add_option("--scorer", ea.scorers, "comma-separated scorers: icd,gdd")->capture_default_str();
   eval->add_option("--report", ea.report_dir, "write per-pair JSON, summary.md and SVG histograms here");
   eval->add_option("--jobs", ea.jobs, "requests in flight")->capture_default_str();
-  AddSigma(eval, &ea.scoring.sigma);
-  eval->add_option("--p", ea.scoring.p, "IC p-norm: a number >= 1 or inf")->capture_default_str();
+  std::string preset;
+  eval->add_option("--preset", preset,
+                   "paper: Dijkstra, sigma 10%, p = 1, no normalization (the paper's settings); "
+                   "tuned: heat, sigma 5%, p = 4, cosine normalization. Flags given explicitly "
+                   "override the preset.");
+  CLI::Option* sigma_opt = eval->add_option("--sigma", ea.scoring.sigma.sigma,
+                                            "absolute sigma of Eq. 1, in mesh units");
+  CLI::Option* fraction_opt =
+      eval->add_option("--sigma-fraction", ea.scoring.sigma.sigma_fraction,
+                       "sigma as a fraction of the point set's geodesic diameter (default 0.1)");
+  CLI::Option* p_opt =
+      eval->add_option("--p", ea.scoring.p, "IC p-norm: a number >= 1 or inf")->capture_default_str();
   eval->add_option("--weighting", ea.scoring.weighting, "IC weighting: area or vertex")
       ->capture_default_str();
+  CLI::Option* normalize_opt =
+      eval->add_option("--normalize", ea.scoring.normalize, "IC normalization: none or cosine")
+          ->capture_default_str();
   eval->add_flag("--gdd-normalize,!--gdd-raw", ea.scoring.gdd_normalize,
                  "GDD on distances divided by each mesh's point-set diameter (default on)");
-  AddDistance(eval, &ea.scoring.distance);
+  CLI::Option* method_opt = eval->add_option("--method", ea.scoring.distance.method,
+                                             "distance: dijkstra or heat")->capture_default_str();
+  eval->add_option("--heat-time", ea.scoring.distance.heat_time_factor,
+                   "heat method time step factor c in t = c * mean_edge_length^2 (default 1)");
   eval->add_option("--prune-from", ea.prune_from, "beam manifests: first pruned level (0: 5)");
   eval->add_option("--width", ea.beam_width, "beam manifests: nodes per level (0: the paper's rule)");
   eval->add_option("--max-pairs", ea.max_pairs, "only the first N pairs of each manifest (0: all)");
-  eval->callback([&] { code = Eval(g, ea); });
+  eval->callback([&] {
+    if (!preset.empty()) {
+      if (preset != "paper" && preset != "tuned") {
+        std::fprintf(stderr, "fuzzygeo: INVALID_ARGUMENT: --preset: '%s' is not paper or tuned\n",
+                     preset.c_str());
+        code = 2;
+        return;
+      }
+      const bool paper = preset == "paper";
+      if (method_opt->count() == 0) ea.scoring.distance.method = paper ? "dijkstra" : "heat";
+      if (fraction_opt->count() == 0 && sigma_opt->count() == 0) {
+        ea.scoring.sigma.sigma_fraction = paper ? 0.1 : 0.05;
+      }
+      if (p_opt->count() == 0) ea.scoring.p = paper ? "1" : "4";
+      if (normalize_opt->count() == 0) ea.scoring.normalize = paper ? "none" : "cosine";
+    }
+    code = Eval(g, ea);
+  });
 
   CLI11_PARSE(app, argc, argv);
   return code;

@@ -341,8 +341,8 @@ absl::StatusOr<std::shared_ptr<const IntersectionConfiguration>> RequestHandler:
       PointDistances(mesh, distance, points, stop);
   if (!d.ok()) return d.status();
   const std::string key = absl::StrFormat(
-      "%s|ic|%s|%s|%s|p=%.17g|w=%d", mesh->id, distance.CacheKey(), PointsKey(points),
-      SigmaKey(ic.sigma), ic.p, static_cast<int>(ic.weighting));
+      "%s|ic|%s|%s|%s|p=%.17g|w=%d|n=%d", mesh->id, distance.CacheKey(), PointsKey(points),
+      SigmaKey(ic.sigma), ic.p, static_cast<int>(ic.weighting), static_cast<int>(ic.normalization));
   return cache_->GetOrCompute<IntersectionConfiguration>(
       "ic", key,
       [&]() -> DerivedCache::Computed<IntersectionConfiguration> {
@@ -377,6 +377,14 @@ absl::StatusOr<IcOptions> RequestHandler::IcFromProto(const v1::IcOptions& p) co
     default:
       return absl::InvalidArgumentError(
           absl::StrCat("ic.weighting = ", p.weighting(), " is not a known weighting"));
+  }
+  switch (p.normalization()) {
+    case v1::IC_NORMALIZATION_UNSPECIFIED:
+    case v1::IC_NORMALIZATION_NONE: o.normalization = IcNormalization::kNone; break;
+    case v1::IC_NORMALIZATION_COSINE: o.normalization = IcNormalization::kCosine; break;
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("ic.normalization = ", p.normalization(), " is not a known normalization"));
   }
   return o;
 }

@@ -329,11 +329,14 @@ absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> MakeIcdScorer(
         absl::StrCat("the source has ", source.m, " points and the target ", target.m,
                      ": an injective map needs at least as many target points"));
   }
-  if (source.p != target.p || source.weighting != target.weighting) {
+  if (source.p != target.p || source.weighting != target.weighting ||
+      source.normalization != target.normalization) {
     return absl::InvalidArgumentError(absl::StrCat(
         "the two intersection configurations were computed with different options (p = ",
         source.p, " vs ", target.p, ", weighting ", static_cast<int>(source.weighting), " vs ",
-        static_cast<int>(target.weighting), "): their entries are not comparable"));
+        static_cast<int>(target.weighting), ", normalization ",
+        static_cast<int>(source.normalization), " vs ", static_cast<int>(target.normalization),
+        "): their entries are not comparable"));
   }
   return std::unique_ptr<CorrespondenceScorer>(new IcdScorer(source, target, options));
 }

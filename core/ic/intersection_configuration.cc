@@ -99,6 +99,18 @@ class FuzzyGeodesicBlock {
   Eigen::MatrixXd e_;  // block x m: E_i
 };
 
+IntersectionConfiguration Normalized(IntersectionConfiguration ic, IcNormalization normalization) {
+  ic.normalization = normalization;
+  if (normalization == IcNormalization::kCosine) {
+    // IC(a, b) / sqrt(IC(a, a) IC(b, b)); a vanishing diagonal entry (a fuzzy geodesic with no
+    // mass, impossible for sigma > 0 on a mesh with area) leaves its row as it is.
+    Eigen::VectorXd inv = ic.matrix.diagonal().cwiseSqrt();
+    for (Eigen::Index a = 0; a < inv.size(); ++a) inv[a] = inv[a] > 0 ? 1.0 / inv[a] : 1.0;
+    ic.matrix = inv.asDiagonal() * ic.matrix * inv.asDiagonal();
+  }
+  return ic;
+}
+
 }  // namespace
 
 absl::StatusOr<IntersectionConfiguration> ComputeIntersectionConfiguration(
@@ -132,7 +144,7 @@ absl::StatusOr<IntersectionConfiguration> ComputeIntersectionConfiguration(
       }
     }
     ic.matrix.triangularView<Eigen::StrictlyLower>() = ic.matrix.transpose();
-    return ic;
+    return Normalized(std::move(ic), options.normalization);
   }
 
   // Finite p: IC^p = sum over blocks of H^T H, H = sqrt(w) G^p. The symmetric rank-k update
@@ -155,7 +167,7 @@ absl::StatusOr<IntersectionConfiguration> ComputeIntersectionConfiguration(
   }
   ic.matrix.triangularView<Eigen::StrictlyUpper>() = ic.matrix.transpose();
   if (options.p != 1.0) ic.matrix = ic.matrix.array().pow(1.0 / options.p).matrix();
-  return ic;
+  return Normalized(std::move(ic), options.normalization);
 }
 
 }  // namespace fuzzygeo

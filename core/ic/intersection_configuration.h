@@ -32,10 +32,21 @@ enum class IcWeighting {
   kVertexSum,       // w_x = 1: grows with the vertex count
 };
 
+// Beyond the paper: the paper's entries grow with the length of the two fuzzy geodesics, so
+// arms of different length (octopus) or proportions (hands) change every entry they touch.
+// kCosine divides each entry by the geometric mean of the two pairs' own norms,
+// IC(ij, kl) / sqrt(IC(ij, ij) IC(kl, kl)), keeping how much two fuzzy geodesics cross
+// relative to their size. With p > 1 this ranks the SHREC'07 manifests much better (README).
+enum class IcNormalization {
+  kNone,    // the paper's Definition 4.2
+  kCosine,  // entries divided by sqrt of the two diagonal entries: a unit diagonal
+};
+
 struct IcOptions {
   double p = 1.0;  // the norm of Definition 4.2, >= 1 or +infinity (the paper: 1)
   IcWeighting weighting = IcWeighting::kAreaNormalized;
   Sigma sigma = Sigma::FractionOfDiameter(0.1);  // Eq. 1's fuzziness (the paper: 10%)
+  IcNormalization normalization = IcNormalization::kNone;
   // Vertices per block of the Gram product: bounds the scratch memory to
   // 8 * block_vertices * P bytes (P = 210 for m = 20: 6.9 MB at the default).
   int block_vertices = 4096;
@@ -46,6 +57,7 @@ struct IntersectionConfiguration {
   double sigma = 0.0;  // the absolute sigma used (mesh length unit)
   double p = 1.0;
   IcWeighting weighting = IcWeighting::kAreaNormalized;
+  IcNormalization normalization = IcNormalization::kNone;
   // P x P, symmetric: matrix(PairIndex(i, j, m), PairIndex(k, l, m)) = IC_S(i, j, k, l).
   Eigen::MatrixXd matrix;
 

@@ -146,29 +146,33 @@ absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat forma
   bool ok = false;
   {
     std::lock_guard<std::mutex> lock(OpenMeshMutex());
-    std::ostringstream captured;
-    static std::once_flag quiet;
-    std::call_once(quiet, [] {
-      // OpenMesh logs to the standard streams by default; a server must not spam stderr.
+    // One capture stream for the process, connected once: OpenMesh's mostream::connect
+    // allocates a target wrapper that disconnect does not free, so connecting per read leaked.
+    static std::ostringstream* const captured = [] {
+      auto* stream = new std::ostringstream;
       for (OpenMesh::mostream* s : {&omerr(), &omlog(), &omout()}) {
+        // OpenMesh logs to the standard streams by default; a server must not spam stderr.
         s->disconnect(std::cerr);
         s->disconnect(std::clog);
         s->disconnect(std::cout);
       }
-    });
-    omerr().connect(captured);
-    omlog().connect(captured);
+      omerr().connect(*stream);
+      omlog().connect(*stream);
+      return stream;
+    }();
+    captured->str("");
+    captured->clear();
     std::istringstream in{std::string(bytes)};
     try {
       ok = OpenMesh::IO::IOManager().read(in, std::string(MeshFormatName(format)), importer,
                                           options);
     } catch (const std::exception& e) {
       ok = false;
-      captured << "exception: " << e.what() << "\n";
+      *captured << "exception: " << e.what() << "\n";
     }
-    omerr().disconnect(captured);
-    omlog().disconnect(captured);
-    log = captured.str();
+    omerr() << std::flush;
+    omlog() << std::flush;
+    log = captured->str();
   }
   const std::string reader_says =
       log.empty() ? std::string() : absl::StrCat(" (reader: ", FirstLines(log, 3), ")");

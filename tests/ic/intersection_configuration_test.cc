@@ -179,6 +179,43 @@ TEST(IntersectionConfigurationTest, AreaNormalizedDoesNotDependOnScale) {
   EXPECT_LT((ia.matrix - ib.matrix).cwiseAbs().maxCoeff(), 1e-12 * ia.matrix.maxCoeff());
 }
 
+TEST(IntersectionConfigurationTest, CosineNormalizationDividesByTheDiagonal) {
+  const Fixture f = StarFixture();
+  for (double p : {1.0, 4.0}) {
+    IcOptions plain;
+    plain.p = p;
+    IcOptions cosine = plain;
+    cosine.normalization = IcNormalization::kCosine;
+    const IntersectionConfiguration a = *ComputeIntersectionConfiguration(*f.data, f.distances, plain);
+    const IntersectionConfiguration c = *ComputeIntersectionConfiguration(*f.data, f.distances, cosine);
+    EXPECT_EQ(c.normalization, IcNormalization::kCosine);
+    EXPECT_LT((c.matrix.diagonal().array() - 1.0).abs().maxCoeff(), 1e-12);
+    for (int x = 0; x < a.num_pairs(); ++x) {
+      for (int y = 0; y < a.num_pairs(); ++y) {
+        EXPECT_NEAR(c.matrix(x, y), a.matrix(x, y) / std::sqrt(a.matrix(x, x) * a.matrix(y, y)),
+                    1e-12);
+        // Cauchy-Schwarz: a cosine is at most 1.
+        EXPECT_LE(c.matrix(x, y), 1.0 + 1e-12);
+      }
+    }
+    // Under the vertex sum, doubling the resolution roughly doubles every entry; the cosine
+    // cancels that.
+    IcOptions vertex = cosine;
+    vertex.weighting = IcWeighting::kVertexSum;
+    const Fixture fine = StarFixture(1.0, 4);
+    const IntersectionConfiguration v3 = *ComputeIntersectionConfiguration(*f.data, f.distances, vertex);
+    const IntersectionConfiguration v4 =
+        *ComputeIntersectionConfiguration(*fine.data, fine.distances, vertex);
+    EXPECT_LT((v3.matrix - v4.matrix).cwiseAbs().maxCoeff(), 0.1) << "p = " << p;
+  }
+  // The scorer refuses to compare a normalised tensor with a plain one.
+  IcOptions cosine;
+  cosine.normalization = IcNormalization::kCosine;
+  const IntersectionConfiguration a = *ComputeIntersectionConfiguration(*f.data, f.distances, {});
+  const IntersectionConfiguration c = *ComputeIntersectionConfiguration(*f.data, f.distances, cosine);
+  EXPECT_THAT(std::string(MakeIcdScorer(a, c).status().message()), HasSubstr("normalization"));
+}
+
 TEST(IntersectionConfigurationTest, AreaNormalizedBarelyDependsOnResolutionUnlikeVertexSum) {
   // The same shape at 642 and 2562 vertices (icosphere 3 and 4). The first 12 icosphere
   // vertices are the icosahedron's at every subdivision level.
