@@ -17,6 +17,7 @@
 #include "core/eval/landmarks.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/ic/gdd_scorer.h"
+#include "core/eval/manifest.h"
 #include "core/ic/icd_scorer.h"
 #include "core/mesh/mesh_io.h"
 #include "core/search/permutation_ranking.h"
@@ -25,39 +26,6 @@
 
 namespace fuzzygeo {
 namespace {
-
-// Just enough JSON for the manifests (data/shrec07/manifests/README.md): the integers of the
-// array after "key", split into its inner arrays if it has any. The evaluation code will read
-// manifests properly.
-std::vector<std::vector<int>> ManifestArrays(const std::string& json, const std::string& key) {
-  std::vector<std::vector<int>> out;
-  size_t pos = json.find("\"" + key + "\"");
-  if (pos == std::string::npos) return out;
-  pos = json.find('[', pos);
-  int depth = 0;
-  std::vector<int> current;
-  std::string number;
-  for (; pos < json.size(); ++pos) {
-    const char c = json[pos];
-    if ((c >= '0' && c <= '9') || c == '-') {
-      number += c;
-      continue;
-    }
-    if (!number.empty()) {
-      int v = 0;
-      if (absl::SimpleAtoi(number, &v)) current.push_back(v);
-      number.clear();
-    }
-    if (c == '[') {
-      ++depth;
-    } else if (c == ']') {
-      if (depth == 2 || (depth == 1 && !current.empty())) out.push_back(current);
-      current.clear();
-      if (--depth == 0) break;
-    }
-  }
-  return out;
-}
 
 struct Category {
   std::vector<int> ids;
@@ -75,13 +43,13 @@ struct Category {
 Category LoadCategory(const std::string& manifest_name) {
   const std::string dir = testing::Shrec07Dir();
   Category c;
-  const absl::StatusOr<std::string> json =
-      ReadFileBytes(dir + "/manifests/" + manifest_name + ".json");
-  EXPECT_TRUE(json.ok()) << json.status();
-  if (!json.ok()) return c;
-  c.ids = ManifestArrays(*json, "ids").at(0);
-  const std::vector<int> rows = ManifestArrays(*json, "points").at(0);
-  c.correct = ManifestArrays(*json, "correct");
+  const absl::StatusOr<Manifest> manifest =
+      LoadManifest(dir + "/manifests/" + manifest_name + ".json");
+  EXPECT_TRUE(manifest.ok()) << manifest.status();
+  if (!manifest.ok()) return c;
+  c.ids = manifest->ids;
+  const std::vector<int> rows = manifest->points;
+  c.correct = manifest->correct;
   for (int id : c.ids) {
     const std::string name = absl::StrCat(id);
     absl::StatusOr<Mesh> mesh = ReadMeshFromFile(dir + "/meshes/" + name + ".off");
