@@ -19,6 +19,7 @@
 #include "absl/strings/str_split.h"
 #include "client/client.h"
 #include "client/json_writer.h"
+#include "core/eval/benchmark_error.h"
 #include "core/eval/figure5.h"
 #include "core/eval/landmarks.h"
 #include "core/eval/manifest.h"
@@ -45,6 +46,7 @@ std::string DefaultDataRoot() {
 // A mesh of the manifest, uploaded, with its point sets as vertex ids.
 struct EvalMesh {
   std::string id;
+  std::vector<VertexId> landmarks;     // every ground-truth landmark (all rows)
   std::vector<int32_t> points;         // manifest points
   std::vector<int32_t> target_points;  // beam manifests
 };
@@ -116,11 +118,63 @@ struct BeamResult {
   double seconds = 0;
 };
 
+struct AutoResult {
+  std::string scorer;
+  int m = 0, m_target = 0;
+  int pairs = 0;
+  std::vector<double> plain, symmetric;  // every match's error, in units of sqrt(area of B)
+  double seconds = 0;
+};
+
 struct ManifestResult {
   Manifest manifest;
   std::vector<PermutationResult> permutation;
   std::vector<BeamResult> beam;
+  std::vector<AutoResult> automatic;
 };
+
+const std::vector<double> kErrorThresholds = {0.05, 0.10, 0.25};
+
+std::string AutoJson(const Manifest& m, const AutoResult& r);
+
+// A mesh's feature points and their geodesic distances to every ground-truth landmark.
+struct AutoMesh {
+  std::vector<int32_t> features;  // most persistent first
+  Eigen::MatrixXd to_landmarks;   // #features x #landmarks
+  double area = 0;
+};
+
+absl::StatusOr<AutoMesh> PrepareAutoMesh(FuzzyGeoClient& client, const std::string& id,
+                                         const std::vector<VertexId>& landmarks, int count,
+                                         const v1::DistanceOptions& distance) {
+  AutoMesh am;
+  v1::DetectFeaturesRequest fr;
+  fr.set_mesh_id(id);
+  fr.set_count(count);
+  absl::StatusOr<v1::DetectFeaturesResponse> f = client.DetectFeatures(fr);
+  if (!f.ok()) return f.status();
+  am.features.assign(f->vertices().begin(), f->vertices().end());
+  if (am.features.empty()) return absl::FailedPreconditionError("no feature points found");
+  v1::GetDistanceFieldsRequest dr;
+  dr.set_mesh_id(id);
+  dr.mutable_sources()->Add(am.features.begin(), am.features.end());
+  *dr.mutable_distance() = distance;
+  absl::StatusOr<std::vector<v1::DistanceField>> fields = client.GetDistanceFields(dr);
+  if (!fields.ok()) return fields.status();
+  am.to_landmarks.resize(static_cast<int>(fields->size()), static_cast<int>(landmarks.size()));
+  for (size_t i = 0; i < fields->size(); ++i) {
+    for (size_t k = 0; k < landmarks.size(); ++k) {
+      am.to_landmarks(i, k) = (*fields)[i].values(landmarks[k]);
+    }
+  }
+  absl::StatusOr<v1::GetMeshResponse> info = client.GetMesh(id, false);
+  if (!info.ok()) return info.status();
+  am.area = info->mesh().stats().surface_area();
+  return am;
+}
+
+// SHREC'07 ids run in blocks of 20 per category: ids 20(k-1)+1 .. 20k are category k.
+int CategoryNumber(int mesh_id) { return (mesh_id - 1) / 20 + 1; }
 
 // What the paper says for each category (Section 5.1 / 5.2), for the report.
 std::string PaperSays(const std::string& category) {
@@ -287,6 +341,32 @@ absl::Status WriteReport(const std::string& dir, const std::vector<ManifestResul
       return st;
     }
   }
+  std::string auto_md;
+  for (const ManifestResult& mr : results) {
+    for (const AutoResult& r : mr.automatic) {
+      const auto plain = FractionWithin(r.plain, kErrorThresholds);
+      const auto sym = FractionWithin(r.symmetric, kErrorThresholds);
+      absl::StrAppend(&auto_md, "| ", mr.manifest.name, " | ", absl::AsciiStrToUpper(r.scorer),
+                      " | ", r.m, " -> ", r.m_target, " | ", r.pairs, " | ", Pct(plain[0]), " / ",
+                      Pct(plain[1]), " / ", Pct(plain[2]), " | ", Pct(sym[0]), " / ", Pct(sym[1]),
+                      " / ", Pct(sym[2]), " |\n");
+      if (absl::Status st = WriteFileAtomically(
+              absl::StrCat(dir, "/", mr.manifest.name, "-auto-", r.scorer, ".json"),
+              AutoJson(mr.manifest, r) + "\n");
+          !st.ok()) {
+        return st;
+      }
+    }
+  }
+  if (!auto_md.empty()) {
+    absl::StrAppend(&md,
+                    "\nAutomatic mode (feature points from HKS persistence, beam search): "
+                    "fraction of matches whose benchmark error (geodesic distance on B to the "
+                    "landmark nearest the source point, over sqrt(area of B)) is at most 0.05 / "
+                    "0.10 / 0.25, plain and allowing the symmetric flip.\n\n| manifest | scorer "
+                    "| m -> m' | pairs | plain | with flip |\n|---|---|---|---|---|---|\n",
+                    auto_md);
+  }
   if (!beam_md.empty()) {
     absl::StrAppend(&md,
                     "\nBeam manifests (Section 5.2): fraction of pairs whose best leaf is a correct "
@@ -304,6 +384,111 @@ absl::Status WriteReport(const std::string& dir, const std::vector<ManifestResul
                     "\n");
   }
   return WriteFileAtomically(dir + "/summary.md", md);
+}
+
+absl::Status RunAutomatic(FuzzyGeoClient& client, const EvalArgs& a, const std::string& shrec,
+                          const Manifest& m, std::map<int, EvalMesh>& meshes,
+                          const std::vector<std::pair<int, int>>& pairs,
+                          const std::vector<std::string>& scorers, ManifestResult* mr) {
+  const int mm = a.auto_m > 0 ? a.auto_m : m.m();
+  const int mt = a.auto_m_target > 0 ? a.auto_m_target
+                 : m.task == ManifestTask::kBeam ? static_cast<int>(m.target_points.size())
+                                                 : mm + 2;
+  if (mt < mm) {
+    return absl::InvalidArgumentError(absl::StrCat("--auto-m-target = ", mt,
+                                                   " must be at least --auto-m = ", mm));
+  }
+  const int num_landmarks = static_cast<int>(meshes.begin()->second.landmarks.size());
+  absl::StatusOr<std::vector<int>> flip = ReadSymmetryFlip(
+      absl::StrCat(shrec, "/gt/", CategoryNumber(m.ids.front()), ".sym.info"), num_landmarks);
+  if (!flip.ok()) return flip.status();
+  absl::StatusOr<v1::ScoringOptions> base = ScoringToProto(a.scoring);
+  if (!base.ok()) return base.status();
+  std::map<int, AutoMesh> auto_meshes;
+  std::mutex mu;
+  Progress features_progress(absl::StrCat(m.name, ": feature points"),
+                             static_cast<int>(m.ids.size()));
+  absl::Status st = ParallelFor(static_cast<int>(m.ids.size()), a.jobs, [&](int i) -> absl::Status {
+    const int id = m.ids[i];
+    absl::StatusOr<AutoMesh> am = PrepareAutoMesh(client, meshes[id].id, meshes[id].landmarks,
+                                                  mt, base->distance());
+    if (!am.ok()) {
+      return absl::Status(am.status().code(),
+                          absl::StrCat("mesh ", id, ": ", am.status().message()));
+    }
+    features_progress.Step();
+    std::lock_guard<std::mutex> lock(mu);
+    auto_meshes[id] = *std::move(am);
+    return absl::OkStatus();
+  });
+  if (!st.ok()) return st;
+  for (const std::string& scorer : scorers) {
+    ScoringArgs sa = a.scoring;
+    sa.scorer = scorer;
+    absl::StatusOr<v1::ScoringOptions> scoring = ScoringToProto(sa);
+    if (!scoring.ok()) return scoring.status();
+    AutoResult r;
+    r.scorer = scorer;
+    r.m = mm;
+    r.m_target = mt;
+    std::vector<MatchErrors> per_pair(pairs.size());
+    const auto start = Clock::now();
+    Progress progress(absl::StrCat(m.name, " auto ", scorer), static_cast<int>(pairs.size()));
+    st = ParallelFor(static_cast<int>(pairs.size()), a.jobs, [&](int i) -> absl::Status {
+      const auto [ia, ib] = pairs[i];
+      const AutoMesh& A = auto_meshes[ia];
+      const AutoMesh& B = auto_meshes[ib];
+      const int na = std::min<int>(mm, static_cast<int>(A.features.size()));
+      const int nb = std::min<int>(mt, static_cast<int>(B.features.size()));
+      if (na < 2 || nb < na) return absl::OkStatus();  // too few maxima on one of the meshes
+      v1::BeamSearchRequest request;
+      request.mutable_source()->set_mesh_id(meshes[ia].id);
+      request.mutable_source()->mutable_points()->Add(A.features.begin(), A.features.begin() + na);
+      request.mutable_target()->set_mesh_id(meshes[ib].id);
+      request.mutable_target()->mutable_points()->Add(B.features.begin(), B.features.begin() + nb);
+      *request.mutable_scoring() = *scoring;
+      request.set_top_k(1);
+      request.set_prune_from_level(std::min(a.prune_from > 0 ? a.prune_from : 5, na));
+      request.set_beam_width(a.beam_width);
+      absl::StatusOr<v1::BeamSearchResponse> resp = client.BeamSearch(request);
+      if (!resp.ok()) {
+        return absl::Status(resp.status().code(), absl::StrCat(m.name, " pair ", ia, "-", ib,
+                                                               ": ", resp.status().message()));
+      }
+      if (resp->results_size() == 0) return absl::OkStatus();
+      const auto& map = resp->results(0).map();
+      Eigen::MatrixXd da(na, num_landmarks), db(na, num_landmarks);
+      for (int k = 0; k < na; ++k) {
+        da.row(k) = A.to_landmarks.row(k);
+        db.row(k) = B.to_landmarks.row(map[k]);
+      }
+      per_pair[i] = BenchmarkErrors(da, db, B.area, *flip);
+      progress.Step();
+      return absl::OkStatus();
+    });
+    if (!st.ok()) return st;
+    for (const MatchErrors& e : per_pair) {
+      if (e.plain.empty()) continue;
+      ++r.pairs;
+      r.plain.insert(r.plain.end(), e.plain.begin(), e.plain.end());
+      r.symmetric.insert(r.symmetric.end(), e.symmetric.begin(), e.symmetric.end());
+    }
+    r.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    mr->automatic.push_back(std::move(r));
+  }
+  return absl::OkStatus();
+}
+
+std::string AutoJson(const Manifest& m, const AutoResult& r) {
+  JsonWriter j;
+  j.BeginObject().Key("name").String(m.name).Key("mode").String("automatic");
+  j.Key("scorer").String(r.scorer).Key("m").Int(r.m).Key("m_target").Int(r.m_target);
+  j.Key("pairs").Int(r.pairs).Key("matches").Int(static_cast<int64_t>(r.plain.size()));
+  j.Key("thresholds").DoubleArray(kErrorThresholds);
+  j.Key("within_plain").DoubleArray(FractionWithin(r.plain, kErrorThresholds));
+  j.Key("within_symmetric").DoubleArray(FractionWithin(r.symmetric, kErrorThresholds));
+  j.Key("seconds").Double(r.seconds);
+  return j.EndObject().str();
 }
 
 }  // namespace
@@ -351,6 +536,7 @@ int Eval(const GlobalArgs& g, const EvalArgs& a) {
           ReadLandmarkVertexIds(m.LandmarksPath(shrec, id));
       if (!landmarks.ok()) return landmarks.status();
       EvalMesh em;
+      em.landmarks = *landmarks;
       absl::StatusOr<std::vector<VertexId>> pts = SelectLandmarks(*landmarks, m.points);
       if (!pts.ok()) return pts.status();
       em.points.assign(pts->begin(), pts->end());
@@ -371,6 +557,12 @@ int Eval(const GlobalArgs& g, const EvalArgs& a) {
 
     std::vector<std::pair<int, int>> pairs = m.Pairs();
     if (a.max_pairs > 0 && static_cast<int>(pairs.size()) > a.max_pairs) pairs.resize(a.max_pairs);
+    if (a.automatic) {
+      st = RunAutomatic(client, a, shrec, m, meshes, pairs, scorers, &mr);
+      if (!st.ok()) return Fail(st);
+      results.push_back(std::move(mr));
+      continue;
+    }
     for (const std::string& scorer : scorers) {
       ScoringArgs sa = a.scoring;
       sa.scorer = scorer;
@@ -491,6 +683,7 @@ int Eval(const GlobalArgs& g, const EvalArgs& a) {
     for (const ManifestResult& mr : results) {
       for (const auto& r : mr.permutation) body += (body.empty() ? "" : ",") + PermutationJson(mr.manifest, r);
       for (const auto& r : mr.beam) body += (body.empty() ? "" : ",") + BeamJson(mr.manifest, r);
+      for (const auto& r : mr.automatic) body += (body.empty() ? "" : ",") + AutoJson(mr.manifest, r);
     }
     std::string out = j.str();
     std::printf("%s%s]}\n", out.c_str(), body.c_str());
@@ -507,6 +700,16 @@ int Eval(const GlobalArgs& g, const EvalArgs& a) {
                   Pct(s.first_correct_is_1).c_str(), Pct(s.first_correct_within_2).c_str(),
                   Pct(s.all_k_in_first_k).c_str(), Pct(s.none_in_first_k).c_str(),
                   absl::StrCat(s.median_all_correct, " / ", s.max_all_correct).c_str(), r.seconds);
+    }
+    for (const auto& r : mr.automatic) {
+      const auto plain = FractionWithin(r.plain, kErrorThresholds);
+      const auto sym = FractionWithin(r.symmetric, kErrorThresholds);
+      std::printf("%-26s %-6s %6d      auto %d->%d, error <= 0.05/0.10/0.25: %s/%s/%s, with flip "
+                  "%s/%s/%s %8.1fs\n",
+                  mr.manifest.name.c_str(), absl::AsciiStrToUpper(r.scorer).c_str(), r.pairs,
+                  r.m, r.m_target, Pct(plain[0]).c_str(), Pct(plain[1]).c_str(),
+                  Pct(plain[2]).c_str(), Pct(sym[0]).c_str(), Pct(sym[1]).c_str(),
+                  Pct(sym[2]).c_str(), r.seconds);
     }
     for (const auto& r : mr.beam) {
       std::printf("%-26s %-6s %6zu      best leaf correct %s, points correct %.2f of %d %8.1fs\n",

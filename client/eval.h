@@ -21,6 +21,11 @@ struct EvalArgs {
   int prune_from = 0;                  // beam manifests; 0 = the paper's 5
   long beam_width = 0;                 // beam manifests; 0 = the paper's rule
   int max_pairs = 0;                   // 0 = every pair (a smaller number for quick runs)
+  // Automatic mode (the paper's pipeline): HKS feature points instead of landmarks, m on A into
+  // m' on B by beam search, scored by the correspondence benchmark's geodesic error.
+  bool automatic = false;
+  int auto_m = 0;         // 0: the manifest's m
+  int auto_m_target = 0;  // 0: the manifest's m' (beam manifests) or m + 2
 };
 
 int Eval(const GlobalArgs& g, const EvalArgs& a);

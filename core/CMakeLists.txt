@@ -15,6 +15,7 @@ add_library(fuzzygeo_core STATIC
   eval/figure5.cc
   eval/manifest.cc
   eval/svg_histogram.cc
+  eval/benchmark_error.cc
   eval/correspondence_picture.cc
   io/field_io.cc
   util/file_util.cc

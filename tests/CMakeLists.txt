@@ -17,7 +17,8 @@ endfunction()
 fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc)
 fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_test.cc)
 fuzzygeo_test(io_test io/field_io_test.cc)
-fuzzygeo_test(eval_stats_test eval/manifest_test.cc eval/figure5_test.cc)
+fuzzygeo_test(eval_stats_test eval/manifest_test.cc eval/figure5_test.cc
+              eval/benchmark_error_test.cc)
 
 if(TARGET fuzzygeo_server)
   add_library(fuzzygeo_server_test_support STATIC server/server_process.cc)
@@ -29,7 +30,7 @@ if(TARGET fuzzygeo_server)
   fuzzygeo_test(server_test server/store_cache_test.cc)
   target_link_libraries(server_test PRIVATE fuzzygeo_server fuzzygeo_server_test_support)
   fuzzygeo_test(integration_test server/integration_test.cc)
-  target_link_libraries(integration_test PRIVATE fuzzygeo_server_test_support)
+  target_link_libraries(integration_test PRIVATE fuzzygeo_server_test_support fuzzygeo_test_support)
   add_dependencies(integration_test fuzzygeo-server fuzzygeo)
 endif()
 fuzzygeo_test(features_test features/laplace_beltrami_test.cc features/heat_kernel_signature_test.cc

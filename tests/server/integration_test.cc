@@ -14,6 +14,7 @@
 #include "core/mesh/mesh_io.h"
 #include "core/util/file_util.h"
 #include "tests/server/server_process.h"
+#include "tests/test_data.h"
 
 namespace fuzzygeo::testing {
 namespace {
@@ -275,6 +276,51 @@ TEST_F(IntegrationTest, SixteenClientsAskingForOneIcComputeItOnce) {
   EXPECT_THAT(stats.out, HasSubstr("{\"kind\":\"ic\",\"entries\":1,"));
   EXPECT_THAT(stats.out, ::testing::ContainsRegex("\"kind\":\"ic\",\"entries\":1,\"bytes\":[0-9]+,"
                                                   "\"hits\":[0-9]+,\"misses\":1,"));
+}
+
+TEST_F(IntegrationTest, EvalRunsAManifestThroughTheServer) {
+  FUZZYGEO_REQUIRE_SHREC07();
+  const std::string report = MakeTempDir("report");
+  CommandResult e = Cli({"--json", "eval", "human-extremities-paper", "--data", DataRoot(),
+                         "--max-pairs", "6", "--scorer", "icd,gdd", "--preset", "paper",
+                         "--report", report});
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_THAT(e.out, HasSubstr("\"manifests\":[{\"name\":\"human-extremities-paper\",\"scorer\":\"icd\""));
+  EXPECT_THAT(e.out, ::testing::ContainsRegex("\"pairs\":\\[\\{\"a\":1,\"b\":2,\"first_correct\":[0-9]+,"
+                                              "\"correct_in_top_k\":[0-2],\"all_correct\":[0-9]+\\}"));
+  EXPECT_THAT(e.out, HasSubstr("\"summary\":{\"pairs\":6,\"k\":2,"));
+  EXPECT_TRUE(ReadFileBytes(report + "/summary.md").ok());
+  EXPECT_TRUE(ReadFileBytes(report + "/human-extremities-paper-icd.json").ok());
+  EXPECT_THAT(*ReadFileBytes(report + "/human-extremities-paper-figure5.svg"), HasSubstr("<svg"));
+  CommandResult automatic = Cli({"eval", "human-extremities-paper", "--data", DataRoot(),
+                                 "--max-pairs", "3", "--scorer", "icd", "--auto"});
+  ASSERT_EQ(automatic.exit_code, 0) << automatic.err;
+  EXPECT_THAT(automatic.out, HasSubstr("auto 5->7, error <= 0.05/0.10/0.25:"));
+  CommandResult missing = Cli({"eval", "no-such-manifest", "--data", DataRoot()});
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_THAT(missing.err, HasSubstr("no-such-manifest.json"));
+}
+
+TEST(IntegrationShutdownTest, SigtermCancelsInFlightSearchesAfterTheGracePeriod) {
+  ServerProcess server({"--store", "memory", "--grace-seconds", "1"});
+  ASSERT_TRUE(server.ok());
+  const std::string path = WriteMesh(MakeIcosphere(3), "sphere.off");
+  const std::string eleven = "0,1,2,3,4,5,6,7,8,9,10";
+  CommandResult slow;
+  std::thread client([&] {
+    slow = RunCli({"--server", server.address(), "rank", path, path, "--src-points", eleven,
+                   "--dst-points", eleven, "--search", "exhaustive"});
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // the search is running
+  const auto start = std::chrono::steady_clock::now();
+  const int status = server.Stop();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  client.join();
+  EXPECT_EQ(status, 0) << "a clean exit after SIGTERM";
+  EXPECT_LT(seconds, 6.0) << "the grace period is 1 s; the search must notice the cancellation";
+  EXPECT_NE(slow.exit_code, 0);
+  EXPECT_THAT(slow.err, ::testing::AnyOf(HasSubstr("CANCELLED"), HasSubstr("UNAVAILABLE")));
 }
 
 TEST(IntegrationCacheTest, CacheStaysWithinItsBudgetAcrossManyMeshes) {
