@@ -68,11 +68,18 @@ absl::StatusOr<v1::DistanceOptions> ToProto(const DistanceArgs& a) {
     p.set_method(v1::DISTANCE_METHOD_HEAT);
   } else if (m == "dijkstra") {
     p.set_method(v1::DISTANCE_METHOD_DIJKSTRA);
+  } else if (m == "diffusion") {
+    p.set_method(v1::DISTANCE_METHOD_DIFFUSION);
+  } else if (m == "biharmonic") {
+    p.set_method(v1::DISTANCE_METHOD_BIHARMONIC);
   } else {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--method: '", a.method, "' is not a distance method (dijkstra or heat)"));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--method: '", a.method,
+        "' is not a distance method (dijkstra, heat, diffusion or biharmonic)"));
   }
   p.set_heat_time_factor(a.heat_time_factor);
+  p.set_spectral_eigenpairs(a.spectral_eigenpairs);
+  p.set_diffusion_time_factor(a.diffusion_time_factor);
   return p;
 }
 
@@ -144,6 +151,11 @@ absl::StatusOr<v1::ScoringOptions> ScoringToProto(const ScoringArgs& a) {
   if (!ic.ok()) return ic.status();
   *p.mutable_ic() = *ic;
   p.set_gdd_normalize(a.gdd_normalize);
+  p.set_hks_weight(a.hks_weight);
+  p.mutable_hks()->set_num_times(a.hks_times);
+  p.mutable_hks()->set_min_time_factor(a.hks_min_time);
+  p.mutable_hks()->set_max_time_factor(a.hks_max_time);
+  p.mutable_hks()->set_num_eigenpairs(a.hks_eigenpairs);
   return p;
 }
 

@@ -19,8 +19,10 @@ struct GlobalArgs {
 };
 
 struct DistanceArgs {
-  std::string method = "heat";    // dijkstra | heat
+  std::string method = "heat";    // dijkstra | heat | diffusion | biharmonic
   double heat_time_factor = 0;    // 0: server default
+  int spectral_eigenpairs = 0;    // diffusion, biharmonic; 0: server default (100)
+  double diffusion_time_factor = 0;  // diffusion: t = factor / lambda_2; 0: default (0.1)
 };
 
 struct SigmaArgs {
@@ -84,6 +86,11 @@ struct ScoringArgs {
   std::string normalize = "none";  // IC normalization: none | cosine
   bool gdd_normalize = false;
   DistanceArgs distance;
+  // ICD + lambda * HKS descriptor distance (0: plain ICD); the others 0 = server defaults.
+  double hks_weight = 0;
+  int hks_times = 0;
+  double hks_min_time = 0, hks_max_time = 0;
+  int hks_eigenpairs = 0;
 };
 
 struct RankArgs {

@@ -174,6 +174,10 @@ absl::StatusOr<AutoMesh> PrepareAutoMesh(FuzzyGeoClient& client, const std::stri
 }
 
 // SHREC'07 ids run in blocks of 20 per category: ids 20(k-1)+1 .. 20k are category k.
+bool IsSpectral(const std::string& method) {
+  return method == "diffusion" || method == "biharmonic";
+}
+
 int CategoryNumber(int mesh_id) { return (mesh_id - 1) / 20 + 1; }
 
 // What the paper says for each category (Section 5.1 / 5.2), for the report.
@@ -425,6 +429,7 @@ absl::Status RunAutomatic(FuzzyGeoClient& client, const EvalArgs& a, const std::
   for (const std::string& scorer : scorers) {
     ScoringArgs sa = a.scoring;
     sa.scorer = scorer;
+    if (scorer == "gdd") sa.hks_weight = 0;  // the HKS term is for ICD only
     absl::StatusOr<v1::ScoringOptions> scoring = ScoringToProto(sa);
     if (!scoring.ok()) return scoring.status();
     AutoResult r;
@@ -566,6 +571,7 @@ int Eval(const GlobalArgs& g, const EvalArgs& a) {
     for (const std::string& scorer : scorers) {
       ScoringArgs sa = a.scoring;
       sa.scorer = scorer;
+      if (scorer == "gdd") sa.hks_weight = 0;  // the HKS term is for ICD only
       absl::StatusOr<v1::ScoringOptions> scoring = ScoringToProto(sa);
       if (!scoring.ok()) return Fail(scoring.status());
       const auto start = Clock::now();
@@ -669,6 +675,21 @@ int Eval(const GlobalArgs& g, const EvalArgs& a) {
                                                     ? a.scoring.sigma.sigma_fraction
                                                     : 0.1,
                                                 " of the point-set diameter"),
+      IsSpectral(a.scoring.distance.method)
+          ? absl::StrCat(" (", a.scoring.distance.spectral_eigenpairs == 0
+                                   ? 100
+                                   : a.scoring.distance.spectral_eigenpairs,
+                         " eigenpairs",
+                         a.scoring.distance.method == "diffusion"
+                             ? absl::StrCat(", t = ",
+                                            a.scoring.distance.diffusion_time_factor == 0
+                                                ? 0.1
+                                                : a.scoring.distance.diffusion_time_factor,
+                                            " / lambda_2")
+                             : "",
+                         ")")
+          : "",
+      a.scoring.hks_weight > 0 ? absl::StrCat(", ICD + ", a.scoring.hks_weight, " * HKS") : "",
       ", IC p = ", a.scoring.p, ", weighting ", a.scoring.weighting, ", normalization ",
       a.scoring.normalize, ", GDD ",
       a.scoring.gdd_normalize ? "normalised by each mesh's point-set diameter" : "raw");

@@ -17,10 +17,32 @@ namespace {
 
 using namespace fuzzygeo::client;
 
+void AddSpectral(CLI::App* cmd, DistanceArgs* d) {
+  cmd->add_option("--spectral-eigenpairs", d->spectral_eigenpairs,
+                  "diffusion, biharmonic: Laplace-Beltrami eigenpairs (0: the server's 100)");
+  cmd->add_option("--diffusion-time", d->diffusion_time_factor,
+                  "diffusion: time t = factor / lambda_2 on the unit-area mesh (0: 0.1)");
+}
+
 void AddDistance(CLI::App* cmd, DistanceArgs* d) {
-  cmd->add_option("--method", d->method, "distance: dijkstra or heat")->capture_default_str();
+  cmd->add_option("--method", d->method, "distance: dijkstra, heat, diffusion or biharmonic")
+      ->capture_default_str();
   cmd->add_option("--heat-time", d->heat_time_factor,
                   "heat method time step factor c in t = c * mean_edge_length^2 (default 1)");
+  AddSpectral(cmd, d);
+}
+
+void AddHks(CLI::App* cmd, ScoringArgs* s) {
+  cmd->add_option("--hks-weight", s->hks_weight,
+                  "ICD + lambda * HKS descriptor distance of matched points, lambda per ICD "
+                  "term (0: plain ICD)");
+  cmd->add_option("--hks-times", s->hks_times, "HKS descriptor: number of times (0: 6)");
+  cmd->add_option("--hks-min-time", s->hks_min_time,
+                  "HKS descriptor: smallest time, times lambda_2 (0: 0.25)");
+  cmd->add_option("--hks-max-time", s->hks_max_time,
+                  "HKS descriptor: largest time, times lambda_2 (0: 4)");
+  cmd->add_option("--hks-eigenpairs", s->hks_eigenpairs,
+                  "HKS descriptor: Laplace-Beltrami eigenpairs (0: 100)");
 }
 
 void AddSigma(CLI::App* cmd, SigmaArgs* s) {
@@ -40,6 +62,7 @@ void AddScoring(CLI::App* cmd, ScoringArgs* s) {
   cmd->add_flag("--gdd-normalize", s->gdd_normalize,
                 "GDD: divide distances by each mesh's point-set diameter");
   AddDistance(cmd, &s->distance);
+  AddHks(cmd, s);
 }
 
 }  // namespace
@@ -182,8 +205,12 @@ int main(int argc, char** argv) {
           ->capture_default_str();
   eval->add_flag("--gdd-normalize,!--gdd-raw", ea.scoring.gdd_normalize,
                  "GDD on distances divided by each mesh's point-set diameter (default on)");
-  CLI::Option* method_opt = eval->add_option("--method", ea.scoring.distance.method,
-                                             "distance: dijkstra or heat")->capture_default_str();
+  CLI::Option* method_opt =
+      eval->add_option("--method", ea.scoring.distance.method,
+                       "distance: dijkstra, heat, diffusion or biharmonic")
+          ->capture_default_str();
+  AddSpectral(eval, &ea.scoring.distance);
+  AddHks(eval, &ea.scoring);
   eval->add_option("--heat-time", ea.scoring.distance.heat_time_factor,
                    "heat method time step factor c in t = c * mean_edge_length^2 (default 1)");
   eval->add_option("--prune-from", ea.prune_from, "beam manifests: first pruned level (0: 5)");

@@ -11,6 +11,7 @@ add_library(fuzzygeo_core STATIC
   geodesic/distance_solver.cc
   geodesic/dijkstra.cc
   geodesic/heat_method.cc
+  geodesic/spectral_distance.cc
   geodesic/fuzzy_geodesic.cc
   eval/figure5.cc
   eval/manifest.cc
@@ -23,12 +24,14 @@ add_library(fuzzygeo_core STATIC
   features/laplace_beltrami.cc
   features/shift_invert_lanczos.cc
   features/heat_kernel_signature.cc
+  features/hks_descriptor.cc
   features/persistence.cc
   features/feature_points.cc
   ic/intersection_configuration.cc
   ic/correspondence_scorer.cc
   ic/icd_scorer.cc
   ic/gdd_scorer.cc
+  ic/unary_term_scorer.cc
   search/scored_map.cc
   search/leaf_collector.cc
   search/assignment.cc

@@ -8,9 +8,11 @@
 #include "absl/strings/str_join.h"
 #include "core/mesh/mesh_hash.h"
 #include "core/features/feature_points.h"
+#include "core/features/hks_descriptor.h"
 #include "core/features/laplace_beltrami.h"
 #include "core/ic/gdd_scorer.h"
 #include "core/ic/icd_scorer.h"
+#include "core/ic/unary_term_scorer.h"
 #include "core/mesh/mesh_io.h"
 #include "core/search/beam_search.h"
 #include "core/search/permutation_ranking.h"
@@ -20,12 +22,14 @@ namespace {
 
 constexpr char kVersion[] = "fuzzygeo 0.1.0";
 
-absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p) {
+absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p, int max_eigenpairs) {
   DistanceOptions o;
   switch (p.method()) {
     case v1::DISTANCE_METHOD_UNSPECIFIED:
     case v1::DISTANCE_METHOD_HEAT: o.method = DistanceMethod::kHeat; break;
     case v1::DISTANCE_METHOD_DIJKSTRA: o.method = DistanceMethod::kDijkstra; break;
+    case v1::DISTANCE_METHOD_DIFFUSION: o.method = DistanceMethod::kDiffusion; break;
+    case v1::DISTANCE_METHOD_BIHARMONIC: o.method = DistanceMethod::kBiharmonic; break;
     default:
       return absl::InvalidArgumentError(
           absl::StrCat("distance.method = ", p.method(), " is not a known distance method"));
@@ -37,6 +41,52 @@ absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p) {
                                                      " must be a positive finite number"));
     }
     o.heat_time_factor = p.heat_time_factor();
+  }
+  if (p.spectral_eigenpairs() != 0) {
+    if (p.spectral_eigenpairs() < 2 || p.spectral_eigenpairs() > max_eigenpairs) {
+      return absl::InvalidArgumentError(absl::StrCat("distance.spectral_eigenpairs = ",
+                                                     p.spectral_eigenpairs(),
+                                                     " must be between 2 and ", max_eigenpairs));
+    }
+    o.spectral_eigenpairs = p.spectral_eigenpairs();
+  }
+  if (p.diffusion_time_factor() != 0) {
+    if (!(p.diffusion_time_factor() > 0) || !std::isfinite(p.diffusion_time_factor())) {
+      return absl::InvalidArgumentError(absl::StrCat("distance.diffusion_time_factor = ",
+                                                     p.diffusion_time_factor(),
+                                                     " must be a positive finite number"));
+    }
+    o.diffusion_time_factor = p.diffusion_time_factor();
+  }
+  // Only the chosen method's parameters may enter its cache key.
+  if (!IsSpectralDistance(o.method)) {
+    o.spectral_eigenpairs = DistanceOptions().spectral_eigenpairs;
+    o.diffusion_time_factor = DistanceOptions().diffusion_time_factor;
+  }
+  return o;
+}
+
+absl::StatusOr<HksDescriptorOptions> FromProto(const v1::HksDescriptorOptions& p,
+                                               int* num_eigenpairs, int max_eigenpairs) {
+  HksDescriptorOptions o;
+  if (p.num_times() < 0 || p.num_times() > 64) {
+    return absl::InvalidArgumentError(absl::StrCat("scoring.hks.num_times = ", p.num_times(),
+                                                   " must be between 1 and 64 (0 = 6)"));
+  }
+  if (p.num_times() != 0) o.num_times = p.num_times();
+  if (p.min_time_factor() != 0) o.min_time_factor = p.min_time_factor();
+  if (p.max_time_factor() != 0) o.max_time_factor = p.max_time_factor();
+  if (!(o.min_time_factor > 0) || !std::isfinite(o.min_time_factor) ||
+      !(o.max_time_factor >= o.min_time_factor) || !std::isfinite(o.max_time_factor)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "scoring.hks: min_time_factor = ", o.min_time_factor, " and max_time_factor = ",
+        o.max_time_factor, " must be positive, finite and ordered"));
+  }
+  *num_eigenpairs = p.num_eigenpairs() == 0 ? 100 : p.num_eigenpairs();
+  if (*num_eigenpairs < 2 || *num_eigenpairs > max_eigenpairs) {
+    return absl::InvalidArgumentError(absl::StrCat("scoring.hks.num_eigenpairs = ",
+                                                   p.num_eigenpairs(), " must be between 2 and ",
+                                                   max_eigenpairs));
   }
   return o;
 }
@@ -221,16 +271,42 @@ absl::StatusOr<v1::DeleteMeshResponse> RequestHandler::DeleteMesh(
 
 // ------------------------------------------------------------------------------ distances
 
+absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> RequestHandler::Spectrum(
+    const std::shared_ptr<const MeshData>& mesh, const SpectrumOptions& options,
+    const StopCondition& stop) {
+  return cache_->GetOrCompute<LaplaceBeltramiSpectrum>(
+      "spectrum", absl::StrCat(mesh->id, "|spectrum|", options.CacheKey()),
+      [&]() -> DerivedCache::Computed<LaplaceBeltramiSpectrum> {
+        absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(stop);
+        if (!slot.ok()) return slot.status();
+        absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
+            LaplaceBeltramiSpectrum::Compute(mesh, options);
+        if (!s.ok()) return s.status();
+        return std::make_pair(*s, static_cast<int64_t>((*s)->MemoryBytes()));
+      },
+      stop);
+}
+
 absl::StatusOr<std::shared_ptr<const DistanceSolver>> RequestHandler::Solver(
     const std::shared_ptr<const MeshData>& mesh, const DistanceOptions& options,
     const StopCondition& stop) {
+  // The spectral methods share the mesh's cached spectrum (computed outside the solver's
+  // single-flight, so that DetectFeatures and the HKS descriptors reuse it too).
+  std::shared_ptr<const LaplaceBeltramiSpectrum> spectrum;
+  if (IsSpectralDistance(options.method)) {
+    SpectrumOptions so;
+    so.num_eigenpairs = options.spectral_eigenpairs;
+    absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s = Spectrum(mesh, so, stop);
+    if (!s.ok()) return s.status();
+    spectrum = *std::move(s);
+  }
   return cache_->GetOrCompute<DistanceSolver>(
       "distance_solver", absl::StrCat(mesh->id, "|solver|", options.CacheKey()),
       [&]() -> DerivedCache::Computed<DistanceSolver> {
         absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(stop);
         if (!slot.ok()) return slot.status();
         absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver =
-            CreateDistanceSolver(mesh, options);
+            CreateDistanceSolver(mesh, options, spectrum);
         if (!solver.ok()) return solver.status();
         return std::make_pair(*solver, static_cast<int64_t>((*solver)->MemoryBytes()));
       },
@@ -262,7 +338,7 @@ absl::StatusOr<std::shared_ptr<const PointSetDistances>> RequestHandler::PointDi
 absl::Status RequestHandler::GetDistanceFields(
     const v1::GetDistanceFieldsRequest& request, const StopCondition& stop,
     const std::function<absl::Status(const v1::DistanceField&)>& emit) {
-  absl::StatusOr<DistanceOptions> options = FromProto(request.distance());
+  absl::StatusOr<DistanceOptions> options = FromProto(request.distance(), limits_.max_eigenpairs);
   if (!options.ok()) return options.status();
   if (request.sources_size() == 0) return absl::InvalidArgumentError("sources: no source given");
   if (request.sources_size() > limits_.max_distance_sources) {
@@ -300,7 +376,7 @@ absl::Status RequestHandler::GetDistanceFields(
 
 absl::StatusOr<v1::GetFuzzyGeodesicResponse> RequestHandler::GetFuzzyGeodesic(
     const v1::GetFuzzyGeodesicRequest& request, const StopCondition& stop) {
-  absl::StatusOr<DistanceOptions> options = FromProto(request.distance());
+  absl::StatusOr<DistanceOptions> options = FromProto(request.distance(), limits_.max_eigenpairs);
   if (!options.ok()) return options.status();
   const std::vector<VertexId> points = Points(request.points());
   if (!request.sum_all_pairs() && points.size() != 2) {
@@ -392,7 +468,7 @@ absl::StatusOr<IcOptions> RequestHandler::IcFromProto(const v1::IcOptions& p) co
 absl::StatusOr<v1::GetIntersectionConfigurationResponse>
 RequestHandler::GetIntersectionConfiguration(const v1::GetIntersectionConfigurationRequest& request,
                                              const StopCondition& stop) {
-  absl::StatusOr<DistanceOptions> distance = FromProto(request.distance());
+  absl::StatusOr<DistanceOptions> distance = FromProto(request.distance(), limits_.max_eigenpairs);
   if (!distance.ok()) return distance.status();
   absl::StatusOr<IcOptions> ic = IcFromProto(request.ic());
   if (!ic.ok()) return ic.status();
@@ -427,7 +503,7 @@ RequestHandler::GetIntersectionConfiguration(const v1::GetIntersectionConfigurat
 absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> RequestHandler::Scorer(
     const v1::PointSet& source, const v1::PointSet& target, const v1::ScoringOptions& scoring,
     const StopCondition& stop) {
-  absl::StatusOr<DistanceOptions> distance = FromProto(scoring.distance());
+  absl::StatusOr<DistanceOptions> distance = FromProto(scoring.distance(), limits_.max_eigenpairs);
   if (!distance.ok()) return distance.status();
   absl::StatusOr<std::shared_ptr<const MeshData>> a = LoadMesh(source.mesh_id(), stop);
   if (!a.ok()) {
@@ -442,6 +518,11 @@ absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> RequestHandler::Scorer(
     return absl::Status(s.code(), absl::StrCat(side, ".", s.message()));
   };
   if (scoring.scorer() == v1::SCORER_GDD) {
+    if (scoring.hks_weight() != 0) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "scoring.hks_weight = ", scoring.hks_weight(),
+          ": the HKS term is defined for scorer = ICD only (its weight is per ICD term)"));
+    }
     absl::StatusOr<std::shared_ptr<const PointSetDistances>> da =
         PointDistances(*a, *distance, sp, stop);
     if (!da.ok()) return prefixed(da.status(), "source");
@@ -459,13 +540,38 @@ absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> RequestHandler::Scorer(
   }
   absl::StatusOr<IcOptions> ic = IcFromProto(scoring.ic());
   if (!ic.ok()) return ic.status();
+  const double lambda = scoring.hks_weight();
+  if (!(lambda >= 0) || !std::isfinite(lambda)) {
+    return absl::InvalidArgumentError(absl::StrCat("scoring.hks_weight = ", lambda,
+                                                   " must be a finite number >= 0 (0 = off)"));
+  }
+  int hks_eigenpairs = 0;
+  absl::StatusOr<HksDescriptorOptions> hks =
+      FromProto(scoring.hks(), &hks_eigenpairs, limits_.max_eigenpairs);
+  if (!hks.ok()) return hks.status();
   absl::StatusOr<std::shared_ptr<const IntersectionConfiguration>> ia =
       Ic(*a, *distance, *ic, sp, stop);
   if (!ia.ok()) return prefixed(ia.status(), "source");
   absl::StatusOr<std::shared_ptr<const IntersectionConfiguration>> ib =
       Ic(*b, *distance, *ic, tp, stop);
   if (!ib.ok()) return prefixed(ib.status(), "target");
-  return MakeIcdScorer(**ia, **ib);
+  absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> icd = MakeIcdScorer(**ia, **ib);
+  if (!icd.ok() || lambda == 0) return icd;
+  // ICD + lambda * HKS: the descriptors of both point sets from each mesh's cached spectrum.
+  SpectrumOptions so;
+  so.num_eigenpairs = hks_eigenpairs;
+  Eigen::MatrixXd descriptors[2];
+  for (int side = 0; side < 2; ++side) {
+    const char* name = side == 0 ? "source" : "target";
+    absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
+        Spectrum(side == 0 ? *a : *b, so, stop);
+    if (!s.ok()) return prefixed(s.status(), name);
+    absl::StatusOr<Eigen::MatrixXd> d = HksDescriptors(**s, side == 0 ? sp : tp, *hks);
+    if (!d.ok()) return prefixed(d.status(), name);
+    descriptors[side] = *std::move(d);
+  }
+  return AddUnaryTerm(*std::move(icd), HksDescriptorDistances(descriptors[0], descriptors[1]),
+                      UnaryWeightPerIcdTerm(lambda, static_cast<int>(sp.size())), "hks");
 }
 
 absl::StatusOr<v1::RankPermutationsResponse> RequestHandler::RankPermutations(
@@ -609,17 +715,7 @@ absl::StatusOr<v1::DetectFeaturesResponse> RequestHandler::DetectFeatures(
   absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(request.mesh_id(), stop);
   if (!mesh.ok()) return mesh.status();
   absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> spectrum =
-      cache_->GetOrCompute<LaplaceBeltramiSpectrum>(
-          "spectrum", absl::StrCat((*mesh)->id, "|spectrum|", so.CacheKey()),
-          [&]() -> DerivedCache::Computed<LaplaceBeltramiSpectrum> {
-            absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(stop);
-            if (!slot.ok()) return slot.status();
-            absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
-                LaplaceBeltramiSpectrum::Compute(*mesh, so);
-            if (!s.ok()) return s.status();
-            return std::make_pair(*s, static_cast<int64_t>((*s)->MemoryBytes()));
-          },
-          stop);
+      Spectrum(*mesh, so, stop);
   if (!spectrum.ok()) return spectrum.status();
   FeatureOptions fo;
   fo.count = request.count();

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "absl/status/statusor.h"
+#include "core/features/laplace_beltrami.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/geodesic/fuzzy_geodesic.h"
 #include "core/ic/correspondence_scorer.h"
@@ -113,6 +114,11 @@ class RequestHandler {
  private:
   absl::StatusOr<std::shared_ptr<const DistanceSolver>> Solver(
       const std::shared_ptr<const MeshData>& mesh, const DistanceOptions& options,
+      const StopCondition& stop);
+  // The Laplace-Beltrami spectrum of a mesh, computed once per (mesh, options) and cached (for
+  // DetectFeatures, the spectral distances and the HKS descriptors).
+  absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> Spectrum(
+      const std::shared_ptr<const MeshData>& mesh, const SpectrumOptions& options,
       const StopCondition& stop);
   absl::StatusOr<std::shared_ptr<const PointSetDistances>> PointDistances(
       const std::shared_ptr<const MeshData>& mesh, const DistanceOptions& options,

@@ -15,7 +15,8 @@ function(fuzzygeo_test name)
 endfunction()
 
 fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc)
-fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_test.cc)
+fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_test.cc
+              geodesic/spectral_distance_test.cc)
 fuzzygeo_test(io_test io/field_io_test.cc)
 fuzzygeo_test(eval_stats_test eval/manifest_test.cc eval/figure5_test.cc
               eval/benchmark_error_test.cc)

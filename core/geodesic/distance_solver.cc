@@ -4,7 +4,9 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/geodesic/dijkstra.h"
+#include "core/features/laplace_beltrami.h"
 #include "core/geodesic/heat_method.h"
+#include "core/geodesic/spectral_distance.h"
 
 namespace fuzzygeo {
 
@@ -12,20 +14,34 @@ absl::StatusOr<DistanceMethod> ParseDistanceMethod(absl::string_view name) {
   const std::string n = absl::AsciiStrToLower(name);
   if (n == "dijkstra") return DistanceMethod::kDijkstra;
   if (n == "heat") return DistanceMethod::kHeat;
-  return absl::InvalidArgumentError(
-      absl::StrCat("unknown distance method '", name, "': expected dijkstra or heat"));
+  if (n == "diffusion") return DistanceMethod::kDiffusion;
+  if (n == "biharmonic") return DistanceMethod::kBiharmonic;
+  return absl::InvalidArgumentError(absl::StrCat(
+      "unknown distance method '", name, "': expected dijkstra, heat, diffusion or biharmonic"));
+}
+
+bool IsSpectralDistance(DistanceMethod method) {
+  return method == DistanceMethod::kDiffusion || method == DistanceMethod::kBiharmonic;
 }
 
 absl::string_view DistanceMethodName(DistanceMethod method) {
   switch (method) {
     case DistanceMethod::kDijkstra: return "dijkstra";
     case DistanceMethod::kHeat: return "heat";
+    case DistanceMethod::kDiffusion: return "diffusion";
+    case DistanceMethod::kBiharmonic: return "biharmonic";
   }
   return "?";
 }
 
 std::string DistanceOptions::CacheKey() const {
   if (method == DistanceMethod::kDijkstra) return "dijkstra";
+  if (method == DistanceMethod::kDiffusion) {
+    return absl::StrFormat("diffusion:k=%d:t=%g", spectral_eigenpairs, diffusion_time_factor);
+  }
+  if (method == DistanceMethod::kBiharmonic) {
+    return absl::StrFormat("biharmonic:k=%d", spectral_eigenpairs);
+  }
   return absl::StrFormat("heat:t=%g:%s", heat_time_factor, CholeskyBackendName(heat_backend));
 }
 
@@ -36,7 +52,8 @@ absl::StatusOr<Eigen::MatrixXd> DistanceSolver::Distances(
 }
 
 absl::StatusOr<std::shared_ptr<const DistanceSolver>> CreateDistanceSolver(
-    std::shared_ptr<const MeshData> data, const DistanceOptions& options) {
+    std::shared_ptr<const MeshData> data, const DistanceOptions& options,
+    std::shared_ptr<const LaplaceBeltramiSpectrum> spectrum) {
   if (data == nullptr) return absl::InvalidArgumentError("no mesh");
   switch (options.method) {
     case DistanceMethod::kDijkstra: {
@@ -46,6 +63,26 @@ absl::StatusOr<std::shared_ptr<const DistanceSolver>> CreateDistanceSolver(
     }
     case DistanceMethod::kHeat: {
       auto solver = HeatDistanceSolver::Create(std::move(data), options);
+      if (!solver.ok()) return solver.status();
+      return std::shared_ptr<const DistanceSolver>(*std::move(solver));
+    }
+    case DistanceMethod::kDiffusion:
+    case DistanceMethod::kBiharmonic: {
+      if (spectrum == nullptr) {
+        if (options.spectral_eigenpairs < 2) {
+          return absl::InvalidArgumentError(absl::StrCat(
+              "spectral_eigenpairs = ", options.spectral_eigenpairs, " must be at least 2"));
+        }
+        SpectrumOptions so;
+        so.num_eigenpairs = options.spectral_eigenpairs;
+        absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
+            LaplaceBeltramiSpectrum::Compute(data, so);
+        if (!s.ok()) return s.status();
+        spectrum = *std::move(s);
+      } else if (spectrum->mesh_data().id != data->id) {
+        return absl::InvalidArgumentError("the spectrum belongs to another mesh");
+      }
+      auto solver = SpectralDistanceSolver::Create(std::move(spectrum), options);
       if (!solver.ok()) return solver.status();
       return std::shared_ptr<const DistanceSolver>(*std::move(solver));
     }

@@ -3,6 +3,9 @@
 //   dijkstra   shortest paths on the mesh's edge graph with Euclidean edge lengths (what the
 //              paper uses); exact on the graph, 5-8% longer than surface geodesics on average.
 //   heat       the heat method (Crane, Weischedel, Wardetzky 2013); see heat_method.h.
+//   diffusion  diffusion distance at one time t, from the Laplace-Beltrami spectrum;
+//   biharmonic biharmonic distance (Lipman, Rustamov, Funkhouser 2010), likewise; both in
+//              spectral_distance.h (units, time and truncation documented there).
 //
 // A solver is built once per mesh and answers queries from any number of threads (every
 // query method is const and allocates its own scratch), so the server caches it.
@@ -22,7 +25,12 @@
 
 namespace fuzzygeo {
 
-enum class DistanceMethod { kDijkstra, kHeat };
+class LaplaceBeltramiSpectrum;  // core/features/laplace_beltrami.h
+
+enum class DistanceMethod { kDijkstra, kHeat, kDiffusion, kBiharmonic };
+
+// Whether the method is computed from a Laplace-Beltrami spectrum (diffusion, biharmonic).
+bool IsSpectralDistance(DistanceMethod method);
 
 absl::StatusOr<DistanceMethod> ParseDistanceMethod(absl::string_view name);
 absl::string_view DistanceMethodName(DistanceMethod method);
@@ -37,8 +45,14 @@ struct DistanceOptions {
   // Heat method only: right-hand sides solved together per batch (bounds memory at
   // about 8 * (#V + 3 #F) * batch bytes).
   int heat_batch = 32;
+  // Diffusion and biharmonic only: k, the Laplace-Beltrami eigenpairs used (the constant mode
+  // included; its term is zero). 100: biharmonic distances change by < 1% of the diameter from
+  // k = 100 to 200 on the SHREC'07 meshes (bench/spectral_bench).
+  int spectral_eigenpairs = 100;
+  // Diffusion only: the time t = diffusion_time_factor / lambda_2 on the unit-area mesh.
+  double diffusion_time_factor = 0.1;
 
-  // A short stable key for caches, e.g. "heat:t=1:cholmod".
+  // A short stable key for caches, e.g. "heat:t=1:cholmod", "biharmonic:k=100".
   std::string CacheKey() const;
 };
 
@@ -66,9 +80,13 @@ class DistanceSolver {
   std::shared_ptr<const MeshData> data_;
 };
 
-// Builds (precomputes / factors) the solver selected by options.method.
+// Builds (precomputes / factors) the solver selected by options.method. The spectral methods
+// compute the Laplace-Beltrami spectrum with options.spectral_eigenpairs pairs (and otherwise
+// SpectrumOptions' defaults) unless `spectrum` is given (e.g. from a cache; it must belong to
+// `data`'s mesh and have at least that many pairs). Other methods ignore `spectrum`.
 absl::StatusOr<std::shared_ptr<const DistanceSolver>> CreateDistanceSolver(
-    std::shared_ptr<const MeshData> data, const DistanceOptions& options = {});
+    std::shared_ptr<const MeshData> data, const DistanceOptions& options = {},
+    std::shared_ptr<const LaplaceBeltramiSpectrum> spectrum = nullptr);
 
 }  // namespace fuzzygeo
 
