@@ -21,3 +21,8 @@ if(TARGET fuzzygeo_server)
   target_link_libraries(service_bench PRIVATE fuzzygeo_bench_support fuzzygeo_server fuzzygeo_client
                         spdlog::spdlog)
 endif()
+
+# Issue 7 (beyond the paper): spectral truncation, accuracy against sigma, Theorem 3.2
+# measured (OpenMesh's decimater makes the remeshed copy).
+add_executable(beyond_bench beyond_bench.cc)
+target_link_libraries(beyond_bench PRIVATE fuzzygeo_bench_support OpenMeshTools OpenMeshCore)

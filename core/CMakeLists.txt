@@ -16,6 +16,7 @@ add_library(fuzzygeo_core STATIC
   eval/figure5.cc
   eval/manifest.cc
   eval/svg_histogram.cc
+  eval/svg_line_chart.cc
   eval/benchmark_error.cc
   eval/correspondence_picture.cc
   io/field_io.cc

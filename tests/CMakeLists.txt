@@ -35,7 +35,8 @@ if(TARGET fuzzygeo_server)
   add_dependencies(integration_test fuzzygeo-server fuzzygeo)
 endif()
 fuzzygeo_test(features_test features/laplace_beltrami_test.cc features/heat_kernel_signature_test.cc
-              features/persistence_test.cc features/feature_points_test.cc)
+              features/persistence_test.cc features/feature_points_test.cc
+              features/hks_descriptor_test.cc)
 fuzzygeo_test(features_shrec07_test features/features_shrec07_test.cc)
 target_link_libraries(features_shrec07_test PRIVATE fuzzygeo_feature_eval)
 fuzzygeo_test(ic_test ic/intersection_configuration_test.cc ic/scorer_test.cc)

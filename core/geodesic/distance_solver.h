@@ -47,7 +47,7 @@ struct DistanceOptions {
   int heat_batch = 32;
   // Diffusion and biharmonic only: k, the Laplace-Beltrami eigenpairs used (the constant mode
   // included; its term is zero). 100: biharmonic distances change by < 1% of the diameter from
-  // k = 100 to 200 on the SHREC'07 meshes (bench/spectral_bench).
+  // k = 100 to 200 on the SHREC'07 meshes (bench/beyond_bench).
   int spectral_eigenpairs = 100;
   // Diffusion only: the time t = diffusion_time_factor / lambda_2 on the unit-area mesh.
   double diffusion_time_factor = 0.1;

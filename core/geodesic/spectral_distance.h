@@ -25,7 +25,7 @@
 // tail beyond k is bounded by 2 max|phi^|^2 sum_{i > k} w_i^2, with (Weyl) lambda^_i ~ 4 pi i:
 // about 2 max|phi^|^2 / (16 pi^2 k) for biharmonic, and exp(-2 lambda^_k t) / (1 - exp(-8 pi
 // t)) times the same for diffusion; weight_of_last_pair() reports w_k / w_2 for logs.
-// bench/spectral_bench measures the effect of k on the distances and on the fields.
+// bench/beyond_bench measures the effect of k on the distances and on the fields.
 #ifndef FUZZYGEO_CORE_GEODESIC_SPECTRAL_DISTANCE_H_
 #define FUZZYGEO_CORE_GEODESIC_SPECTRAL_DISTANCE_H_
 

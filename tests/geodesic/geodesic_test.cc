@@ -216,7 +216,7 @@ TEST(DistanceSolverTest, RejectsBadSourcesAndNames) {
   EXPECT_EQ(d.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(std::string(d.status().message()), HasSubstr("sources[1] = 42 is out of range"));
   EXPECT_THAT(std::string(ParseDistanceMethod("exact").status().message()),
-              HasSubstr("expected dijkstra or heat"));
+              HasSubstr("expected dijkstra, heat, diffusion or biharmonic"));
   EXPECT_EQ(*ParseDistanceMethod("Heat"), DistanceMethod::kHeat);
   DistanceOptions o;
   o.heat_time_factor = -1;

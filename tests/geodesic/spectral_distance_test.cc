@@ -141,7 +141,9 @@ TEST(SpectralDistanceSphereTest, BiharmonicGrowsWithTheGeodesicDistance) {
   // Monotone up to the truncation's ripple: compare points 0.3 rad apart.
   for (size_t i = 0, j = 0; i < by_angle.size(); ++i) {
     while (j < by_angle.size() && by_angle[j].first < by_angle[i].first + 0.3) ++j;
-    if (j < by_angle.size()) EXPECT_LT(by_angle[i].second, by_angle[j].second);
+    if (j < by_angle.size()) {
+      EXPECT_LT(by_angle[i].second, by_angle[j].second);
+    }
   }
 }
 

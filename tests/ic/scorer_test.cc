@@ -13,6 +13,7 @@
 #include "core/ic/correspondence_scorer.h"
 #include "core/ic/gdd_scorer.h"
 #include "core/ic/icd_scorer.h"
+#include "core/ic/unary_term_scorer.h"
 #include "tests/search/search_fixtures.h"
 
 namespace fuzzygeo {
@@ -223,6 +224,101 @@ TEST(CorrespondenceScorerTest, FactoriesRejectIncompatibleInputs) {
   EXPECT_THAT(MakeGddScorer(zero, RandomPointSetDistances(3, 2), o).status().message(),
               HasSubstr("diameter"));
   EXPECT_TRUE(MakeGddScorer(zero, RandomPointSetDistances(3, 2)).ok());
+}
+
+Eigen::MatrixXd RandomUnary(int m, int mt, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Eigen::MatrixXd a(m, mt);
+  for (Eigen::Index i = 0; i < a.size(); ++i) a.data()[i] = u(rng);
+  return a;
+}
+
+double LiteralUnary(const Eigen::MatrixXd& u, double w, const std::vector<int>& map,
+                    const std::vector<int>& subset) {
+  double sum = 0.0;
+  for (int i : subset) sum += w * u(i, map[i]);
+  return sum;
+}
+
+// ICD + w U: the incremental costs still equal the growth of the literal partial sum (the
+// unary terms appear in ExtensionCost only), for ICD and GDD underneath.
+TEST(UnaryTermScorerTest, IncrementalCostsMatchTheLiteralPartialSums) {
+  std::mt19937 rng(9);
+  const IntersectionConfiguration s = RandomIc(7, 5), t = RandomIc(9, 6);
+  const Eigen::MatrixXd u = RandomUnary(7, 9, 11);
+  const double w = 3.5;
+  auto scorer = *AddUnaryTerm(*MakeIcdScorer(s, t), u, w, "hks");
+  EXPECT_EQ(scorer->name(), "icd+hks");
+  CheckEvaluator(
+      *scorer,
+      [&](const std::vector<int>& map, const std::vector<int>& subset) {
+        return LiteralIcd(s, t, map, subset, {}) + LiteralUnary(u, w, map, subset);
+      },
+      rng);
+  const PointSetDistances ds = RandomPointSetDistances(7, 7), dt = RandomPointSetDistances(9, 8);
+  auto gdd = *AddUnaryTerm(*MakeGddScorer(ds, dt), u, w);
+  CheckEvaluator(
+      *gdd,
+      [&](const std::vector<int>& map, const std::vector<int>& subset) {
+        return LiteralGdd(ds.pairwise, dt.pairwise, map, subset) + LiteralUnary(u, w, map, subset);
+      },
+      rng);
+}
+
+// Relabelling the source points (IC rows and unary rows alike) relabels the maps and leaves
+// every score unchanged; likewise the target points.
+TEST(UnaryTermScorerTest, ScoresAreInvariantToRelabelling) {
+  std::mt19937 rng(10);
+  const int m = 6, mt = 8;
+  const IntersectionConfiguration s = RandomIc(m, 1), t = RandomIc(mt, 2);
+  const Eigen::MatrixXd u = RandomUnary(m, mt, 3);
+  std::vector<int> ps(m), pt(mt);  // new label i is old label ps[i]
+  std::iota(ps.begin(), ps.end(), 0);
+  std::iota(pt.begin(), pt.end(), 0);
+  std::shuffle(ps.begin(), ps.end(), rng);
+  std::shuffle(pt.begin(), pt.end(), rng);
+  auto relabel = [](const IntersectionConfiguration& ic, const std::vector<int>& p) {
+    IntersectionConfiguration r = ic;
+    for (int i = 0; i < ic.m; ++i) {
+      for (int j = i; j < ic.m; ++j) {
+        for (int k = 0; k < ic.m; ++k) {
+          for (int l = k; l < ic.m; ++l) {
+            r.matrix(IntersectionConfiguration::PairIndex(i, j, ic.m),
+                     IntersectionConfiguration::PairIndex(k, l, ic.m)) = ic(p[i], p[j], p[k], p[l]);
+          }
+        }
+      }
+    }
+    return r;
+  };
+  std::vector<int> inverse_pt(mt);
+  for (int i = 0; i < mt; ++i) inverse_pt[pt[i]] = i;
+  Eigen::MatrixXd u2(m, mt);
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < mt; ++j) u2(i, j) = u(ps[i], pt[j]);
+  }
+  auto a = *AddUnaryTerm(*MakeIcdScorer(s, t), u, 2.0);
+  auto b = *AddUnaryTerm(*MakeIcdScorer(relabel(s, ps), relabel(t, pt)), u2, 2.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    const std::vector<int> h = RandomInjectiveMap(m, mt, rng);
+    std::vector<int> h2(m);  // new source i = old ps[i] -> old h[ps[i]] = new inverse_pt[..]
+    for (int i = 0; i < m; ++i) h2[i] = inverse_pt[h[ps[i]]];
+    EXPECT_NEAR(a->Score(h), b->Score(h2), 1e-12 * a->Score(h));
+  }
+}
+
+TEST(UnaryTermScorerTest, RejectsBadInputs) {
+  const IntersectionConfiguration s = RandomIc(4, 1), t = RandomIc(5, 2);
+  EXPECT_THAT(AddUnaryTerm(*MakeIcdScorer(s, t), RandomUnary(4, 4, 1), 1.0).status().message(),
+              HasSubstr("is 4 x 4 but the scorer maps 4 points into 5"));
+  EXPECT_THAT(AddUnaryTerm(*MakeIcdScorer(s, t), RandomUnary(4, 5, 1), -1.0).status().message(),
+              HasSubstr("weight = -1"));
+  Eigen::MatrixXd negative = RandomUnary(4, 5, 1);
+  negative(2, 3) = -0.5;
+  EXPECT_THAT(AddUnaryTerm(*MakeIcdScorer(s, t), negative, 1.0).status().message(),
+              HasSubstr("unary(2, 3) = -0.5"));
+  EXPECT_DOUBLE_EQ(UnaryWeightPerIcdTerm(0.5, 4), 32.0);
 }
 
 }  // namespace

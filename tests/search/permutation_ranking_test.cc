@@ -14,6 +14,7 @@
 
 #include "core/ic/gdd_scorer.h"
 #include "core/ic/icd_scorer.h"
+#include "core/ic/unary_term_scorer.h"
 #include "tests/search/search_fixtures.h"
 
 namespace fuzzygeo {
@@ -136,6 +137,44 @@ TEST(RankPermutationsTest, ExactEqualsExhaustiveOnMeshPointSets) {
     }
   }
   EXPECT_EQ(cases, 3 * (4 * 3 + 2 * 2));
+}
+
+// ICD + lambda * unary: the bounds stay lower bounds, so exact still returns exhaustive's
+// result bit for bit, with every bound, for permutations and injective maps; and the unary
+// term can move the truth up (a unary term that is 0 on the truth and 1 elsewhere).
+TEST(RankPermutationsTest, ExactEqualsExhaustiveWithAUnaryTerm) {
+  std::mt19937 rng(5);
+  for (int m = 5; m <= 8; ++m) {
+    for (int extra : {0, 1}) {
+      const int mt = m + extra;
+      const testing::StarPair p = MakeStarPair(m, mt, 300 + m);
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      Eigen::MatrixXd unary(m, mt);
+      for (Eigen::Index i = 0; i < unary.size(); ++i) unary.data()[i] = u(rng);
+      for (double lambda : {0.01, 0.3}) {
+        auto scorer = *AddUnaryTerm(*MakeIcdScorer(p.ic_source, p.ic_target), unary,
+                                    UnaryWeightPerIcdTerm(lambda, m), "random");
+        RankOptions o;
+        o.top_k = 16;
+        o.rank_of = {p.truth, RandomInjectiveMap(m, mt, rng)};
+        o.method = RankMethod::kExhaustive;
+        const RankResult exhaustive = *RankPermutations(*scorer, o);
+        o.method = RankMethod::kExact;
+        for (ExactBound bound : {ExactBound::kMinima, ExactBound::kAssignment,
+                                 ExactBound::kGilmoreLawler}) {
+          o.bound = bound;
+          ExpectSameResult(exhaustive, *RankPermutations(*scorer, o),
+                           absl::StrCat("m=", m, " m'=", mt, " lambda=", lambda,
+                                        " bound=", static_cast<int>(bound)));
+        }
+      }
+    }
+  }
+  const testing::StarPair p = MakeStarPair(7, 7, 42);
+  Eigen::MatrixXd hint = Eigen::MatrixXd::Ones(7, 7);
+  for (int i = 0; i < 7; ++i) hint(i, p.truth[i]) = 0.0;
+  auto scorer = *AddUnaryTerm(*MakeIcdScorer(p.ic_source, p.ic_target), hint, 1e6);
+  EXPECT_EQ(RankPermutations(*scorer)->top[0].map, p.truth);
 }
 
 TEST(RankPermutationsTest, ExactEqualsExhaustiveOnRandomMatricesAndInjectiveMaps) {

@@ -146,7 +146,7 @@ TEST_F(IntegrationTest, ErrorsHaveTheRightCodeAndSayWhy) {
   CommandResult method = Cli({"distances", sphere, "--from", "1", "--method", "exact", "--out",
                               MakeTempDir("o") + "/d.csv"});
   EXPECT_EQ(method.exit_code, 2);
-  EXPECT_THAT(method.err, HasSubstr("dijkstra or heat"));
+  EXPECT_THAT(method.err, HasSubstr("dijkstra, heat, diffusion or biharmonic"));
 }
 
 TEST_F(IntegrationTest, HealthAndStats) {
@@ -228,6 +228,61 @@ TEST_F(IntegrationTest, IcRankBeamAndFeaturesEndToEnd) {
   CommandResult hks = Cli({"features", s.a, "--count", "3", "--out", dir + "/hks.ply"});
   ASSERT_EQ(hks.exit_code, 0) << hks.err;
   EXPECT_TRUE(ReadMeshFromFile(dir + "/hks.ply").ok());
+}
+
+// Beyond the paper: spectral distances and ICD + lambda * HKS through the service.
+TEST_F(IntegrationTest, SpectralDistancesAndTheHksTermEndToEnd) {
+  const Mesh sphere = MakeIcosphere(3, 2.0);
+  const std::string path = WriteMesh(sphere, "sphere.ply");
+  const std::string dir = MakeTempDir("out");
+  for (const char* method : {"biharmonic", "diffusion"}) {
+    CommandResult d = Cli({"distances", path, "--from", "0,5", "--method", method,
+                           "--spectral-eigenpairs", "30", "--out", dir + "/d.npy"});
+    ASSERT_EQ(d.exit_code, 0) << d.err;
+    const Eigen::MatrixXd fields = *DecodeFieldsNpy(*ReadFileBytes(dir + "/d.npy"));
+    EXPECT_EQ(fields(0, 0), 0.0) << method;
+    EXPECT_EQ(fields(5, 0), fields(0, 1)) << method;  // symmetric, bitwise
+    EXPECT_GT(fields.maxCoeff(), 0.0) << method;
+  }
+  CommandResult bad = Cli({"distances", path, "--from", "0", "--method", "biharmonic",
+                           "--spectral-eigenpairs", "1", "--out", dir + "/d.npy"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("distance.spectral_eigenpairs = 1"));
+
+  const StarPair s = MakeStarPair();
+  std::vector<std::string> rank = {"--json", "rank", s.a, s.b, "--src-points", s.a_tips,
+                                   "--dst-points", s.b_tips, "--top", "3"};
+  std::vector<std::string> biharmonic = rank;
+  for (const char* a : {"--method", "biharmonic", "--spectral-eigenpairs", "40",
+                        "--sigma-fraction", "0.3"}) {
+    biharmonic.push_back(a);
+  }
+  CommandResult b = Cli(biharmonic);
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_THAT(b.out, HasSubstr("\"results\":[{\"map\":["));
+  std::vector<std::string> hks = rank;
+  for (const char* a : {"--hks-weight", "0.1", "--hks-eigenpairs", "40"}) hks.push_back(a);
+  CommandResult exact = Cli(hks);
+  ASSERT_EQ(exact.exit_code, 0) << exact.err;
+  hks.push_back("--search");
+  hks.push_back("exhaustive");
+  CommandResult exhaustive = Cli(hks);
+  ASSERT_EQ(exhaustive.exit_code, 0) << exhaustive.err;
+  EXPECT_EQ(exact.out.substr(0, exact.out.find("\"nodes\"")),
+            exhaustive.out.substr(0, exhaustive.out.find("\"nodes\"")));
+  // The HKS term adds to ICD: the best score is above plain ICD's.
+  CommandResult plain = Cli(rank);
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_NE(plain.out.substr(0, plain.out.find("\"nodes\"")),
+            exact.out.substr(0, exact.out.find("\"nodes\"")));
+  std::vector<std::string> gdd = rank;
+  for (const char* a : {"--scorer", "gdd", "--hks-weight", "0.1"}) gdd.push_back(a);
+  CommandResult refused = Cli(gdd);
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_THAT(refused.err, HasSubstr("ICD only"));
+  CommandResult stats = Cli({"stats"});
+  ASSERT_EQ(stats.exit_code, 0) << stats.err;
+  EXPECT_THAT(stats.out, HasSubstr("spectrum"));
 }
 
 TEST_F(IntegrationTest, SearchLimitsAndDeadlines) {
