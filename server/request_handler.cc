@@ -22,6 +22,17 @@ namespace {
 
 constexpr char kVersion[] = "fuzzygeo 0.1.0";
 
+// A time factor of DistanceOptions: 0 keeps the default, otherwise positive and finite.
+absl::Status SetFactor(double value, const char* field, double* out) {
+  if (value == 0) return absl::OkStatus();
+  if (!(value > 0) || !std::isfinite(value)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("distance.", field, " = ", value, " must be a positive finite number"));
+  }
+  *out = value;
+  return absl::OkStatus();
+}
+
 absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p, int max_eigenpairs) {
   DistanceOptions o;
   switch (p.method()) {
@@ -34,13 +45,9 @@ absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p, int max_
       return absl::InvalidArgumentError(
           absl::StrCat("distance.method = ", p.method(), " is not a known distance method"));
   }
-  if (p.heat_time_factor() != 0) {
-    if (!(p.heat_time_factor() > 0) || !std::isfinite(p.heat_time_factor())) {
-      return absl::InvalidArgumentError(absl::StrCat("distance.heat_time_factor = ",
-                                                     p.heat_time_factor(),
-                                                     " must be a positive finite number"));
-    }
-    o.heat_time_factor = p.heat_time_factor();
+  if (absl::Status s = SetFactor(p.heat_time_factor(), "heat_time_factor", &o.heat_time_factor);
+      !s.ok()) {
+    return s;
   }
   if (p.spectral_eigenpairs() != 0) {
     if (p.spectral_eigenpairs() < 2 || p.spectral_eigenpairs() > max_eigenpairs) {
@@ -50,13 +57,10 @@ absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p, int max_
     }
     o.spectral_eigenpairs = p.spectral_eigenpairs();
   }
-  if (p.diffusion_time_factor() != 0) {
-    if (!(p.diffusion_time_factor() > 0) || !std::isfinite(p.diffusion_time_factor())) {
-      return absl::InvalidArgumentError(absl::StrCat("distance.diffusion_time_factor = ",
-                                                     p.diffusion_time_factor(),
-                                                     " must be a positive finite number"));
-    }
-    o.diffusion_time_factor = p.diffusion_time_factor();
+  if (absl::Status s = SetFactor(p.diffusion_time_factor(), "diffusion_time_factor",
+                                 &o.diffusion_time_factor);
+      !s.ok()) {
+    return s;
   }
   // Only the chosen method's parameters may enter its cache key.
   if (!IsSpectralDistance(o.method)) {

@@ -4,23 +4,12 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/eval/svg_util.h"
 
 namespace fuzzygeo {
 namespace {
 
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
+using svg_internal::Escape;
 
 }  // namespace
 
@@ -28,11 +17,7 @@ std::string RenderHistogramSvg(const std::string& title, const std::vector<Histo
   constexpr double kPanelW = 360, kPanelH = 260, kLeft = 46, kBottom = 60, kTop = 40;
   const double width = kPanelW * std::max<size_t>(1, panels.size()) + 20;
   const double height = kPanelH + kTop + 30;
-  std::string svg = absl::StrFormat(
-      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" height=\"%.0f\" "
-      "font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%%\" height=\"100%%\" "
-      "fill=\"white\"/>\n<text x=\"%.0f\" y=\"20\" text-anchor=\"middle\" font-size=\"14\">%s</text>\n",
-      width, height, width / 2, Escape(title));
+  std::string svg = svg_internal::Open(width, height, title);
   for (size_t p = 0; p < panels.size(); ++p) {
     const HistogramPanel& panel = panels[p];
     const double x0 = 10 + p * kPanelW + kLeft, y0 = kTop + kPanelH - kBottom;

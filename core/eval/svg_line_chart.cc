@@ -6,22 +6,12 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/eval/svg_util.h"
 
 namespace fuzzygeo {
 namespace {
 
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
+using svg_internal::Escape;
 
 // Maps data values to [0, 1] on a linear or log axis.
 struct Axis {
@@ -51,12 +41,7 @@ struct Axis {
 std::string RenderLineChartsSvg(const std::string& title, const std::vector<LineChart>& charts) {
   constexpr double kW = 420, kH = 320, kLeft = 56, kRight = 16, kTop = 48, kBottom = 70;
   const double width = kW * std::max<size_t>(1, charts.size()) + 20, height = kH + kTop;
-  std::string svg = absl::StrFormat(
-      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" height=\"%.0f\" "
-      "font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%%\" height=\"100%%\" "
-      "fill=\"white\"/>\n<text x=\"%.0f\" y=\"20\" text-anchor=\"middle\" font-size=\"14\">%s"
-      "</text>\n",
-      width, height, width / 2, Escape(title));
+  std::string svg = svg_internal::Open(width, height, title);
   for (size_t c = 0; c < charts.size(); ++c) {
     const LineChart& chart = charts[c];
     Axis ax{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),

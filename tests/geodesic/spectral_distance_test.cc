@@ -14,17 +14,13 @@
 #include "core/geodesic/distance_solver.h"
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
+#include "tests/features/spectrum_test_util.h"
 
 namespace fuzzygeo {
 namespace {
 
 using ::testing::HasSubstr;
-
-std::shared_ptr<const MeshData> Prepare(Mesh m) {
-  absl::StatusOr<std::shared_ptr<const MeshData>> d = PrepareMesh(std::move(m));
-  EXPECT_TRUE(d.ok()) << d.status();
-  return *d;
-}
+using testing::Prepare;
 
 // An elongated ellipsoid (no repeated eigenvalues among the first few) and its spectrum.
 class SpectralDistanceTest : public ::testing::Test {

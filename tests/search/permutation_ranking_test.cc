@@ -69,6 +69,19 @@ void ExpectSameResult(const RankResult& a, const RankResult& b, const std::strin
   }
 }
 
+// Ranks the top 16 and the ranks of the truth and of one random map exhaustively into
+// *exhaustive; returns the same options set to the exact search.
+RankOptions ExhaustiveFirst(const CorrespondenceScorer& scorer, const std::vector<int>& truth,
+                            std::mt19937& rng, RankResult* exhaustive) {
+  RankOptions o;
+  o.top_k = 16;
+  o.rank_of = {truth, RandomInjectiveMap(scorer.source_size(), scorer.target_size(), rng)};
+  o.method = RankMethod::kExhaustive;
+  *exhaustive = *RankPermutations(scorer, o);
+  o.method = RankMethod::kExact;
+  return o;
+}
+
 TEST(RankPermutationsTest, ExhaustiveMatchesBruteForceTopAndRanks) {
   for (int mt : {5, 6}) {
     const IntersectionConfiguration s = RandomIc(5, 21), t = RandomIc(mt, 22);
@@ -111,12 +124,8 @@ TEST(RankPermutationsTest, ExactEqualsExhaustiveOnMeshPointSets) {
       normalised.normalization = GddNormalization::kPointSetDiameter;
       scorers.push_back(*MakeGddScorer(p.source, p.target, normalised));
       for (const auto& scorer : scorers) {
-        RankOptions o;
-        o.top_k = 16;
-        o.rank_of = {p.truth, RandomInjectiveMap(m, m, rng)};
-        o.method = RankMethod::kExhaustive;
-        const RankResult exhaustive = *RankPermutations(*scorer, o);
-        o.method = RankMethod::kExact;
+        RankResult exhaustive;
+        RankOptions o = ExhaustiveFirst(*scorer, p.truth, rng, &exhaustive);
         for (ExactBound bound : {ExactBound::kPrefix, ExactBound::kMinima, ExactBound::kAssignment,
                                  ExactBound::kGilmoreLawler}) {
           o.bound = bound;
@@ -154,12 +163,8 @@ TEST(RankPermutationsTest, ExactEqualsExhaustiveWithAUnaryTerm) {
       for (double lambda : {0.01, 0.3}) {
         auto scorer = *AddUnaryTerm(*MakeIcdScorer(p.ic_source, p.ic_target), unary,
                                     UnaryWeightPerIcdTerm(lambda, m), "random");
-        RankOptions o;
-        o.top_k = 16;
-        o.rank_of = {p.truth, RandomInjectiveMap(m, mt, rng)};
-        o.method = RankMethod::kExhaustive;
-        const RankResult exhaustive = *RankPermutations(*scorer, o);
-        o.method = RankMethod::kExact;
+        RankResult exhaustive;
+        RankOptions o = ExhaustiveFirst(*scorer, p.truth, rng, &exhaustive);
         for (ExactBound bound : {ExactBound::kMinima, ExactBound::kAssignment,
                                  ExactBound::kGilmoreLawler}) {
           o.bound = bound;
