@@ -22,7 +22,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <map>
+#include <queue>
 #include <random>
 #include <string>
 #include <vector>
@@ -52,7 +54,8 @@ namespace fuzzygeo::bench {
 namespace {
 
 const std::vector<double> kSigmas = {0.02, 0.03, 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.5};
-const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"};
+const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
+                         "#9467bd", "#8c564b", "#e377c2", "#17becf"};
 
 template <typename T>
 T Check(absl::StatusOr<T> v, const std::string& what) {
@@ -154,7 +157,7 @@ void SigmaSweep(const std::string& shrec, const std::string& out_dir) {
       sm.distances = Check(ComputePointSetDistances(*solver, points), "distances");
       meshes.emplace(id, std::move(sm));
     }
-    LineSeries s1{m.name, kColors[n % 6]}, s2{m.name, kColors[n % 6]};
+    LineSeries s1{m.name, kColors[n % 8]}, s2{m.name, kColors[n % 8]};
     std::vector<std::string> row1 = {m.name, "first = 1"}, row2 = {m.name, "all k in first k"};
     for (double sigma : kSigmas) {
       IcOptions ic;
@@ -208,16 +211,28 @@ void SigmaSweep(const std::string& shrec, const std::string& out_dir) {
 
 using OmMesh = OpenMesh::TriMesh_ArrayKernelT<>;
 
-// Quadric-error decimation (OpenMesh) to about `fraction` of the vertices.
-Mesh Decimate(const Mesh& in, double fraction) {
+// Quadric-error decimation (OpenMesh) to about `fraction` of the vertices, with the
+// correspondence f: X -> Y it induces. Halfedge collapses keep the surviving vertices where they
+// were, so each survivor is its own image; every removed vertex maps to the survivor nearest to
+// it along the edges of X (multi-source Dijkstra), a geodesic analogue of the collapse that
+// removed it. (Nearest in R^3 would jump between touching arms.)
+Mesh Decimate(const MeshData& x, double fraction, std::vector<int>* f) {
+  const Mesh& in = x.mesh;
   OmMesh om;
+  // The decimater deletes elements through their status flags.
+  om.request_vertex_status();
+  om.request_edge_status();
+  om.request_face_status();
   std::vector<OmMesh::VertexHandle> vh;
+  OpenMesh::VPropHandleT<int> original;
+  om.add_property(original);
   for (int v = 0; v < in.num_vertices(); ++v) {
     vh.push_back(om.add_vertex(OmMesh::Point(in.vertices(v, 0), in.vertices(v, 1),
                                              in.vertices(v, 2))));
+    om.property(original, vh.back()) = v;
   }
-  for (int f = 0; f < in.num_faces(); ++f) {
-    om.add_face(vh[in.faces(f, 0)], vh[in.faces(f, 1)], vh[in.faces(f, 2)]);
+  for (int fi = 0; fi < in.num_faces(); ++fi) {
+    om.add_face(vh[in.faces(fi, 0)], vh[in.faces(fi, 1)], vh[in.faces(fi, 2)]);
   }
   OpenMesh::Decimater::DecimaterT<OmMesh> decimater(om);
   OpenMesh::Decimater::ModQuadricT<OmMesh>::Handle quadric;
@@ -227,28 +242,39 @@ Mesh Decimate(const Mesh& in, double fraction) {
   om.garbage_collection();
   Mesh out;
   out.vertices.resize(static_cast<int>(om.n_vertices()), 3);
+  std::vector<double> dist(in.num_vertices(), std::numeric_limits<double>::infinity());
+  f->assign(in.num_vertices(), -1);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
   for (const auto& v : om.vertices()) {
     const auto p = om.point(v);
     out.vertices.row(v.idx()) << p[0], p[1], p[2];
+    const int o = om.property(original, v);
+    (*f)[o] = v.idx();
+    dist[o] = 0;
+    heap.push({0.0, o});
   }
-  out.faces.resize(static_cast<int>(om.n_faces()), 3);
-  for (const auto& f : om.faces()) {
-    int c = 0;
-    for (const auto& v : om.fv_range(f)) out.faces(f.idx(), c++) = v.idx();
-  }
-  return out;
-}
-
-std::vector<int> NearestVertices(const Mesh& from, const Mesh& to) {
-  std::vector<int> f(from.num_vertices());
-  for (int x = 0; x < from.num_vertices(); ++x) {
-    double best = 1e300;
-    for (int y = 0; y < to.num_vertices(); ++y) {
-      const double d = (from.vertices.row(x) - to.vertices.row(y)).squaredNorm();
-      if (d < best) best = d, f[x] = y;
+  const MeshTopology& t = x.topology;
+  while (!heap.empty()) {
+    const auto [d, v] = heap.top();
+    heap.pop();
+    if (d > dist[v]) continue;
+    for (int k = t.offsets[v]; k < t.offsets[v + 1]; ++k) {
+      const int u = t.neighbors[k];
+      const double du = d + (in.vertices.row(u) - in.vertices.row(v)).norm();
+      if (du < dist[u]) {
+        dist[u] = du;
+        (*f)[u] = (*f)[v];
+        heap.push({du, u});
+      }
     }
   }
-  return f;
+  out.faces.resize(static_cast<int>(om.n_faces()), 3);
+  for (const auto& face : om.faces()) {
+    int c = 0;
+    for (const auto& v : om.fv_range(face)) out.faces(face.idx(), c++) = v.idx();
+  }
+  return out;
 }
 
 struct Perturbation {
@@ -264,7 +290,9 @@ struct TheoremRow {
   std::vector<double> sup;   // per sigma: max over pairs of ||G - G' o f||_inf
 };
 
-void TheoremCheck(const std::string& shrec, const std::string& out_dir) {
+void TheoremCheck(const std::string& shrec, const std::string& out_dir, DistanceMethod method) {
+  DistanceOptions distance;
+  distance.method = method;
   struct Case {
     std::string manifest;
     int id;
@@ -285,7 +313,7 @@ void TheoremCheck(const std::string& shrec, const std::string& out_dir) {
     const std::vector<VertexId> points = Check(SelectLandmarks(landmarks, m.points), "points");
     auto x = Check(PrepareMesh(x_mesh), "prepare");
     const PointSetDistances dx =
-        Check(ComputePointSetDistances(*Check(CreateDistanceSolver(x, Heat()), "solver"), points),
+        Check(ComputePointSetDistances(*Check(CreateDistanceSolver(x, distance), "solver"), points),
               "distances");
     const double diameter = dx.Diameter();
     std::vector<Perturbation> perturbations;
@@ -300,16 +328,16 @@ void TheoremCheck(const std::string& shrec, const std::string& out_dir) {
       perturbations.push_back(std::move(p));
     }
     for (double keep : {0.5, 0.25}) {
-      Perturbation p{absl::StrFormat("decimated to %.0f%%", 100 * keep), 0,
-                     Decimate(x_mesh, keep), {}};
-      p.f = NearestVertices(x_mesh, p.mesh);
+      Perturbation p{absl::StrFormat("decimated to %.0f%%", 100 * keep), 0, {}, {}};
+      p.mesh = Decimate(*x, keep, &p.f);
+      p.name = absl::StrFormat("decimated to %d vertices", p.mesh.num_vertices());
       perturbations.push_back(std::move(p));
     }
     LineChart chart{absl::StrCat(m.category, " ", c.id, ": ||G - G' o f||_inf (solid), 4 D / sigma (dashed)"),
                     "sigma / point-set diameter", "sup over pairs and vertices"};
     chart.log_x = chart.log_y = true;
-    LineSeries noise_series{absl::StrCat(m.category, " ", c.id), kColors[ci % 6]};
-    LineSeries noise_bound{absl::StrCat(m.category, " ", c.id, " bound"), kColors[ci % 6]};
+    LineSeries noise_series{absl::StrCat(m.category, " ", c.id), kColors[ci % 8]};
+    LineSeries noise_bound{absl::StrCat(m.category, " ", c.id, " bound"), kColors[ci % 8]};
     noise_bound.dashed = true;
     for (size_t pi = 0; pi < perturbations.size(); ++pi) {
       const Perturbation& p = perturbations[pi];
@@ -317,7 +345,7 @@ void TheoremCheck(const std::string& shrec, const std::string& out_dir) {
       std::vector<VertexId> fp;
       for (VertexId v : points) fp.push_back(p.f[v]);
       const PointSetDistances dy = Check(
-          ComputePointSetDistances(*Check(CreateDistanceSolver(y, Heat()), "solver"), fp),
+          ComputePointSetDistances(*Check(CreateDistanceSolver(y, distance), "solver"), fp),
           "distances");
       double distortion = 0;
       for (int s = 0; s < dx.size(); ++s) {
@@ -327,7 +355,7 @@ void TheoremCheck(const std::string& shrec, const std::string& out_dir) {
       }
       TheoremRow row{absl::StrCat(m.category, " ", c.id), p.name, distortion / diameter, {}};
       bool within = true;
-      LineSeries measured{p.name, kColors[pi % 6]}, bound{"", kColors[pi % 6]};
+      LineSeries measured{p.name, kColors[pi % 8]}, bound{"", kColors[pi % 8]};
       bound.dashed = true;
       for (double fraction : kSigmas) {
         const double sigma = fraction * diameter;
@@ -371,8 +399,6 @@ void TheoremCheck(const std::string& shrec, const std::string& out_dir) {
       std::fprintf(stderr, "%s %s: D/diam %.4f\n", row.mesh.c_str(), p.name.c_str(),
                    row.distortion);
     }
-    // Unlabelled bound series: drop them from the legend by giving them the measured label.
-    for (size_t k = 1; k < chart.series.size(); k += 2) chart.series[k].label = "";
     charts.push_back(chart);
     vs_noise.series.push_back(noise_series);
     vs_noise.series.push_back(noise_bound);
@@ -380,12 +406,16 @@ void TheoremCheck(const std::string& shrec, const std::string& out_dir) {
   charts.push_back(vs_noise);
   std::printf(
       "\n## Theorem 3.2: measured sup_x |G_pq(x) - G'_f(p)f(q)(f(x))| over all pairs of the "
-      "point set, against 4 D / sigma (sigma as a fraction of the point-set diameter; heat "
-      "distances; D = distortion of f on the distances from S)\n\n");
+      "point set, against 4 D / sigma (sigma as a fraction of the point-set diameter; %s "
+      "distances; D = distortion of f on the distances from S)\n\n",
+      std::string(DistanceMethodName(method)).c_str());
   table.Print();
-  const std::string path = out_dir + "/theorem32.svg";
+  const std::string path =
+      absl::StrCat(out_dir, "/theorem32-", DistanceMethodName(method), ".svg");
   if (absl::Status s = WriteFileAtomically(
-          path, RenderLineChartsSvg("Theorem 3.2: stability of fuzzy geodesics, measured", charts));
+          path, RenderLineChartsSvg(absl::StrCat("Theorem 3.2: stability of fuzzy geodesics, ",
+                                                 DistanceMethodName(method), " distances"),
+                                    charts));
       !s.ok()) {
     std::fprintf(stderr, "%s\n", s.ToString().c_str());
   } else {
@@ -423,7 +453,12 @@ int main(int argc, char** argv) {
   std::string mk = "mkdir -p '" + out + "'";
   if (std::system(mk.c_str()) != 0) return 1;
   if (truncation) fuzzygeo::bench::Truncation(shrec);
-  if (theorem) fuzzygeo::bench::TheoremCheck(shrec, out);
+  if (theorem) {
+    // Dijkstra (the paper's metric) is robust to the decimated copy's obtuse triangles; the
+    // heat method is not (its cotan Laplacian loses the maximum principle there).
+    fuzzygeo::bench::TheoremCheck(shrec, out, fuzzygeo::DistanceMethod::kDijkstra);
+    fuzzygeo::bench::TheoremCheck(shrec, out, fuzzygeo::DistanceMethod::kHeat);
+  }
   if (sweep) fuzzygeo::bench::SigmaSweep(shrec, out);
   return 0;
 }

@@ -40,7 +40,15 @@ struct Axis {
 
 std::string RenderLineChartsSvg(const std::string& title, const std::vector<LineChart>& charts) {
   constexpr double kW = 420, kH = 320, kLeft = 56, kRight = 16, kTop = 48, kBottom = 70;
-  const double width = kW * std::max<size_t>(1, charts.size()) + 20, height = kH + kTop;
+  // Legend rows (two entries a row, unlabelled series left out) below each chart.
+  size_t legend_rows = 0;
+  for (const LineChart& chart : charts) {
+    size_t labelled = 0;
+    for (const LineSeries& s : chart.series) labelled += !s.label.empty();
+    legend_rows = std::max(legend_rows, (labelled + 1) / 2);
+  }
+  const double width = kW * std::max<size_t>(1, charts.size()) + 20;
+  const double height = kH + kTop + 13.0 * std::max<double>(0, legend_rows - 2.0);
   std::string svg = svg_internal::Open(width, height, title);
   for (size_t c = 0; c < charts.size(); ++c) {
     const LineChart& chart = charts[c];
@@ -87,6 +95,7 @@ std::string RenderLineChartsSvg(const std::string& title, const std::vector<Line
                           "<text transform=\"translate(%.1f,%.1f) rotate(-90)\" "
                           "text-anchor=\"middle\">%s</text>\n",
                           x0 - 42, y0 - ph / 2, Escape(chart.y_label));
+    size_t legend = 0;
     for (size_t si = 0; si < chart.series.size(); ++si) {
       const LineSeries& s = chart.series[si];
       std::string points;
@@ -103,8 +112,10 @@ std::string RenderLineChartsSvg(const std::string& title, const std::vector<Line
                             "<polyline points=\"%s\" fill=\"none\" stroke=\"%s\" "
                             "stroke-width=\"1.5\"%s/>\n",
                             points, s.color, s.dashed ? " stroke-dasharray=\"5,3\"" : "");
+      if (s.label.empty()) continue;
       // Legend below the axis label, two columns.
-      const double lx = x0 + (si % 2) * pw / 2, ly = y0 + 46 + 13 * (si / 2);
+      const double lx = x0 + (legend % 2) * pw / 2, ly = y0 + 46 + 13.0 * (legend / 2);
+      ++legend;
       absl::StrAppendFormat(&svg,
                             "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" "
                             "stroke-width=\"2\"%s/><text x=\"%.1f\" y=\"%.1f\">%s</text>\n",
