@@ -100,6 +100,7 @@ void Truncation(const std::string& shrec) {
     for (DistanceMethod method : {DistanceMethod::kBiharmonic, DistanceMethod::kDiffusion}) {
       DistanceOptions d;
       d.method = method;
+      d.diffusion_time_factor = 0.1;  // a small time: the most truncation-sensitive case shown
       auto at = [&](int k) {
         d.spectral_eigenpairs = k;
         return Check(ComputePointSetDistances(

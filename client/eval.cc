@@ -683,7 +683,7 @@ int Eval(const GlobalArgs& g, const EvalArgs& a) {
                          a.scoring.distance.method == "diffusion"
                              ? absl::StrCat(", t = ",
                                             a.scoring.distance.diffusion_time_factor == 0
-                                                ? 0.1
+                                                ? 1.0
                                                 : a.scoring.distance.diffusion_time_factor,
                                             " / lambda_2")
                              : "",

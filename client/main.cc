@@ -21,7 +21,7 @@ void AddSpectral(CLI::App* cmd, DistanceArgs* d) {
   cmd->add_option("--spectral-eigenpairs", d->spectral_eigenpairs,
                   "diffusion, biharmonic: Laplace-Beltrami eigenpairs (0: the server's 100)");
   cmd->add_option("--diffusion-time", d->diffusion_time_factor,
-                  "diffusion: time t = factor / lambda_2 on the unit-area mesh (0: 0.1)");
+                  "diffusion: time t = factor / lambda_2 on the unit-area mesh (0: 1)");
 }
 
 void AddDistance(CLI::App* cmd, DistanceArgs* d) {

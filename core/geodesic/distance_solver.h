@@ -49,8 +49,9 @@ struct DistanceOptions {
   // included; its term is zero). 100: biharmonic distances change by < 1% of the diameter from
   // k = 100 to 200 on the SHREC'07 meshes (bench/beyond_bench).
   int spectral_eigenpairs = 100;
-  // Diffusion only: the time t = diffusion_time_factor / lambda_2 on the unit-area mesh.
-  double diffusion_time_factor = 0.1;
+  // Diffusion only: the time t = diffusion_time_factor / lambda_2 on the unit-area mesh. 1 ranks
+  // the SHREC'07 manifests best of 0.1, 1 (README); smaller times are more local.
+  double diffusion_time_factor = 1.0;
 
   // A short stable key for caches, e.g. "heat:t=1:cholmod", "biharmonic:k=100".
   std::string CacheKey() const;
