@@ -15,7 +15,8 @@ function(fuzzygeo_test name)
 endfunction()
 
 fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc)
-fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_test.cc)
+fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_test.cc
+              geodesic/spectral_distance_test.cc)
 fuzzygeo_test(io_test io/field_io_test.cc)
 fuzzygeo_test(eval_stats_test eval/manifest_test.cc eval/figure5_test.cc
               eval/benchmark_error_test.cc)
@@ -34,7 +35,8 @@ if(TARGET fuzzygeo_server)
   add_dependencies(integration_test fuzzygeo-server fuzzygeo)
 endif()
 fuzzygeo_test(features_test features/laplace_beltrami_test.cc features/heat_kernel_signature_test.cc
-              features/persistence_test.cc features/feature_points_test.cc)
+              features/persistence_test.cc features/feature_points_test.cc
+              features/hks_descriptor_test.cc)
 fuzzygeo_test(features_shrec07_test features/features_shrec07_test.cc)
 target_link_libraries(features_shrec07_test PRIVATE fuzzygeo_feature_eval)
 fuzzygeo_test(ic_test ic/intersection_configuration_test.cc ic/scorer_test.cc)

@@ -14,6 +14,7 @@
 
 #include "core/ic/gdd_scorer.h"
 #include "core/ic/icd_scorer.h"
+#include "core/ic/unary_term_scorer.h"
 #include "tests/search/search_fixtures.h"
 
 namespace fuzzygeo {
@@ -68,6 +69,19 @@ void ExpectSameResult(const RankResult& a, const RankResult& b, const std::strin
   }
 }
 
+// Ranks the top 16 and the ranks of the truth and of one random map exhaustively into
+// *exhaustive; returns the same options set to the exact search.
+RankOptions ExhaustiveFirst(const CorrespondenceScorer& scorer, const std::vector<int>& truth,
+                            std::mt19937& rng, RankResult* exhaustive) {
+  RankOptions o;
+  o.top_k = 16;
+  o.rank_of = {truth, RandomInjectiveMap(scorer.source_size(), scorer.target_size(), rng)};
+  o.method = RankMethod::kExhaustive;
+  *exhaustive = *RankPermutations(scorer, o);
+  o.method = RankMethod::kExact;
+  return o;
+}
+
 TEST(RankPermutationsTest, ExhaustiveMatchesBruteForceTopAndRanks) {
   for (int mt : {5, 6}) {
     const IntersectionConfiguration s = RandomIc(5, 21), t = RandomIc(mt, 22);
@@ -110,12 +124,8 @@ TEST(RankPermutationsTest, ExactEqualsExhaustiveOnMeshPointSets) {
       normalised.normalization = GddNormalization::kPointSetDiameter;
       scorers.push_back(*MakeGddScorer(p.source, p.target, normalised));
       for (const auto& scorer : scorers) {
-        RankOptions o;
-        o.top_k = 16;
-        o.rank_of = {p.truth, RandomInjectiveMap(m, m, rng)};
-        o.method = RankMethod::kExhaustive;
-        const RankResult exhaustive = *RankPermutations(*scorer, o);
-        o.method = RankMethod::kExact;
+        RankResult exhaustive;
+        RankOptions o = ExhaustiveFirst(*scorer, p.truth, rng, &exhaustive);
         for (ExactBound bound : {ExactBound::kPrefix, ExactBound::kMinima, ExactBound::kAssignment,
                                  ExactBound::kGilmoreLawler}) {
           o.bound = bound;
@@ -136,6 +146,40 @@ TEST(RankPermutationsTest, ExactEqualsExhaustiveOnMeshPointSets) {
     }
   }
   EXPECT_EQ(cases, 3 * (4 * 3 + 2 * 2));
+}
+
+// ICD + lambda * unary: the bounds stay lower bounds, so exact still returns exhaustive's
+// result bit for bit, with every bound, for permutations and injective maps; and the unary
+// term can move the truth up (a unary term that is 0 on the truth and 1 elsewhere).
+TEST(RankPermutationsTest, ExactEqualsExhaustiveWithAUnaryTerm) {
+  std::mt19937 rng(5);
+  for (int m = 5; m <= 8; ++m) {
+    for (int extra : {0, 1}) {
+      const int mt = m + extra;
+      const testing::StarPair p = MakeStarPair(m, mt, 300 + m);
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      Eigen::MatrixXd unary(m, mt);
+      for (Eigen::Index i = 0; i < unary.size(); ++i) unary.data()[i] = u(rng);
+      for (double lambda : {0.01, 0.3}) {
+        auto scorer = *AddUnaryTerm(*MakeIcdScorer(p.ic_source, p.ic_target), unary,
+                                    UnaryWeightPerIcdTerm(lambda, m), "random");
+        RankResult exhaustive;
+        RankOptions o = ExhaustiveFirst(*scorer, p.truth, rng, &exhaustive);
+        for (ExactBound bound : {ExactBound::kMinima, ExactBound::kAssignment,
+                                 ExactBound::kGilmoreLawler}) {
+          o.bound = bound;
+          ExpectSameResult(exhaustive, *RankPermutations(*scorer, o),
+                           absl::StrCat("m=", m, " m'=", mt, " lambda=", lambda,
+                                        " bound=", static_cast<int>(bound)));
+        }
+      }
+    }
+  }
+  const testing::StarPair p = MakeStarPair(7, 7, 42);
+  Eigen::MatrixXd hint = Eigen::MatrixXd::Ones(7, 7);
+  for (int i = 0; i < 7; ++i) hint(i, p.truth[i]) = 0.0;
+  auto scorer = *AddUnaryTerm(*MakeIcdScorer(p.ic_source, p.ic_target), hint, 1e6);
+  EXPECT_EQ(RankPermutations(*scorer)->top[0].map, p.truth);
 }
 
 TEST(RankPermutationsTest, ExactEqualsExhaustiveOnRandomMatricesAndInjectiveMaps) {
