@@ -4,7 +4,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 #include <iostream>
+#include <utility>
+#include <vector>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/numbers.h"
@@ -61,22 +64,33 @@ absl::StatusOr<std::vector<int32_t>> ParseIds(const std::string& text, const cha
   return ids;
 }
 
+// The value of a flag that names one of a few choices (case-insensitive). InvalidArgument
+// names the flag, the value and every choice.
+template <typename E>
+absl::StatusOr<E> ParseChoice(absl::string_view flag, const std::string& text,
+                              std::initializer_list<std::pair<absl::string_view, E>> choices) {
+  const std::string lower = absl::AsciiStrToLower(text);
+  std::vector<absl::string_view> names;
+  for (const auto& [name, value] : choices) {
+    if (lower == name) return value;
+    names.push_back(name);
+  }
+  const absl::string_view last = names.back();
+  names.pop_back();
+  return absl::InvalidArgumentError(absl::StrCat(flag, ": '", text, "' is not ",
+                                                 absl::StrJoin(names, ", "), " or ", last));
+}
+
 absl::StatusOr<v1::DistanceOptions> ToProto(const DistanceArgs& a) {
   v1::DistanceOptions p;
-  const std::string m = absl::AsciiStrToLower(a.method);
-  if (m == "heat") {
-    p.set_method(v1::DISTANCE_METHOD_HEAT);
-  } else if (m == "dijkstra") {
-    p.set_method(v1::DISTANCE_METHOD_DIJKSTRA);
-  } else if (m == "diffusion") {
-    p.set_method(v1::DISTANCE_METHOD_DIFFUSION);
-  } else if (m == "biharmonic") {
-    p.set_method(v1::DISTANCE_METHOD_BIHARMONIC);
-  } else {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "--method: '", a.method,
-        "' is not a distance method (dijkstra, heat, diffusion or biharmonic)"));
-  }
+  absl::StatusOr<v1::DistanceMethod> method = ParseChoice<v1::DistanceMethod>(
+      "--method", a.method,
+      {{"dijkstra", v1::DISTANCE_METHOD_DIJKSTRA},
+       {"heat", v1::DISTANCE_METHOD_HEAT},
+       {"diffusion", v1::DISTANCE_METHOD_DIFFUSION},
+       {"biharmonic", v1::DISTANCE_METHOD_BIHARMONIC}});
+  if (!method.ok()) return method.status();
+  p.set_method(*method);
   p.set_heat_time_factor(a.heat_time_factor);
   p.set_spectral_eigenpairs(a.spectral_eigenpairs);
   p.set_diffusion_time_factor(a.diffusion_time_factor);
@@ -110,24 +124,16 @@ absl::StatusOr<v1::IcOptions> IcToProto(const SigmaArgs& sigma, const std::strin
     }
     ic.set_p_norm(p);
   }
-  const std::string w = absl::AsciiStrToLower(weighting);
-  if (w == "area") {
-    ic.set_weighting(v1::IC_WEIGHTING_AREA_NORMALIZED);
-  } else if (w == "vertex") {
-    ic.set_weighting(v1::IC_WEIGHTING_VERTEX_SUM);
-  } else {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--weighting: '", weighting, "' is not area or vertex"));
-  }
-  const std::string n = absl::AsciiStrToLower(normalize);
-  if (n == "none") {
-    ic.set_normalization(v1::IC_NORMALIZATION_NONE);
-  } else if (n == "cosine") {
-    ic.set_normalization(v1::IC_NORMALIZATION_COSINE);
-  } else {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--normalize: '", normalize, "' is not none or cosine"));
-  }
+  absl::StatusOr<v1::IcWeighting> w = ParseChoice<v1::IcWeighting>(
+      "--weighting", weighting,
+      {{"area", v1::IC_WEIGHTING_AREA_NORMALIZED}, {"vertex", v1::IC_WEIGHTING_VERTEX_SUM}});
+  if (!w.ok()) return w.status();
+  ic.set_weighting(*w);
+  absl::StatusOr<v1::IcNormalization> n = ParseChoice<v1::IcNormalization>(
+      "--normalize", normalize,
+      {{"none", v1::IC_NORMALIZATION_NONE}, {"cosine", v1::IC_NORMALIZATION_COSINE}});
+  if (!n.ok()) return n.status();
+  ic.set_normalization(*n);
   return ic;
 }
 
@@ -135,15 +141,10 @@ absl::StatusOr<v1::IcOptions> IcToProto(const SigmaArgs& sigma, const std::strin
 
 absl::StatusOr<v1::ScoringOptions> ScoringToProto(const ScoringArgs& a) {
   v1::ScoringOptions p;
-  const std::string s = absl::AsciiStrToLower(a.scorer);
-  if (s == "icd") {
-    p.set_scorer(v1::SCORER_ICD);
-  } else if (s == "gdd") {
-    p.set_scorer(v1::SCORER_GDD);
-  } else {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--scorer: '", a.scorer, "' is not a scorer (icd or gdd)"));
-  }
+  absl::StatusOr<v1::Scorer> scorer = ParseChoice<v1::Scorer>(
+      "--scorer", a.scorer, {{"icd", v1::SCORER_ICD}, {"gdd", v1::SCORER_GDD}});
+  if (!scorer.ok()) return scorer.status();
+  p.set_scorer(*scorer);
   absl::StatusOr<v1::DistanceOptions> d = ToProto(a.distance);
   if (!d.ok()) return d.status();
   *p.mutable_distance() = *d;
@@ -577,15 +578,11 @@ int Rank(const GlobalArgs& g, const RankArgs& a) {
   absl::StatusOr<v1::ScoringOptions> scoring = ScoringToProto(a.scoring);
   if (!scoring.ok()) return Fail(scoring.status());
   v1::RankPermutationsRequest request;
-  const std::string search = absl::AsciiStrToLower(a.search);
-  if (search == "exhaustive") {
-    request.set_search(v1::SEARCH_METHOD_EXHAUSTIVE);
-  } else if (search == "exact") {
-    request.set_search(v1::SEARCH_METHOD_EXACT);
-  } else {
-    return Fail(absl::InvalidArgumentError(
-        absl::StrCat("--search: '", a.search, "' is not exhaustive or exact")));
-  }
+  absl::StatusOr<v1::SearchMethod> search = ParseChoice<v1::SearchMethod>(
+      "--search", a.search,
+      {{"exhaustive", v1::SEARCH_METHOD_EXHAUSTIVE}, {"exact", v1::SEARCH_METHOD_EXACT}});
+  if (!search.ok()) return Fail(search.status());
+  request.set_search(*search);
   for (const std::string& map : a.rank_of) {
     absl::StatusOr<std::vector<int32_t>> m = ParseIds(map, "--rank-of");
     if (!m.ok()) return Fail(m.status());
