@@ -91,6 +91,11 @@ absl::StatusOr<v1::DistanceOptions> ToProto(const DistanceArgs& a) {
        {"biharmonic", v1::DISTANCE_METHOD_BIHARMONIC}});
   if (!method.ok()) return method.status();
   p.set_method(*method);
+  absl::StatusOr<v1::HeatBoundary> boundary = ParseChoice<v1::HeatBoundary>(
+      "--heat-boundary", a.heat_boundary,
+      {{"averaged", v1::HEAT_BOUNDARY_AVERAGED}, {"neumann", v1::HEAT_BOUNDARY_NEUMANN}});
+  if (!boundary.ok()) return boundary.status();
+  p.set_heat_boundary(*boundary);
   p.set_heat_time_factor(a.heat_time_factor);
   p.set_spectral_eigenpairs(a.spectral_eigenpairs);
   p.set_diffusion_time_factor(a.diffusion_time_factor);

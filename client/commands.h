@@ -22,7 +22,8 @@ struct DistanceArgs {
   std::string method = "heat";    // dijkstra | heat | diffusion | biharmonic
   double heat_time_factor = 0;    // 0: server default
   int spectral_eigenpairs = 0;    // diffusion, biharmonic; 0: server default (100)
-  double diffusion_time_factor = 0;  // diffusion: t = factor / lambda_2; 0: default (0.1)
+  double diffusion_time_factor = 0;  // diffusion: t = factor / lambda_2; 0: default (1)
+  std::string heat_boundary = "averaged";  // heat: averaged | neumann
 };
 
 struct SigmaArgs {

@@ -17,7 +17,14 @@ namespace {
 
 using namespace fuzzygeo::client;
 
-void AddSpectral(CLI::App* cmd, DistanceArgs* d) {
+// The parameters of every distance method (--method itself is added by the caller).
+void AddMethodParameters(CLI::App* cmd, DistanceArgs* d) {
+  cmd->add_option("--heat-time", d->heat_time_factor,
+                  "heat method time step factor c in t = c * mean_edge_length^2 (default 1)");
+  cmd->add_option("--heat-boundary", d->heat_boundary,
+                  "heat method on meshes with boundary: averaged (Neumann and Dirichlet, "
+                  "Crane et al.) or neumann")
+      ->capture_default_str();
   cmd->add_option("--spectral-eigenpairs", d->spectral_eigenpairs,
                   "diffusion, biharmonic: Laplace-Beltrami eigenpairs (0: the server's 100)");
   cmd->add_option("--diffusion-time", d->diffusion_time_factor,
@@ -27,9 +34,7 @@ void AddSpectral(CLI::App* cmd, DistanceArgs* d) {
 void AddDistance(CLI::App* cmd, DistanceArgs* d) {
   cmd->add_option("--method", d->method, "distance: dijkstra, heat, diffusion or biharmonic")
       ->capture_default_str();
-  cmd->add_option("--heat-time", d->heat_time_factor,
-                  "heat method time step factor c in t = c * mean_edge_length^2 (default 1)");
-  AddSpectral(cmd, d);
+  AddMethodParameters(cmd, d);
 }
 
 void AddHks(CLI::App* cmd, ScoringArgs* s) {
@@ -209,10 +214,8 @@ int main(int argc, char** argv) {
       eval->add_option("--method", ea.scoring.distance.method,
                        "distance: dijkstra, heat, diffusion or biharmonic")
           ->capture_default_str();
-  AddSpectral(eval, &ea.scoring.distance);
+  AddMethodParameters(eval, &ea.scoring.distance);
   AddHks(eval, &ea.scoring);
-  eval->add_option("--heat-time", ea.scoring.distance.heat_time_factor,
-                   "heat method time step factor c in t = c * mean_edge_length^2 (default 1)");
   eval->add_option("--prune-from", ea.prune_from, "beam manifests: first pruned level (0: 5)");
   eval->add_option("--width", ea.beam_width, "beam manifests: nodes per level (0: the paper's rule)");
   eval->add_option("--max-pairs", ea.max_pairs, "only the first N pairs of each manifest (0: all)");

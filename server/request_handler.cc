@@ -49,6 +49,14 @@ absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p, int max_
       !s.ok()) {
     return s;
   }
+  switch (p.heat_boundary()) {
+    case v1::HEAT_BOUNDARY_UNSPECIFIED:
+    case v1::HEAT_BOUNDARY_AVERAGED: o.heat_boundary = HeatBoundary::kAveraged; break;
+    case v1::HEAT_BOUNDARY_NEUMANN: o.heat_boundary = HeatBoundary::kNeumann; break;
+    default:
+      return absl::InvalidArgumentError(absl::StrCat(
+          "distance.heat_boundary = ", p.heat_boundary(), " is not a known boundary condition"));
+  }
   if (p.spectral_eigenpairs() != 0) {
     if (p.spectral_eigenpairs() < 2 || p.spectral_eigenpairs() > max_eigenpairs) {
       return absl::InvalidArgumentError(absl::StrCat("distance.spectral_eigenpairs = ",
@@ -63,6 +71,10 @@ absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p, int max_
     return s;
   }
   // Only the chosen method's parameters may enter its cache key.
+  if (o.method != DistanceMethod::kHeat) {
+    o.heat_time_factor = DistanceOptions().heat_time_factor;
+    o.heat_boundary = DistanceOptions().heat_boundary;
+  }
   if (!IsSpectralDistance(o.method)) {
     o.spectral_eigenpairs = DistanceOptions().spectral_eigenpairs;
     o.diffusion_time_factor = DistanceOptions().diffusion_time_factor;

@@ -20,6 +20,18 @@ absl::StatusOr<DistanceMethod> ParseDistanceMethod(absl::string_view name) {
       "unknown distance method '", name, "': expected dijkstra, heat, diffusion or biharmonic"));
 }
 
+absl::StatusOr<HeatBoundary> ParseHeatBoundary(absl::string_view name) {
+  const std::string n = absl::AsciiStrToLower(name);
+  if (n == "neumann") return HeatBoundary::kNeumann;
+  if (n == "averaged") return HeatBoundary::kAveraged;
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown heat boundary condition '", name, "': expected averaged or neumann"));
+}
+
+absl::string_view HeatBoundaryName(HeatBoundary boundary) {
+  return boundary == HeatBoundary::kNeumann ? "neumann" : "averaged";
+}
+
 bool IsSpectralDistance(DistanceMethod method) {
   return method == DistanceMethod::kDiffusion || method == DistanceMethod::kBiharmonic;
 }
@@ -42,7 +54,8 @@ std::string DistanceOptions::CacheKey() const {
   if (method == DistanceMethod::kBiharmonic) {
     return absl::StrFormat("biharmonic:k=%d", spectral_eigenpairs);
   }
-  return absl::StrFormat("heat:t=%g:%s", heat_time_factor, CholeskyBackendName(heat_backend));
+  return absl::StrFormat("heat:t=%g:%s:%s", heat_time_factor, CholeskyBackendName(heat_backend),
+                         HeatBoundaryName(heat_boundary));
 }
 
 absl::StatusOr<Eigen::MatrixXd> DistanceSolver::Distances(

@@ -29,6 +29,16 @@ class LaplaceBeltramiSpectrum;  // core/features/laplace_beltrami.h
 
 enum class DistanceMethod { kDijkstra, kHeat, kDiffusion, kBiharmonic };
 
+// The heat method's boundary condition for its heat flow step on meshes with boundary
+// (heat_method.h). Closed meshes are unaffected.
+enum class HeatBoundary {
+  kNeumann,   // zero normal derivative: heat reflects off the boundary
+  kAveraged,  // the mean of the Neumann and Dirichlet (u = 0) solutions (Crane et al., Sec. 3.2)
+};
+
+absl::StatusOr<HeatBoundary> ParseHeatBoundary(absl::string_view name);
+absl::string_view HeatBoundaryName(HeatBoundary boundary);
+
 // Whether the method is computed from a Laplace-Beltrami spectrum (diffusion, biharmonic).
 bool IsSpectralDistance(DistanceMethod method);
 
@@ -42,6 +52,9 @@ struct DistanceOptions {
   double heat_time_factor = 1.0;
   // Heat method only: the sparse factorisation used for both linear systems.
   CholeskyBackend heat_backend = CholeskyBackend::kCholmod;
+  // Heat method only: the boundary condition of the heat flow step (costs one more
+  // factorisation and solve on meshes with boundary).
+  HeatBoundary heat_boundary = HeatBoundary::kAveraged;
   // Heat method only: right-hand sides solved together per batch (bounds memory at
   // about 8 * (#V + 3 #F) * batch bytes).
   int heat_batch = 32;

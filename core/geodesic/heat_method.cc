@@ -63,6 +63,49 @@ absl::StatusOr<std::shared_ptr<const HeatDistanceSolver>> HeatDistanceSolver::Cr
   solver->heat_ = std::move(factors->first);
   solver->poisson_ = std::move(factors->second);
 
+  if (options.heat_boundary == HeatBoundary::kAveraged && topology.num_boundary_edges > 0) {
+    // Boundary vertices: endpoints of edges with exactly one incident face.
+    std::vector<int> faces_per_edge(topology.edges.size(), 0);
+    for (int f = 0; f < mesh.num_faces(); ++f) {
+      for (int c = 0; c < 3; ++c) {
+        const int32_t a = mesh.faces(f, c), b = mesh.faces(f, (c + 1) % 3);
+        for (int32_t e = topology.offsets[a]; e < topology.offsets[a + 1]; ++e) {
+          if (topology.neighbors[e] == b) {
+            ++faces_per_edge[topology.neighbor_edge[e]];
+            break;
+          }
+        }
+      }
+    }
+    std::vector<uint8_t> on_boundary(nv, 0);
+    for (size_t e = 0; e < topology.edges.size(); ++e) {
+      if (faces_per_edge[e] == 1) on_boundary[topology.edges[e][0]] = on_boundary[topology.edges[e][1]] = 1;
+    }
+    std::vector<int> row(nv, -1);
+    for (int v = 0; v < nv; ++v) {
+      if (!on_boundary[v]) {
+        row[v] = static_cast<int>(solver->interior_vertices_.size());
+        solver->interior_vertices_.push_back(v);
+      }
+    }
+    if (!solver->interior_vertices_.empty()) {
+      std::vector<Eigen::Triplet<double>> entries;
+      entries.reserve(heat_matrix.nonZeros());
+      for (int col = 0; col < heat_matrix.outerSize(); ++col) {
+        if (row[col] < 0) continue;
+        for (SparseMatrix::InnerIterator it(heat_matrix, col); it; ++it) {
+          if (row[it.row()] >= 0) entries.emplace_back(row[it.row()], row[col], it.value());
+        }
+      }
+      const int ni = static_cast<int>(solver->interior_vertices_.size());
+      SparseMatrix dirichlet(ni, ni);
+      dirichlet.setFromTriplets(entries.begin(), entries.end());
+      auto factor = SparseCholesky::Factor(dirichlet, options.heat_backend);
+      if (!factor.ok()) return factor.status();
+      solver->heat_dirichlet_ = *std::move(factor);
+    }
+  }
+
   const Eigen::VectorXd face_areas = FaceAreas(mesh);
   solver->faces_.reserve(mesh.num_faces());
   for (int f = 0; f < mesh.num_faces(); ++f) {
@@ -87,6 +130,8 @@ absl::StatusOr<std::shared_ptr<const HeatDistanceSolver>> HeatDistanceSolver::Cr
 
 size_t HeatDistanceSolver::MemoryBytes() const {
   return sizeof(*this) + heat_->MemoryBytes() + poisson_->MemoryBytes() +
+         (heat_dirichlet_ ? heat_dirichlet_->MemoryBytes() : 0) +
+         interior_vertices_.size() * sizeof(VertexId) +
          faces_.size() * sizeof(FaceBasis) + neighbor_length_.size() * sizeof(double) +
          massless_vertices_.size() * sizeof(VertexId);
 }
@@ -128,7 +173,7 @@ Eigen::MatrixXd HeatDistanceSolver::SolveBatch(absl::Span<const VertexId> source
   // faults than the solves themselves.
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   struct Workspace {
-    Eigen::MatrixXd rhs, u, divergence, phi;
+    Eigen::MatrixXd rhs, u, divergence, phi, rhs_interior, u_interior;
     RowMajor u_rows, divergence_rows;
     Eigen::ArrayXd gx, gy, gz, scale;
   };
@@ -136,8 +181,17 @@ Eigen::MatrixXd HeatDistanceSolver::SolveBatch(absl::Span<const VertexId> source
   w.rhs.setZero(nv, k);
   for (int j = 0; j < k; ++j) w.rhs(emitter[j], j) = 1.0;
 
-  // 1. Heat flow.
+  // 1. Heat flow (with boundary: the mean of the Neumann and Dirichlet solutions, the latter
+  // zero on the boundary; a source on the boundary emits nothing under Dirichlet).
   heat_->Solve(w.rhs, &w.u);
+  if (heat_dirichlet_ != nullptr) {
+    const int ni = static_cast<int>(interior_vertices_.size());
+    w.rhs_interior.resize(ni, k);
+    for (int i = 0; i < ni; ++i) w.rhs_interior.row(i) = w.rhs.row(interior_vertices_[i]);
+    heat_dirichlet_->Solve(w.rhs_interior, &w.u_interior);
+    w.u *= 0.5;
+    for (int i = 0; i < ni; ++i) w.u.row(interior_vertices_[i]) += 0.5 * w.u_interior.row(i);
+  }
   // 2 + 3. Per face: X = -grad u / |grad u|, accumulated straight into the integrated
   // divergence sum_f area_f * grad phi_i . X_f at its three vertices. Row-major so that the k
   // values of one vertex are contiguous.

@@ -13,6 +13,15 @@
 // discretisation noise; larger t smooths distances (rounded near the source and across the cut
 // locus, which adds error). bench/geodesic_bench measures the mean error for several c.
 //
+// Boundary. On a mesh with boundary the heat flow step's natural (Neumann) condition makes
+// heat reflect off the boundary, which bends the gradient's direction near it: isolines meet
+// the boundary at right angles, and distances along a boundary come out too long. With
+// HeatBoundary::kAveraged (the default) u is the mean of that solution and the Dirichlet one
+// (u = 0 on boundary vertices, which bends isolines the other way), as Crane et al. (Sec. 3.2)
+// recommend; the Poisson step keeps its Neumann condition. This costs a second factorisation
+// (of M + t L restricted to interior vertices) and a second solve per batch, and nothing on a
+// closed mesh. tests/geodesic measures the gain on a plane.
+//
 // Poisson system. L is singular (constants), so the solver factors L + eps M with
 // eps = 1e-6 / area: the right-hand side is orthogonal to constants, the shift moves every
 // other mode by less than 1e-7 relative, and phi is then shifted so that phi(s) = 0.
@@ -38,6 +47,9 @@ class HeatDistanceSolver final : public DistanceSolver {
   DistanceMethod method() const override { return DistanceMethod::kHeat; }
   size_t MemoryBytes() const override;
   double time_step() const { return time_step_; }
+  // Whether the heat flow averages Neumann and Dirichlet solutions (a mesh with boundary and
+  // HeatBoundary::kAveraged).
+  bool averages_boundary_conditions() const { return heat_dirichlet_ != nullptr; }
 
  private:
   HeatDistanceSolver(std::shared_ptr<const MeshData> data, const DistanceOptions& options);
@@ -57,6 +69,10 @@ class HeatDistanceSolver final : public DistanceSolver {
   std::vector<FaceBasis> faces_;
   std::unique_ptr<const SparseCholesky> heat_;     // M + t L
   std::unique_ptr<const SparseCholesky> poisson_;  // L + eps M
+  // HeatBoundary::kAveraged on a mesh with boundary: M + t L on the interior vertices
+  // (Dirichlet: u = 0 on the boundary), and the vertex of each interior row.
+  std::unique_ptr<const SparseCholesky> heat_dirichlet_;
+  std::vector<VertexId> interior_vertices_;
   // Vertices touched only by degenerate faces have no area and get no heat-method value; they
   // take the smallest neighbour distance plus the edge length instead.
   std::vector<VertexId> massless_vertices_;

@@ -2,6 +2,7 @@
 #include <cmath>
 #include <random>
 #include <thread>
+#include <tuple>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -152,6 +153,89 @@ TEST(HeatMethodTest, MatchesEuclideanDistanceOnAPlane) {
     ++count;
   }
   EXPECT_LT(sum / count, 0.02);
+}
+
+// Mean and max relative error of heat distances against Euclidean ones on an n x n unit
+// square grid, from `source`, with the given boundary condition.
+std::pair<double, double> PlaneErrors(const std::shared_ptr<const MeshData>& data, VertexId source,
+                                      HeatBoundary boundary) {
+  DistanceOptions o;
+  o.method = DistanceMethod::kHeat;
+  o.heat_boundary = boundary;
+  absl::StatusOr<std::shared_ptr<const DistanceSolver>> s = CreateDistanceSolver(data, o);
+  EXPECT_TRUE(s.ok()) << s.status();
+  const Eigen::VectorXd d = (*s)->Distances({source}).value().col(0);
+  const Eigen::Vector3d c = data->mesh.vertices.row(source);
+  double sum = 0, worst = 0;
+  int count = 0;
+  for (int v = 0; v < data->num_vertices(); ++v) {
+    if (v == source) continue;
+    const double exact = (Eigen::Vector3d(data->mesh.vertices.row(v)) - c).norm();
+    const double e = std::abs(d[v] - exact) / exact;
+    sum += e;
+    worst = std::max(worst, e);
+    ++count;
+  }
+  return {sum / count, worst};
+}
+
+// Averaging Neumann and Dirichlet heat flow cancels the boundary's mirror image of the source
+// (exactly, for a straight boundary in the continuum), so the worst error near a boundary
+// falls. Measured on this 60 x 60 grid: the worst relative error drops from 0.68 / 0.38 /
+// 0.41 / 0.35 / 0.12 to 0.30 / 0.10 / 0.30 / 0.30 / 0.09 for sources 1 / 2 / 3 / 5 / 10 rows in
+// from an edge and from 0.20 to 0.09 at (3, 3); the mean error moves by at most +0.5 points
+// (it rises for some sources: the Dirichlet row pins far-field values that were already
+// small). A source on the boundary gets the Neumann result (its Dirichlet solution is 0).
+TEST(HeatMethodTest, AveragedBoundaryConditionsCutTheWorstErrorNearTheBoundary) {
+  const int n = 60;
+  auto data = Prepare(MakeGrid(n, n, 1.0, 1.0));
+  auto at = [&](int row, int col) { return static_cast<VertexId>(row * (n + 1) + col); };
+  // {row, column, the factor the worst error must at least fall by}
+  for (const auto& [row, col, factor] : std::vector<std::tuple<int, int, double>>{
+           {1, n / 2, 2}, {2, n / 2, 2}, {3, n / 2, 1}, {5, n / 2, 1}, {10, n / 2, 1},
+           {3, 3, 2}, {10, 10, 1}}) {
+    const auto [neumann_mean, neumann_max] = PlaneErrors(data, at(row, col), HeatBoundary::kNeumann);
+    const auto [averaged_mean, averaged_max] =
+        PlaneErrors(data, at(row, col), HeatBoundary::kAveraged);
+    SCOPED_TRACE(::testing::Message() << "source at row " << row << ", column " << col
+                                      << ": mean " << neumann_mean << " -> " << averaged_mean
+                                      << ", max " << neumann_max << " -> " << averaged_max);
+    EXPECT_LT(averaged_max * factor, neumann_max);
+    EXPECT_LT(averaged_mean, neumann_mean + 0.006);
+    EXPECT_LT(averaged_mean, 0.02);
+  }
+  for (VertexId on_boundary : {at(0, n / 2), at(0, 0)}) {
+    const auto neumann = PlaneErrors(data, on_boundary, HeatBoundary::kNeumann);
+    const auto averaged = PlaneErrors(data, on_boundary, HeatBoundary::kAveraged);
+    EXPECT_NEAR(averaged.first, neumann.first, 1e-12);
+    EXPECT_NEAR(averaged.second, neumann.second, 1e-12);
+  }
+}
+
+TEST(HeatMethodTest, ClosedMeshesIgnoreTheBoundaryCondition) {
+  auto data = Prepare(MakeIcosphere(3));
+  DistanceOptions o;
+  o.method = DistanceMethod::kHeat;
+  o.heat_boundary = HeatBoundary::kNeumann;
+  const Eigen::MatrixXd neumann = CreateDistanceSolver(data, o).value()->Distances({0, 7}).value();
+  o.heat_boundary = HeatBoundary::kAveraged;
+  auto averaged = HeatDistanceSolver::Create(data, o).value();
+  EXPECT_FALSE(averaged->averages_boundary_conditions());
+  EXPECT_EQ((averaged->Distances({0, 7}).value() - neumann).cwiseAbs().maxCoeff(), 0.0);
+  // A grid has a boundary, so the same option adds the Dirichlet solve there.
+  EXPECT_TRUE(HeatDistanceSolver::Create(Prepare(MakeGrid(4, 4, 1.0, 1.0)), o)
+                  .value()
+                  ->averages_boundary_conditions());
+}
+
+TEST(HeatMethodTest, BoundaryConditionNamesParse) {
+  EXPECT_EQ(ParseHeatBoundary("Neumann").value(), HeatBoundary::kNeumann);
+  EXPECT_EQ(ParseHeatBoundary("averaged").value(), HeatBoundary::kAveraged);
+  EXPECT_THAT(ParseHeatBoundary("dirichlet").status().message(), HasSubstr("averaged or neumann"));
+  DistanceOptions o;
+  o.heat_boundary = HeatBoundary::kNeumann;
+  DistanceOptions p;
+  EXPECT_NE(o.CacheKey(), p.CacheKey());
 }
 
 TEST(DistanceSolverTest, DegenerateFacesGiveFiniteDistancesAndComponentsGiveInfinity) {

@@ -114,6 +114,29 @@ TEST_F(IntegrationTest, DistancesAndFuzzyGeodesicsEndToEnd) {
   EXPECT_GE(s(0, 0), 3.0 - 1e-6);
 }
 
+// --heat-boundary reaches the heat method: on a grid (which has a boundary) the two conditions
+// give different fields, each cached under its own key, and a bad name is refused by the CLI.
+TEST_F(IntegrationTest, HeatBoundaryConditionEndToEnd) {
+  const std::string path = WriteMesh(MakeGrid(20, 20, 1.0, 1.0), "grid.off");
+  const std::string dir = MakeTempDir("out");
+  const VertexId source = 2 * 21 + 10;  // two rows in from an edge
+  Eigen::MatrixXd field[2];
+  const char* names[2] = {"averaged", "neumann"};
+  for (int i = 0; i < 2; ++i) {
+    const std::string out = absl::StrCat(dir, "/", names[i], ".npy");
+    CommandResult r = Cli({"distances", path, "--from", std::to_string(source),
+                           "--heat-boundary", names[i], "--out", out});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    field[i] = *DecodeFieldsNpy(*ReadFileBytes(out));
+    EXPECT_EQ(field[i](source, 0), 0.0);
+  }
+  EXPECT_GT((field[0] - field[1]).cwiseAbs().maxCoeff(), 1e-3);
+  CommandResult bad = Cli({"distances", path, "--from", "0", "--heat-boundary", "dirichlet",
+                           "--out", dir + "/x.npy"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("--heat-boundary: 'dirichlet' is not averaged or neumann"));
+}
+
 TEST_F(IntegrationTest, ErrorsHaveTheRightCodeAndSayWhy) {
   const std::string garbage = WriteText("this is not a mesh\n", "garbage.off");
   CommandResult g = Cli({"upload", garbage});
