@@ -17,6 +17,7 @@ endfunction()
 fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc)
 fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_test.cc)
 fuzzygeo_test(io_test io/field_io_test.cc)
+fuzzygeo_test(util_test util/sparse_cholesky_test.cc)
 fuzzygeo_test(eval_stats_test eval/manifest_test.cc eval/figure5_test.cc
               eval/benchmark_error_test.cc)
 

@@ -111,7 +111,12 @@ class CholmodCholesky final : public SparseCholesky {
       return absl::InternalError(absl::StrCat("CHOLMOD factorisation failed (status ",
                                               common_.status, ")"));
     }
-    factor_bytes_ = static_cast<size_t>(common_.lnz) * (sizeof(double) + sizeof(int)) +
+    // From the factor itself: common_.lnz is only set by cholmod_analyze, and is EMPTY (-1)
+    // for a factor copied from a shared analysis (FactorSamePattern), whose size it then
+    // misreported (the conversion of -1.0 to size_t is undefined; found by the fuzzers).
+    const size_t values = factor_->is_super ? factor_->xsize : factor_->nzmax;
+    const size_t indices = factor_->is_super ? factor_->ssize : factor_->nzmax;
+    factor_bytes_ = values * sizeof(double) + indices * sizeof(int) +
                     static_cast<size_t>(rows()) * 6 * sizeof(int);
     return absl::OkStatus();
   }
