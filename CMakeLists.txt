@@ -12,6 +12,10 @@ endif()
 
 option(FUZZYGEO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FUZZYGEO_BUILD_SERVICE "Build proto/, server/ and client/ (needs gRPC)" ON)
+# libFuzzer harnesses (tests/fuzz) instead of the tests and benchmarks. Needs clang, in a build
+# folder of its own: scripts/fuzz.sh configures build-fuzz with clang-14.
+option(FUZZYGEO_FUZZ "Build the libFuzzer harnesses with ASan and UBSan (clang only)" OFF)
+option(FUZZYGEO_BUILD_BENCH "Build the benchmarks in bench/" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -19,9 +23,16 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
-if(FUZZYGEO_SANITIZE)
+if(FUZZYGEO_SANITIZE OR FUZZYGEO_FUZZ)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(FUZZYGEO_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FUZZYGEO_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++-14); see scripts/fuzz.sh")
+  endif()
+  # Coverage instrumentation everywhere; only the harness executables link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link -g)
 endif()
 
 # Every dependency is a Debian 12 package (scripts/install-deps.sh); nothing is downloaded.
@@ -44,7 +55,9 @@ add_library(fuzzygeo_cholmod INTERFACE)
 target_include_directories(fuzzygeo_cholmod SYSTEM INTERFACE ${CHOLMOD_INCLUDE_DIR})
 target_link_libraries(fuzzygeo_cholmod INTERFACE ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
 
-set(FUZZYGEO_WARNINGS -Wall -Wextra -Wno-maybe-uninitialized -Wno-unused-parameter)
+# -Wno-maybe-uninitialized: false positives in OpenMesh's VectorT (GCC 12); clang lacks it.
+set(FUZZYGEO_WARNINGS -Wall -Wextra $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>
+    -Wno-unused-parameter)
 
 # The licensed SHREC'07 data is read from here (never copied into the repository).
 set(FUZZYGEO_DEFAULT_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
@@ -62,5 +75,11 @@ if(FUZZYGEO_BUILD_SERVICE)
     endif()
   endforeach()
 endif()
-add_subdirectory(tests)
-add_subdirectory(bench)
+if(FUZZYGEO_FUZZ)
+  add_subdirectory(tests/fuzz)
+else()
+  add_subdirectory(tests)
+  if(FUZZYGEO_BUILD_BENCH)
+    add_subdirectory(bench)
+  endif()
+endif()

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package the build, the tests and the benchmarks need.
 # Idempotent: does nothing (and needs no network) when everything is already installed.
-# Usage (as root, or with sudo available): scripts/install-deps.sh
+# Usage (as root, or with sudo available): scripts/install-deps.sh [--fuzz]
+#   --fuzz  also clang 14 with its libFuzzer and sanitizer runtimes and llvm-symbolizer, for
+#           scripts/fuzz.sh (not needed by the build or the tests, so CI does not install it)
 set -euo pipefail
 export DEBIAN_FRONTEND=noninteractive
 pkgs=(
@@ -14,6 +16,9 @@ pkgs=(
   # than the reference BLAS. (The serial build is not safe for concurrent callers.)
   libopenblas0-pthread
 )
+if [ "${1:-}" = "--fuzz" ]; then
+  pkgs+=(clang-14 libclang-rt-14-dev llvm-14)
+fi
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
