@@ -15,6 +15,7 @@ function(fuzzygeo_test name)
 endfunction()
 
 fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc)
+target_compile_definitions(mesh_test PRIVATE FUZZYGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_test.cc)
 fuzzygeo_test(io_test io/field_io_test.cc)
 fuzzygeo_test(util_test util/sparse_cholesky_test.cc)

@@ -6,6 +6,7 @@
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 #include <OpenMesh/Core/System/omstream.hh>
 
+#include <algorithm>
 #include <cstring>
 #include <iostream>
 #include <limits>
@@ -34,11 +35,18 @@ using OmPolyMesh = OpenMesh::PolyMesh_ArrayKernelT<DoubleTraits>;
 // reader declares it, instead of inserting it into the half-edge structure. OpenMesh would
 // silently drop (or re-wire with new vertices) faces on non-manifold edges; we want every
 // face, in order, with the original vertex ids. Per-face attributes are ignored.
+// At most `max_corners` face corners are kept (what the scan counted): a reader out of step
+// with the data must not grow them without bound.
 class RecordingImporter : public OpenMesh::IO::ImporterT<OmPolyMesh> {
  public:
-  explicit RecordingImporter(OmPolyMesh& mesh) : ImporterT<OmPolyMesh>(mesh) {}
+  RecordingImporter(OmPolyMesh& mesh, long max_corners)
+      : ImporterT<OmPolyMesh>(mesh), max_corners_(max_corners) {}
 
   OpenMesh::FaceHandle add_face(const VHandles& indices) override {
+    if (static_cast<long>(face_vertices_.size() + indices.size()) > max_corners_) {
+      too_many_corners_ = true;
+      return OpenMesh::FaceHandle();
+    }
     const int face = static_cast<int>(face_sizes_.size());
     face_sizes_.push_back(static_cast<int32_t>(indices.size()));
     for (const auto& vh : indices) face_vertices_.push_back(vh.idx());
@@ -70,8 +78,11 @@ class RecordingImporter : public OpenMesh::IO::ImporterT<OmPolyMesh> {
   const std::vector<int32_t>& face_sizes() const { return face_sizes_; }
   const std::vector<int32_t>& face_vertices() const { return face_vertices_; }
   bool unsupported() const { return unsupported_; }
+  bool too_many_corners() const { return too_many_corners_; }
 
  private:
+  const long max_corners_;
+  bool too_many_corners_ = false;
   std::vector<int32_t> face_sizes_;
   std::vector<int32_t> face_vertices_;
   bool unsupported_ = false;
@@ -92,6 +103,39 @@ std::string FirstLines(const std::string& log, int max_lines) {
     absl::StrAppend(&out, i ? "; " : "", absl::StripAsciiWhitespace(lines[i]));
   }
   return out;
+}
+
+// Where the reader's faces first differ from the scan's, e.g. "face 3 is 0 1 2 in the data,
+// 1 2 3 as read" (only called when the digests differ).
+std::string FirstFaceDifference(absl::string_view bytes, MeshFormat format,
+                                const std::vector<int32_t>& sizes,
+                                const std::vector<int32_t>& ids) {
+  std::vector<long> listed;
+  if (!ScanMeshBytes(bytes, format, &listed).ok()) return "the data no longer scans";
+  auto text = [](auto begin, auto end) {
+    std::string out;
+    for (auto it = begin; it != end && out.size() < 60; ++it) {
+      absl::StrAppend(&out, out.empty() ? "" : " ", *it);
+    }
+    return out;
+  };
+  size_t at = 0, k = 0;
+  for (size_t f = 0; at < listed.size(); ++f) {
+    const long n = listed[at];
+    const auto data = listed.begin() + static_cast<long>(at) + 1;
+    const bool same = f < sizes.size() && sizes[f] == n &&
+                      std::equal(data, data + n, ids.begin() + static_cast<long>(k));
+    if (!same) {
+      return absl::StrCat("face ", f, " is ", text(data, data + n), " in the data, ",
+                          f < sizes.size() ? text(ids.begin() + static_cast<long>(k),
+                                                  ids.begin() + static_cast<long>(k) + sizes[f])
+                                           : std::string("missing"),
+                          " as read");
+    }
+    at += static_cast<size_t>(n) + 1;
+    k += static_cast<size_t>(sizes[f]);
+  }
+  return "the reader returned extra faces";
 }
 
 }  // namespace
@@ -141,7 +185,7 @@ absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat forma
   if (format == MeshFormat::kStl && declared->binary) options += OpenMesh::IO::Options::Binary;
 
   OmPolyMesh om;
-  RecordingImporter importer(om);
+  RecordingImporter importer(om, declared->corners);
   std::string log;
   bool ok = false;
   {
@@ -162,7 +206,8 @@ absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat forma
     }();
     captured->str("");
     captured->clear();
-    std::istringstream in{std::string(bytes)};
+    std::istringstream in{declared->reader_input.empty() ? std::string(bytes)
+                                                         : std::move(declared->reader_input)};
     try {
       ok = OpenMesh::IO::IOManager().read(in, std::string(MeshFormatName(format)), importer,
                                           options);
@@ -182,6 +227,11 @@ absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat forma
   }
   if (importer.unsupported()) {
     return absl::InvalidArgumentError(absl::StrCat("unsupported ", fmt, " variant"));
+  }
+  if (importer.too_many_corners()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "the ", fmt, " reader returned more face corners than the data's ", declared->corners,
+        ": it misreads this data", reader_says));
   }
 
   Mesh mesh;
@@ -206,6 +256,19 @@ absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat forma
                                                    declared->vertices,
                                                    " vertices but the reader returned ", nv,
                                                    reader_says));
+  }
+  if (declared->has_face_digest) {
+    FaceDigest digest;
+    for (size_t f = 0, k = 0; f < sizes.size(); k += sizes[f], ++f) {
+      digest.Face(sizes[f]);
+      for (int j = 0; j < sizes[f]; ++j) digest.Vertex(ids[k + j]);
+    }
+    if (digest.value() != declared->face_digest) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "the ", fmt, " reader returned other faces than the data lists (",
+          FirstFaceDifference(bytes, format, sizes, ids),
+          "): an unsupported variant of the format", reader_says));
+    }
   }
   long triangles = 0;
   for (size_t f = 0, k = 0; f < sizes.size(); k += sizes[f], ++f) {

@@ -1,7 +1,9 @@
 #include "core/mesh/mesh_scan.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -83,20 +85,91 @@ class Tokens {
   long line_ = 1;
 };
 
-absl::Status ParseCoordinates(absl::Span<const absl::string_view> tokens, long line, long vertex) {
-  for (int c = 0; c < 3; ++c) {
-    double x;
-    if (!absl::SimpleAtod(tokens[c], &x)) {
-      return Bad(line, absl::StrCat("vertex ", vertex, ": ", kAxis[c], " coordinate ",
-                                    Quote(tokens[c]), " is not a number"));
-    }
-    if (!std::isfinite(x)) {
-      return Bad(line, absl::StrCat("vertex ", vertex, " has a non-finite coordinate (",
-                                    kAxis[c], " = ", tokens[c], ")"));
-    }
+// [+-]digits: what an iostream reads completely as an integer.
+bool IsInteger(absl::string_view t) {
+  size_t i = !t.empty() && (t[0] == '+' || t[0] == '-') ? 1 : 0;
+  if (i == t.size()) return false;
+  for (; i < t.size(); ++i) {
+    if (!absl::ascii_isdigit(static_cast<unsigned char>(t[i]))) return false;
+  }
+  return true;
+}
+
+// [+-](digits[.digits] | .digits)[(e|E)[+-]digits]: what an iostream reads completely as a
+// float. (absl::SimpleAtod also takes "0x10", "inf" and "nan", on which the readers stop.)
+bool IsDecimal(absl::string_view t) {
+  const size_t n = t.size();
+  size_t i = 0, digits = 0;
+  auto digit = [&](size_t k) { return k < n && absl::ascii_isdigit(static_cast<unsigned char>(t[k])); };
+  if (i < n && (t[i] == '+' || t[i] == '-')) ++i;
+  for (; digit(i); ++i) ++digits;
+  if (i < n && t[i] == '.') {
+    for (++i; digit(i); ++i) ++digits;
+  }
+  if (digits == 0) return false;
+  if (i < n && (t[i] == 'e' || t[i] == 'E')) {
+    ++i;
+    if (i < n && (t[i] == '+' || t[i] == '-')) ++i;
+    if (!digit(i)) return false;
+    while (digit(i)) ++i;
+  }
+  return i == n;
+}
+
+absl::Status ParseCoordinate(absl::string_view token, int axis, long line, long vertex) {
+  double x;
+  const bool number = absl::SimpleAtod(token, &x);
+  if (number && !std::isfinite(x)) {
+    return Bad(line, absl::StrCat("vertex ", vertex, " has a non-finite coordinate (",
+                                  kAxis[axis], " = ", token, ")"));
+  }
+  if (!number) {
+    return Bad(line, absl::StrCat("vertex ", vertex, ": ", kAxis[axis], " coordinate ",
+                                  Quote(token), " is not a number"));
+  }
+  if (!IsDecimal(token)) {
+    return Bad(line, absl::StrCat("vertex ", vertex, ": ", kAxis[axis], " coordinate ",
+                                  Quote(token), " is not a plain decimal number"));
+  }
+  if (std::fabs(x) > std::numeric_limits<float>::max()) {
+    return Bad(line, absl::StrCat("vertex ", vertex, ": ", kAxis[axis], " = ", token,
+                                  " is beyond single precision (at most 3.4e38 in magnitude), "
+                                  "which is what the mesh readers store"));
   }
   return absl::OkStatus();
 }
+
+absl::Status ParseCoordinates(absl::Span<const absl::string_view> tokens, long line, long vertex) {
+  for (int c = 0; c < 3; ++c) {
+    if (absl::Status s = ParseCoordinate(tokens[c], c, line, vertex); !s.ok()) return s;
+  }
+  return absl::OkStatus();
+}
+
+// Records each face into the digest and, when asked, into a flat list.
+class FaceRecorder {
+ public:
+  explicit FaceRecorder(std::vector<long>* out) : out_(out) {}
+  void Face(long size) {
+    digest_.Face(size);
+    corners_ += size;
+    if (out_ != nullptr) out_->push_back(size);
+  }
+  void Vertex(long id) {
+    digest_.Vertex(id);
+    if (out_ != nullptr) out_->push_back(id);
+  }
+  void Finish(DeclaredMesh* d) const {
+    d->has_face_digest = true;
+    d->face_digest = digest_.value();
+    d->corners = corners_;
+  }
+
+ private:
+  FaceDigest digest_;
+  long corners_ = 0;
+  std::vector<long>* out_;
+};
 
 absl::Status CheckIndex(long value, long num_vertices, long line, long face) {
   if (value < 0 || value >= num_vertices) {
@@ -121,16 +194,23 @@ absl::Status CheckCount(long count, size_t min_bytes, size_t data_bytes, absl::s
 
 // ---------------------------------------------------------------------------------- OFF
 
-absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes) {
+absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes, std::vector<long>* faces) {
   Lines lines(bytes, /*strip_comments=*/true);
   std::vector<absl::string_view> t;
   if (!lines.Next(&t)) return absl::InvalidArgumentError("no OFF header");
   const absl::string_view keyword = t[0];
-  // [ST][C][N][4][n]OFF; the dimension variants (4, n) are not surface meshes we read.
-  if (!absl::EndsWith(keyword, "OFF") || keyword.find_first_not_of("STCN") < keyword.size() - 3) {
-    return Bad(lines.number(),
-               absl::StrCat("expected the OFF keyword (OFF, COFF, NOFF, STOFF, ...), found ",
-                            Quote(keyword)));
+  // [ST][C][N]OFF, in this order (OpenMesh's reader); the dimension variants (4, n) are not
+  // surface meshes we read.
+  {
+    absl::string_view k = keyword;
+    absl::ConsumePrefix(&k, "ST");
+    absl::ConsumePrefix(&k, "C");
+    absl::ConsumePrefix(&k, "N");
+    if (k != "OFF") {
+      return Bad(lines.number(),
+                 absl::StrCat("expected the OFF keyword (OFF, COFF, NOFF, STOFF, ...), found ",
+                              Quote(keyword)));
+    }
   }
   DeclaredMesh d;
   if (t.size() >= 2 && t[1] == "BINARY") {
@@ -141,12 +221,15 @@ absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes) {
     if (!lines.Next(&t)) return absl::InvalidArgumentError("the OFF header has no counts line");
     counts = t;
   }
-  if (counts.size() < 2 || !absl::SimpleAtoi(counts[0], &d.vertices) ||
-      !absl::SimpleAtoi(counts[1], &d.faces)) {
+  if (counts.size() < 2 || !IsInteger(counts[0]) || !IsInteger(counts[1]) ||
+      !absl::SimpleAtoi(counts[0], &d.vertices) || !absl::SimpleAtoi(counts[1], &d.faces)) {
     return Bad(lines.number(), "expected the counts '#vertices #faces #edges'");
   }
   if (absl::Status s = CheckCount(d.vertices, 6, bytes.size(), "vertices"); !s.ok()) return s;
   if (absl::Status s = CheckCount(d.faces, 8, bytes.size(), "faces"); !s.ok()) return s;
+  std::string& out = d.reader_input;
+  out.reserve(bytes.size());
+  absl::StrAppend(&out, "OFF\n", d.vertices, " ", d.faces, " 0\n");
   for (long v = 0; v < d.vertices; ++v) {
     if (!lines.Next(&t)) {
       return absl::InvalidArgumentError(absl::StrCat("the OFF header declares ", d.vertices,
@@ -157,14 +240,16 @@ absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes) {
                                               " coordinates, expected 3"));
     }
     if (absl::Status s = ParseCoordinates(t, lines.number(), v); !s.ok()) return s;
+    absl::StrAppend(&out, t[0], " ", t[1], " ", t[2], "\n");
   }
+  FaceRecorder recorder(faces);
   for (long f = 0; f < d.faces; ++f) {
     if (!lines.Next(&t)) {
       return absl::InvalidArgumentError(absl::StrCat("the OFF header declares ", d.faces,
                                                      " faces but the data ends after ", f));
     }
     long n;
-    if (!absl::SimpleAtoi(t[0], &n)) {
+    if (!IsInteger(t[0]) || !absl::SimpleAtoi(t[0], &n)) {
       return Bad(lines.number(), absl::StrCat("face ", f, ": vertex count ", Quote(t[0]),
                                               " is not an integer"));
     }
@@ -176,24 +261,32 @@ absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes) {
       return Bad(lines.number(), absl::StrCat("face ", f, " declares ", n, " vertices but lists ",
                                               t.size() - 1));
     }
+    recorder.Face(n);
+    absl::StrAppend(&out, t[0]);
     for (long j = 1; j <= n; ++j) {
       long idx;
-      if (!absl::SimpleAtoi(t[j], &idx)) {
+      if (!IsInteger(t[j]) || !absl::SimpleAtoi(t[j], &idx)) {
         return Bad(lines.number(), absl::StrCat("face ", f, ": vertex index ", Quote(t[j]),
                                                 " is not an integer"));
       }
       if (absl::Status s = CheckIndex(idx, d.vertices, lines.number(), f); !s.ok()) return s;
+      recorder.Vertex(idx);
+      absl::StrAppend(&out, " ", t[j]);
     }
+    out += '\n';  // what follows the indices (a colour) is not needed
   }
+  recorder.Finish(&d);
   return d;
 }
 
 // ---------------------------------------------------------------------------------- OBJ
 
-absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes) {
+absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes, std::vector<long>* faces) {
   Lines lines(bytes, /*strip_comments=*/true);
   std::vector<absl::string_view> t;
   DeclaredMesh d;
+  FaceRecorder recorder(faces);
+  std::vector<size_t> mtllib;  // offsets of "mtllib" keywords
   struct PendingCheck {
     long line, face, index;  // index is OBJ's 1-based one
   };
@@ -211,15 +304,18 @@ absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes) {
         return s;
       }
       ++d.vertices;
+    } else if (t[0] == "mtllib") {
+      mtllib.push_back(static_cast<size_t>(t[0].data() - bytes.data()));
     } else if (t[0] == "f") {
       if (t.size() < 4) {
         return Bad(lines.number(), absl::StrCat("face ", d.faces, " has ", t.size() - 1,
                                                 " vertices; a face needs at least 3"));
       }
+      recorder.Face(static_cast<long>(t.size()) - 1);
       for (size_t j = 1; j < t.size(); ++j) {
         const absl::string_view ref = t[j].substr(0, t[j].find('/'));
         long idx;
-        if (!absl::SimpleAtoi(ref, &idx) || idx == 0) {
+        if (!IsInteger(ref) || !absl::SimpleAtoi(ref, &idx) || idx == 0) {
           return Bad(lines.number(), absl::StrCat("face ", d.faces, ": vertex reference ",
                                                   Quote(t[j]), " is not a valid OBJ index"));
         }
@@ -230,6 +326,7 @@ absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes) {
                                                   " vertices precede it"));
         }
         if (idx > 0) forward.push_back({lines.number(), d.faces, idx});
+        recorder.Vertex(idx > 0 ? idx - 1 : d.vertices + idx);
       }
       ++d.faces;
     }
@@ -242,6 +339,11 @@ absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes) {
     }
   }
   if (d.vertices == 0) return absl::InvalidArgumentError("the OBJ data has no 'v' lines");
+  recorder.Finish(&d);
+  if (!mtllib.empty()) {
+    d.reader_input = std::string(bytes);
+    for (size_t at : mtllib) d.reader_input[at] = '#';
+  }
   return d;
 }
 
@@ -324,7 +426,9 @@ class BinaryCursor {
   size_t pos_ = 0;
 };
 
-absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
+bool IsIntegerType(PlyType t) { return t != PlyType::kFloat32 && t != PlyType::kFloat64; }
+
+absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>* faces) {
   const size_t header_end = bytes.find("end_header");
   if (!absl::StartsWith(bytes, "ply") || header_end == absl::string_view::npos) {
     return absl::InvalidArgumentError(
@@ -424,6 +528,7 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
 
   Tokens tokens(bytes.substr(body));
   BinaryCursor cursor(bytes.substr(body), big);
+  FaceRecorder recorder(faces);
   const long first_line = header.number() + 1;
   auto where = [&]() {
     return ascii ? absl::StrCat("line ", first_line + tokens.line() - 1, ": ")
@@ -441,6 +546,12 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
       if (!absl::SimpleAtod(tok, out)) {
         return absl::InvalidArgumentError(absl::StrCat(where(), e.name, " ", record, ": ",
                                                        Quote(tok), " is not a number"));
+      }
+      // Non-finite values are refused with their own message below.
+      if (std::isfinite(*out) && !(IsIntegerType(type) ? IsInteger(tok) : IsDecimal(tok))) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            where(), e.name, " ", record, ": ", Quote(tok), " is not a plain ",
+            IsIntegerType(type) ? "integer, as its property type says" : "decimal number"));
       }
       return absl::OkStatus();
     }
@@ -460,10 +571,17 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
           if (absl::Status s = next(p.type, e, r, &value); !s.ok()) return s;
           if (&e == vertex) {
             for (int c = 0; c < 3; ++c) {
-              if (axis_property[c] == static_cast<int>(pi) && !std::isfinite(value)) {
+              if (axis_property[c] != static_cast<int>(pi)) continue;
+              if (!std::isfinite(value)) {
                 return absl::InvalidArgumentError(
                     absl::StrCat(where(), "vertex ", r, " has a non-finite coordinate (",
                                  kAxis[c], " = ", value, ")"));
+              }
+              if (std::fabs(value) > std::numeric_limits<float>::max()) {
+                return absl::InvalidArgumentError(absl::StrCat(
+                    where(), "vertex ", r, ": ", kAxis[c], " = ", value,
+                    " is beyond single precision (at most 3.4e38 in magnitude), which is what "
+                    "the mesh readers store"));
               }
             }
           }
@@ -481,6 +599,7 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
           return absl::InvalidArgumentError(absl::StrCat(
               where(), "face ", r, " has ", count, " vertices; a face needs at least 3"));
         }
+        if (indices) recorder.Face(static_cast<long>(count));
         for (long k = 0; k < static_cast<long>(count); ++k) {
           if (absl::Status s = next(p.type, e, r, &value); !s.ok()) return s;
           if (indices && (value < 0 || value >= d.vertices || value != std::floor(value))) {
@@ -489,10 +608,12 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
                 ", which is out of range: the data has ", d.vertices, " vertices (valid ids 0..",
                 d.vertices - 1, ")"));
           }
+          if (indices) recorder.Vertex(static_cast<long>(value));
         }
       }
     }
   }
+  recorder.Finish(&d);
   return d;
 }
 
@@ -525,6 +646,7 @@ absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes) {
     }
     d.faces = n;
     d.vertices = 3L * n;
+    d.corners = 3L * n;
     return d;
   }
   Lines lines(bytes, /*strip_comments=*/false);
@@ -565,16 +687,18 @@ absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes) {
   }
   if (corners >= 0) return absl::InvalidArgumentError("the ASCII STL data ends inside a facet");
   if (d.faces == 0) return absl::InvalidArgumentError("the ASCII STL data has no facets");
+  d.corners = 3L * d.faces;
   return d;
 }
 
 }  // namespace
 
-absl::StatusOr<DeclaredMesh> ScanMeshBytes(absl::string_view bytes, MeshFormat format) {
+absl::StatusOr<DeclaredMesh> ScanMeshBytes(absl::string_view bytes, MeshFormat format,
+                                           std::vector<long>* faces) {
   switch (format) {
-    case MeshFormat::kOff: return ScanOff(bytes);
-    case MeshFormat::kObj: return ScanObj(bytes);
-    case MeshFormat::kPly: return ScanPly(bytes);
+    case MeshFormat::kOff: return ScanOff(bytes, faces);
+    case MeshFormat::kObj: return ScanObj(bytes, faces);
+    case MeshFormat::kPly: return ScanPly(bytes, faces);
     case MeshFormat::kStl: return ScanStl(bytes);
   }
   return absl::InvalidArgumentError("unknown mesh format");

@@ -1,4 +1,11 @@
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
 #include <cstring>
+#include <future>
 #include <string>
 
 #include <gmock/gmock.h>
@@ -254,6 +261,101 @@ TEST(MeshIoErrorsTest, TruncatedData) {
 TEST(MeshIoErrorsTest, PointCloudWithoutFaces) {
   EXPECT_THAT(ErrorOf("OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n", MeshFormat::kOff),
               HasSubstr("no faces"));
+}
+
+// ---- Regressions from fuzzing (tests/fuzz): the scan accepted these, and OpenMesh's token
+// reader then read other faces than the data lists, or far more of them.
+
+FaceMatrix Faces(std::initializer_list<std::array<int32_t, 3>> rows) {
+  FaceMatrix f(static_cast<int>(rows.size()), 3);
+  int r = 0;
+  for (const auto& row : rows) f.row(r++) << row[0], row[1], row[2];
+  return f;
+}
+
+TEST(MeshIoFuzzRegressionTest, OffCountsOnTheKeywordLine) {
+  absl::StatusOr<Mesh> m =
+      ReadMeshFromBytes("OFF 4 2 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n",
+                        MeshFormat::kOff);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(m->faces, Faces({{0, 1, 2}, {0, 1, 3}}));
+}
+
+TEST(MeshIoFuzzRegressionTest, OffCommentsAndPerFaceColours) {
+  // Per-face colours follow the indices (in plain OFF too); comments may end any line.
+  absl::StatusOr<Mesh> m = ReadMeshFromBytes(
+      "# header comment\nOFF\n4 2 0\n0 0 0 # a vertex\n1 0 0\n# a line of its own\n0 1 0\n"
+      "0 0 1\n3 0 1 2 3\n3 0 1 3 255 0 0 # red\n",
+      MeshFormat::kOff);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(m->faces, Faces({{0, 1, 2}, {0, 1, 3}}));
+  absl::StatusOr<Mesh> colours = ReadMeshFromBytes(
+      "COFF\n4 2 0\n0 0 0 1 0 0 1\n1 0 0 1 0 0 1\n0 1 0 1 0 0 1\n0 0 1 1 0 0 1\n"
+      "3 0 1 2 1 2 3\n3 0 1 3\n",
+      MeshFormat::kOff);
+  ASSERT_TRUE(colours.ok()) << colours.status();
+  EXPECT_EQ(colours->faces, Faces({{0, 1, 2}, {0, 1, 3}}));
+}
+
+TEST(MeshIoFuzzRegressionTest, A159ByteOffDoesNotBecome25MillionTriangles) {
+  // The fuzzer's input (tests/fuzz/regressions/mesh_off/coff_face_colour_blowup.off): a COFF
+  // face colour "25255255" used to be read as the next face's vertex count.
+  absl::StatusOr<std::string> bytes = ReadFileBytes(
+      std::string(FUZZYGEO_SOURCE_DIR) + "/tests/fuzz/regressions/mesh_off/coff_face_colour_blowup.off");
+  ASSERT_TRUE(bytes.ok()) << bytes.status();
+  ASSERT_LT(bytes->size(), 200u);
+  absl::StatusOr<Mesh> m = ReadMeshFromBytes(*bytes, MeshFormat::kOff);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(m->num_vertices(), 5);
+  EXPECT_EQ(m->faces, Faces({{0, 1, 2}, {1, 3, 2}}));
+}
+
+TEST(MeshIoFuzzRegressionTest, NumbersTheReadersWouldStopInside) {
+  EXPECT_THAT(ErrorOf("OFF\n3 1 0\n0x10 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", MeshFormat::kOff),
+              HasSubstr("line 3: vertex 0: x coordinate '0x10' is not a plain decimal number"));
+  EXPECT_THAT(ErrorOf("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 +2 0x3\n", MeshFormat::kObj),
+              HasSubstr("line 4: face 0: vertex reference '0x3' is not a valid OBJ index"));
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nproperty uchar red\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n"
+      "0 0 0 1\n1 0 0 2.0\n0 1 0 3\n3 0 1 2\n";
+  EXPECT_THAT(ErrorOf(ply, MeshFormat::kPly),
+              HasSubstr("line 12: vertex 1: '2.0' is not a plain integer, as its property type "
+                        "says"));
+  // Finite in double precision, infinite in the single precision the readers store.
+  EXPECT_THAT(ErrorOf("OFF\n3 1 0\n0 1e39 0\n1 0 0\n0 1 0\n3 0 1 2\n", MeshFormat::kOff),
+              HasSubstr("line 3: vertex 0: y = 1e39 is beyond single precision"));
+  // Plain decimals in every spelling still read.
+  absl::StatusOr<Mesh> m = ReadMeshFromBytes(
+      "OFF\n3 1 0\n+.5 -1. 2e-3\n1E+2 0 0\n0 1 0\n+3 0 +1 2\n", MeshFormat::kOff);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_FLOAT_EQ(static_cast<float>(m->vertices(0, 0)), 0.5f);
+  EXPECT_FLOAT_EQ(static_cast<float>(m->vertices(1, 0)), 100.0f);
+}
+
+TEST(MeshIoFuzzRegressionTest, ObjMaterialLibrariesAreNotOpened) {
+  // OpenMesh opened the file an "mtllib" line names, relative to the server's folder: a FIFO
+  // (or /dev/zero, or /dev/stdin) hung the read and, with it, every other upload. The read
+  // must finish without opening the FIFO; if it blocks, opening the FIFO for writing here
+  // releases it, and the test fails instead of hanging.
+  const std::string fifo = ::testing::TempDir() + "/fuzzygeo_mtllib_fifo";
+  ::unlink(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string obj = "mtllib " + fifo + "\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
+  std::future<absl::StatusOr<Mesh>> read = std::async(std::launch::async, [&] {
+    return ReadMeshFromBytes(obj, MeshFormat::kObj);
+  });
+  const bool finished = read.wait_for(std::chrono::seconds(20)) == std::future_status::ready;
+  if (!finished) {
+    const int fd = ::open(fifo.c_str(), O_WRONLY);  // unblocks the reader's open()
+    if (fd >= 0) ::close(fd);
+  }
+  EXPECT_TRUE(finished) << "the OBJ reader opened the material library";
+  absl::StatusOr<Mesh> m = read.get();
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(m->faces, Faces({{0, 1, 2}}));
+  ::unlink(fifo.c_str());
 }
 
 TEST(MeshIoTest, FileRoundTripAndMissingFile) {
