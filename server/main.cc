@@ -4,9 +4,15 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cstdint>
+#include <initializer_list>
+#include <limits>
+#include <tuple>
+
 #include "server/server.h"
 
 int main(int argc, char** argv) {
+  using fuzzygeo::server::HandlerLimits;
   fuzzygeo::server::ServerOptions o;
   std::string log_level = "info";
   CLI::App app{"fuzzygeo-server: fuzzy geodesics and consistent sparse correspondences"};
@@ -24,6 +30,42 @@ int main(int argc, char** argv) {
   app.add_option("--max-mesh-bytes", o.limits.max_mesh_bytes,
                  "largest mesh upload accepted, in bytes")
       ->capture_default_str();
+  HandlerLimits& l = o.limits;
+  app.add_option("--max-mesh-vertices", l.max_mesh_vertices, "largest mesh accepted, in vertices")
+      ->capture_default_str();
+  app.add_option("--max-mesh-faces", l.max_mesh_faces,
+                 "largest mesh accepted, in triangles (after triangulating polygons)")
+      ->capture_default_str();
+  app.add_option("--max-distance-sources", l.max_distance_sources,
+                 "most sources in one GetDistanceFields call")
+      ->capture_default_str();
+  app.add_option("--max-ic-points", l.max_ic_points,
+                 "most points in an intersection configuration, a fuzzy-geodesic sum, or either "
+                 "side of an ICD ranking or beam search")
+      ->capture_default_str();
+  app.add_option("--max-exhaustive-points", l.max_exhaustive_points,
+                 "largest m for RankPermutations with search = EXHAUSTIVE (m! maps)")
+      ->capture_default_str();
+  app.add_option("--max-exact-points", l.max_exact_points,
+                 "largest m for RankPermutations with search = EXACT (branch and bound)")
+      ->capture_default_str();
+  app.add_option("--max-beam-target-points", l.max_beam_target_points,
+                 "largest m' (target points) for BeamSearch")
+      ->capture_default_str();
+  app.add_option("--max-beam-width", l.max_beam_width, "largest BeamSearch beam_width")
+      ->capture_default_str();
+  app.add_option("--max-beam-level-nodes", l.max_beam_level_nodes,
+                 "most nodes BeamSearch may generate on one level (about 8 + 4 * level bytes "
+                 "each)")
+      ->capture_default_str();
+  app.add_option("--max-top-k", l.max_top_k, "most maps a ranking or beam search returns")
+      ->capture_default_str();
+  app.add_option("--max-feature-count", l.max_feature_count,
+                 "most feature points DetectFeatures returns")
+      ->capture_default_str();
+  app.add_option("--max-eigenpairs", l.max_eigenpairs,
+                 "most Laplace-Beltrami eigenpairs DetectFeatures computes")
+      ->capture_default_str();
   app.add_option("--threads", o.threads, "computations run at once (default: the cores)")
       ->capture_default_str();
   app.add_option("--grace-seconds", o.grace_seconds,
@@ -36,12 +78,34 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (o.threads < 1 || o.cache_bytes < 0 || o.max_message_bytes < 1024 ||
-      o.limits.max_mesh_bytes < 1 || o.grace_seconds < 0 || o.default_time_limit_seconds <= 0) {
+      o.max_message_bytes > std::numeric_limits<int>::max() || o.grace_seconds < 0 ||
+      !(o.default_time_limit_seconds > 0)) {
     std::fprintf(stderr,
                  "fuzzygeo-server: invalid option: --threads must be >= 1, --cache-bytes >= 0, "
-                 "--max-message-bytes >= 1024, --max-mesh-bytes >= 1, --grace-seconds >= 0, "
+                 "--max-message-bytes between 1024 and 2^31 - 1, --grace-seconds >= 0, "
                  "--request-time-limit > 0\n");
     return 2;
+  }
+  // Every --max-* limit must be at least 1 (2 for point counts, which need a pair).
+  for (const auto& [flag, value, least] : std::initializer_list<std::tuple<const char*, int64_t, int>>{
+           {"--max-mesh-bytes", l.max_mesh_bytes, 1},
+           {"--max-mesh-vertices", l.max_mesh_vertices, 3},
+           {"--max-mesh-faces", l.max_mesh_faces, 1},
+           {"--max-distance-sources", l.max_distance_sources, 1},
+           {"--max-ic-points", l.max_ic_points, 2},
+           {"--max-exhaustive-points", l.max_exhaustive_points, 2},
+           {"--max-exact-points", l.max_exact_points, 2},
+           {"--max-beam-target-points", l.max_beam_target_points, 2},
+           {"--max-beam-width", l.max_beam_width, 1},
+           {"--max-beam-level-nodes", l.max_beam_level_nodes, 1},
+           {"--max-top-k", l.max_top_k, 1},
+           {"--max-feature-count", l.max_feature_count, 1},
+           {"--max-eigenpairs", l.max_eigenpairs, 2}}) {
+    if (value < least) {
+      std::fprintf(stderr, "fuzzygeo-server: invalid option: %s = %lld must be >= %d\n", flag,
+                   static_cast<long long>(value), least);
+      return 2;
+    }
   }
   // Logs go to stderr; stdout carries only the "listening on" line scripts wait for.
   spdlog::set_default_logger(spdlog::stderr_color_mt("fuzzygeo"));

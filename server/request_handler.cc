@@ -1,8 +1,10 @@
 #include "server/request_handler.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
@@ -87,6 +89,14 @@ void ToProto(const StoredMeshInfo& info, v1::MeshInfo* p) {
   p->set_created_unix_ms(info.created_unix_ms);
 }
 
+// RESOURCE_EXHAUSTED naming the value, the limit and the flag that sets it.
+absl::Status OverLimit(absl::string_view what, int64_t value, int64_t limit,
+                       absl::string_view flag, absl::string_view hint = "") {
+  return absl::ResourceExhaustedError(absl::StrCat(what, " = ", value,
+                                                   " exceeds the server's limit of ", limit, " (",
+                                                   flag, ")", hint));
+}
+
 absl::Status CheckMeshId(const std::string& id, absl::string_view field) {
   if (!IsMeshId(id)) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -117,6 +127,22 @@ void ComputeGate::Release() {
   cv_.notify_one();
 }
 
+absl::Status RequestHandler::CheckTopK(int top_k) const {
+  if (top_k < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("top_k = ", top_k, " must be >= 1 (0 means 16, or --max-top-k if smaller)"));
+  }
+  if (top_k > limits_.max_top_k) return OverLimit("top_k", top_k, limits_.max_top_k, "--max-top-k");
+  return absl::OkStatus();
+}
+
+absl::Status RequestHandler::CheckResponseBytes(int64_t bytes, absl::string_view what) const {
+  if (bytes <= limits_.max_response_bytes) return absl::OkStatus();
+  return absl::ResourceExhaustedError(absl::StrCat(
+      what, " would take about ", bytes, " bytes, more than the server's limit of ",
+      limits_.max_response_bytes, " bytes per message (--max-message-bytes)"));
+}
+
 RequestHandler::RequestHandler(MeshStore* store, DerivedCache* cache, int compute_threads,
                                HandlerLimits limits)
     : store_(store), cache_(cache), gate_(compute_threads), limits_(limits) {}
@@ -135,16 +161,21 @@ absl::StatusOr<v1::UploadMeshResponse> RequestHandler::UploadMesh(const v1::Uplo
                                                    limits_.max_name_bytes));
   }
   if (static_cast<int64_t>(bytes.size()) > limits_.max_mesh_bytes) {
-    return absl::ResourceExhaustedError(absl::StrCat("the mesh is ", bytes.size(),
-                                                     " bytes; the server accepts at most ",
-                                                     limits_.max_mesh_bytes, " (--max-mesh-bytes)"));
+    return OverLimit("the mesh's size in bytes", static_cast<int64_t>(bytes.size()),
+                     limits_.max_mesh_bytes, "--max-mesh-bytes");
   }
-  absl::StatusOr<Mesh> mesh = ReadMeshFromBytes(bytes, *format);
-  if (!mesh.ok()) return mesh.status();
-  if (mesh->num_vertices() > limits_.max_mesh_vertices) {
-    return absl::ResourceExhaustedError(absl::StrCat("the mesh has ", mesh->num_vertices(),
-                                                     " vertices; the server accepts at most ",
-                                                     limits_.max_mesh_vertices));
+  MeshReadLimits read_limits;
+  read_limits.max_vertices = limits_.max_mesh_vertices;
+  read_limits.max_faces = limits_.max_mesh_faces;
+  absl::StatusOr<Mesh> mesh = ReadMeshFromBytes(bytes, *format, read_limits);
+  if (!mesh.ok()) {
+    if (absl::IsResourceExhausted(mesh.status())) {
+      // Core names the count; the flag is the server's.
+      const bool faces = absl::StrContains(mesh.status().message(), "triangle faces");
+      return absl::ResourceExhaustedError(absl::StrCat(
+          mesh.status().message(), " (", faces ? "--max-mesh-faces" : "--max-mesh-vertices", ")"));
+    }
+    return mesh.status();
   }
   absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(*std::move(mesh));
   if (!data.ok()) return data.status();
@@ -193,6 +224,13 @@ absl::StatusOr<v1::GetMeshResponse> RequestHandler::GetMesh(const v1::GetMeshReq
   v1::GetMeshResponse response;
   ToProto(*info, response.mutable_mesh());
   if (request.include_geometry()) {
+    const MeshStats& st = info->stats;
+    if (absl::Status s = CheckResponseBytes(24 * int64_t{st.num_vertices} +
+                                                12 * int64_t{st.num_faces} + 1024,
+                                            "the mesh's geometry");
+        !s.ok()) {
+      return s;
+    }
     absl::StatusOr<std::shared_ptr<const MeshData>> data = LoadMesh(request.mesh_id(), {});
     if (!data.ok()) return data.status();
     const Mesh& m = (*data)->mesh;
@@ -266,14 +304,19 @@ absl::Status RequestHandler::GetDistanceFields(
   if (!options.ok()) return options.status();
   if (request.sources_size() == 0) return absl::InvalidArgumentError("sources: no source given");
   if (request.sources_size() > limits_.max_distance_sources) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "sources: ", request.sources_size(), " sources; the limit per call is ",
-        limits_.max_distance_sources));
+    return OverLimit("the number of sources", request.sources_size(),
+                     limits_.max_distance_sources, "--max-distance-sources",
+                     "; split them over several calls");
   }
   absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(request.mesh_id(), stop);
   if (!mesh.ok()) return mesh.status();
   const std::vector<VertexId> sources = Points(request.sources());
   if (absl::Status s = ValidateVertexIds((*mesh)->mesh, sources, "sources"); !s.ok()) return s;
+  if (absl::Status s = CheckResponseBytes(8 * int64_t{(*mesh)->num_vertices()} + 64,
+                                          "one distance field (a value per vertex)");
+      !s.ok()) {
+    return s;
+  }
   absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver = Solver(*mesh, *options, stop);
   if (!solver.ok()) return solver.status();
   constexpr size_t kBatch = 32;
@@ -313,12 +356,16 @@ absl::StatusOr<v1::GetFuzzyGeodesicResponse> RequestHandler::GetFuzzyGeodesic(
         absl::StrCat("points: sum_all_pairs needs at least 2 points (got ", points.size(), ")"));
   }
   if (static_cast<int>(points.size()) > limits_.max_ic_points) {
-    return absl::ResourceExhaustedError(absl::StrCat("points: ", points.size(),
-                                                     " points; the limit is ",
-                                                     limits_.max_ic_points));
+    return OverLimit("points: m", static_cast<int64_t>(points.size()), limits_.max_ic_points,
+                     "--max-ic-points");
   }
   absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(request.mesh_id(), stop);
   if (!mesh.ok()) return mesh.status();
+  if (absl::Status s = CheckResponseBytes(8 * int64_t{(*mesh)->num_vertices()} + 64,
+                                          "the fuzzy geodesic (a value per vertex)");
+      !s.ok()) {
+    return s;
+  }
   absl::StatusOr<std::shared_ptr<const PointSetDistances>> d =
       PointDistances(*mesh, *options, points, stop);
   if (!d.ok()) return d.status();
@@ -402,9 +449,12 @@ RequestHandler::GetIntersectionConfiguration(const v1::GetIntersectionConfigurat
         "points: an intersection configuration needs at least 2 points (got ", points.size(), ")"));
   }
   if (static_cast<int>(points.size()) > limits_.max_ic_points) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "points: ", points.size(), " points; the limit is ", limits_.max_ic_points,
-        " (the tensor has m^2 (m+1)^2 / 4 entries)"));
+    return OverLimit("points: m", static_cast<int64_t>(points.size()), limits_.max_ic_points,
+                     "--max-ic-points", "; the tensor has m^2 (m+1)^2 / 4 entries");
+  }
+  const int64_t pairs = static_cast<int64_t>(points.size()) * (points.size() + 1) / 2;
+  if (absl::Status s = CheckResponseBytes(8 * pairs * pairs + 64, "the P x P matrix"); !s.ok()) {
+    return s;
   }
   absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(request.mesh_id(), stop);
   if (!mesh.ok()) return mesh.status();
@@ -459,6 +509,17 @@ absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> RequestHandler::Scorer(
   }
   absl::StatusOr<IcOptions> ic = IcFromProto(scoring.ic());
   if (!ic.ok()) return ic.status();
+  // ICD compares the two tensors: m'^2 (m'+1)^2 / 4 entries on the target side (8.7 GB for
+  // m' = 256), so both sides are bounded like GetIntersectionConfiguration.
+  for (const auto& [side, n] : {std::pair<const char*, size_t>{"source", sp.size()},
+                                {"target", tp.size()}}) {
+    if (static_cast<int64_t>(n) > limits_.max_ic_points) {
+      return OverLimit(absl::StrCat(side, ".points with scorer = ICD: m"),
+                       static_cast<int64_t>(n), limits_.max_ic_points, "--max-ic-points",
+                       "; the intersection configuration has m^2 (m+1)^2 / 4 entries (use "
+                       "scorer = GDD for larger sets)");
+    }
+  }
   absl::StatusOr<std::shared_ptr<const IntersectionConfiguration>> ia =
       Ic(*a, *distance, *ic, sp, stop);
   if (!ia.ok()) return prefixed(ia.status(), "source");
@@ -484,20 +545,15 @@ absl::StatusOr<v1::RankPermutationsResponse> RequestHandler::RankPermutations(
   options.method = request.search() == v1::SEARCH_METHOD_EXHAUSTIVE ? RankMethod::kExhaustive
                                                                     : RankMethod::kExact;
   if (options.method == RankMethod::kExhaustive && m > limits_.max_exhaustive_points) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "search = EXHAUSTIVE enumerates all m! permutations: m = ", m, " exceeds the limit of ",
-        limits_.max_exhaustive_points, " points; use search = EXACT (branch and bound)"));
+    return OverLimit("search = EXHAUSTIVE enumerates all m! permutations: m", m,
+                     limits_.max_exhaustive_points, "--max-exhaustive-points",
+                     "; use search = EXACT (branch and bound)");
   }
   if (options.method == RankMethod::kExact && m > limits_.max_exact_points) {
-    return absl::ResourceExhaustedError(absl::StrCat("search = EXACT: m = ", m,
-                                                     " exceeds the limit of ",
-                                                     limits_.max_exact_points, " points"));
+    return OverLimit("search = EXACT: m", m, limits_.max_exact_points, "--max-exact-points");
   }
-  options.top_k = request.top_k() == 0 ? 16 : request.top_k();
-  if (options.top_k < 0 || options.top_k > limits_.max_top_k) {
-    return absl::InvalidArgumentError(absl::StrCat("top_k = ", request.top_k(),
-                                                   " must be between 1 and ", limits_.max_top_k));
-  }
+  if (absl::Status s = CheckTopK(request.top_k()); !s.ok()) return s;
+  options.top_k = request.top_k() == 0 ? std::min(16, limits_.max_top_k) : request.top_k();
   for (const v1::Map& map : request.rank_of()) {
     options.rank_of.emplace_back(map.map().begin(), map.map().end());
   }
@@ -539,14 +595,16 @@ absl::StatusOr<v1::BeamSearchResponse> RequestHandler::BeamSearch(
         "): maps are injective, so m' >= m"));
   }
   if (mt > limits_.max_beam_target_points) {
-    return absl::ResourceExhaustedError(absl::StrCat("target.points: m' = ", mt,
-                                                     " exceeds the limit of ",
-                                                     limits_.max_beam_target_points, " points"));
+    return OverLimit("target.points: m'", mt, limits_.max_beam_target_points,
+                     "--max-beam-target-points");
   }
-  if (request.beam_width() < 0 || request.beam_width() > limits_.max_beam_width) {
-    return absl::ResourceExhaustedError(absl::StrCat("beam_width = ", request.beam_width(),
-                                                     " must be between 0 (the paper's rule) and ",
-                                                     limits_.max_beam_width));
+  if (request.beam_width() < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "beam_width = ", request.beam_width(), " must be >= 0 (0 means the paper's rule)"));
+  }
+  if (request.beam_width() > limits_.max_beam_width) {
+    return OverLimit("beam_width", request.beam_width(), limits_.max_beam_width,
+                     "--max-beam-width");
   }
   if (request.prune_from_level() < 0 || request.prune_from_level() > m) {
     return absl::InvalidArgumentError(absl::StrCat("prune_from_level = ",
@@ -558,11 +616,9 @@ absl::StatusOr<v1::BeamSearchResponse> RequestHandler::BeamSearch(
   options.prune_from_level = request.prune_from_level() == 0 ? std::min(5, m)
                                                              : request.prune_from_level();
   options.beam_width = request.beam_width();
-  options.top_k = request.top_k() == 0 ? 16 : request.top_k();
-  if (options.top_k < 1 || options.top_k > limits_.max_top_k) {
-    return absl::InvalidArgumentError(absl::StrCat("top_k = ", request.top_k(),
-                                                   " must be between 1 and ", limits_.max_top_k));
-  }
+  options.max_nodes_per_level = limits_.max_beam_level_nodes;
+  if (absl::Status s = CheckTopK(request.top_k()); !s.ok()) return s;
+  options.top_k = request.top_k() == 0 ? std::min(16, limits_.max_top_k) : request.top_k();
   options.stop = stop;
   absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> scorer =
       Scorer(request.source(), request.target(), request.scoring(), stop);
@@ -570,6 +626,10 @@ absl::StatusOr<v1::BeamSearchResponse> RequestHandler::BeamSearch(
   absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(stop);
   if (!slot.ok()) return slot.status();
   absl::StatusOr<fuzzygeo::BeamResult> result = fuzzygeo::BeamSearch(**scorer, options);
+  if (absl::IsResourceExhausted(result.status())) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat(result.status().message(), " (--max-beam-level-nodes)"));
+  }
   if (!result.ok()) return result.status();
   v1::BeamSearchResponse response;
   for (const ScoredMap& sm : result->top) {
@@ -585,10 +645,11 @@ absl::StatusOr<v1::BeamSearchResponse> RequestHandler::BeamSearch(
 
 absl::StatusOr<v1::DetectFeaturesResponse> RequestHandler::DetectFeatures(
     const v1::DetectFeaturesRequest& request, const StopCondition& stop) {
-  if (request.count() < 1 || request.count() > limits_.max_feature_count) {
-    return absl::InvalidArgumentError(absl::StrCat("count = ", request.count(),
-                                                   " must be between 1 and ",
-                                                   limits_.max_feature_count));
+  if (request.count() < 1) {
+    return absl::InvalidArgumentError(absl::StrCat("count = ", request.count(), " must be >= 1"));
+  }
+  if (request.count() > limits_.max_feature_count) {
+    return OverLimit("count", request.count(), limits_.max_feature_count, "--max-feature-count");
   }
   if (!(request.time_scale() >= 0) || !std::isfinite(request.time_scale())) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -601,13 +662,23 @@ absl::StatusOr<v1::DetectFeaturesResponse> RequestHandler::DetectFeatures(
   }
   SpectrumOptions so;
   if (request.num_eigenpairs() != 0) so.num_eigenpairs = request.num_eigenpairs();
-  if (so.num_eigenpairs < 2 || so.num_eigenpairs > limits_.max_eigenpairs) {
-    return absl::InvalidArgumentError(absl::StrCat("num_eigenpairs = ", so.num_eigenpairs,
-                                                   " must be between 2 and ",
-                                                   limits_.max_eigenpairs));
+  if (so.num_eigenpairs < 2) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("num_eigenpairs = ", so.num_eigenpairs, " must be >= 2 (0 = the default)"));
+  }
+  if (so.num_eigenpairs > limits_.max_eigenpairs) {
+    return OverLimit("num_eigenpairs", so.num_eigenpairs, limits_.max_eigenpairs,
+                     "--max-eigenpairs");
   }
   absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(request.mesh_id(), stop);
   if (!mesh.ok()) return mesh.status();
+  if (request.include_hks_field()) {
+    if (absl::Status s = CheckResponseBytes(8 * int64_t{(*mesh)->num_vertices()} + 1024,
+                                            "the HKS field (a value per vertex)");
+        !s.ok()) {
+      return s;
+    }
+  }
   absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> spectrum =
       cache_->GetOrCompute<LaplaceBeltramiSpectrum>(
           "spectrum", absl::StrCat((*mesh)->id, "|spectrum|", so.CacheKey()),

@@ -41,7 +41,9 @@ absl::Status RunServer(const ServerOptions& options) {
   absl::StatusOr<std::unique_ptr<MeshStore>> store = OpenMeshStore(options.store);
   if (!store.ok()) return store.status();
   DerivedCache cache(options.cache_bytes);
-  RequestHandler handler(store->get(), &cache, options.threads, options.limits);
+  HandlerLimits limits = options.limits;
+  limits.max_response_bytes = options.max_message_bytes;
+  RequestHandler handler(store->get(), &cache, options.threads, limits);
   FuzzyGeoService service(&handler, std::chrono::milliseconds(static_cast<int64_t>(
                                         options.default_time_limit_seconds * 1000)));
 

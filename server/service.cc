@@ -50,25 +50,94 @@ absl::Status Assign(absl::StatusOr<Response> result, Response* out) {
 
 }  // namespace
 
+CallWatchdog::CallWatchdog() : thread_([this] { Run(); }) {}
+
+CallWatchdog::~CallWatchdog() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+}
+
+CallWatchdog::Watch CallWatchdog::Add(grpc::ServerContext* ctx,
+                                      std::chrono::steady_clock::time_point cancel_at) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const uint64_t id = next_id_++;
+  calls_.emplace(id, std::make_pair(cancel_at, ctx));
+  cv_.notify_all();
+  return Watch(this, id);
+}
+
+void CallWatchdog::Remove(uint64_t id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  calls_.erase(id);
+}
+
+int64_t CallWatchdog::cancelled() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return cancelled_;
+}
+
+void CallWatchdog::Run() {
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!stopping_) {
+    const auto now = std::chrono::steady_clock::now();
+    auto next = now + std::chrono::hours(1);
+    for (auto it = calls_.begin(); it != calls_.end();) {
+      if (it->second.first <= now) {
+        // Under mu_: the call cannot return (and free its context) meanwhile.
+        it->second.second->TryCancel();
+        ++cancelled_;
+        spdlog::warn("cancelled a call still running past its time limit");
+        it = calls_.erase(it);
+      } else {
+        next = std::min(next, it->second.first);
+        ++it;
+      }
+    }
+    cv_.wait_until(lock, next);
+  }
+}
+
 StopCondition FuzzyGeoService::StopFor(grpc::ServerContext* ctx) const {
   StopCondition stop;
   const auto now_system = std::chrono::system_clock::now();
   const auto now_steady = std::chrono::steady_clock::now();
   auto deadline = now_steady + default_time_limit_;
+  std::string what = absl::StrCat("the server's time limit of ", default_time_limit_.count() / 1e3,
+                                  " s per request (--request-time-limit)");
   const auto client = ctx->deadline();
   if (client != std::chrono::system_clock::time_point::max()) {
-    deadline = std::min(deadline, now_steady + std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                                   client - now_system));
+    const auto client_steady =
+        now_steady + std::chrono::duration_cast<std::chrono::nanoseconds>(client - now_system);
+    if (client_steady < deadline) {
+      deadline = client_steady;
+      what = "the client's deadline";
+    }
   }
-  stop.set_deadline(deadline);
+  stop.set_deadline(deadline, std::move(what));
   stop.set_cancel_callback([ctx] { return ctx->IsCancelled(); });
   return stop;
+}
+
+CallWatchdog::Watch FuzzyGeoService::Watch(grpc::ServerContext* ctx) {
+  auto cancel_at = std::chrono::steady_clock::now() + default_time_limit_;
+  const auto client = ctx->deadline();
+  if (client != std::chrono::system_clock::time_point::max()) {
+    cancel_at = std::min(cancel_at, std::chrono::steady_clock::now() +
+                                        std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                            client - std::chrono::system_clock::now()));
+  }
+  return watchdog_.Add(ctx, cancel_at + std::chrono::seconds(1));
 }
 
 grpc::Status FuzzyGeoService::UploadMesh(grpc::ServerContext* ctx,
                                          grpc::ServerReader<v1::UploadMeshRequest>* reader,
                                          v1::UploadMeshResponse* response) {
   RequestLog log(handler_, "UploadMesh", "-");
+  const CallWatchdog::Watch watch = Watch(ctx);
   v1::UploadMeshRequest part;
   if (!reader->Read(&part) || part.part_case() != v1::UploadMeshRequest::kHeader) {
     return log.Finish(absl::InvalidArgumentError(
@@ -95,7 +164,12 @@ grpc::Status FuzzyGeoService::UploadMesh(grpc::ServerContext* ctx,
     }
     bytes += part.chunk();
   }
-  if (ctx->IsCancelled()) return log.Finish(absl::CancelledError("the upload was cancelled"));
+  if (ctx->IsCancelled()) {
+    return log.Finish(absl::CancelledError(absl::StrCat(
+        "the upload was cancelled: by the client, or because it took longer than the server's "
+        "time limit of ", default_time_limit_.count() / 1e3, " s per request "
+        "(--request-time-limit)")));
+  }
   absl::StatusOr<v1::UploadMeshResponse> result = handler_->UploadMesh(header, bytes);
   if (result.ok()) log.set_meshes(Short(result->mesh().mesh_id()));
   return log.Finish(Assign(std::move(result), response));
@@ -123,6 +197,7 @@ grpc::Status FuzzyGeoService::DetectFeatures(grpc::ServerContext* ctx,
                                              const v1::DetectFeaturesRequest* request,
                                              v1::DetectFeaturesResponse* response) {
   RequestLog log(handler_, "DetectFeatures", Short(request->mesh_id()));
+  const CallWatchdog::Watch watch = Watch(ctx);
   return log.Finish(Assign(handler_->DetectFeatures(*request, StopFor(ctx)), response));
 }
 
@@ -130,6 +205,7 @@ grpc::Status FuzzyGeoService::GetDistanceFields(grpc::ServerContext* ctx,
                                                 const v1::GetDistanceFieldsRequest* request,
                                                 grpc::ServerWriter<v1::DistanceField>* writer) {
   RequestLog log(handler_, "GetDistanceFields", Short(request->mesh_id()));
+  const CallWatchdog::Watch watch = Watch(ctx);
   return log.Finish(handler_->GetDistanceFields(
       *request, StopFor(ctx), [&](const v1::DistanceField& field) {
         return writer->Write(field) ? absl::OkStatus()
@@ -141,6 +217,7 @@ grpc::Status FuzzyGeoService::GetFuzzyGeodesic(grpc::ServerContext* ctx,
                                                const v1::GetFuzzyGeodesicRequest* request,
                                                v1::GetFuzzyGeodesicResponse* response) {
   RequestLog log(handler_, "GetFuzzyGeodesic", Short(request->mesh_id()));
+  const CallWatchdog::Watch watch = Watch(ctx);
   return log.Finish(Assign(handler_->GetFuzzyGeodesic(*request, StopFor(ctx)), response));
 }
 
@@ -148,6 +225,7 @@ grpc::Status FuzzyGeoService::GetIntersectionConfiguration(
     grpc::ServerContext* ctx, const v1::GetIntersectionConfigurationRequest* request,
     v1::GetIntersectionConfigurationResponse* response) {
   RequestLog log(handler_, "GetIntersectionConfiguration", Short(request->mesh_id()));
+  const CallWatchdog::Watch watch = Watch(ctx);
   return log.Finish(
       Assign(handler_->GetIntersectionConfiguration(*request, StopFor(ctx)), response));
 }
@@ -157,6 +235,7 @@ grpc::Status FuzzyGeoService::RankPermutations(grpc::ServerContext* ctx,
                                                v1::RankPermutationsResponse* response) {
   RequestLog log(handler_, "RankPermutations",
                  Short(request->source().mesh_id()) + "," + Short(request->target().mesh_id()));
+  const CallWatchdog::Watch watch = Watch(ctx);
   return log.Finish(Assign(handler_->RankPermutations(*request, StopFor(ctx)), response));
 }
 
@@ -165,6 +244,7 @@ grpc::Status FuzzyGeoService::BeamSearch(grpc::ServerContext* ctx,
                                          v1::BeamSearchResponse* response) {
   RequestLog log(handler_, "BeamSearch",
                  Short(request->source().mesh_id()) + "," + Short(request->target().mesh_id()));
+  const CallWatchdog::Watch watch = Watch(ctx);
   return log.Finish(Assign(handler_->BeamSearch(*request, StopFor(ctx)), response));
 }
 

@@ -4,11 +4,52 @@
 #define FUZZYGEO_SERVER_SERVICE_H_
 
 #include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <thread>
 
 #include "fuzzygeo/v1/service.grpc.pb.h"
 #include "server/request_handler.h"
 
 namespace fuzzygeo::server {
+
+// Cancels calls still running some time after their deadline (grpc::ServerContext::TryCancel):
+// the backstop for what checks no StopCondition, chiefly an upload whose client stops sending
+// chunks, which would otherwise hold a server thread for ever. One thread for all calls.
+class CallWatchdog {
+ public:
+  CallWatchdog();
+  ~CallWatchdog();
+
+  // Watches `ctx` until the Watch is destroyed (before the call returns).
+  class Watch {
+   public:
+    Watch(CallWatchdog* dog, uint64_t id) : dog_(dog), id_(id) {}
+    Watch(const Watch&) = delete;
+    ~Watch() { dog_->Remove(id_); }
+
+   private:
+    CallWatchdog* dog_;
+    uint64_t id_;
+  };
+  Watch Add(grpc::ServerContext* ctx, std::chrono::steady_clock::time_point cancel_at);
+  int64_t cancelled() const;  // calls cancelled so far
+
+ private:
+  void Remove(uint64_t id);
+  void Run();
+
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::map<uint64_t, std::pair<std::chrono::steady_clock::time_point, grpc::ServerContext*>>
+      calls_;  // guarded by mu_
+  uint64_t next_id_ = 0;    // guarded by mu_
+  int64_t cancelled_ = 0;   // guarded by mu_
+  bool stopping_ = false;   // guarded by mu_
+  std::thread thread_;
+};
 
 class FuzzyGeoService final : public v1::FuzzyGeo::Service {
  public:
@@ -45,11 +86,16 @@ class FuzzyGeoService final : public v1::FuzzyGeo::Service {
                               v1::GetServerStatsResponse* response) override;
 
  private:
-  // The client's deadline (or the default limit) and its cancellation, for core's searches.
+  // The client's deadline or the server's time limit, whichever comes first (named in the
+  // DEADLINE_EXCEEDED message), and the call's cancellation, for core's searches.
   StopCondition StopFor(grpc::ServerContext* ctx) const;
+  // The watchdog's time for a call: its deadline plus a second, so that a computation that
+  // checks its StopCondition answers DEADLINE_EXCEEDED itself first.
+  CallWatchdog::Watch Watch(grpc::ServerContext* ctx);
 
   RequestHandler* handler_;
   std::chrono::milliseconds default_time_limit_;
+  CallWatchdog watchdog_;
 };
 
 }  // namespace fuzzygeo::server

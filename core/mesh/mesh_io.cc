@@ -172,7 +172,8 @@ absl::string_view MeshFormatName(MeshFormat format) {
   return "?";
 }
 
-absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat format) {
+absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat format,
+                                       const MeshReadLimits& limits) {
   const std::string fmt = absl::AsciiStrToUpper(MeshFormatName(format));
   if (absl::StripAsciiWhitespace(bytes).empty()) {
     return absl::InvalidArgumentError(absl::StrCat("empty ", fmt, " data: nothing to parse"));
@@ -180,6 +181,19 @@ absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat forma
   absl::StatusOr<DeclaredMesh> declared = ScanMeshBytes(bytes, format);
   if (!declared.ok()) {
     return absl::InvalidArgumentError(absl::StrCat(fmt, " data: ", declared.status().message()));
+  }
+  const bool merges_vertices = format == MeshFormat::kStl;
+  if (!merges_vertices && declared->vertices > limits.max_vertices) {
+    return absl::ResourceExhaustedError(absl::StrCat("the ", fmt, " data declares ",
+                                                     declared->vertices, " vertices, more than ",
+                                                     "the limit of ", limits.max_vertices));
+  }
+  // Fan triangulation makes n - 2 triangles of an n-gon.
+  const long declared_triangles = declared->corners - 2 * declared->faces;
+  if (declared_triangles > limits.max_faces) {
+    return absl::ResourceExhaustedError(absl::StrCat("the ", fmt, " data has ",
+                                                     declared_triangles, " triangle faces, more ",
+                                                     "than the limit of ", limits.max_faces));
   }
   OpenMesh::IO::Options options;
   if (format == MeshFormat::kStl && declared->binary) options += OpenMesh::IO::Options::Binary;
@@ -250,15 +264,29 @@ absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat forma
         read_faces, ": ", declared->faces - read_faces, " faces would have been lost",
         reader_says));
   }
-  const bool merges_vertices = format == MeshFormat::kStl;
+  if (merges_vertices && nv > limits.max_vertices) {
+    return absl::ResourceExhaustedError(absl::StrCat("the ", fmt, " data has ", nv,
+                                                     " distinct vertices, more than the limit of ",
+                                                     limits.max_vertices));
+  }
   if (merges_vertices ? nv > declared->vertices : nv != declared->vertices) {
     return absl::InvalidArgumentError(absl::StrCat("the ", fmt, " data declares ",
                                                    declared->vertices,
                                                    " vertices but the reader returned ", nv,
                                                    reader_says));
   }
-  if (declared->has_face_digest) {
-    FaceDigest digest;
+  if (declared->has_digests) {
+    MeshDigest points;
+    for (int v = 0; v < nv; ++v) {
+      const auto& p = om.point(OpenMesh::VertexHandle(v));  // doubles from the reader's floats
+      points.Point(static_cast<float>(p[0]), static_cast<float>(p[1]), static_cast<float>(p[2]));
+    }
+    if (points.value() != declared->point_digest) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "the ", fmt, " reader returned other vertex coordinates than the data lists: an "
+          "unsupported variant of the format", reader_says));
+    }
+    MeshDigest digest;
     for (size_t f = 0, k = 0; f < sizes.size(); k += sizes[f], ++f) {
       digest.Face(sizes[f]);
       for (int j = 0; j < sizes[f]; ++j) digest.Vertex(ids[k + j]);

@@ -2,6 +2,8 @@
 #ifndef FUZZYGEO_CORE_MESH_MESH_IO_H_
 #define FUZZYGEO_CORE_MESH_MESH_IO_H_
 
+#include <cstdint>
+#include <limits>
 #include <string>
 
 #include "absl/status/statusor.h"
@@ -18,15 +20,24 @@ absl::StatusOr<MeshFormat> ParseMeshFormat(absl::string_view name);
 absl::StatusOr<MeshFormat> MeshFormatFromPath(absl::string_view path);
 absl::string_view MeshFormatName(MeshFormat format);  // "off", "obj", "ply", "stl"
 
+// Bounds on what ReadMeshFromBytes builds, checked against what the data declares before the
+// mesh reader allocates anything (and again on the result).
+struct MeshReadLimits {
+  long max_vertices = std::numeric_limits<int32_t>::max();  // after STL's merging
+  long max_faces = std::numeric_limits<int32_t>::max();     // triangles after triangulation
+};
+
 // Parses a mesh from bytes in a declared format. Polygons are fan-triangulated; vertex order is
 // kept exactly (STL, which has no shared vertices, gets its vertices merged by position in
 // order of first appearance). Every face the file declares ends up in the mesh, including faces
 // on non-manifold edges that OpenMesh's own mesh kernel would drop.
 // Errors (InvalidArgument), each naming the defect and where it is: empty data, data the
 // reader cannot parse, fewer faces read than the header declares, a face index out of range,
-// a face with fewer than 3 vertices, non-finite coordinates.
+// a face with fewer than 3 vertices, non-finite coordinates. ResourceExhausted when the mesh
+// has more vertices or triangles than `limits` allow (the message names the count and limit).
 // Thread-safe (OpenMesh's readers are not, so reads are serialised internally).
-absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat format);
+absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat format,
+                                       const MeshReadLimits& limits = {});
 
 // Reads a file; the format comes from the extension. NotFound if the file cannot be opened.
 absl::StatusOr<Mesh> ReadMeshFromFile(const std::string& path);

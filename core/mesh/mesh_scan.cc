@@ -11,6 +11,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 
 namespace fuzzygeo {
@@ -116,7 +117,10 @@ bool IsDecimal(absl::string_view t) {
   return i == n;
 }
 
-absl::Status ParseCoordinate(absl::string_view token, int axis, long line, long vertex) {
+// Checks one coordinate token; *value gets it as the reader's float (correctly rounded, like
+// the iostream the reader uses).
+absl::Status ParseCoordinate(absl::string_view token, int axis, long line, long vertex,
+                             float* value) {
   double x;
   const bool number = absl::SimpleAtod(token, &x);
   if (number && !std::isfinite(x)) {
@@ -136,13 +140,17 @@ absl::Status ParseCoordinate(absl::string_view token, int axis, long line, long 
                                   " is beyond single precision (at most 3.4e38 in magnitude), "
                                   "which is what the mesh readers store"));
   }
+  if (!absl::SimpleAtof(token, value)) *value = static_cast<float>(x);  // (not reached)
   return absl::OkStatus();
 }
 
-absl::Status ParseCoordinates(absl::Span<const absl::string_view> tokens, long line, long vertex) {
+absl::Status ParseCoordinates(absl::Span<const absl::string_view> tokens, long line, long vertex,
+                              MeshDigest* points) {
+  float p[3];
   for (int c = 0; c < 3; ++c) {
-    if (absl::Status s = ParseCoordinate(tokens[c], c, line, vertex); !s.ok()) return s;
+    if (absl::Status s = ParseCoordinate(tokens[c], c, line, vertex, &p[c]); !s.ok()) return s;
   }
+  if (points != nullptr) points->Point(p[0], p[1], p[2]);
   return absl::OkStatus();
 }
 
@@ -159,14 +167,17 @@ class FaceRecorder {
     digest_.Vertex(id);
     if (out_ != nullptr) out_->push_back(id);
   }
+  MeshDigest* points() { return &points_; }
   void Finish(DeclaredMesh* d) const {
-    d->has_face_digest = true;
+    d->has_digests = true;
     d->face_digest = digest_.value();
+    d->point_digest = points_.value();
     d->corners = corners_;
   }
 
  private:
-  FaceDigest digest_;
+  MeshDigest digest_;
+  MeshDigest points_;
   long corners_ = 0;
   std::vector<long>* out_;
 };
@@ -227,6 +238,7 @@ absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes, std::vector<long>*
   }
   if (absl::Status s = CheckCount(d.vertices, 6, bytes.size(), "vertices"); !s.ok()) return s;
   if (absl::Status s = CheckCount(d.faces, 8, bytes.size(), "faces"); !s.ok()) return s;
+  FaceRecorder recorder(faces);
   std::string& out = d.reader_input;
   out.reserve(bytes.size());
   absl::StrAppend(&out, "OFF\n", d.vertices, " ", d.faces, " 0\n");
@@ -239,10 +251,11 @@ absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes, std::vector<long>*
       return Bad(lines.number(), absl::StrCat("vertex ", v, " has ", t.size(),
                                               " coordinates, expected 3"));
     }
-    if (absl::Status s = ParseCoordinates(t, lines.number(), v); !s.ok()) return s;
+    if (absl::Status s = ParseCoordinates(t, lines.number(), v, recorder.points()); !s.ok()) {
+      return s;
+    }
     absl::StrAppend(&out, t[0], " ", t[1], " ", t[2], "\n");
   }
-  FaceRecorder recorder(faces);
   for (long f = 0; f < d.faces; ++f) {
     if (!lines.Next(&t)) {
       return absl::InvalidArgumentError(absl::StrCat("the OFF header declares ", d.faces,
@@ -299,7 +312,7 @@ absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes, std::vector<long>*
                                                 " coordinates, expected 3"));
       }
       if (absl::Status s = ParseCoordinates(absl::MakeSpan(t).subspan(1), lines.number(),
-                                            d.vertices);
+                                            d.vertices, recorder.points());
           !s.ok()) {
         return s;
       }
@@ -383,6 +396,7 @@ size_t PlySize(PlyType t) {
 }
 
 struct PlyProperty {
+  std::string header_line;  // "property float x", single spaces
   std::string name;
   PlyType type = PlyType::kFloat32;
   bool is_list = false;
@@ -429,33 +443,45 @@ class BinaryCursor {
 bool IsIntegerType(PlyType t) { return t != PlyType::kFloat32 && t != PlyType::kFloat64; }
 
 absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>* faces) {
-  const size_t header_end = bytes.find("end_header");
-  if (!absl::StartsWith(bytes, "ply") || header_end == absl::string_view::npos) {
+  if (!absl::StartsWith(bytes, "ply")) {
     return absl::InvalidArgumentError(
         "not a PLY file: it must start with 'ply' and have an 'end_header' line");
   }
-  size_t body = bytes.find('\n', header_end);
-  body = body == absl::string_view::npos ? bytes.size() : body + 1;
-  const size_t body_bytes = bytes.size() - body;
-  Lines header(bytes.substr(0, header_end + 10), /*strip_comments=*/false);
+  // The header, line by line. OpenMesh reads it as a token stream instead (an "obj_info" line
+  // is keywords to it, and it loops for ever when no token is exactly "end_header"), so it
+  // gets a canonical copy: the same elements and properties, no comments.
+  Lines header(bytes, /*strip_comments=*/false);
   std::vector<absl::string_view> t;
   std::string format;
   std::vector<PlyElement> elements;
+  std::string canonical = "ply\n";
+  size_t body = absl::string_view::npos;
   while (header.Next(&t)) {
-    if (t[0] == "ply" || t[0] == "comment" || t[0] == "obj_info" || t[0] == "end_header") continue;
+    if (header.number() == 1) {
+      if (t.size() != 1 || t[0] != "ply") return Bad(1, "expected 'ply' alone on the first line");
+      continue;
+    }
+    if (t[0] == "end_header") {
+      if (t.size() != 1) return Bad(header.number(), "expected 'end_header' alone on its line");
+      const size_t nl = bytes.find('\n', static_cast<size_t>(t[0].data() - bytes.data()));
+      body = nl == absl::string_view::npos ? bytes.size() : nl + 1;
+      break;
+    }
+    if (t[0] == "comment" || t[0] == "obj_info") continue;
     if (t[0] == "format") {
-      if (t.size() < 2) return Bad(header.number(), "incomplete 'format' line");
+      double version;
+      if (t.size() != 3 || !IsDecimal(t[2]) || !absl::SimpleAtod(t[2], &version)) {
+        return Bad(header.number(), "expected 'format ascii|binary_little_endian|"
+                                    "binary_big_endian VERSION'");
+      }
       format = std::string(t[1]);
+      absl::StrAppend(&canonical, "format ", format, " 1.0\n");
     } else if (t[0] == "element") {
       PlyElement e;
-      if (t.size() != 3 || !absl::SimpleAtoi(t[2], &e.count)) {
+      if (t.size() != 3 || !IsInteger(t[2]) || !absl::SimpleAtoi(t[2], &e.count)) {
         return Bad(header.number(), "expected 'element NAME COUNT'");
       }
       e.name = std::string(t[1]);
-      if (absl::Status s = CheckCount(e.count, 1, body_bytes, absl::StrCat("'", e.name, "' records"));
-          !s.ok()) {
-        return s;
-      }
       elements.push_back(std::move(e));
     } else if (t[0] == "property") {
       if (elements.empty()) return Bad(header.number(), "'property' before any 'element'");
@@ -475,11 +501,29 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>*
       } else {
         return Bad(header.number(), "expected 'property TYPE NAME' or 'property list T T NAME'");
       }
+      p.header_line = absl::StrJoin(t, " ");
       elements.back().properties.push_back(std::move(p));
     } else {
-      return Bad(header.number(), absl::StrCat("unknown PLY header keyword ", Quote(t[0])));
+      return Bad(header.number(),
+                 absl::StrCat("unknown PLY header keyword ", Quote(t[0]),
+                              " (header lines are format, element, property, comment, obj_info "
+                              "and a last 'end_header' line)"));
     }
   }
+  if (body == absl::string_view::npos) {
+    return absl::InvalidArgumentError(
+        "not a PLY file: it must start with 'ply' and have an 'end_header' line");
+  }
+  const size_t body_bytes = bytes.size() - body;
+  for (const PlyElement& e : elements) {
+    if (absl::Status s = CheckCount(e.count, 1, body_bytes, absl::StrCat("'", e.name, "' records"));
+        !s.ok()) {
+      return s;
+    }
+    absl::StrAppend(&canonical, "element ", e.name, " ", e.count, "\n");
+    for (const PlyProperty& p : e.properties) absl::StrAppend(&canonical, p.header_line, "\n");
+  }
+  canonical += "end_header\n";
   const bool ascii = format == "ascii";
   const bool big = format == "binary_big_endian";
   if (!ascii && !big && format != "binary_little_endian") {
@@ -535,9 +579,9 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>*
                  : absl::StrCat("byte ", body + cursor.offset(), ": ");
   };
   // Reads the next value of the body; InvalidArgument at the end of the data.
+  absl::string_view tok;  // the last ASCII token read
   auto next = [&](PlyType type, const PlyElement& e, long record, double* out) -> absl::Status {
     if (ascii) {
-      absl::string_view tok;
       if (!tokens.Next(&tok)) {
         return absl::InvalidArgumentError(absl::StrCat(
             "the PLY header declares ", e.count, " ", e.name, " records but the data ends in ",
@@ -564,6 +608,7 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>*
   };
   for (const PlyElement& e : elements) {
     for (long r = 0; r < e.count; ++r) {
+      float point[3] = {0, 0, 0};
       for (size_t pi = 0; pi < e.properties.size(); ++pi) {
         const PlyProperty& p = e.properties[pi];
         double value;
@@ -572,6 +617,9 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>*
           if (&e == vertex) {
             for (int c = 0; c < 3; ++c) {
               if (axis_property[c] != static_cast<int>(pi)) continue;
+              // As the reader stores it: an ASCII token parsed as a float, a binary value
+              // converted to float.
+              if (!ascii || !absl::SimpleAtof(tok, &point[c])) point[c] = static_cast<float>(value);
               if (!std::isfinite(value)) {
                 return absl::InvalidArgumentError(
                     absl::StrCat(where(), "vertex ", r, " has a non-finite coordinate (",
@@ -611,9 +659,11 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>*
           if (indices) recorder.Vertex(static_cast<long>(value));
         }
       }
+      if (&e == vertex) recorder.points()->Point(point[0], point[1], point[2]);
     }
   }
   recorder.Finish(&d);
+  d.reader_input = canonical + std::string(bytes.substr(body));
   return d;
 }
 
@@ -666,7 +716,7 @@ absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes) {
       if (corners < 0) return Bad(lines.number(), "'vertex' outside a facet");
       if (t.size() != 4) return Bad(lines.number(), "expected 'vertex X Y Z'");
       if (absl::Status s = ParseCoordinates(absl::MakeSpan(t).subspan(1), lines.number(),
-                                            d.vertices);
+                                            d.vertices, /*points=*/nullptr);
           !s.ok()) {
         return s;
       }

@@ -16,6 +16,7 @@
 #define FUZZYGEO_CORE_MESH_MESH_SCAN_H_
 
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -30,11 +31,13 @@ struct DeclaredMesh {
   long faces = 0;     // polygon records
   long corners = 0;   // vertex references over all faces (STL: 3 per facet)
   bool binary = false;
-  // A digest of every face's vertex count and 0-based vertex ids in file order (OBJ's
-  // relative indices resolved), to compare with what the reader returned (FaceDigest). Not
-  // for STL, whose faces come from merging corners.
-  bool has_face_digest = false;
+  // Digests (MeshDigest) of every face's vertex count and 0-based vertex ids in file order
+  // (OBJ's relative indices resolved), and of every vertex's coordinates as the single
+  // precision floats the readers store, to compare with what the reader returned. Not for
+  // STL, whose vertices and faces come from merging corners.
+  bool has_digests = false;
   uint64_t face_digest = 0;
+  uint64_t point_digest = 0;
   // What OpenMesh should read instead of the data, or empty to read the data as it is:
   //   OFF  the data rewritten as plain "OFF", counts on their own line, three coordinates per
   //        vertex line and "n i1 .. in" per face line, verbatim tokens. OpenMesh takes the
@@ -46,11 +49,19 @@ struct DeclaredMesh {
   std::string reader_input;
 };
 
-// The running digest behind DeclaredMesh::face_digest (FNV-1a over 64-bit words).
-class FaceDigest {
+// The running digests behind DeclaredMesh (FNV-1a over 64-bit words).
+class MeshDigest {
  public:
   void Face(long size) { Mix(static_cast<uint64_t>(size) | (uint64_t{1} << 63)); }
   void Vertex(long id) { Mix(static_cast<uint64_t>(id)); }
+  void Point(float x, float y, float z) {
+    uint32_t b[3];
+    std::memcpy(b, &x, 4);
+    std::memcpy(b + 1, &y, 4);
+    std::memcpy(b + 2, &z, 4);
+    Mix(b[0] | (uint64_t{b[1]} << 32));
+    Mix(b[2]);
+  }
   uint64_t value() const { return h_; }
 
  private:

@@ -7,8 +7,10 @@
 #include <atomic>
 #include <chrono>
 #include <functional>
+#include <string>
 
 #include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
 
 namespace fuzzygeo {
 
@@ -18,9 +20,12 @@ class StopCondition {
 
   StopCondition() = default;  // never stops
 
-  StopCondition& set_deadline(Clock::time_point deadline) {
+  // `what` names the deadline in the DeadlineExceeded message, e.g. "the server's time limit
+  // of 600 s per request (--request-time-limit)"; it defaults to "the deadline".
+  StopCondition& set_deadline(Clock::time_point deadline, std::string what = "") {
     deadline_ = deadline;
     has_deadline_ = true;
+    deadline_what_ = std::move(what);
     return *this;
   }
   StopCondition& set_timeout(std::chrono::nanoseconds timeout) {
@@ -44,7 +49,9 @@ class StopCondition {
       return absl::CancelledError("the request was cancelled");
     }
     if (has_deadline_ && Clock::now() >= deadline_) {
-      return absl::DeadlineExceededError("the deadline passed before the computation finished");
+      return absl::DeadlineExceededError(
+          absl::StrCat(deadline_what_.empty() ? "the deadline" : deadline_what_,
+                       " passed before the computation finished"));
     }
     return absl::OkStatus();
   }
@@ -54,6 +61,7 @@ class StopCondition {
  private:
   Clock::time_point deadline_{};
   bool has_deadline_ = false;
+  std::string deadline_what_;
   const std::atomic<bool>* cancel_flag_ = nullptr;
   std::function<bool()> cancelled_;
 };

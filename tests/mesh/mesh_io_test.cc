@@ -6,7 +6,10 @@
 #include <chrono>
 #include <cstring>
 #include <future>
+#include <memory>
+#include <optional>
 #include <string>
+#include <thread>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -170,6 +173,8 @@ TEST(MeshIoErrorsTest, Garbage) {
   EXPECT_THAT(ErrorOf("this is not a mesh at all\n", MeshFormat::kOff),
               HasSubstr("OFF data: line 1: expected the OFF keyword"));
   EXPECT_THAT(ErrorOf("ply\nformat nonsense\n", MeshFormat::kPly),
+              HasSubstr("line 2: expected 'format ascii|binary_little_endian|binary_big_endian"));
+  EXPECT_THAT(ErrorOf("ply\nformat ascii 1.0\nelement vertex 0\n", MeshFormat::kPly),
               HasSubstr("not a PLY file"));
   EXPECT_THAT(ErrorOf("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n"
                       "0\n1\n2\n",
@@ -332,6 +337,69 @@ TEST(MeshIoFuzzRegressionTest, NumbersTheReadersWouldStopInside) {
   ASSERT_TRUE(m.ok()) << m.status();
   EXPECT_FLOAT_EQ(static_cast<float>(m->vertices(0, 0)), 0.5f);
   EXPECT_FLOAT_EQ(static_cast<float>(m->vertices(1, 0)), 100.0f);
+}
+
+// Runs ReadMeshFromBytes on a thread of its own and gives up after `seconds`, so that a reader
+// that loops for ever fails the test instead of hanging it (the thread is left behind).
+std::optional<absl::StatusOr<Mesh>> ReadWithin(const std::string& bytes, MeshFormat format,
+                                               int seconds) {
+  auto done = std::make_shared<std::promise<absl::StatusOr<Mesh>>>();
+  std::future<absl::StatusOr<Mesh>> result = done->get_future();
+  std::thread([bytes, format, done] { done->set_value(ReadMeshFromBytes(bytes, format)); })
+      .detach();
+  if (result.wait_for(std::chrono::seconds(seconds)) != std::future_status::ready) {
+    return std::nullopt;
+  }
+  return result.get();
+}
+
+TEST(MeshIoFuzzRegressionTest, PlyHeadersAreReadLineByLine) {
+  // OpenMesh reads a PLY header as a token stream and loops for ever when no token is exactly
+  // "end_header" (the fuzzer's input, tests/fuzz/regressions/mesh_ply/, ends it with
+  // "end_header;"), and an "obj_info" or "comment" line is keywords to it. The scan reads the
+  // header line by line and hands the reader a canonical copy.
+  absl::StatusOr<std::string> fuzzed = ReadFileBytes(
+      std::string(FUZZYGEO_SOURCE_DIR) +
+      "/tests/fuzz/regressions/mesh_ply/end_header_with_semicolon.ply");
+  ASSERT_TRUE(fuzzed.ok()) << fuzzed.status();
+  ASSERT_THAT(*fuzzed, HasSubstr("end_header;\n"));
+  std::optional<absl::StatusOr<Mesh>> m = ReadWithin(*fuzzed, MeshFormat::kPly, 20);
+  ASSERT_TRUE(m.has_value()) << "the PLY read did not finish";
+  ASSERT_FALSE(m->ok());
+  EXPECT_EQ(m->status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(m->status().message(),
+              HasSubstr("line 10: unknown PLY header keyword 'end_header;'"));
+
+  const std::string vertices =
+      "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
+  const std::string faces = "element face 1\nproperty list uchar int vertex_indices\n";
+  const std::string body = "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  // "end_header" only inside a comment: the header runs on into the body.
+  EXPECT_THAT(ErrorOf("ply\nformat ascii 1.0\ncomment end_header\n" + vertices + faces + body,
+                      MeshFormat::kPly),
+              HasSubstr("line 10: unknown PLY header keyword '0' (header lines are format, "
+                        "element, property, comment, obj_info and a last 'end_header' line)"));
+  EXPECT_THAT(ErrorOf("ply\nformat ascii 1.0\ncomment end_header\n" + vertices + faces,
+                      MeshFormat::kPly),
+              HasSubstr("have an 'end_header' line"));
+  EXPECT_THAT(ErrorOf("ply\nformat ascii 1.0\n" + vertices + faces + "end_header x\n" + body,
+                      MeshFormat::kPly),
+              HasSubstr("line 9: expected 'end_header' alone on its line"));
+  EXPECT_THAT(ErrorOf("ply 1\nformat ascii 1.0\n" + vertices + faces + "end_header\n" + body,
+                      MeshFormat::kPly),
+              HasSubstr("line 1: expected 'ply' alone on the first line"));
+  // Comments and obj_info lines that hold header keywords, odd spacing, CRLF line ends and
+  // another format version still read as the same triangle.
+  const std::string odd =
+      "ply\r\nformat   ascii 1.1\r\ncomment element vertex 100\r\nobj_info end_header\r\n"
+      "element\tvertex 3\r\nproperty float  x\r\nproperty float y\r\nproperty float z\r\n"
+      "comment property float w\r\n" + faces + "end_header\r\n" + body;
+  std::optional<absl::StatusOr<Mesh>> read = ReadWithin(odd, MeshFormat::kPly, 20);
+  ASSERT_TRUE(read.has_value()) << "the PLY read did not finish";
+  ASSERT_TRUE(read->ok()) << read->status();
+  EXPECT_EQ((*read)->num_vertices(), 3);
+  EXPECT_EQ((*read)->faces, Faces({{0, 1, 2}}));
+  EXPECT_DOUBLE_EQ((*read)->vertices(1, 0), 1.0);
 }
 
 TEST(MeshIoFuzzRegressionTest, ObjMaterialLibrariesAreNotOpened) {

@@ -2,6 +2,7 @@
 #include <fstream>
 #include <thread>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 
@@ -173,7 +174,7 @@ StarPair MakeStarPair() {
   const StarShape b = MakeStar(arms, {1.3, 1.4, 1.7, 1.8, 1.9, 2.3, 2.4, 2.5}, 0.45, 3);
   auto join = [](const std::vector<VertexId>& v) {
     std::string s;
-    for (size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + std::to_string(v[i]);
+    for (size_t i = 0; i < v.size(); ++i) absl::StrAppend(&s, i ? "," : "", v[i]);
     return s;
   };
   return {WriteMesh(a.mesh, "star_a.off"), WriteMesh(b.mesh, "star_b.off"), join(a.tips),
@@ -238,7 +239,7 @@ TEST_F(IntegrationTest, SearchLimitsAndDeadlines) {
                            "--search", "exhaustive"});
   EXPECT_EQ(big.exit_code, 1);
   EXPECT_THAT(big.err, HasSubstr("RESOURCE_EXHAUSTED"));
-  EXPECT_THAT(big.err, HasSubstr("exceeds the limit of 11 points"));
+  EXPECT_THAT(big.err, HasSubstr("exceeds the server's limit of 11 (--max-exhaustive-points)"));
   CommandResult sizes = Cli({"rank", path, path, "--src-points", "0,1,2", "--dst-points", "0,1"});
   EXPECT_EQ(sizes.exit_code, 2);
   EXPECT_THAT(sizes.err, HasSubstr("target.points has 2 points but source.points has 3"));
@@ -329,7 +330,7 @@ TEST(IntegrationCacheTest, CacheStaysWithinItsBudgetAcrossManyMeshes) {
   ASSERT_TRUE(server.ok());
   for (int i = 0; i < 12; ++i) {
     Mesh m = MakeIcosphere(3, 1.0 + i);  // distinct meshes, ~650 vertices each
-    const std::string path = WriteMesh(m, "m" + std::to_string(i) + ".off");
+    const std::string path = WriteMesh(m, absl::StrCat("m", i, ".off"));
     CommandResult d = RunCli({"--server", server.address(), "distances", path, "--from", "0",
                               "--out", MakeTempDir("o") + "/d.csv"});
     ASSERT_EQ(d.exit_code, 0) << d.err;

@@ -8,6 +8,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "absl/strings/str_cat.h"
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
 #include "core/mesh/mesh_hash.h"
@@ -129,7 +130,7 @@ TEST(DerivedCacheTest, ConcurrentRequestsComputeOnce) {
 TEST(DerivedCacheTest, LruRespectsTheByteBudget) {
   DerivedCache cache(350);
   for (int k = 0; k < 3; ++k) {
-    ASSERT_TRUE(cache.GetOrCompute<Value>("x", "k" + std::to_string(k), [&] { return Make(k, 100); }).ok());
+    ASSERT_TRUE(cache.GetOrCompute<Value>("x", absl::StrCat("k", k), [&] { return Make(k, 100); }).ok());
   }
   // Touch k0 so that k1 is the least recently used.
   ASSERT_TRUE(cache.GetOrCompute<Value>("x", "k0", [&] { return Make(-1, 100); }).ok());

@@ -1,0 +1,190 @@
+// The server's limits, end to end: each refusal is RESOURCE_EXHAUSTED (over a limit) or
+// INVALID_ARGUMENT (wrong whatever the limits) and names the limit's flag; requests without a
+// deadline stop at --request-time-limit. The real fuzzygeo-server, started with small limits.
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <fstream>
+#include <iterator>
+#include <thread>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "absl/strings/str_cat.h"
+#include "core/mesh/generators.h"
+#include "core/mesh/mesh_io.h"
+#include "fuzzygeo/v1/service.grpc.pb.h"
+#include "tests/server/server_process.h"
+
+namespace fuzzygeo::testing {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+
+std::string WriteMesh(const Mesh& m, const std::string& name) {
+  const std::string path = MakeTempDir("mesh") + "/" + name;
+  EXPECT_TRUE(WriteMeshFile(m, path).ok());
+  return path;
+}
+
+// The CLI's exit code for RESOURCE_EXHAUSTED and other server errors is 1, for
+// INVALID_ARGUMENT 2 (client/main.cc).
+void ExpectRefused(const CommandResult& r, const std::string& code, const std::string& flag) {
+  EXPECT_NE(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.err, AllOf(HasSubstr(code), HasSubstr(flag)));
+}
+
+class LimitsTest : public ::testing::Test {
+ protected:
+  void Start(std::vector<std::string> flags) {
+    flags.insert(flags.begin(), {"--store", "memory"});
+    server_ = std::make_unique<ServerProcess>(flags);
+    ASSERT_TRUE(server_->ok()) << "server did not start; log: " << server_->log_path();
+  }
+  CommandResult Cli(std::vector<std::string> args) {
+    args.insert(args.begin(), {"--server", server_->address()});
+    return RunCli(args);
+  }
+  std::unique_ptr<ServerProcess> server_;
+};
+
+TEST_F(LimitsTest, MeshSize) {
+  Start({"--max-mesh-bytes", "20000", "--max-mesh-vertices", "100", "--max-mesh-faces", "150"});
+  const std::string big = WriteMesh(MakeIcosphere(3), "big.off");  // ~40 kB
+  ExpectRefused(Cli({"upload", big}), "RESOURCE_EXHAUSTED", "--max-mesh-bytes");
+  const std::string many = WriteMesh(MakeIcosphere(2), "many.off");  // 162 vertices, ~9 kB
+  CommandResult v = Cli({"upload", many});
+  ExpectRefused(v, "RESOURCE_EXHAUSTED", "--max-mesh-vertices");
+  EXPECT_THAT(v.err, HasSubstr("declares 162 vertices, more than the limit of 100"));
+  const std::string faces = WriteMesh(MakeGrid(10, 8, 1, 1), "grid.off");  // 99 v, 160 f
+  CommandResult f = Cli({"upload", faces});
+  ExpectRefused(f, "RESOURCE_EXHAUSTED", "--max-mesh-faces");
+  EXPECT_THAT(f.err, HasSubstr("160 triangle faces, more than the limit of 150"));
+  EXPECT_EQ(Cli({"upload", WriteMesh(MakeIcosphere(1), "ok.off")}).exit_code, 0);
+}
+
+TEST_F(LimitsTest, PointsPerSearchMethod) {
+  Start({"--max-exhaustive-points", "5", "--max-exact-points", "6", "--max-ic-points", "7",
+         "--max-beam-target-points", "9", "--max-beam-width", "100", "--max-top-k", "3",
+         "--max-beam-level-nodes", "50"});
+  const std::string s = WriteMesh(MakeIcosphere(2), "s.off");
+  auto ids = [](int n) {
+    std::string out;
+    for (int i = 0; i < n; ++i) absl::StrAppend(&out, i ? "," : "", i);
+    return out;
+  };
+  ExpectRefused(Cli({"rank", s, s, "--src-points", ids(6), "--dst-points", ids(6), "--search",
+                     "exhaustive"}),
+                "RESOURCE_EXHAUSTED", "exceeds the server's limit of 5 (--max-exhaustive-points)");
+  EXPECT_EQ(Cli({"rank", s, s, "--src-points", ids(5), "--dst-points", ids(5), "--search",
+                 "exhaustive", "--top", "3"})
+                .exit_code,
+            0);
+  ExpectRefused(Cli({"rank", s, s, "--src-points", ids(7), "--dst-points", ids(7)}),
+                "RESOURCE_EXHAUSTED", "m = 7 exceeds the server's limit of 6 (--max-exact-points)");
+  ExpectRefused(Cli({"rank", s, s, "--src-points", ids(4), "--dst-points", ids(4), "--top", "4"}),
+                "RESOURCE_EXHAUSTED", "top_k = 4 exceeds the server's limit of 3 (--max-top-k)");
+  ExpectRefused(Cli({"rank", s, s, "--src-points", ids(4), "--dst-points", ids(4), "--top", "-1"}),
+                "INVALID_ARGUMENT", "top_k = -1 must be >= 1");
+  ExpectRefused(Cli({"ic", s, "--points", ids(8)}), "RESOURCE_EXHAUSTED",
+                "m = 8 exceeds the server's limit of 7 (--max-ic-points)");
+  // ICD needs the target's tensor too; GDD does not.
+  ExpectRefused(Cli({"beam", s, s, "--src-points", ids(3), "--dst-points", ids(8), "--top", "1"}),
+                "RESOURCE_EXHAUSTED", "target.points with scorer = ICD: m = 8");
+  ExpectRefused(Cli({"beam", s, s, "--scorer", "gdd", "--src-points", ids(3), "--dst-points",
+                     ids(10), "--top", "1"}),
+                "RESOURCE_EXHAUSTED", "m' = 10 exceeds the server's limit of 9 "
+                                      "(--max-beam-target-points)");
+  ExpectRefused(Cli({"beam", s, s, "--scorer", "gdd", "--src-points", ids(3), "--dst-points",
+                     ids(9), "--top", "1", "--width", "101"}),
+                "RESOURCE_EXHAUSTED", "beam_width = 101 exceeds the server's limit of 100 "
+                                      "(--max-beam-width)");
+  // 9 * 8 = 72 nodes on level 2, unpruned: more than 50.
+  ExpectRefused(Cli({"beam", s, s, "--scorer", "gdd", "--src-points", ids(3), "--dst-points",
+                     ids(9), "--top", "1", "--prune-from", "3"}),
+                "RESOURCE_EXHAUSTED", "(--max-beam-level-nodes)");
+  EXPECT_EQ(Cli({"beam", s, s, "--scorer", "gdd", "--src-points", ids(2), "--dst-points",
+                 ids(5), "--top", "1"})
+                .exit_code,
+            0);
+}
+
+TEST_F(LimitsTest, SourcesFeaturesAndEigenpairs) {
+  Start({"--max-distance-sources", "2", "--max-feature-count", "4", "--max-eigenpairs", "10"});
+  const std::string s = WriteMesh(MakeIcosphere(2), "s.off");
+  const std::string out = MakeTempDir("o") + "/d.csv";
+  ExpectRefused(Cli({"distances", s, "--from", "0,1,2", "--out", out}), "RESOURCE_EXHAUSTED",
+                "the number of sources = 3 exceeds the server's limit of 2 "
+                "(--max-distance-sources)");
+  EXPECT_EQ(Cli({"distances", s, "--from", "0,1", "--out", out}).exit_code, 0);
+  ExpectRefused(Cli({"features", s, "--count", "5"}), "RESOURCE_EXHAUSTED",
+                "count = 5 exceeds the server's limit of 4 (--max-feature-count)");
+  ExpectRefused(Cli({"features", s, "--count", "2", "--eigenpairs", "11"}), "RESOURCE_EXHAUSTED",
+                "num_eigenpairs = 11 exceeds the server's limit of 10 (--max-eigenpairs)");
+  ExpectRefused(Cli({"features", s, "--count", "0"}), "INVALID_ARGUMENT", "count = 0 must be >= 1");
+}
+
+TEST_F(LimitsTest, ResponsesLargerThanAMessage) {
+  Start({"--max-message-bytes", "300000"});
+  // 40962 vertices: a distance field is 328 kB, over the limit; the upload goes in chunks.
+  const std::string s = WriteMesh(MakeIcosphere(6), "s.off");
+  const std::string out = MakeTempDir("o");
+  ExpectRefused(Cli({"distances", s, "--from", "0", "--out", out + "/d.csv"}),
+                "RESOURCE_EXHAUSTED", "bytes per message (--max-message-bytes)");
+  ExpectRefused(Cli({"fuzzy", s, "--pair", "0,7", "--out", out + "/f.csv"}),
+                "RESOURCE_EXHAUSTED", "the fuzzy geodesic (a value per vertex) would take about");
+  // A small mesh is fine.
+  const std::string small = WriteMesh(MakeIcosphere(2), "small.off");
+  EXPECT_EQ(Cli({"distances", small, "--from", "0", "--out", out + "/d.csv"}).exit_code, 0);
+}
+
+TEST_F(LimitsTest, RequestsWithoutADeadlineStopAtTheServersTimeLimit) {
+  Start({"--request-time-limit", "1"});
+  const std::string s = WriteMesh(MakeIcosphere(3), "s.off");
+  ASSERT_EQ(Cli({"upload", s}).exit_code, 0);
+  const std::string eleven = "0,1,2,3,4,5,6,7,8,9,10";
+  // 11! permutations take far longer than a second; the CLI sets no deadline by default.
+  CommandResult slow = Cli({"rank", s, s, "--src-points", eleven, "--dst-points", eleven,
+                            "--search", "exhaustive", "--top", "3"});
+  EXPECT_EQ(slow.exit_code, 1);
+  EXPECT_THAT(slow.err, AllOf(HasSubstr("DEADLINE_EXCEEDED"),
+                              HasSubstr("the server's time limit of 1 s per request "
+                                        "(--request-time-limit)")));
+  // A shorter client deadline is named as such.
+  CommandResult client = Cli({"--timeout", "0.5", "rank", s, s, "--src-points", eleven,
+                              "--dst-points", eleven, "--search", "exhaustive", "--top", "3"});
+  EXPECT_THAT(client.err, HasSubstr("DEADLINE_EXCEEDED"));
+  EXPECT_THAT(client.err, ::testing::Not(HasSubstr("--request-time-limit")));
+  EXPECT_EQ(Cli({"health"}).exit_code, 0);
+}
+
+TEST_F(LimitsTest, AnUploadThatStopsSendingIsCancelledAtTheTimeLimit) {
+  Start({"--request-time-limit", "1"});
+  auto channel = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+  auto stub = v1::FuzzyGeo::NewStub(channel);
+  grpc::ClientContext ctx;  // no deadline
+  v1::UploadMeshResponse response;
+  auto writer = stub->UploadMesh(&ctx, &response);
+  v1::UploadMeshRequest header;
+  header.mutable_header()->set_format("off");
+  ASSERT_TRUE(writer->Write(header));
+  v1::UploadMeshRequest chunk;
+  chunk.set_chunk("OFF\n3 1 0\n");
+  ASSERT_TRUE(writer->Write(chunk));
+  // ... and nothing more. Without the watchdog the server thread would wait for ever; it
+  // cancels the call a second after the limit.
+  // (Finish would otherwise end the stream and get INVALID_ARGUMENT for the partial mesh.)
+  std::this_thread::sleep_for(std::chrono::seconds(4));
+  const grpc::Status status = writer->Finish();
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED) << status.error_message();
+  EXPECT_EQ(Cli({"health"}).exit_code, 0);
+  std::ifstream log(server_->log_path());
+  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  EXPECT_THAT(text, HasSubstr("cancelled a call still running past its time limit"));
+  EXPECT_THAT(text, HasSubstr("(--request-time-limit)"));
+}
+
+}  // namespace
+}  // namespace fuzzygeo::testing
