@@ -6,12 +6,23 @@ target_link_libraries(fuzzygeo_test_support PUBLIC fuzzygeo_core GTest::gtest)
 target_compile_definitions(fuzzygeo_test_support PRIVATE
   FUZZYGEO_DEFAULT_DATA_DIR="${FUZZYGEO_DEFAULT_DATA_DIR}")
 
+# Per-test timeouts; sanitized code (FUZZYGEO_SANITIZE, scripts/test.sh's build-asan) runs
+# 2-5x slower, so its tests get more time rather than being skipped.
+if(FUZZYGEO_SANITIZE)
+  set(FUZZYGEO_TEST_TIMEOUT 1800)
+  set(FUZZYGEO_DISCOVERY_TIMEOUT 180)
+else()
+  set(FUZZYGEO_TEST_TIMEOUT 600)
+  set(FUZZYGEO_DISCOVERY_TIMEOUT 60)
+endif()
+
 function(fuzzygeo_test name)
   add_executable(${name} ${ARGN})
   target_compile_options(${name} PRIVATE ${FUZZYGEO_WARNINGS})
   target_link_libraries(${name} PRIVATE fuzzygeo_test_support fuzzygeo_core GTest::gtest_main
                         GTest::gmock)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT ${FUZZYGEO_DISCOVERY_TIMEOUT}
+                       PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT})
 endfunction()
 
 fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc)

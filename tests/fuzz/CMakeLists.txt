@@ -30,7 +30,8 @@ else()
   target_link_libraries(fuzz_replay_test PRIVATE fuzzygeo_fuzz_targets GTest::gtest_main)
   target_compile_definitions(fuzz_replay_test PRIVATE
     FUZZYGEO_FUZZ_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  gtest_discover_tests(fuzz_replay_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(fuzz_replay_test DISCOVERY_TIMEOUT ${FUZZYGEO_DISCOVERY_TIMEOUT}
+                       PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT})
 endif()
 
 if(NOT FUZZYGEO_FUZZ)
