@@ -6,18 +6,31 @@ target_link_libraries(fuzzygeo_test_support PUBLIC fuzzygeo_core GTest::gtest)
 target_compile_definitions(fuzzygeo_test_support PRIVATE
   FUZZYGEO_DEFAULT_DATA_DIR="${FUZZYGEO_DEFAULT_DATA_DIR}")
 
+# Per-test timeouts; sanitized code (FUZZYGEO_SANITIZE, scripts/test.sh's build-asan) runs
+# 2-5x slower, so its tests get more time rather than being skipped.
+if(FUZZYGEO_SANITIZE)
+  set(FUZZYGEO_TEST_TIMEOUT 1800)
+  set(FUZZYGEO_DISCOVERY_TIMEOUT 180)
+else()
+  set(FUZZYGEO_TEST_TIMEOUT 600)
+  set(FUZZYGEO_DISCOVERY_TIMEOUT 60)
+endif()
+
 function(fuzzygeo_test name)
   add_executable(${name} ${ARGN})
   target_compile_options(${name} PRIVATE ${FUZZYGEO_WARNINGS})
   target_link_libraries(${name} PRIVATE fuzzygeo_test_support fuzzygeo_core GTest::gtest_main
                         GTest::gmock)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT ${FUZZYGEO_DISCOVERY_TIMEOUT}
+                       PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT})
 endfunction()
 
 fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc)
+target_compile_definitions(mesh_test PRIVATE FUZZYGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_test.cc
               geodesic/spectral_distance_test.cc)
 fuzzygeo_test(io_test io/field_io_test.cc)
+fuzzygeo_test(util_test util/sparse_cholesky_test.cc)
 fuzzygeo_test(eval_stats_test eval/manifest_test.cc eval/figure5_test.cc
               eval/benchmark_error_test.cc)
 
@@ -33,6 +46,9 @@ if(TARGET fuzzygeo_server)
   fuzzygeo_test(integration_test server/integration_test.cc)
   target_link_libraries(integration_test PRIVATE fuzzygeo_server_test_support fuzzygeo_test_support)
   add_dependencies(integration_test fuzzygeo-server fuzzygeo)
+  fuzzygeo_test(limits_test server/limits_test.cc)
+  target_link_libraries(limits_test PRIVATE fuzzygeo_server_test_support fuzzygeo_proto)
+  add_dependencies(limits_test fuzzygeo-server fuzzygeo)
 endif()
 fuzzygeo_test(features_test features/laplace_beltrami_test.cc features/heat_kernel_signature_test.cc
               features/persistence_test.cc features/feature_points_test.cc
@@ -43,3 +59,6 @@ fuzzygeo_test(ic_test ic/intersection_configuration_test.cc ic/scorer_test.cc)
 fuzzygeo_test(search_test search/permutation_ranking_test.cc search/beam_search_test.cc
               search/shrec07_ranking_test.cc)
 fuzzygeo_test(eval_test eval/landmarks_test.cc)
+if(TARGET fuzzygeo_server)
+  add_subdirectory(fuzz)  # fuzz_replay_test and the seed corpus generator
+endif()

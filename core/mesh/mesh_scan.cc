@@ -1,7 +1,9 @@
 #include "core/mesh/mesh_scan.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -9,6 +11,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 
 namespace fuzzygeo {
@@ -83,20 +86,101 @@ class Tokens {
   long line_ = 1;
 };
 
-absl::Status ParseCoordinates(absl::Span<const absl::string_view> tokens, long line, long vertex) {
-  for (int c = 0; c < 3; ++c) {
-    double x;
-    if (!absl::SimpleAtod(tokens[c], &x)) {
-      return Bad(line, absl::StrCat("vertex ", vertex, ": ", kAxis[c], " coordinate ",
-                                    Quote(tokens[c]), " is not a number"));
-    }
-    if (!std::isfinite(x)) {
-      return Bad(line, absl::StrCat("vertex ", vertex, " has a non-finite coordinate (",
-                                    kAxis[c], " = ", tokens[c], ")"));
-    }
+// [+-]digits: what an iostream reads completely as an integer.
+bool IsInteger(absl::string_view t) {
+  size_t i = !t.empty() && (t[0] == '+' || t[0] == '-') ? 1 : 0;
+  if (i == t.size()) return false;
+  for (; i < t.size(); ++i) {
+    if (!absl::ascii_isdigit(static_cast<unsigned char>(t[i]))) return false;
   }
+  return true;
+}
+
+// [+-](digits[.digits] | .digits)[(e|E)[+-]digits]: what an iostream reads completely as a
+// float. (absl::SimpleAtod also takes "0x10", "inf" and "nan", on which the readers stop.)
+bool IsDecimal(absl::string_view t) {
+  const size_t n = t.size();
+  size_t i = 0, digits = 0;
+  auto digit = [&](size_t k) { return k < n && absl::ascii_isdigit(static_cast<unsigned char>(t[k])); };
+  if (i < n && (t[i] == '+' || t[i] == '-')) ++i;
+  for (; digit(i); ++i) ++digits;
+  if (i < n && t[i] == '.') {
+    for (++i; digit(i); ++i) ++digits;
+  }
+  if (digits == 0) return false;
+  if (i < n && (t[i] == 'e' || t[i] == 'E')) {
+    ++i;
+    if (i < n && (t[i] == '+' || t[i] == '-')) ++i;
+    if (!digit(i)) return false;
+    while (digit(i)) ++i;
+  }
+  return i == n;
+}
+
+// Checks one coordinate token; *value gets it as the reader's float (correctly rounded, like
+// the iostream the reader uses).
+absl::Status ParseCoordinate(absl::string_view token, int axis, long line, long vertex,
+                             float* value) {
+  double x;
+  const bool number = absl::SimpleAtod(token, &x);
+  if (number && !std::isfinite(x)) {
+    return Bad(line, absl::StrCat("vertex ", vertex, " has a non-finite coordinate (",
+                                  kAxis[axis], " = ", token, ")"));
+  }
+  if (!number) {
+    return Bad(line, absl::StrCat("vertex ", vertex, ": ", kAxis[axis], " coordinate ",
+                                  Quote(token), " is not a number"));
+  }
+  if (!IsDecimal(token)) {
+    return Bad(line, absl::StrCat("vertex ", vertex, ": ", kAxis[axis], " coordinate ",
+                                  Quote(token), " is not a plain decimal number"));
+  }
+  if (std::fabs(x) > std::numeric_limits<float>::max()) {
+    return Bad(line, absl::StrCat("vertex ", vertex, ": ", kAxis[axis], " = ", token,
+                                  " is beyond single precision (at most 3.4e38 in magnitude), "
+                                  "which is what the mesh readers store"));
+  }
+  if (!absl::SimpleAtof(token, value)) *value = static_cast<float>(x);  // (not reached)
   return absl::OkStatus();
 }
+
+absl::Status ParseCoordinates(absl::Span<const absl::string_view> tokens, long line, long vertex,
+                              MeshDigest* points) {
+  float p[3];
+  for (int c = 0; c < 3; ++c) {
+    if (absl::Status s = ParseCoordinate(tokens[c], c, line, vertex, &p[c]); !s.ok()) return s;
+  }
+  if (points != nullptr) points->Point(p[0], p[1], p[2]);
+  return absl::OkStatus();
+}
+
+// Records each face into the digest and, when asked, into a flat list.
+class FaceRecorder {
+ public:
+  explicit FaceRecorder(std::vector<long>* out) : out_(out) {}
+  void Face(long size) {
+    digest_.Face(size);
+    corners_ += size;
+    if (out_ != nullptr) out_->push_back(size);
+  }
+  void Vertex(long id) {
+    digest_.Vertex(id);
+    if (out_ != nullptr) out_->push_back(id);
+  }
+  MeshDigest* points() { return &points_; }
+  void Finish(DeclaredMesh* d) const {
+    d->has_digests = true;
+    d->face_digest = digest_.value();
+    d->point_digest = points_.value();
+    d->corners = corners_;
+  }
+
+ private:
+  MeshDigest digest_;
+  MeshDigest points_;
+  long corners_ = 0;
+  std::vector<long>* out_;
+};
 
 absl::Status CheckIndex(long value, long num_vertices, long line, long face) {
   if (value < 0 || value >= num_vertices) {
@@ -121,16 +205,23 @@ absl::Status CheckCount(long count, size_t min_bytes, size_t data_bytes, absl::s
 
 // ---------------------------------------------------------------------------------- OFF
 
-absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes) {
+absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes, std::vector<long>* faces) {
   Lines lines(bytes, /*strip_comments=*/true);
   std::vector<absl::string_view> t;
   if (!lines.Next(&t)) return absl::InvalidArgumentError("no OFF header");
   const absl::string_view keyword = t[0];
-  // [ST][C][N][4][n]OFF; the dimension variants (4, n) are not surface meshes we read.
-  if (!absl::EndsWith(keyword, "OFF") || keyword.find_first_not_of("STCN") < keyword.size() - 3) {
-    return Bad(lines.number(),
-               absl::StrCat("expected the OFF keyword (OFF, COFF, NOFF, STOFF, ...), found ",
-                            Quote(keyword)));
+  // [ST][C][N]OFF, in this order (OpenMesh's reader); the dimension variants (4, n) are not
+  // surface meshes we read.
+  {
+    absl::string_view k = keyword;
+    absl::ConsumePrefix(&k, "ST");
+    absl::ConsumePrefix(&k, "C");
+    absl::ConsumePrefix(&k, "N");
+    if (k != "OFF") {
+      return Bad(lines.number(),
+                 absl::StrCat("expected the OFF keyword (OFF, COFF, NOFF, STOFF, ...), found ",
+                              Quote(keyword)));
+    }
   }
   DeclaredMesh d;
   if (t.size() >= 2 && t[1] == "BINARY") {
@@ -141,12 +232,16 @@ absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes) {
     if (!lines.Next(&t)) return absl::InvalidArgumentError("the OFF header has no counts line");
     counts = t;
   }
-  if (counts.size() < 2 || !absl::SimpleAtoi(counts[0], &d.vertices) ||
-      !absl::SimpleAtoi(counts[1], &d.faces)) {
+  if (counts.size() < 2 || !IsInteger(counts[0]) || !IsInteger(counts[1]) ||
+      !absl::SimpleAtoi(counts[0], &d.vertices) || !absl::SimpleAtoi(counts[1], &d.faces)) {
     return Bad(lines.number(), "expected the counts '#vertices #faces #edges'");
   }
   if (absl::Status s = CheckCount(d.vertices, 6, bytes.size(), "vertices"); !s.ok()) return s;
   if (absl::Status s = CheckCount(d.faces, 8, bytes.size(), "faces"); !s.ok()) return s;
+  FaceRecorder recorder(faces);
+  std::string& out = d.reader_input;
+  out.reserve(bytes.size());
+  absl::StrAppend(&out, "OFF\n", d.vertices, " ", d.faces, " 0\n");
   for (long v = 0; v < d.vertices; ++v) {
     if (!lines.Next(&t)) {
       return absl::InvalidArgumentError(absl::StrCat("the OFF header declares ", d.vertices,
@@ -156,7 +251,10 @@ absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes) {
       return Bad(lines.number(), absl::StrCat("vertex ", v, " has ", t.size(),
                                               " coordinates, expected 3"));
     }
-    if (absl::Status s = ParseCoordinates(t, lines.number(), v); !s.ok()) return s;
+    if (absl::Status s = ParseCoordinates(t, lines.number(), v, recorder.points()); !s.ok()) {
+      return s;
+    }
+    absl::StrAppend(&out, t[0], " ", t[1], " ", t[2], "\n");
   }
   for (long f = 0; f < d.faces; ++f) {
     if (!lines.Next(&t)) {
@@ -164,7 +262,7 @@ absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes) {
                                                      " faces but the data ends after ", f));
     }
     long n;
-    if (!absl::SimpleAtoi(t[0], &n)) {
+    if (!IsInteger(t[0]) || !absl::SimpleAtoi(t[0], &n)) {
       return Bad(lines.number(), absl::StrCat("face ", f, ": vertex count ", Quote(t[0]),
                                               " is not an integer"));
     }
@@ -176,24 +274,32 @@ absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes) {
       return Bad(lines.number(), absl::StrCat("face ", f, " declares ", n, " vertices but lists ",
                                               t.size() - 1));
     }
+    recorder.Face(n);
+    absl::StrAppend(&out, t[0]);
     for (long j = 1; j <= n; ++j) {
       long idx;
-      if (!absl::SimpleAtoi(t[j], &idx)) {
+      if (!IsInteger(t[j]) || !absl::SimpleAtoi(t[j], &idx)) {
         return Bad(lines.number(), absl::StrCat("face ", f, ": vertex index ", Quote(t[j]),
                                                 " is not an integer"));
       }
       if (absl::Status s = CheckIndex(idx, d.vertices, lines.number(), f); !s.ok()) return s;
+      recorder.Vertex(idx);
+      absl::StrAppend(&out, " ", t[j]);
     }
+    out += '\n';  // what follows the indices (a colour) is not needed
   }
+  recorder.Finish(&d);
   return d;
 }
 
 // ---------------------------------------------------------------------------------- OBJ
 
-absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes) {
+absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes, std::vector<long>* faces) {
   Lines lines(bytes, /*strip_comments=*/true);
   std::vector<absl::string_view> t;
   DeclaredMesh d;
+  FaceRecorder recorder(faces);
+  std::vector<size_t> mtllib;  // offsets of "mtllib" keywords
   struct PendingCheck {
     long line, face, index;  // index is OBJ's 1-based one
   };
@@ -206,20 +312,23 @@ absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes) {
                                                 " coordinates, expected 3"));
       }
       if (absl::Status s = ParseCoordinates(absl::MakeSpan(t).subspan(1), lines.number(),
-                                            d.vertices);
+                                            d.vertices, recorder.points());
           !s.ok()) {
         return s;
       }
       ++d.vertices;
+    } else if (t[0] == "mtllib") {
+      mtllib.push_back(static_cast<size_t>(t[0].data() - bytes.data()));
     } else if (t[0] == "f") {
       if (t.size() < 4) {
         return Bad(lines.number(), absl::StrCat("face ", d.faces, " has ", t.size() - 1,
                                                 " vertices; a face needs at least 3"));
       }
+      recorder.Face(static_cast<long>(t.size()) - 1);
       for (size_t j = 1; j < t.size(); ++j) {
         const absl::string_view ref = t[j].substr(0, t[j].find('/'));
         long idx;
-        if (!absl::SimpleAtoi(ref, &idx) || idx == 0) {
+        if (!IsInteger(ref) || !absl::SimpleAtoi(ref, &idx) || idx == 0) {
           return Bad(lines.number(), absl::StrCat("face ", d.faces, ": vertex reference ",
                                                   Quote(t[j]), " is not a valid OBJ index"));
         }
@@ -230,6 +339,7 @@ absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes) {
                                                   " vertices precede it"));
         }
         if (idx > 0) forward.push_back({lines.number(), d.faces, idx});
+        recorder.Vertex(idx > 0 ? idx - 1 : d.vertices + idx);
       }
       ++d.faces;
     }
@@ -242,6 +352,11 @@ absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes) {
     }
   }
   if (d.vertices == 0) return absl::InvalidArgumentError("the OBJ data has no 'v' lines");
+  recorder.Finish(&d);
+  if (!mtllib.empty()) {
+    d.reader_input = std::string(bytes);
+    for (size_t at : mtllib) d.reader_input[at] = '#';
+  }
   return d;
 }
 
@@ -281,6 +396,7 @@ size_t PlySize(PlyType t) {
 }
 
 struct PlyProperty {
+  std::string header_line;  // "property float x", single spaces
   std::string name;
   PlyType type = PlyType::kFloat32;
   bool is_list = false;
@@ -324,34 +440,48 @@ class BinaryCursor {
   size_t pos_ = 0;
 };
 
-absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
-  const size_t header_end = bytes.find("end_header");
-  if (!absl::StartsWith(bytes, "ply") || header_end == absl::string_view::npos) {
+bool IsIntegerType(PlyType t) { return t != PlyType::kFloat32 && t != PlyType::kFloat64; }
+
+absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>* faces) {
+  if (!absl::StartsWith(bytes, "ply")) {
     return absl::InvalidArgumentError(
         "not a PLY file: it must start with 'ply' and have an 'end_header' line");
   }
-  size_t body = bytes.find('\n', header_end);
-  body = body == absl::string_view::npos ? bytes.size() : body + 1;
-  const size_t body_bytes = bytes.size() - body;
-  Lines header(bytes.substr(0, header_end + 10), /*strip_comments=*/false);
+  // The header, line by line. OpenMesh reads it as a token stream instead (an "obj_info" line
+  // is keywords to it, and it loops for ever when no token is exactly "end_header"), so it
+  // gets a canonical copy: the same elements and properties, no comments.
+  Lines header(bytes, /*strip_comments=*/false);
   std::vector<absl::string_view> t;
   std::string format;
   std::vector<PlyElement> elements;
+  std::string canonical = "ply\n";
+  size_t body = absl::string_view::npos;
   while (header.Next(&t)) {
-    if (t[0] == "ply" || t[0] == "comment" || t[0] == "obj_info" || t[0] == "end_header") continue;
+    if (header.number() == 1) {
+      if (t.size() != 1 || t[0] != "ply") return Bad(1, "expected 'ply' alone on the first line");
+      continue;
+    }
+    if (t[0] == "end_header") {
+      if (t.size() != 1) return Bad(header.number(), "expected 'end_header' alone on its line");
+      const size_t nl = bytes.find('\n', static_cast<size_t>(t[0].data() - bytes.data()));
+      body = nl == absl::string_view::npos ? bytes.size() : nl + 1;
+      break;
+    }
+    if (t[0] == "comment" || t[0] == "obj_info") continue;
     if (t[0] == "format") {
-      if (t.size() < 2) return Bad(header.number(), "incomplete 'format' line");
+      double version;
+      if (t.size() != 3 || !IsDecimal(t[2]) || !absl::SimpleAtod(t[2], &version)) {
+        return Bad(header.number(), "expected 'format ascii|binary_little_endian|"
+                                    "binary_big_endian VERSION'");
+      }
       format = std::string(t[1]);
+      absl::StrAppend(&canonical, "format ", format, " 1.0\n");
     } else if (t[0] == "element") {
       PlyElement e;
-      if (t.size() != 3 || !absl::SimpleAtoi(t[2], &e.count)) {
+      if (t.size() != 3 || !IsInteger(t[2]) || !absl::SimpleAtoi(t[2], &e.count)) {
         return Bad(header.number(), "expected 'element NAME COUNT'");
       }
       e.name = std::string(t[1]);
-      if (absl::Status s = CheckCount(e.count, 1, body_bytes, absl::StrCat("'", e.name, "' records"));
-          !s.ok()) {
-        return s;
-      }
       elements.push_back(std::move(e));
     } else if (t[0] == "property") {
       if (elements.empty()) return Bad(header.number(), "'property' before any 'element'");
@@ -371,11 +501,29 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
       } else {
         return Bad(header.number(), "expected 'property TYPE NAME' or 'property list T T NAME'");
       }
+      p.header_line = absl::StrJoin(t, " ");
       elements.back().properties.push_back(std::move(p));
     } else {
-      return Bad(header.number(), absl::StrCat("unknown PLY header keyword ", Quote(t[0])));
+      return Bad(header.number(),
+                 absl::StrCat("unknown PLY header keyword ", Quote(t[0]),
+                              " (header lines are format, element, property, comment, obj_info "
+                              "and a last 'end_header' line)"));
     }
   }
+  if (body == absl::string_view::npos) {
+    return absl::InvalidArgumentError(
+        "not a PLY file: it must start with 'ply' and have an 'end_header' line");
+  }
+  const size_t body_bytes = bytes.size() - body;
+  for (const PlyElement& e : elements) {
+    if (absl::Status s = CheckCount(e.count, 1, body_bytes, absl::StrCat("'", e.name, "' records"));
+        !s.ok()) {
+      return s;
+    }
+    absl::StrAppend(&canonical, "element ", e.name, " ", e.count, "\n");
+    for (const PlyProperty& p : e.properties) absl::StrAppend(&canonical, p.header_line, "\n");
+  }
+  canonical += "end_header\n";
   const bool ascii = format == "ascii";
   const bool big = format == "binary_big_endian";
   if (!ascii && !big && format != "binary_little_endian") {
@@ -424,15 +572,16 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
 
   Tokens tokens(bytes.substr(body));
   BinaryCursor cursor(bytes.substr(body), big);
+  FaceRecorder recorder(faces);
   const long first_line = header.number() + 1;
   auto where = [&]() {
     return ascii ? absl::StrCat("line ", first_line + tokens.line() - 1, ": ")
                  : absl::StrCat("byte ", body + cursor.offset(), ": ");
   };
   // Reads the next value of the body; InvalidArgument at the end of the data.
+  absl::string_view tok;  // the last ASCII token read
   auto next = [&](PlyType type, const PlyElement& e, long record, double* out) -> absl::Status {
     if (ascii) {
-      absl::string_view tok;
       if (!tokens.Next(&tok)) {
         return absl::InvalidArgumentError(absl::StrCat(
             "the PLY header declares ", e.count, " ", e.name, " records but the data ends in ",
@@ -441,6 +590,12 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
       if (!absl::SimpleAtod(tok, out)) {
         return absl::InvalidArgumentError(absl::StrCat(where(), e.name, " ", record, ": ",
                                                        Quote(tok), " is not a number"));
+      }
+      // Non-finite values are refused with their own message below.
+      if (std::isfinite(*out) && !(IsIntegerType(type) ? IsInteger(tok) : IsDecimal(tok))) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            where(), e.name, " ", record, ": ", Quote(tok), " is not a plain ",
+            IsIntegerType(type) ? "integer, as its property type says" : "decimal number"));
       }
       return absl::OkStatus();
     }
@@ -453,6 +608,7 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
   };
   for (const PlyElement& e : elements) {
     for (long r = 0; r < e.count; ++r) {
+      float point[3] = {0, 0, 0};
       for (size_t pi = 0; pi < e.properties.size(); ++pi) {
         const PlyProperty& p = e.properties[pi];
         double value;
@@ -460,10 +616,20 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
           if (absl::Status s = next(p.type, e, r, &value); !s.ok()) return s;
           if (&e == vertex) {
             for (int c = 0; c < 3; ++c) {
-              if (axis_property[c] == static_cast<int>(pi) && !std::isfinite(value)) {
+              if (axis_property[c] != static_cast<int>(pi)) continue;
+              // As the reader stores it: an ASCII token parsed as a float, a binary value
+              // converted to float.
+              if (!ascii || !absl::SimpleAtof(tok, &point[c])) point[c] = static_cast<float>(value);
+              if (!std::isfinite(value)) {
                 return absl::InvalidArgumentError(
                     absl::StrCat(where(), "vertex ", r, " has a non-finite coordinate (",
                                  kAxis[c], " = ", value, ")"));
+              }
+              if (std::fabs(value) > std::numeric_limits<float>::max()) {
+                return absl::InvalidArgumentError(absl::StrCat(
+                    where(), "vertex ", r, ": ", kAxis[c], " = ", value,
+                    " is beyond single precision (at most 3.4e38 in magnitude), which is what "
+                    "the mesh readers store"));
               }
             }
           }
@@ -481,6 +647,7 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
           return absl::InvalidArgumentError(absl::StrCat(
               where(), "face ", r, " has ", count, " vertices; a face needs at least 3"));
         }
+        if (indices) recorder.Face(static_cast<long>(count));
         for (long k = 0; k < static_cast<long>(count); ++k) {
           if (absl::Status s = next(p.type, e, r, &value); !s.ok()) return s;
           if (indices && (value < 0 || value >= d.vertices || value != std::floor(value))) {
@@ -489,10 +656,14 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes) {
                 ", which is out of range: the data has ", d.vertices, " vertices (valid ids 0..",
                 d.vertices - 1, ")"));
           }
+          if (indices) recorder.Vertex(static_cast<long>(value));
         }
       }
+      if (&e == vertex) recorder.points()->Point(point[0], point[1], point[2]);
     }
   }
+  recorder.Finish(&d);
+  d.reader_input = canonical + std::string(bytes.substr(body));
   return d;
 }
 
@@ -525,6 +696,7 @@ absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes) {
     }
     d.faces = n;
     d.vertices = 3L * n;
+    d.corners = 3L * n;
     return d;
   }
   Lines lines(bytes, /*strip_comments=*/false);
@@ -544,7 +716,7 @@ absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes) {
       if (corners < 0) return Bad(lines.number(), "'vertex' outside a facet");
       if (t.size() != 4) return Bad(lines.number(), "expected 'vertex X Y Z'");
       if (absl::Status s = ParseCoordinates(absl::MakeSpan(t).subspan(1), lines.number(),
-                                            d.vertices);
+                                            d.vertices, /*points=*/nullptr);
           !s.ok()) {
         return s;
       }
@@ -565,16 +737,18 @@ absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes) {
   }
   if (corners >= 0) return absl::InvalidArgumentError("the ASCII STL data ends inside a facet");
   if (d.faces == 0) return absl::InvalidArgumentError("the ASCII STL data has no facets");
+  d.corners = 3L * d.faces;
   return d;
 }
 
 }  // namespace
 
-absl::StatusOr<DeclaredMesh> ScanMeshBytes(absl::string_view bytes, MeshFormat format) {
+absl::StatusOr<DeclaredMesh> ScanMeshBytes(absl::string_view bytes, MeshFormat format,
+                                           std::vector<long>* faces) {
   switch (format) {
-    case MeshFormat::kOff: return ScanOff(bytes);
-    case MeshFormat::kObj: return ScanObj(bytes);
-    case MeshFormat::kPly: return ScanPly(bytes);
+    case MeshFormat::kOff: return ScanOff(bytes, faces);
+    case MeshFormat::kObj: return ScanObj(bytes, faces);
+    case MeshFormat::kPly: return ScanPly(bytes, faces);
     case MeshFormat::kStl: return ScanStl(bytes);
   }
   return absl::InvalidArgumentError("unknown mesh format");

@@ -317,7 +317,7 @@ TEST_F(IntegrationTest, SearchLimitsAndDeadlines) {
                            "--search", "exhaustive"});
   EXPECT_EQ(big.exit_code, 1);
   EXPECT_THAT(big.err, HasSubstr("RESOURCE_EXHAUSTED"));
-  EXPECT_THAT(big.err, HasSubstr("exceeds the limit of 11 points"));
+  EXPECT_THAT(big.err, HasSubstr("exceeds the server's limit of 11 (--max-exhaustive-points)"));
   CommandResult sizes = Cli({"rank", path, path, "--src-points", "0,1,2", "--dst-points", "0,1"});
   EXPECT_EQ(sizes.exit_code, 2);
   EXPECT_THAT(sizes.err, HasSubstr("target.points has 2 points but source.points has 3"));
