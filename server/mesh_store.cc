@@ -26,11 +26,20 @@ constexpr size_t kObjectMagicSize = sizeof(kObjectMagic) - 1;
 
 std::string ErrnoText() { return std::strerror(errno); }
 
+// Creates a folder if missing. A folder just created is only durable once its parent is
+// synced: without that, a power loss after an acknowledged upload into a new objects/<xx>/
+// folder could lose the folder, and the object with it, although the object file itself and
+// its rename were synced. Serialised, so that a concurrent upload into the same new folder
+// (which sees EEXIST) cannot go on before the creator's sync is done.
 absl::Status MakeDir(const std::string& path) {
-  if (::mkdir(path.c_str(), 0755) != 0 && errno != EEXIST) {
+  static std::mutex mu;
+  std::lock_guard<std::mutex> lock(mu);
+  if (::mkdir(path.c_str(), 0755) != 0) {
+    if (errno == EEXIST) return absl::OkStatus();
     return absl::InternalError(absl::StrCat("cannot create folder '", path, "': ", ErrnoText()));
   }
-  return absl::OkStatus();
+  const size_t slash = path.find_last_of('/');
+  return SyncFolder(slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash));
 }
 
 std::string EncodeHeader(const StoredMeshInfo& info) {

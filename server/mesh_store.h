@@ -2,7 +2,8 @@
 // the embedded one when several replicas serve the same meshes.
 //
 //   FileMeshStore    the default: one file per mesh under DIR/objects/<id[0:2]>/<id>.mesh,
-//                    written atomically (temporary file, fsync, rename, fsync of the folder)
+//                    written atomically (temporary file, fsync, rename, fsync of the folder;
+//                    a new objects/<xx> folder is synced into objects/ before use)
 //                    and verified against its id (SHA-256) on every read. A crash mid-upload
 //                    leaves at most a temporary file, which the next start removes.
 //   MemoryMeshStore  for tests (--store memory).

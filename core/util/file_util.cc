@@ -70,12 +70,24 @@ absl::Status WriteFileAtomically(const std::string& path, absl::string_view byte
     return absl::InternalError(
         absl::StrCat("cannot rename '", tmp, "' to '", path, "': ", ErrnoText(err)));
   }
-  // Make the rename itself durable.
-  const int dir = ::open(Dirname(path).c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dir >= 0) {
-    ::fsync(dir);
-    ::close(dir);
+  // Make the rename itself durable. Until the folder is synced a power loss may forget the
+  // new name, so a failure here is an error: the caller (e.g. the mesh store) must not report
+  // the file as stored. The file is complete, so leaving it in place is safe.
+  return SyncFolder(Dirname(path));
+}
+
+absl::Status SyncFolder(const std::string& path) {
+  const int dir = ::open(path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir < 0) {
+    return absl::InternalError(
+        absl::StrCat("cannot open folder '", path, "' to sync it: ", ErrnoText(errno)));
   }
+  if (::fsync(dir) != 0) {
+    const int err = errno;
+    ::close(dir);
+    return absl::InternalError(absl::StrCat("cannot fsync folder '", path, "': ", ErrnoText(err)));
+  }
+  ::close(dir);
   return absl::OkStatus();
 }
 
