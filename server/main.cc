@@ -18,6 +18,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--cache-bytes", o.cache_bytes, "byte budget of the derived-data cache")
       ->capture_default_str();
+  app.add_option("--max-concurrent-calls", o.max_concurrent_calls,
+                 "calls served at once (beyond --threads they wait for a compute slot); more "
+                 "are refused with RESOURCE_EXHAUSTED")
+      ->capture_default_str();
   app.add_option("--max-message-bytes", o.max_message_bytes,
                  "largest gRPC message accepted or sent, in bytes")
       ->capture_default_str();

@@ -54,9 +54,15 @@ absl::Status RunServer(const ServerOptions& options) {
   builder.SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
   builder.SetMaxSendMessageSize(static_cast<int>(options.max_message_bytes));
   // gRPC threads wait for the cache and the compute gate; the gate keeps at most `threads`
-  // computations running, so allow more transport threads than cores.
+  // computations running, so allow many more transport threads than cores: a waiting call
+  // costs a blocked thread, while a call over the quota is refused outright. (The quota was
+  // max(16, 8 * threads): on 2 cores, 64 clients saw 70% of their calls refused.) Poller
+  // threads count against the quota too, hence the margin.
+  if (options.max_concurrent_calls < 1) {
+    return absl::InvalidArgumentError("--max-concurrent-calls must be >= 1");
+  }
   grpc::ResourceQuota quota("fuzzygeo");
-  quota.SetMaxThreads(std::max(16, 8 * options.threads));
+  quota.SetMaxThreads(options.max_concurrent_calls + 8);
   builder.SetResourceQuota(quota);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0) {

@@ -18,6 +18,9 @@ struct ServerOptions {
   int64_t cache_bytes = int64_t{2} << 30;  // derived-data cache budget
   int64_t max_message_bytes = int64_t{64} << 20;  // per gRPC message, both directions
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // Calls served at once (each holds a gRPC thread, mostly waiting for the compute gate or
+  // the cache); one more is refused with RESOURCE_EXHAUSTED "Server Threadpool Exhausted".
+  int max_concurrent_calls = 256;
   double grace_seconds = 10;            // in-flight calls get this long after SIGTERM
   double default_time_limit_seconds = 600;  // for requests that set no deadline
   HandlerLimits limits;
