@@ -20,4 +20,10 @@ if(TARGET fuzzygeo_server)
   add_executable(service_bench service_bench.cc)
   target_link_libraries(service_bench PRIVATE fuzzygeo_bench_support fuzzygeo_server fuzzygeo_client
                         spdlog::spdlog)
+  # Starts the fuzzygeo-server this build made (or loads one given by --address).
+  add_executable(load_bench load_bench.cc)
+  target_link_libraries(load_bench PRIVATE fuzzygeo_bench_support fuzzygeo_client)
+  target_compile_definitions(load_bench PRIVATE
+    FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>")
+  add_dependencies(load_bench fuzzygeo-server)
 endif()
