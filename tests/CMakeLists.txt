@@ -37,14 +37,20 @@ if(TARGET fuzzygeo_server)
   fuzzygeo_test(concurrency_test server/concurrency_test.cc)
   target_link_libraries(concurrency_test PRIVATE fuzzygeo_server_test_support fuzzygeo_client)
   add_dependencies(concurrency_test fuzzygeo-server)
-  # SIGKILLs the real server >= 50 times mid-upload; ~1 min on 2 cores. Label "crash".
+  # SIGKILLs the real server 50 times mid-upload: 16-28 s on 2 cores (sanitized: allow 5x+).
+  # Label "crash": ctest -L crash.
+  if(FUZZYGEO_SANITIZE)
+    set(FUZZYGEO_CRASH_TEST_TIMEOUT 900)
+  else()
+    set(FUZZYGEO_CRASH_TEST_TIMEOUT 180)
+  endif()
   add_executable(crash_safety_test server/crash_safety_test.cc)
   target_compile_options(crash_safety_test PRIVATE ${FUZZYGEO_WARNINGS})
   target_link_libraries(crash_safety_test PRIVATE fuzzygeo_server_test_support fuzzygeo_client
                         fuzzygeo_core GTest::gtest_main)
   add_dependencies(crash_safety_test fuzzygeo-server)
   gtest_discover_tests(crash_safety_test DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 180 LABELS "crash;server")
+                       PROPERTIES TIMEOUT ${FUZZYGEO_CRASH_TEST_TIMEOUT} LABELS "crash;server")
 endif()
 fuzzygeo_test(features_test features/laplace_beltrami_test.cc features/heat_kernel_signature_test.cc
               features/persistence_test.cc features/feature_points_test.cc)
