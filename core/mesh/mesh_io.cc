@@ -286,6 +286,13 @@ absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat forma
           "the ", fmt, " reader returned other vertex coordinates than the data lists: an "
           "unsupported variant of the format", reader_says));
     }
+    // The same vertices in the same order: keep the double precision the data was written in
+    // (the readers store floats, which would move coordinates by up to 6e-8 relative).
+    if (declared->coordinates.size() == 3 * static_cast<size_t>(nv)) {
+      for (int v = 0; v < nv; ++v) {
+        for (int c = 0; c < 3; ++c) mesh.vertices(v, c) = declared->coordinates[3 * v + c];
+      }
+    }
     MeshDigest digest;
     for (size_t f = 0, k = 0; f < sizes.size(); k += sizes[f], ++f) {
       digest.Face(sizes[f]);

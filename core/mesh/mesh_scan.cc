@@ -118,9 +118,9 @@ bool IsDecimal(absl::string_view t) {
 }
 
 // Checks one coordinate token; *value gets it as the reader's float (correctly rounded, like
-// the iostream the reader uses).
+// the iostream the reader uses), *exact as a double.
 absl::Status ParseCoordinate(absl::string_view token, int axis, long line, long vertex,
-                             float* value) {
+                             float* value, double* exact) {
   double x;
   const bool number = absl::SimpleAtod(token, &x);
   if (number && !std::isfinite(x)) {
@@ -141,16 +141,7 @@ absl::Status ParseCoordinate(absl::string_view token, int axis, long line, long 
                                   "which is what the mesh readers store"));
   }
   if (!absl::SimpleAtof(token, value)) *value = static_cast<float>(x);  // (not reached)
-  return absl::OkStatus();
-}
-
-absl::Status ParseCoordinates(absl::Span<const absl::string_view> tokens, long line, long vertex,
-                              MeshDigest* points) {
-  float p[3];
-  for (int c = 0; c < 3; ++c) {
-    if (absl::Status s = ParseCoordinate(tokens[c], c, line, vertex, &p[c]); !s.ok()) return s;
-  }
-  if (points != nullptr) points->Point(p[0], p[1], p[2]);
+  *exact = x;
   return absl::OkStatus();
 }
 
@@ -167,20 +158,40 @@ class FaceRecorder {
     digest_.Vertex(id);
     if (out_ != nullptr) out_->push_back(id);
   }
-  MeshDigest* points() { return &points_; }
-  void Finish(DeclaredMesh* d) const {
+  // A vertex: `as_float` as the reader stores it, `exact` as written.
+  void Point(const float as_float[3], const double exact[3]) {
+    points_.Point(as_float[0], as_float[1], as_float[2]);
+    coordinates_.insert(coordinates_.end(), exact, exact + 3);
+  }
+  void Finish(DeclaredMesh* d) {
     d->has_digests = true;
     d->face_digest = digest_.value();
     d->point_digest = points_.value();
+    d->coordinates = std::move(coordinates_);
     d->corners = corners_;
   }
 
  private:
   MeshDigest digest_;
   MeshDigest points_;
+  std::vector<double> coordinates_;
   long corners_ = 0;
   std::vector<long>* out_;
 };
+
+// Checks a vertex's three coordinate tokens and records them (unless recorder is null).
+absl::Status ParseCoordinates(absl::Span<const absl::string_view> tokens, long line, long vertex,
+                              FaceRecorder* recorder) {
+  float p[3];
+  double exact[3];
+  for (int c = 0; c < 3; ++c) {
+    if (absl::Status s = ParseCoordinate(tokens[c], c, line, vertex, &p[c], &exact[c]); !s.ok()) {
+      return s;
+    }
+  }
+  if (recorder != nullptr) recorder->Point(p, exact);
+  return absl::OkStatus();
+}
 
 absl::Status CheckIndex(long value, long num_vertices, long line, long face) {
   if (value < 0 || value >= num_vertices) {
@@ -251,7 +262,7 @@ absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes, std::vector<long>*
       return Bad(lines.number(), absl::StrCat("vertex ", v, " has ", t.size(),
                                               " coordinates, expected 3"));
     }
-    if (absl::Status s = ParseCoordinates(t, lines.number(), v, recorder.points()); !s.ok()) {
+    if (absl::Status s = ParseCoordinates(t, lines.number(), v, &recorder); !s.ok()) {
       return s;
     }
     absl::StrAppend(&out, t[0], " ", t[1], " ", t[2], "\n");
@@ -312,7 +323,7 @@ absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes, std::vector<long>*
                                                 " coordinates, expected 3"));
       }
       if (absl::Status s = ParseCoordinates(absl::MakeSpan(t).subspan(1), lines.number(),
-                                            d.vertices, recorder.points());
+                                            d.vertices, &recorder);
           !s.ok()) {
         return s;
       }
@@ -609,6 +620,7 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>*
   for (const PlyElement& e : elements) {
     for (long r = 0; r < e.count; ++r) {
       float point[3] = {0, 0, 0};
+      double exact[3] = {0, 0, 0};
       for (size_t pi = 0; pi < e.properties.size(); ++pi) {
         const PlyProperty& p = e.properties[pi];
         double value;
@@ -620,6 +632,7 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>*
               // As the reader stores it: an ASCII token parsed as a float, a binary value
               // converted to float.
               if (!ascii || !absl::SimpleAtof(tok, &point[c])) point[c] = static_cast<float>(value);
+              exact[c] = value;
               if (!std::isfinite(value)) {
                 return absl::InvalidArgumentError(
                     absl::StrCat(where(), "vertex ", r, " has a non-finite coordinate (",
@@ -659,7 +672,7 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>*
           if (indices) recorder.Vertex(static_cast<long>(value));
         }
       }
-      if (&e == vertex) recorder.points()->Point(point[0], point[1], point[2]);
+      if (&e == vertex) recorder.Point(point, exact);
     }
   }
   recorder.Finish(&d);
@@ -716,7 +729,7 @@ absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes) {
       if (corners < 0) return Bad(lines.number(), "'vertex' outside a facet");
       if (t.size() != 4) return Bad(lines.number(), "expected 'vertex X Y Z'");
       if (absl::Status s = ParseCoordinates(absl::MakeSpan(t).subspan(1), lines.number(),
-                                            d.vertices, /*points=*/nullptr);
+                                            d.vertices, /*recorder=*/nullptr);
           !s.ok()) {
         return s;
       }

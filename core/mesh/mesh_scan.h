@@ -38,6 +38,10 @@ struct DeclaredMesh {
   bool has_digests = false;
   uint64_t face_digest = 0;
   uint64_t point_digest = 0;
+  // With the digests: every vertex's coordinates as written, parsed in double precision
+  // (x0 y0 z0 x1 ...). The readers keep single precision only; once the point digest shows
+  // that the reader returned these vertices in this order, the mesh takes these values.
+  std::vector<double> coordinates;
   // What OpenMesh should read instead of the data, or empty to read the data as it is:
   //   OFF  the data rewritten as plain "OFF", counts on their own line, three coordinates per
   //        vertex line and "n i1 .. in" per face line, verbatim tokens. OpenMesh takes the

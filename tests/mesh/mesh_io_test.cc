@@ -11,6 +11,9 @@
 #include <string>
 #include <thread>
 
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -55,23 +58,51 @@ TEST(MeshIoTest, ReadsOff) {
   EXPECT_EQ(m->vertices(3, 2), 1.0);
 }
 
-TEST(MeshIoTest, KeepsDoublePrecisionThroughOffAndPly) {
+// The readers store floats; the mesh keeps the doubles the data was written in. Far from the
+// origin (a georeferenced scan, here 1e6 + 1/3) float precision alone would move vertices by
+// up to 0.06.
+TEST(MeshIoTest, KeepsDoublePrecisionInEveryTextFormat) {
   Mesh m = MakeIcosphere(1, 1.0 / 3.0);
-  for (MeshFormat f : {MeshFormat::kOff, MeshFormat::kPly}) {
-    const std::string bytes = f == MeshFormat::kOff ? EncodeMeshOff(m) : EncodeMeshPly(m);
-    absl::StatusOr<Mesh> back = ReadMeshFromBytes(bytes, f);
-    ASSERT_TRUE(back.ok()) << back.status();
-    const double err = (back->vertices - m.vertices).cwiseAbs().maxCoeff();
-    // OpenMesh's readers parse coordinates as float: the round trip is exact to float precision.
-    EXPECT_LT(err, 1e-7) << MeshFormatName(f);
-    EXPECT_EQ(back->faces, m.faces);
+  m.vertices.col(0).array() += 1e6;
+  std::string obj;
+  for (int v = 0; v < m.num_vertices(); ++v) {
+    absl::StrAppendFormat(&obj, "v %.17g %.17g %.17g\n", m.vertices(v, 0), m.vertices(v, 1),
+                          m.vertices(v, 2));
   }
+  for (int f = 0; f < m.num_faces(); ++f) {
+    absl::StrAppend(&obj, "f ", m.faces(f, 0) + 1, " ", m.faces(f, 1) + 1, " ", m.faces(f, 2) + 1,
+                    "\n");
+  }
+  // Binary little-endian PLY with double properties.
+  std::string ply = absl::StrCat("ply\nformat binary_little_endian 1.0\nelement vertex ",
+                                 m.num_vertices(), "\nproperty double x\nproperty double y\n"
+                                 "property double z\nelement face ", m.num_faces(),
+                                 "\nproperty list uchar int vertex_indices\nend_header\n");
+  for (int v = 0; v < m.num_vertices(); ++v) {
+    for (int c = 0; c < 3; ++c) ply.append(reinterpret_cast<const char*>(&m.vertices(v, c)), 8);
+  }
+  for (int f = 0; f < m.num_faces(); ++f) {
+    ply.push_back(3);
+    for (int c = 0; c < 3; ++c) ply.append(reinterpret_cast<const char*>(&m.faces(f, c)), 4);
+  }
+  const std::pair<MeshFormat, std::string> inputs[] = {{MeshFormat::kOff, EncodeMeshOff(m)},
+                                                       {MeshFormat::kPly, EncodeMeshPly(m)},
+                                                       {MeshFormat::kObj, obj},
+                                                       {MeshFormat::kPly, ply}};
+  for (const auto& [format, bytes] : inputs) {
+    absl::StatusOr<Mesh> back = ReadMeshFromBytes(bytes, format);
+    ASSERT_TRUE(back.ok()) << back.status();
+    EXPECT_EQ((back->vertices - m.vertices).cwiseAbs().maxCoeff(), 0.0) << MeshFormatName(format);
+    EXPECT_EQ(back->faces, m.faces);
+    EXPECT_EQ(MeshContentHash(*back), MeshContentHash(m)) << MeshFormatName(format);
+  }
+  // The float a reader would have stored is that far off: the test can fail.
+  EXPECT_GT(std::abs(static_cast<double>(static_cast<float>(m.vertices(0, 0))) - m.vertices(0, 0)),
+            1e-3);
 }
 
 TEST(MeshIoTest, SameArraysAsOffAndPlyHaveTheSameId) {
-  Mesh m = MakeTorus(1.5, 0.5, 12, 8);
-  // Coordinates representable in float, so both readers reproduce them bit for bit.
-  m.vertices = m.vertices.cast<float>().cast<double>();
+  const Mesh m = MakeTorus(1.5, 0.5, 12, 8);
   absl::StatusOr<Mesh> off = ReadMeshFromBytes(EncodeMeshOff(m), MeshFormat::kOff);
   absl::StatusOr<Mesh> ply = ReadMeshFromBytes(EncodeMeshPly(m), MeshFormat::kPly);
   ASSERT_TRUE(off.ok() && ply.ok());
