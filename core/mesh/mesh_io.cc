@@ -182,11 +182,13 @@ absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat forma
   if (!declared.ok()) {
     return absl::InvalidArgumentError(absl::StrCat(fmt, " data: ", declared.status().message()));
   }
+  // STL's vertices are its corners merged by position (counted by the scan, like the reader).
   const bool merges_vertices = format == MeshFormat::kStl;
-  if (!merges_vertices && declared->vertices > limits.max_vertices) {
-    return absl::ResourceExhaustedError(absl::StrCat("the ", fmt, " data declares ",
-                                                     declared->vertices, " vertices, more than ",
-                                                     "the limit of ", limits.max_vertices));
+  if (declared->vertices > limits.max_vertices) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the ", fmt, " data ", merges_vertices ? "has " : "declares ", declared->vertices,
+        merges_vertices ? " distinct" : "", " vertices, more than the limit of ",
+        limits.max_vertices));
   }
   // Fan triangulation makes n - 2 triangles of an n-gon.
   const long declared_triangles = declared->corners - 2 * declared->faces;
@@ -264,13 +266,9 @@ absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat forma
         read_faces, ": ", declared->faces - read_faces, " faces would have been lost",
         reader_says));
   }
-  if (merges_vertices && nv > limits.max_vertices) {
-    return absl::ResourceExhaustedError(absl::StrCat("the ", fmt, " data has ", nv,
-                                                     " distinct vertices, more than the limit of ",
-                                                     limits.max_vertices));
-  }
-  if (merges_vertices ? nv > declared->vertices : nv != declared->vertices) {
-    return absl::InvalidArgumentError(absl::StrCat("the ", fmt, " data declares ",
+  if (nv != declared->vertices) {
+    return absl::InvalidArgumentError(absl::StrCat("the ", fmt, " data ",
+                                                   merges_vertices ? "has " : "declares ",
                                                    declared->vertices,
                                                    " vertices but the reader returned ", nv,
                                                    reader_says));

@@ -1,12 +1,14 @@
 #include "core/mesh/mesh_scan.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <string>
 #include <vector>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
@@ -144,13 +146,16 @@ absl::Status ParseCoordinate(absl::string_view token, int axis, long line, long 
   return absl::OkStatus();
 }
 
+// Checks three coordinate tokens; `points` (if given) gets them, and `xyz` (if given) holds them
+// afterwards, as the reader's floats.
 absl::Status ParseCoordinates(absl::Span<const absl::string_view> tokens, long line, long vertex,
-                              MeshDigest* points) {
+                              MeshDigest* points, float* xyz = nullptr) {
   float p[3];
   for (int c = 0; c < 3; ++c) {
     if (absl::Status s = ParseCoordinate(tokens[c], c, line, vertex, &p[c]); !s.ok()) return s;
   }
   if (points != nullptr) points->Point(p[0], p[1], p[2]);
+  if (xyz != nullptr) std::copy(p, p + 3, xyz);
   return absl::OkStatus();
 }
 
@@ -676,27 +681,56 @@ bool IsBinaryStl(absl::string_view bytes) {
   return bytes.size() == 84 + 50 * static_cast<uint64_t>(n);
 }
 
-absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes) {
+// STL has no shared vertices: the reader merges corners at the same position (OpenMesh compares
+// the floats, so -0 and +0 are one vertex), numbering them in order of first appearance and
+// keeping the first corner's coordinates. This does the same, for the digests.
+class StlCorners {
+ public:
+  explicit StlCorners(FaceRecorder* recorder) : recorder_(recorder) {}
+  void Facet(const float* c) {  // 9 floats: 3 corners
+    recorder_->Face(3);
+    for (int k = 0; k < 3; ++k) {
+      std::array<uint32_t, 3> key;
+      for (int a = 0; a < 3; ++a) {
+        const float x = c[3 * k + a] == 0.0f ? 0.0f : c[3 * k + a];
+        std::memcpy(&key[a], &x, 4);
+      }
+      const auto [it, inserted] = ids_.try_emplace(key, static_cast<long>(ids_.size()));
+      if (inserted) recorder_->points()->Point(c[3 * k], c[3 * k + 1], c[3 * k + 2]);
+      recorder_->Vertex(it->second);
+    }
+  }
+  long vertices() const { return static_cast<long>(ids_.size()); }
+
+ private:
+  FaceRecorder* recorder_;
+  absl::flat_hash_map<std::array<uint32_t, 3>, long> ids_;
+};
+
+absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes, std::vector<long>* faces) {
   DeclaredMesh d;
+  FaceRecorder recorder(faces);
+  StlCorners corners_of(&recorder);
   if (IsBinaryStl(bytes)) {
     d.binary = true;
     uint32_t n = 0;
     std::memcpy(&n, bytes.data() + 80, 4);
     if (n == 0) return absl::InvalidArgumentError("the binary STL data has no facets");
     for (uint32_t f = 0; f < n; ++f) {
+      float c[9];
+      std::memcpy(c, bytes.data() + 84 + 50 * static_cast<size_t>(f) + 12, sizeof(c));
       for (int k = 0; k < 9; ++k) {
-        float x;
-        std::memcpy(&x, bytes.data() + 84 + 50 * static_cast<size_t>(f) + 12 + 4 * k, 4);
-        if (!std::isfinite(x)) {
+        if (!std::isfinite(c[k])) {
           return absl::InvalidArgumentError(absl::StrCat(
               "facet ", f, ": corner ", k / 3, " has a non-finite coordinate (", kAxis[k % 3],
-              " = ", x, ")"));
+              " = ", c[k], ")"));
         }
       }
+      corners_of.Facet(c);
     }
     d.faces = n;
-    d.vertices = 3L * n;
-    d.corners = 3L * n;
+    d.vertices = corners_of.vertices();
+    recorder.Finish(&d);
     return d;
   }
   Lines lines(bytes, /*strip_comments=*/false);
@@ -706,38 +740,62 @@ absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes) {
         "not an STL file: ASCII STL starts with 'solid', and the size does not match a binary "
         "STL (84 + 50 * facets bytes)");
   }
+  // OpenMesh's ASCII STL reader takes the three lines after any line starting with "outer"
+  // as the corners, whatever they hold (a line it cannot parse left the corner uninitialised),
+  // and knows no blank lines inside a facet: it reads a canonical copy of what was checked.
+  std::string& out = d.reader_input;
+  out.reserve(bytes.size());
+  out += "solid fuzzygeo\n";
   int corners = -1;  // -1: outside a facet
+  float c[9];
+  long corner_lines = 0;
   while (lines.Next(&t)) {
     const absl::string_view k = t[0];
     if (k == "facet") {
       if (corners >= 0) return Bad(lines.number(), "'facet' inside another facet");
       corners = 0;
+      out += "facet normal 0 0 0\nouter loop\n";
     } else if (k == "vertex") {
       if (corners < 0) return Bad(lines.number(), "'vertex' outside a facet");
+      if (corners == 3) {
+        return Bad(lines.number(), absl::StrCat("facet ", d.faces,
+                                                " has more than 3 vertices; STL facets are "
+                                                "triangles"));
+      }
       if (t.size() != 4) return Bad(lines.number(), "expected 'vertex X Y Z'");
       if (absl::Status s = ParseCoordinates(absl::MakeSpan(t).subspan(1), lines.number(),
-                                            d.vertices, /*points=*/nullptr);
+                                            corner_lines, /*points=*/nullptr, c + 3 * corners);
           !s.ok()) {
         return s;
       }
+      absl::StrAppend(&out, "vertex ", t[1], " ", t[2], " ", t[3], "\n");
       ++corners;
-      ++d.vertices;
+      ++corner_lines;
     } else if (k == "endfacet") {
       if (corners != 3) {
         return Bad(lines.number(), absl::StrCat("facet ", d.faces, " has ", std::max(corners, 0),
                                                 " vertices; STL facets are triangles"));
       }
+      corners_of.Facet(c);
+      out += "endloop\nendfacet\n";
       ++d.faces;
       corners = -1;
     } else if (k == "endsolid") {
       break;
-    } else if (k != "outer" && k != "endloop") {
+    } else if (k == "outer") {
+      if (t.size() != 2 || t[1] != "loop") return Bad(lines.number(), "expected 'outer loop'");
+      if (corners != 0) return Bad(lines.number(), "'outer loop' outside a facet or after a vertex");
+    } else if (k == "endloop") {
+      if (t.size() != 1) return Bad(lines.number(), "expected 'endloop' alone on its line");
+    } else {
       return Bad(lines.number(), absl::StrCat("unexpected ", Quote(k), " in ASCII STL"));
     }
   }
   if (corners >= 0) return absl::InvalidArgumentError("the ASCII STL data ends inside a facet");
   if (d.faces == 0) return absl::InvalidArgumentError("the ASCII STL data has no facets");
-  d.corners = 3L * d.faces;
+  out += "endsolid fuzzygeo\n";
+  d.vertices = corners_of.vertices();
+  recorder.Finish(&d);
   return d;
 }
 
@@ -749,7 +807,7 @@ absl::StatusOr<DeclaredMesh> ScanMeshBytes(absl::string_view bytes, MeshFormat f
     case MeshFormat::kOff: return ScanOff(bytes, faces);
     case MeshFormat::kObj: return ScanObj(bytes, faces);
     case MeshFormat::kPly: return ScanPly(bytes, faces);
-    case MeshFormat::kStl: return ScanStl(bytes);
+    case MeshFormat::kStl: return ScanStl(bytes, faces);
   }
   return absl::InvalidArgumentError("unknown mesh format");
 }

@@ -33,8 +33,8 @@ struct DeclaredMesh {
   bool binary = false;
   // Digests (MeshDigest) of every face's vertex count and 0-based vertex ids in file order
   // (OBJ's relative indices resolved), and of every vertex's coordinates as the single
-  // precision floats the readers store, to compare with what the reader returned. Not for
-  // STL, whose vertices and faces come from merging corners.
+  // precision floats the readers store, to compare with what the reader returned. STL's
+  // vertices are its corners merged by position, in order of first appearance, like the reader.
   bool has_digests = false;
   uint64_t face_digest = 0;
   uint64_t point_digest = 0;
@@ -46,6 +46,9 @@ struct DeclaredMesh {
   //        (all valid OFF) made it misread the faces.
   //   OBJ  the data with "mtllib" lines commented out: OpenMesh opens the material file they
   //        name, relative to the server's folder (a file such as /dev/zero hangs the read).
+  //   STL  ASCII: the facets rewritten canonically ("facet normal 0 0 0", "outer loop", three
+  //        "vertex X Y Z" lines with verbatim tokens, "endloop", "endfacet"). OpenMesh takes
+  //        the three lines after any "outer..." line as corners, whatever they hold.
   std::string reader_input;
 };
 

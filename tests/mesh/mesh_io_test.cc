@@ -402,6 +402,46 @@ TEST(MeshIoFuzzRegressionTest, PlyHeadersAreReadLineByLine) {
   EXPECT_DOUBLE_EQ((*read)->vertices(1, 0), 1.0);
 }
 
+TEST(MeshIoFuzzRegressionTest, StlCornersAreReadFromTheirOwnLines) {
+  // The upload fuzzer's input (tests/fuzz/regressions/upload/, first byte = the format): an
+  // ASCII STL facet with an "outer lo" line before "outer loop". OpenMesh took the three lines
+  // after the first as the corners, so one corner came from "outer loop" and was uninitialised
+  // memory: the same bytes read as a different mesh (and mesh id) each time.
+  absl::StatusOr<std::string> bytes = ReadFileBytes(
+      std::string(FUZZYGEO_SOURCE_DIR) +
+      "/tests/fuzz/regressions/upload/stl_upload_not_idempotent.bin");
+  ASSERT_TRUE(bytes.ok()) << bytes.status();
+  ASSERT_THAT(*bytes, HasSubstr("outer lo\n"));
+  EXPECT_THAT(ErrorOf(bytes->substr(1), MeshFormat::kStl),
+              HasSubstr("STL data: line 3: expected 'outer loop'"));
+
+  const std::string facet = "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+                            "vertex 0 1 0\nendloop\nendfacet\n";
+  // Blank lines and other spacing between the corners, -0 for 0 (one vertex): the reader reads
+  // the canonical copy, and the scan's digests check its vertices and faces.
+  const std::string odd =
+      "solid t\n  facet normal 0 0 1\n\n   outer   loop\n\n vertex 0 0 0\n\n\tvertex 1 0 0\r\n"
+      "vertex 0 1 0\n endloop\n endfacet\nfacet normal 0 0 1\nouter loop\nvertex 1 0 0\n"
+      "vertex -0 -0 0\nvertex 1 1 0\nendloop\nendfacet\nendsolid t\n";
+  for (int i = 0; i < 3; ++i) {
+    absl::StatusOr<Mesh> m = ReadMeshFromBytes(odd, MeshFormat::kStl);
+    ASSERT_TRUE(m.ok()) << m.status();
+    ASSERT_EQ(m->num_vertices(), 4);
+    EXPECT_EQ(m->faces, Faces({{0, 1, 2}, {1, 0, 3}}));
+    EXPECT_EQ(m->vertices.row(0), Eigen::RowVector3d(0, 0, 0));
+    EXPECT_EQ(m->vertices.row(3), Eigen::RowVector3d(1, 1, 0));
+  }
+  EXPECT_THAT(ErrorOf("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+                      "vertex 0 1 0\nvertex 1 1 0\nendloop\nendfacet\nendsolid t\n",
+                      MeshFormat::kStl),
+              HasSubstr("line 7: facet 0 has more than 3 vertices"));
+  EXPECT_THAT(ErrorOf("solid t\nfacet normal 0 0 1\nvertex 0 0 0\nouter loop\nvertex 1 0 0\n"
+                      "vertex 0 1 0\nendloop\nendfacet\nendsolid t\n",
+                      MeshFormat::kStl),
+              HasSubstr("line 4: 'outer loop' outside a facet or after a vertex"));
+  ASSERT_TRUE(ReadMeshFromBytes("solid t\n" + facet + "endsolid t\n", MeshFormat::kStl).ok());
+}
+
 TEST(MeshIoFuzzRegressionTest, ObjMaterialLibrariesAreNotOpened) {
   // OpenMesh opened the file an "mtllib" line names, relative to the server's folder: a FIFO
   // (or /dev/zero, or /dev/stdin) hung the read and, with it, every other upload. The read
