@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,9 @@ struct Harness {
   std::string name;
   std::function<absl::Status(absl::string_view)> run;
 };
+
+// For test names and messages: the harness's name, not its bytes.
+void PrintTo(const Harness& h, std::ostream* os) { *os << h.name; }
 
 std::vector<Harness> Harnesses() {
   return {
