@@ -79,7 +79,9 @@ absl::StatusOr<std::shared_ptr<const HeatDistanceSolver>> HeatDistanceSolver::Cr
     }
     std::vector<uint8_t> on_boundary(nv, 0);
     for (size_t e = 0; e < topology.edges.size(); ++e) {
-      if (faces_per_edge[e] == 1) on_boundary[topology.edges[e][0]] = on_boundary[topology.edges[e][1]] = 1;
+      if (faces_per_edge[e] != 1) continue;
+      on_boundary[topology.edges[e][0]] = 1;
+      on_boundary[topology.edges[e][1]] = 1;
     }
     std::vector<int> row(nv, -1);
     for (int v = 0; v < nv; ++v) {
