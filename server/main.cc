@@ -83,11 +83,11 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (o.threads < 1 || o.cache_bytes < 0 || o.max_message_bytes < 1024 ||
       o.max_message_bytes > std::numeric_limits<int>::max() || o.grace_seconds < 0 ||
-      !(o.default_time_limit_seconds > 0)) {
+      !(o.default_time_limit_seconds > 0) || !(o.default_time_limit_seconds <= 1e7)) {
     std::fprintf(stderr,
                  "fuzzygeo-server: invalid option: --threads must be >= 1, --cache-bytes >= 0, "
                  "--max-message-bytes between 1024 and 2^31 - 1, --grace-seconds >= 0, "
-                 "--request-time-limit > 0\n");
+                 "--request-time-limit in (0, 1e7] seconds\n");
     return 2;
   }
   // Every --max-* limit must be at least 1 (2 for point counts, which need a pair).

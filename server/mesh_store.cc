@@ -34,8 +34,8 @@ std::string ErrnoText() { return std::strerror(errno); }
 absl::Status MakeDir(const std::string& path) {
   static std::mutex mu;
   std::lock_guard<std::mutex> lock(mu);
-  if (::mkdir(path.c_str(), 0755) != 0) {
-    if (errno == EEXIST) return absl::OkStatus();
+  // On EEXIST the parent is synced again: the creator's sync may have failed.
+  if (::mkdir(path.c_str(), 0755) != 0 && errno != EEXIST) {
     return absl::InternalError(absl::StrCat("cannot create folder '", path, "': ", ErrnoText()));
   }
   const size_t slash = path.find_last_of('/');

@@ -35,6 +35,21 @@ absl::Status SetFactor(double value, const char* field, double* out) {
   return absl::OkStatus();
 }
 
+// A Laplace-Beltrami eigenpair count: INVALID_ARGUMENT below 2 (the constant mode and one
+// more), RESOURCE_EXHAUSTED above the server's --max-eigenpairs.
+absl::Status CheckEigenpairs(absl::string_view field, int value, int max_eigenpairs) {
+  if (value < 2) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, " = ", value, " must be at least 2 (0 = the default)"));
+  }
+  if (value > max_eigenpairs) {
+    return absl::ResourceExhaustedError(absl::StrCat(field, " = ", value,
+                                                     " exceeds the server's limit of ",
+                                                     max_eigenpairs, " (--max-eigenpairs)"));
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p, int max_eigenpairs) {
   DistanceOptions o;
   switch (p.method()) {
@@ -60,10 +75,10 @@ absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p, int max_
           "distance.heat_boundary = ", p.heat_boundary(), " is not a known boundary condition"));
   }
   if (p.spectral_eigenpairs() != 0) {
-    if (p.spectral_eigenpairs() < 2 || p.spectral_eigenpairs() > max_eigenpairs) {
-      return absl::InvalidArgumentError(absl::StrCat("distance.spectral_eigenpairs = ",
-                                                     p.spectral_eigenpairs(),
-                                                     " must be between 2 and ", max_eigenpairs));
+    if (absl::Status s = CheckEigenpairs("distance.spectral_eigenpairs", p.spectral_eigenpairs(),
+                                         max_eigenpairs);
+        !s.ok()) {
+      return s;
     }
     o.spectral_eigenpairs = p.spectral_eigenpairs();
   }
@@ -101,10 +116,10 @@ absl::StatusOr<HksDescriptorOptions> FromProto(const v1::HksDescriptorOptions& p
         o.max_time_factor, " must be positive, finite and ordered"));
   }
   *num_eigenpairs = p.num_eigenpairs() == 0 ? 100 : p.num_eigenpairs();
-  if (*num_eigenpairs < 2 || *num_eigenpairs > max_eigenpairs) {
-    return absl::InvalidArgumentError(absl::StrCat("scoring.hks.num_eigenpairs = ",
-                                                   p.num_eigenpairs(), " must be between 2 and ",
-                                                   max_eigenpairs));
+  if (absl::Status s =
+          CheckEigenpairs("scoring.hks.num_eigenpairs", *num_eigenpairs, max_eigenpairs);
+      !s.ok()) {
+    return s;
   }
   return o;
 }

@@ -49,12 +49,13 @@ absl::string_view DistanceMethodName(DistanceMethod method) {
 std::string DistanceOptions::CacheKey() const {
   if (method == DistanceMethod::kDijkstra) return "dijkstra";
   if (method == DistanceMethod::kDiffusion) {
-    return absl::StrFormat("diffusion:k=%d:t=%g", spectral_eigenpairs, diffusion_time_factor);
+    return absl::StrFormat("diffusion:k=%d:t=%.17g", spectral_eigenpairs, diffusion_time_factor);
   }
   if (method == DistanceMethod::kBiharmonic) {
     return absl::StrFormat("biharmonic:k=%d", spectral_eigenpairs);
   }
-  return absl::StrFormat("heat:t=%g:%s:%s", heat_time_factor, CholeskyBackendName(heat_backend),
+  // %.17g: factors that differ in any digit must not share a cache entry.
+  return absl::StrFormat("heat:t=%.17g:%s:%s", heat_time_factor, CholeskyBackendName(heat_backend),
                          HeatBoundaryName(heat_boundary));
 }
 

@@ -178,8 +178,9 @@ absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat forma
   if (absl::StripAsciiWhitespace(bytes).empty()) {
     return absl::InvalidArgumentError(absl::StrCat("empty ", fmt, " data: nothing to parse"));
   }
-  absl::StatusOr<DeclaredMesh> declared = ScanMeshBytes(bytes, format);
+  absl::StatusOr<DeclaredMesh> declared = ScanMeshBytes(bytes, format, nullptr, limits);
   if (!declared.ok()) {
+    if (absl::IsResourceExhausted(declared.status())) return declared.status();  // a limit
     return absl::InvalidArgumentError(absl::StrCat(fmt, " data: ", declared.status().message()));
   }
   // STL's vertices are its corners merged by position (counted by the scan, like the reader).

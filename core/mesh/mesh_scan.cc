@@ -1,6 +1,7 @@
 #include "core/mesh/mesh_scan.h"
 
 #include <algorithm>
+#include <cfloat>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -210,6 +211,25 @@ absl::Status CheckIndex(long value, long num_vertices, long line, long face) {
 
 // A count from a header must be possible at all given the data size (each record takes at
 // least `min_bytes`): this is what keeps a corrupt header from reserving gigabytes.
+// The limits of MeshReadLimits, checked while scanning so that no count beyond them costs
+// memory (the scan keeps coordinates and a copy of the data). `at_least`: the count so far of
+// a format without a header count (OBJ, ASCII STL). Each polygon makes at least one triangle.
+absl::Status CheckVertexLimit(long vertices, const MeshReadLimits& limits, absl::string_view fmt,
+                              bool at_least = false) {
+  if (vertices <= limits.max_vertices) return absl::OkStatus();
+  return absl::ResourceExhaustedError(absl::StrCat("the ", fmt, " data declares ",
+                                                   at_least ? "at least " : "", vertices,
+                                                   " vertices, more than the limit of ",
+                                                   limits.max_vertices));
+}
+
+absl::Status CheckFaceLimit(long polygons, const MeshReadLimits& limits, absl::string_view fmt) {
+  if (polygons <= limits.max_faces) return absl::OkStatus();
+  return absl::ResourceExhaustedError(absl::StrCat("the ", fmt, " data has at least ", polygons,
+                                                   " triangle faces, more than the limit of ",
+                                                   limits.max_faces));
+}
+
 absl::Status CheckCount(long count, size_t min_bytes, size_t data_bytes, absl::string_view what) {
   if (count < 0) return absl::InvalidArgumentError(absl::StrCat("negative ", what, " count"));
   if (static_cast<double>(count) * min_bytes > static_cast<double>(data_bytes)) {
@@ -222,7 +242,8 @@ absl::Status CheckCount(long count, size_t min_bytes, size_t data_bytes, absl::s
 
 // ---------------------------------------------------------------------------------- OFF
 
-absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes, std::vector<long>* faces) {
+absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes, std::vector<long>* faces,
+                                    const MeshReadLimits& limits) {
   Lines lines(bytes, /*strip_comments=*/true);
   std::vector<absl::string_view> t;
   if (!lines.Next(&t)) return absl::InvalidArgumentError("no OFF header");
@@ -255,6 +276,8 @@ absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes, std::vector<long>*
   }
   if (absl::Status s = CheckCount(d.vertices, 6, bytes.size(), "vertices"); !s.ok()) return s;
   if (absl::Status s = CheckCount(d.faces, 8, bytes.size(), "faces"); !s.ok()) return s;
+  if (absl::Status s = CheckVertexLimit(d.vertices, limits, "OFF"); !s.ok()) return s;
+  if (absl::Status s = CheckFaceLimit(d.faces, limits, "OFF"); !s.ok()) return s;
   FaceRecorder recorder(faces);
   std::string& out = d.reader_input;
   out.reserve(bytes.size());
@@ -287,7 +310,7 @@ absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes, std::vector<long>*
       return Bad(lines.number(), absl::StrCat("face ", f, " has ", n,
                                               " vertices; a face needs at least 3"));
     }
-    if (static_cast<long>(t.size()) < n + 1) {
+    if (n > static_cast<long>(t.size()) - 1) {
       return Bad(lines.number(), absl::StrCat("face ", f, " declares ", n, " vertices but lists ",
                                               t.size() - 1));
     }
@@ -311,7 +334,8 @@ absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes, std::vector<long>*
 
 // ---------------------------------------------------------------------------------- OBJ
 
-absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes, std::vector<long>* faces) {
+absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes, std::vector<long>* faces,
+                                    const MeshReadLimits& limits) {
   Lines lines(bytes, /*strip_comments=*/true);
   std::vector<absl::string_view> t;
   DeclaredMesh d;
@@ -334,6 +358,7 @@ absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes, std::vector<long>*
         return s;
       }
       ++d.vertices;
+      if (absl::Status s = CheckVertexLimit(d.vertices, limits, "OBJ", true); !s.ok()) return s;
     } else if (t[0] == "mtllib") {
       mtllib.push_back(static_cast<size_t>(t[0].data() - bytes.data()));
     } else if (t[0] == "f") {
@@ -359,6 +384,7 @@ absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes, std::vector<long>*
         recorder.Vertex(idx > 0 ? idx - 1 : d.vertices + idx);
       }
       ++d.faces;
+      if (absl::Status s = CheckFaceLimit(d.faces, limits, "OBJ"); !s.ok()) return s;
     }
   }
   for (const PendingCheck& p : forward) {
@@ -459,7 +485,8 @@ class BinaryCursor {
 
 bool IsIntegerType(PlyType t) { return t != PlyType::kFloat32 && t != PlyType::kFloat64; }
 
-absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>* faces) {
+absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>* faces,
+                                    const MeshReadLimits& limits) {
   if (!absl::StartsWith(bytes, "ply")) {
     return absl::InvalidArgumentError(
         "not a PLY file: it must start with 'ply' and have an 'end_header' line");
@@ -557,6 +584,10 @@ absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>*
     if (e.name == "face") face = &e;
   }
   if (vertex == nullptr) return absl::InvalidArgumentError("the PLY header has no vertex element");
+  if (absl::Status s = CheckVertexLimit(vertex->count, limits, "PLY"); !s.ok()) return s;
+  if (face != nullptr) {
+    if (absl::Status s = CheckFaceLimit(face->count, limits, "PLY"); !s.ok()) return s;
+  }
   int axis_property[3] = {-1, -1, -1};
   for (size_t i = 0; i < vertex->properties.size(); ++i) {
     for (int c = 0; c < 3; ++c) {
@@ -706,7 +737,9 @@ class StlCorners {
     for (int k = 0; k < 3; ++k) {
       std::array<uint32_t, 3> key;
       for (int a = 0; a < 3; ++a) {
-        const float x = c[3 * k + a] == 0.0f ? 0.0f : c[3 * k + a];
+        // OpenMesh merges corners within FLT_MIN of each other: -0, +0 and every value that
+        // small are one position.
+        const float x = std::fabs(c[3 * k + a]) <= FLT_MIN ? 0.0f : c[3 * k + a];
         std::memcpy(&key[a], &x, 4);
       }
       const auto [it, inserted] = ids_.try_emplace(key, static_cast<long>(ids_.size()));
@@ -721,7 +754,8 @@ class StlCorners {
   absl::flat_hash_map<std::array<uint32_t, 3>, long> ids_;
 };
 
-absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes, std::vector<long>* faces) {
+absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes, std::vector<long>* faces,
+                                    const MeshReadLimits& limits) {
   DeclaredMesh d;
   FaceRecorder recorder(faces);
   StlCorners corners_of(&recorder);
@@ -730,6 +764,7 @@ absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes, std::vector<long>*
     uint32_t n = 0;
     std::memcpy(&n, bytes.data() + 80, 4);
     if (n == 0) return absl::InvalidArgumentError("the binary STL data has no facets");
+    if (absl::Status s = CheckFaceLimit(n, limits, "STL"); !s.ok()) return s;
     for (uint32_t f = 0; f < n; ++f) {
       float c[9];
       std::memcpy(c, bytes.data() + 84 + 50 * static_cast<size_t>(f) + 12, sizeof(c));
@@ -741,6 +776,9 @@ absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes, std::vector<long>*
         }
       }
       corners_of.Facet(c);
+      if (absl::Status s = CheckVertexLimit(corners_of.vertices(), limits, "STL", true); !s.ok()) {
+        return s;
+      }
     }
     d.faces = n;
     d.vertices = corners_of.vertices();
@@ -793,6 +831,10 @@ absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes, std::vector<long>*
       corners_of.Facet(c);
       out += "endloop\nendfacet\n";
       ++d.faces;
+      if (absl::Status s = CheckFaceLimit(d.faces, limits, "STL"); !s.ok()) return s;
+      if (absl::Status s = CheckVertexLimit(corners_of.vertices(), limits, "STL", true); !s.ok()) {
+        return s;
+      }
       corners = -1;
     } else if (k == "endsolid") {
       break;
@@ -816,12 +858,13 @@ absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes, std::vector<long>*
 }  // namespace
 
 absl::StatusOr<DeclaredMesh> ScanMeshBytes(absl::string_view bytes, MeshFormat format,
-                                           std::vector<long>* faces) {
+                                           std::vector<long>* faces,
+                                           const MeshReadLimits& limits) {
   switch (format) {
-    case MeshFormat::kOff: return ScanOff(bytes, faces);
-    case MeshFormat::kObj: return ScanObj(bytes, faces);
-    case MeshFormat::kPly: return ScanPly(bytes, faces);
-    case MeshFormat::kStl: return ScanStl(bytes, faces);
+    case MeshFormat::kOff: return ScanOff(bytes, faces, limits);
+    case MeshFormat::kObj: return ScanObj(bytes, faces, limits);
+    case MeshFormat::kPly: return ScanPly(bytes, faces, limits);
+    case MeshFormat::kStl: return ScanStl(bytes, faces, limits);
   }
   return absl::InvalidArgumentError("unknown mesh format");
 }

@@ -81,9 +81,11 @@ class MeshDigest {
 
 // InvalidArgument naming the defect and where it is. With `faces`, also appends every face
 // as its vertex count followed by its 0-based ids (to locate a disagreement with the reader;
-// not for STL).
+// not for STL). ResourceExhausted as soon as the vertices or polygons declared or seen so far
+// exceed `limits` (the scan's own memory grows with them).
 absl::StatusOr<DeclaredMesh> ScanMeshBytes(absl::string_view bytes, MeshFormat format,
-                                           std::vector<long>* faces = nullptr);
+                                           std::vector<long>* faces = nullptr,
+                                           const MeshReadLimits& limits = {});
 
 }  // namespace fuzzygeo
 

@@ -101,6 +101,55 @@ TEST(MeshIoTest, KeepsDoublePrecisionInEveryTextFormat) {
             1e-3);
 }
 
+// Limits are enforced while scanning, before the scan's own memory grows with the counts:
+// RESOURCE_EXHAUSTED naming the count and the limit, for every format.
+TEST(MeshIoTest, ReadLimitsRefuseEarlyInEveryFormat) {
+  const Mesh m = MakeIcosphere(2);  // 162 vertices, 320 faces
+  MeshReadLimits few_vertices;
+  few_vertices.max_vertices = 100;
+  MeshReadLimits few_faces;
+  few_faces.max_faces = 200;
+  std::string obj;
+  for (int v = 0; v < m.num_vertices(); ++v) {
+    absl::StrAppendFormat(&obj, "v %.17g %.17g %.17g\n", m.vertices(v, 0), m.vertices(v, 1),
+                          m.vertices(v, 2));
+  }
+  for (int f = 0; f < m.num_faces(); ++f) {
+    absl::StrAppend(&obj, "f ", m.faces(f, 0) + 1, " ", m.faces(f, 1) + 1, " ", m.faces(f, 2) + 1,
+                    "\n");
+  }
+  const std::pair<MeshFormat, std::string> inputs[] = {
+      {MeshFormat::kOff, EncodeMeshOff(m)}, {MeshFormat::kPly, EncodeMeshPly(m)},
+      {MeshFormat::kObj, obj}};
+  for (const auto& [format, bytes] : inputs) {
+    absl::StatusOr<Mesh> v = ReadMeshFromBytes(bytes, format, few_vertices);
+    EXPECT_TRUE(absl::IsResourceExhausted(v.status())) << v.status();
+    EXPECT_THAT(v.status().message(), HasSubstr("vertices, more than the limit of 100"));
+    absl::StatusOr<Mesh> f = ReadMeshFromBytes(bytes, format, few_faces);
+    EXPECT_TRUE(absl::IsResourceExhausted(f.status())) << f.status();
+    EXPECT_THAT(f.status().message(), HasSubstr("triangle faces, more than the limit of 200"));
+    EXPECT_TRUE(ReadMeshFromBytes(bytes, format).ok());
+  }
+  // ASCII STL: 320 facets, 162 distinct corners.
+  std::string stl = "solid s\n";
+  for (int f = 0; f < m.num_faces(); ++f) {
+    stl += "facet normal 0 0 0\nouter loop\n";
+    for (int c = 0; c < 3; ++c) {
+      absl::StrAppendFormat(&stl, "vertex %.9g %.9g %.9g\n", m.vertices(m.faces(f, c), 0),
+                            m.vertices(m.faces(f, c), 1), m.vertices(m.faces(f, c), 2));
+    }
+    stl += "endloop\nendfacet\n";
+  }
+  stl += "endsolid s\n";
+  for (const MeshReadLimits& limits : {few_vertices, few_faces}) {
+    absl::StatusOr<Mesh> refused = ReadMeshFromBytes(stl, MeshFormat::kStl, limits);
+    EXPECT_TRUE(absl::IsResourceExhausted(refused.status())) << refused.status();
+  }
+  absl::StatusOr<Mesh> all = ReadMeshFromBytes(stl, MeshFormat::kStl);
+  ASSERT_TRUE(all.ok()) << all.status();
+  EXPECT_EQ(all->num_vertices(), 162);
+}
+
 TEST(MeshIoTest, SameArraysAsOffAndPlyHaveTheSameId) {
   const Mesh m = MakeTorus(1.5, 0.5, 12, 8);
   absl::StatusOr<Mesh> off = ReadMeshFromBytes(EncodeMeshOff(m), MeshFormat::kOff);
