@@ -1,8 +1,8 @@
 #include "core/mesh/mesh_scan.h"
 
 #include <algorithm>
-#include <cfloat>
 #include <array>
+#include <cfloat>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -209,8 +209,6 @@ absl::Status CheckIndex(long value, long num_vertices, long line, long face) {
   return absl::OkStatus();
 }
 
-// A count from a header must be possible at all given the data size (each record takes at
-// least `min_bytes`): this is what keeps a corrupt header from reserving gigabytes.
 // The limits of MeshReadLimits, checked while scanning so that no count beyond them costs
 // memory (the scan keeps coordinates and a copy of the data). `at_least`: the count so far of
 // a format without a header count (OBJ, ASCII STL). Each polygon makes at least one triangle.
@@ -230,6 +228,8 @@ absl::Status CheckFaceLimit(long polygons, const MeshReadLimits& limits, absl::s
                                                    limits.max_faces));
 }
 
+// A count from a header must be possible at all given the data size (each record takes at
+// least `min_bytes`): this is what keeps a corrupt header from reserving gigabytes.
 absl::Status CheckCount(long count, size_t min_bytes, size_t data_bytes, absl::string_view what) {
   if (count < 0) return absl::InvalidArgumentError(absl::StrCat("negative ", what, " count"));
   if (static_cast<double>(count) * min_bytes > static_cast<double>(data_bytes)) {
@@ -243,7 +243,7 @@ absl::Status CheckCount(long count, size_t min_bytes, size_t data_bytes, absl::s
 // ---------------------------------------------------------------------------------- OFF
 
 absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes, std::vector<long>* faces,
-                                    const MeshReadLimits& limits) {
+                                     const MeshReadLimits& limits) {
   Lines lines(bytes, /*strip_comments=*/true);
   std::vector<absl::string_view> t;
   if (!lines.Next(&t)) return absl::InvalidArgumentError("no OFF header");
@@ -335,7 +335,7 @@ absl::StatusOr<DeclaredMesh> ScanOff(absl::string_view bytes, std::vector<long>*
 // ---------------------------------------------------------------------------------- OBJ
 
 absl::StatusOr<DeclaredMesh> ScanObj(absl::string_view bytes, std::vector<long>* faces,
-                                    const MeshReadLimits& limits) {
+                                     const MeshReadLimits& limits) {
   Lines lines(bytes, /*strip_comments=*/true);
   std::vector<absl::string_view> t;
   DeclaredMesh d;
@@ -486,7 +486,7 @@ class BinaryCursor {
 bool IsIntegerType(PlyType t) { return t != PlyType::kFloat32 && t != PlyType::kFloat64; }
 
 absl::StatusOr<DeclaredMesh> ScanPly(absl::string_view bytes, std::vector<long>* faces,
-                                    const MeshReadLimits& limits) {
+                                     const MeshReadLimits& limits) {
   if (!absl::StartsWith(bytes, "ply")) {
     return absl::InvalidArgumentError(
         "not a PLY file: it must start with 'ply' and have an 'end_header' line");
@@ -755,7 +755,7 @@ class StlCorners {
 };
 
 absl::StatusOr<DeclaredMesh> ScanStl(absl::string_view bytes, std::vector<long>* faces,
-                                    const MeshReadLimits& limits) {
+                                     const MeshReadLimits& limits) {
   DeclaredMesh d;
   FaceRecorder recorder(faces);
   StlCorners corners_of(&recorder);
