@@ -58,12 +58,8 @@ TEST(MeshIoTest, ReadsOff) {
   EXPECT_EQ(m->vertices(3, 2), 1.0);
 }
 
-// The readers store floats; the mesh keeps the doubles the data was written in. Far from the
-// origin (a georeferenced scan, here 1e6 + 1/3) float precision alone would move vertices by
-// up to 0.06.
-TEST(MeshIoTest, KeepsDoublePrecisionInEveryTextFormat) {
-  Mesh m = MakeIcosphere(1, 1.0 / 3.0);
-  m.vertices.col(0).array() += 1e6;
+// OBJ text of a mesh, coordinates with 17 significant digits (the library writes OFF and PLY).
+std::string EncodeObj(const Mesh& m) {
   std::string obj;
   for (int v = 0; v < m.num_vertices(); ++v) {
     absl::StrAppendFormat(&obj, "v %.17g %.17g %.17g\n", m.vertices(v, 0), m.vertices(v, 1),
@@ -73,6 +69,16 @@ TEST(MeshIoTest, KeepsDoublePrecisionInEveryTextFormat) {
     absl::StrAppend(&obj, "f ", m.faces(f, 0) + 1, " ", m.faces(f, 1) + 1, " ", m.faces(f, 2) + 1,
                     "\n");
   }
+  return obj;
+}
+
+// The readers store floats; the mesh keeps the doubles the data was written in. Far from the
+// origin (a georeferenced scan, here 1e6 + 1/3) float precision alone would move vertices by
+// up to 0.06.
+TEST(MeshIoTest, KeepsDoublePrecisionInEveryTextFormat) {
+  Mesh m = MakeIcosphere(1, 1.0 / 3.0);
+  m.vertices.col(0).array() += 1e6;
+  const std::string obj = EncodeObj(m);
   // Binary little-endian PLY with double properties.
   std::string ply = absl::StrCat("ply\nformat binary_little_endian 1.0\nelement vertex ",
                                  m.num_vertices(), "\nproperty double x\nproperty double y\n"
@@ -109,15 +115,7 @@ TEST(MeshIoTest, ReadLimitsRefuseEarlyInEveryFormat) {
   few_vertices.max_vertices = 100;
   MeshReadLimits few_faces;
   few_faces.max_faces = 200;
-  std::string obj;
-  for (int v = 0; v < m.num_vertices(); ++v) {
-    absl::StrAppendFormat(&obj, "v %.17g %.17g %.17g\n", m.vertices(v, 0), m.vertices(v, 1),
-                          m.vertices(v, 2));
-  }
-  for (int f = 0; f < m.num_faces(); ++f) {
-    absl::StrAppend(&obj, "f ", m.faces(f, 0) + 1, " ", m.faces(f, 1) + 1, " ", m.faces(f, 2) + 1,
-                    "\n");
-  }
+  const std::string obj = EncodeObj(m);
   const std::pair<MeshFormat, std::string> inputs[] = {
       {MeshFormat::kOff, EncodeMeshOff(m)}, {MeshFormat::kPly, EncodeMeshPly(m)},
       {MeshFormat::kObj, obj}};
