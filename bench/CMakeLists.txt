@@ -13,6 +13,11 @@ add_executable(features_shrec07 features_shrec07.cc)
 target_link_libraries(features_shrec07 PRIVATE fuzzygeo_feature_eval)
 add_executable(features_bench features_bench.cc)
 target_link_libraries(features_bench PRIVATE fuzzygeo_bench_support)
+# Issue 13a: the automatic sparse correspondence, tuned and measured in-process.
+add_library(fuzzygeo_sparse_eval STATIC sparse_eval.cc)
+target_link_libraries(fuzzygeo_sparse_eval PUBLIC fuzzygeo_bench_support)
+add_executable(sparse_tuner sparse_tuner.cc)
+target_link_libraries(sparse_tuner PRIVATE fuzzygeo_sparse_eval)
 add_executable(ic_bench ic_bench.cc)
 target_link_libraries(ic_bench PRIVATE fuzzygeo_bench_support)
 

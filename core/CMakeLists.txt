@@ -38,6 +38,9 @@ add_library(fuzzygeo_core STATIC
   search/assignment.cc
   search/permutation_ranking.cc
   search/beam_search.cc
+  match/sparse_features.cc
+  match/sparse_correspondence.cc
+  match/sparse_verification.cc
   eval/landmarks.cc
 )
 target_include_directories(fuzzygeo_core PUBLIC ${PROJECT_SOURCE_DIR})

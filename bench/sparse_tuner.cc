@@ -1,0 +1,318 @@
+// Tuning and measuring the automatic sparse correspondence (issue 13a) in-process, no server:
+// every pair of each manifest through core/match (MatchSparseFeatures), scored by the sparse
+// figure of bench/sparse_eval.h.
+//
+//   sparse_tuner --cache DIR [--manifests a,b,..] [--phase features|match] [option=value ...]
+//
+// --phase features prints each mesh's persistence diagram: per candidate its relative
+// persistence and the distance to the nearest manifest point (units of sqrt(area)).
+// --phase match (default) prints, per manifest, the fraction of matches within 0.05 / 0.10 /
+// 0.25 (plain and with the group), the pairs whose map is wrong, and the time.
+// Options (key=value): see ParseOption.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "bench/bench_util.h"
+#include "bench/sparse_eval.h"
+#include "core/eval/benchmark_error.h"
+#include "core/match/sparse_correspondence.h"
+
+namespace fuzzygeo::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+const std::vector<std::string> kAllManifests = {"human-extremities", "ant-extremities",
+                                                "hand-tips",         "octopus-tips",
+                                                "armadillo-beam",    "fourleg-beam"};
+const std::vector<double> kThresholds = {0.05, 0.10, 0.25};
+
+[[noreturn]] void Die(const std::string& what) {
+  std::fprintf(stderr, "sparse_tuner: %s\n", what.c_str());
+  std::exit(1);
+}
+
+template <typename T>
+T Check(absl::StatusOr<T> v, const std::string& what) {
+  if (!v.ok()) Die(absl::StrCat(what, ": ", v.status().ToString()));
+  return *std::move(v);
+}
+
+double Num(const std::string& key, const std::string& v) {
+  double d;
+  if (!absl::SimpleAtod(v, &d)) Die(absl::StrCat(key, " = '", v, "' is not a number"));
+  return d;
+}
+
+// key=value options onto the options structs.
+void ParseOption(const std::string& key, const std::string& v, PrepareOptions* prep,
+                 SparseMatchOptions* match) {
+  if (key == "k") {
+    prep->shape.spectrum.num_eigenpairs = static_cast<int>(Num(key, v));
+  } else if (key == "hks_time") {
+    prep->shape.features.hks_time_factor = Num(key, v);
+  } else if (key == "candidates") {
+    prep->shape.features.max_candidates = static_cast<int>(Num(key, v));
+  } else if (key == "separation") {
+    prep->shape.features.min_separation = Num(key, v);
+  } else if (key == "desc_min") {
+    prep->shape.features.descriptor.min_time_factor = Num(key, v);
+  } else if (key == "desc_max") {
+    prep->shape.features.descriptor.max_time_factor = Num(key, v);
+  } else if (key == "desc_times") {
+    prep->shape.features.descriptor.num_times = static_cast<int>(Num(key, v));
+  } else if (key == "method") {
+    prep->shape.distance.method = Check(ParseDistanceMethod(v), key);
+  } else if (key == "rule") {
+    match->count.rule = Check(ParseFeatureCountRule(v), key);
+  } else if (key == "min_count") {
+    match->count.min_count = static_cast<int>(Num(key, v));
+  } else if (key == "max_count") {
+    match->count.max_count = static_cast<int>(Num(key, v));
+  } else if (key == "persistence") {
+    match->count.min_relative_persistence = Num(key, v);
+  } else if (key == "extra") {
+    match->extra_target_features = static_cast<int>(Num(key, v));
+  } else if (key == "min_extra") {
+    match->min_extra_target_features = static_cast<int>(Num(key, v));
+  } else if (key == "p") {
+    match->ic.p = Num(key, v);
+  } else if (key == "sigma") {
+    match->ic.sigma = Sigma::FractionOfDiameter(Num(key, v));
+  } else if (key == "normalize") {
+    match->ic.normalization = v == "cosine" ? IcNormalization::kCosine : IcNormalization::kNone;
+  } else if (key == "lambda") {
+    match->hks_weight = Num(key, v);
+  } else if (key == "search") {
+    match->search = Check(ParseSparseSearchMethod(v), key);
+  } else if (key == "prune") {
+    match->prune_from_level = static_cast<int>(Num(key, v));
+  } else if (key == "width") {
+    match->beam_width = static_cast<int64_t>(Num(key, v));
+  } else if (key == "verify") {
+    match->verify_candidates = static_cast<int>(Num(key, v));
+  } else if (key == "verify_margin") {
+    match->verify_margin = Num(key, v);
+  } else if (key == "residual") {
+    match->residual_weight = Num(key, v);
+  } else if (key == "verify_samples") {
+    prep->shape.features.verify_samples = static_cast<int>(Num(key, v));
+  } else if (key == "top_k") {
+    match->top_k = static_cast<int>(Num(key, v));
+  } else {
+    Die(absl::StrCat("unknown option '", key, "'"));
+  }
+}
+
+std::string Pct(double f) { return absl::StrFormat("%.1f%%", 100 * f); }
+
+struct ManifestData {
+  EvalManifest manifest;
+  std::map<int, EvalMesh> meshes;
+};
+
+void PrintDiagrams(const ManifestData& md) {
+  std::printf(
+      "\n## %s: persistence diagrams (relative persistence / distance to the nearest "
+      "manifest point over sqrt(area))\n\n",
+      md.manifest.manifest.name.c_str());
+  for (const auto& [id, em] : md.meshes) {
+    std::string line =
+        absl::StrFormat("%4d n=%2d max=%3d:", id, em.features.size(), em.features.num_maxima);
+    const double scale = 1.0 / std::sqrt(em.features.surface_area);
+    for (int i = 0; i < std::min(em.features.size(), 16); ++i) {
+      double d = std::numeric_limits<double>::infinity();
+      for (int row : md.manifest.manifest.points) {
+        d = std::min(d, em.candidate_to_landmarks(i, row) * scale);
+      }
+      absl::StrAppend(&line, absl::StrFormat(" %.3f/%s%.2f", em.features.persistence[i],
+                                             d < 0.05 ? "*" : "", d));
+    }
+    std::printf("%s\n", line.c_str());
+  }
+}
+
+struct Figure {
+  int pairs = 0;
+  int failed = 0;
+  std::vector<double> plain, symmetric, oracle;
+  int decisions = 0, decisions_right = 0, pairs_right = 0;
+  std::vector<std::string> bad;  // pairs with a symmetric mean error above 0.10
+  double seconds = 0;
+  double search_seconds = 0;
+  std::map<std::pair<int, int>, int> counts;  // (m, m') -> pairs
+};
+
+Figure MatchAll(const ManifestData& md, const SparseMatchOptions& options) {
+  Figure fig;
+  const auto start = Clock::now();
+  for (const auto& [ia, ib] : md.manifest.manifest.Pairs()) {
+    const EvalMesh& a = md.meshes.at(ia);
+    const EvalMesh& b = md.meshes.at(ib);
+    ++fig.pairs;
+    absl::StatusOr<SparseCorrespondence> c =
+        MatchSparseFeatures(*a.data, a.features, *b.data, b.features, options);
+    if (!c.ok()) {
+      ++fig.failed;
+      // A failed pair counts as error 1 for each of the manifest's m points.
+      fig.plain.insert(fig.plain.end(), md.manifest.manifest.m(), 1.0);
+      fig.symmetric.insert(fig.symmetric.end(), md.manifest.manifest.m(), 1.0);
+      fig.bad.push_back(absl::StrCat(ia, "-", ib, " failed: ", c.status().message()));
+      continue;
+    }
+    ++fig.counts[{c->source_count, c->target_count}];
+    fig.search_seconds += c->timings.search;
+    std::vector<std::pair<int, int>> matches;
+    for (int i = 0; i < c->source_count; ++i) matches.push_back({i, c->best.map[i]});
+    const PairErrors e = SparseErrors(a, b, md.manifest, matches, c->target_count);
+    fig.plain.insert(fig.plain.end(), e.plain.begin(), e.plain.end());
+    fig.symmetric.insert(fig.symmetric.end(), e.symmetric.begin(), e.symmetric.end());
+    fig.oracle.insert(fig.oracle.end(), e.oracle.begin(), e.oracle.end());
+    double mean = 0;
+    int wrong = 0;
+    std::string detail;
+    for (size_t k = 0; k < e.symmetric.size(); ++k) {
+      mean += e.symmetric[k] / e.symmetric.size();
+      const bool right = e.symmetric[k] <= e.oracle[k] + 0.05;
+      wrong += !right;
+      ++fig.decisions;
+      fig.decisions_right += right;
+      absl::StrAppend(
+          &detail, absl::StrFormat(" %s%.2f/%.2f", right ? "" : "!", e.symmetric[k], e.oracle[k]));
+    }
+    fig.pairs_right += wrong == 0;
+    if (wrong > 0) {
+      fig.bad.push_back(absl::StrFormat("%d-%d m=%d->%d wrong %d, mean %.3f, g=%d:%s", ia, ib,
+                                        c->source_count, c->target_count, wrong, mean,
+                                        e.group_element, detail));
+    }
+  }
+  fig.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return fig;
+}
+
+// Prints the best map and its alternatives for pairs "a-b" of the first manifest, each with its
+// scores and its mean error (group).
+void DebugPairs(const ManifestData& md, SparseMatchOptions options,
+                const std::vector<std::string>& pairs) {
+  options.alternative_margin = 10;
+  options.max_alternatives = 24;
+  for (const std::string& p : pairs) {
+    const std::vector<std::string> ab = absl::StrSplit(p, '-');
+    const EvalMesh& a = md.meshes.at(std::stoi(ab[0]));
+    const EvalMesh& b = md.meshes.at(std::stoi(ab[1]));
+    absl::StatusOr<SparseCorrespondence> c =
+        MatchSparseFeatures(*a.data, a.features, *b.data, b.features, options);
+    if (!c.ok()) {
+      std::printf("%s: %s\n", p.c_str(), c.status().ToString().c_str());
+      continue;
+    }
+    std::printf("%s m=%d->%d\n", p.c_str(), c->source_count, c->target_count);
+    std::vector<const SparseMap*> maps = {&c->best};
+    for (const SparseMap& alt : c->alternatives) maps.push_back(&alt);
+    for (const SparseMap* sm : maps) {
+      std::vector<std::pair<int, int>> matches;
+      for (int i = 0; i < c->source_count; ++i) matches.push_back({i, sm->map[i]});
+      const PairErrors e = SparseErrors(a, b, md.manifest, matches, c->target_count);
+      double mean = 0;
+      for (double x : e.symmetric) mean += x / e.symmetric.size();
+      std::printf("  score %.5f icd/m4 %.5f R %.4f  err %.3f g=%d  map %s  conf %s\n", sm->score,
+                  sm->score_icd / std::pow(c->source_count, 4), sm->residual, mean, e.group_element,
+                  absl::StrJoin(sm->map, ",").c_str(),
+                  absl::StrJoin(sm->matches, ",", [](std::string* out, const SparseMatch& x) {
+                    absl::StrAppend(out, absl::StrFormat("%.2f", x.confidence));
+                  }).c_str());
+    }
+  }
+}
+
+int Main(int argc, char** argv) {
+  PrepareOptions prep;
+  SparseMatchOptions match;
+  std::vector<std::string> names = kAllManifests;
+  std::string phase = "match";
+  bool verbose = false;
+  std::vector<std::string> debug_pairs;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--cache" && i + 1 < argc) {
+      prep.cache_dir = argv[++i];
+    } else if (arg == "--manifests" && i + 1 < argc) {
+      names = absl::StrSplit(argv[++i], ',');
+    } else if (arg == "--phase" && i + 1 < argc) {
+      phase = argv[++i];
+    } else if (arg == "--debug" && i + 1 < argc) {
+      debug_pairs = absl::StrSplit(argv[++i], ',');
+    } else if (arg == "-v") {
+      verbose = true;
+    } else if (arg.find('=') != std::string::npos) {
+      const std::vector<std::string> kv = absl::StrSplit(arg, absl::MaxSplits('=', 1));
+      ParseOption(kv[0], kv[1], &prep, &match);
+    } else {
+      Die(absl::StrCat("unknown argument '", arg, "'"));
+    }
+  }
+  const std::string shrec = DataRoot() + "/shrec07";
+  std::printf("# sparse_tuner: shape %s\n# match %s\n", prep.shape.CacheKey().c_str(),
+              match.CacheKey().c_str());
+  Table table({"manifest", "pairs", "failed", "(m, m')", "plain <= .05/.10/.25",
+               "group <= .05/.10/.25", "oracle <= .10", "decisions right", "pairs right", "s/pair",
+               "search s/pair"});
+  for (const std::string& name : names) {
+    ManifestData md;
+    md.manifest = Check(LoadEvalManifest(shrec, name), name);
+    double prep_seconds = 0;
+    for (int id : md.manifest.manifest.ids) {
+      EvalMesh em = Check(PrepareEvalMesh(shrec, md.manifest, id, prep), absl::StrCat("mesh ", id));
+      prep_seconds += em.seconds;
+      md.meshes.emplace(id, std::move(em));
+    }
+    std::fprintf(stderr, "%s: %zu meshes prepared in %.1f s\n", name.c_str(), md.meshes.size(),
+                 prep_seconds);
+    if (!debug_pairs.empty()) {
+      DebugPairs(md, match, debug_pairs);
+      continue;
+    }
+    if (phase == "features") {
+      PrintDiagrams(md);
+      continue;
+    }
+    const Figure fig = MatchAll(md, match);
+    const auto p = FractionWithin(fig.plain, kThresholds);
+    const auto s = FractionWithin(fig.symmetric, kThresholds);
+    std::string counts;
+    for (const auto& [mm, n] : fig.counts) {
+      absl::StrAppend(&counts, counts.empty() ? "" : " ", mm.first, "->", mm.second, ":", n);
+    }
+    table.AddRow({name, absl::StrCat(fig.pairs), absl::StrCat(fig.failed), counts,
+                  absl::StrCat(Pct(p[0]), " / ", Pct(p[1]), " / ", Pct(p[2])),
+                  absl::StrCat(Pct(s[0]), " / ", Pct(s[1]), " / ", Pct(s[2])),
+                  Pct(FractionWithin(fig.oracle, {0.10})[0]),
+                  Pct(static_cast<double>(fig.decisions_right) / std::max(1, fig.decisions)),
+                  Pct(static_cast<double>(fig.pairs_right) / std::max(1, fig.pairs)),
+                  absl::StrFormat("%.3f", fig.seconds / fig.pairs),
+                  absl::StrFormat("%.3f", fig.search_seconds / fig.pairs)});
+    if (verbose) {
+      for (const std::string& b : fig.bad) std::printf("  %s: %s\n", name.c_str(), b.c_str());
+    }
+  }
+  if (phase == "match") table.Print();
+  return 0;
+}
+
+}  // namespace
+}  // namespace fuzzygeo::bench
+
+int main(int argc, char** argv) { return fuzzygeo::bench::Main(argc, argv); }

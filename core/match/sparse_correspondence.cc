@@ -1,0 +1,408 @@
+#include "core/match/sparse_correspondence.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "core/features/hks_descriptor.h"
+#include "core/ic/icd_scorer.h"
+#include "core/ic/unary_term_scorer.h"
+#include "core/match/sparse_verification.h"
+#include "core/search/beam_search.h"
+#include "core/search/permutation_ranking.h"
+
+namespace fuzzygeo {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+absl::Status ValidateOptions(const SparseMatchOptions& o) {
+  const FeatureCountOptions& c = o.count;
+  if (c.min_count < 3) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "count.min_count = ", c.min_count, " must be at least 3 (fewer points have no ICD)"));
+  }
+  if (c.max_count < c.min_count || c.max_count > 64) {
+    return absl::InvalidArgumentError(absl::StrCat("count.max_count = ", c.max_count,
+                                                   " must be in count.min_count = ", c.min_count,
+                                                   " .. 64"));
+  }
+  if (!(c.min_relative_persistence > 0 && c.min_relative_persistence <= 1)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "count.min_relative_persistence = ", c.min_relative_persistence, " must be in (0, 1]"));
+  }
+  if (o.extra_target_features < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("extra_target_features = ", o.extra_target_features, " must be >= 0"));
+  }
+  if (o.min_extra_target_features < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("min_extra_target_features = ", o.min_extra_target_features, " must be >= 0"));
+  }
+  if (!(o.hks_weight >= 0) || !std::isfinite(o.hks_weight)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("hks_weight = ", o.hks_weight, " must be a finite number >= 0"));
+  }
+  if (o.prune_from_level < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("prune_from_level = ", o.prune_from_level, " must be >= 1"));
+  }
+  if (o.beam_width < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("beam_width = ", o.beam_width, " must be >= 0 (0 = the paper's 1/m' rule)"));
+  }
+  if (o.top_k < 1 || o.top_k > 100000) {
+    return absl::InvalidArgumentError(absl::StrCat("top_k = ", o.top_k, " must be in 1..100000"));
+  }
+  if (!(o.alternative_margin >= 0) || !std::isfinite(o.alternative_margin)) {
+    return absl::InvalidArgumentError(absl::StrCat("alternative_margin = ", o.alternative_margin,
+                                                   " must be a finite number >= 0"));
+  }
+  if (o.max_alternatives < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_alternatives = ", o.max_alternatives, " must be >= 0"));
+  }
+  if (o.verify_candidates < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("verify_candidates = ", o.verify_candidates, " must be >= 0"));
+  }
+  if (!(o.verify_margin >= 0) || !std::isfinite(o.verify_margin)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("verify_margin = ", o.verify_margin, " must be a finite number >= 0"));
+  }
+  if (!(o.residual_weight >= 0) || !std::isfinite(o.residual_weight)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("residual_weight = ", o.residual_weight, " must be a finite number >= 0"));
+  }
+  if (!(o.confidence_scale > 0) || !std::isfinite(o.confidence_scale)) {
+    return absl::InvalidArgumentError(absl::StrCat("confidence_scale = ", o.confidence_scale,
+                                                   " must be a positive finite number"));
+  }
+  return absl::OkStatus();
+}
+
+int Differences(const std::vector<int>& a, const std::vector<int>& b) {
+  int n = 0;
+  for (size_t i = 0; i < a.size(); ++i) n += a[i] != b[i];
+  return n;
+}
+
+// delta_i of the file comment for every source point of `map`.
+std::vector<double> ChangeCosts(const CorrespondenceScorer& scorer, const std::vector<int>& map,
+                                double score) {
+  const int m = scorer.source_size(), mt = scorer.target_size();
+  std::vector<int> user(mt, -1);
+  for (int i = 0; i < m; ++i) user[map[i]] = i;
+  std::vector<double> delta(m, std::numeric_limits<double>::infinity());
+  std::vector<int> h = map;
+  for (int i = 0; i < m; ++i) {
+    for (int t = 0; t < mt; ++t) {
+      if (t == map[i]) continue;
+      const int j = user[t];
+      h[i] = t;
+      if (j >= 0) h[j] = map[i];
+      const double d = scorer.Score(h) - score;
+      delta[i] = std::min(delta[i], d);
+      if (j >= 0) delta[j] = std::min(delta[j], d);
+      h[i] = map[i];
+      if (j >= 0) h[j] = t;
+    }
+  }
+  return delta;
+}
+
+// A map of the search with its ranking score.
+struct Ranked {
+  const ScoredMap* found;
+  double score;
+  double residual;
+};
+
+SparseMap MakeMap(const CorrespondenceScorer& scorer, const Ranked& r,
+                  const std::vector<VertexId>& sp, const std::vector<VertexId>& tp,
+                  double confidence_scale) {
+  SparseMap out;
+  const std::vector<int>& map = r.found->map;
+  const double score = r.found->score;
+  out.map = map;
+  out.score = r.score;
+  out.score_icd = score;
+  out.residual = r.residual;
+  const std::vector<double> delta = ChangeCosts(scorer, map, score);
+  const double scale = confidence_scale * std::max(score, std::numeric_limits<double>::min());
+  for (size_t i = 0; i < map.size(); ++i) {
+    const double c = std::isinf(delta[i]) ? 1.0 : 1.0 - std::exp(-std::max(0.0, delta[i]) / scale);
+    out.matches.push_back({sp[i], tp[map[i]], std::min(c, 1.0)});
+  }
+  return out;
+}
+
+}  // namespace
+
+absl::StatusOr<SparseSearchMethod> ParseSparseSearchMethod(absl::string_view name) {
+  if (name == "beam") return SparseSearchMethod::kBeam;
+  if (name == "exact") return SparseSearchMethod::kExact;
+  return absl::InvalidArgumentError(
+      absl::StrCat("search = '", name, "' is not a sparse search method (beam, exact)"));
+}
+
+absl::string_view SparseSearchMethodName(SparseSearchMethod method) {
+  return method == SparseSearchMethod::kBeam ? "beam" : "exact";
+}
+
+absl::StatusOr<FeatureCountRule> ParseFeatureCountRule(absl::string_view name) {
+  if (name == "threshold") return FeatureCountRule::kThreshold;
+  if (name == "gap") return FeatureCountRule::kLargestGap;
+  return absl::InvalidArgumentError(
+      absl::StrCat("count rule = '", name, "' is not a feature count rule (threshold, gap)"));
+}
+
+absl::string_view FeatureCountRuleName(FeatureCountRule rule) {
+  return rule == FeatureCountRule::kThreshold ? "threshold" : "gap";
+}
+
+int ChooseFeatureCount(absl::Span<const double> p, const FeatureCountOptions& o) {
+  const int n = static_cast<int>(p.size());
+  if (n <= o.min_count) return n;
+  const int hi = std::min(o.max_count, n);
+  int k = o.min_count;
+  if (o.rule == FeatureCountRule::kThreshold) {
+    k = 0;
+    while (k < n && p[k] >= o.min_relative_persistence) ++k;
+  } else {
+    double best = -1;
+    for (int c = o.min_count; c <= hi; ++c) {
+      // p_(n+1) = 0 past the last candidate: an infinite gap, taken only if nothing else is.
+      const double next = c < n ? p[c] : 0.0;
+      const double gap = next > 0 ? p[c - 1] / next : std::numeric_limits<double>::max();
+      if (gap > best) {
+        best = gap;
+        k = c;
+      }
+    }
+  }
+  return std::clamp(k, o.min_count, hi);
+}
+
+std::string SparseMatchOptions::CacheKey() const {
+  return absl::StrCat(
+      "sm:count=", FeatureCountRuleName(count.rule), ",", count.min_count, ",", count.max_count,
+      ",", count.min_relative_persistence, ":extra=", extra_target_features, ",",
+      min_extra_target_features, ":ic=p", ic.p, ",w", static_cast<int>(ic.weighting), ",s",
+      static_cast<int>(ic.sigma.kind), ",", ic.sigma.value, ",n",
+      static_cast<int>(ic.normalization), ":hks=", hks_weight,
+      ":search=", SparseSearchMethodName(search), ",", prune_from_level, ",", beam_width, ",",
+      top_k, ":verify=", verify_candidates, ",", verify_margin, ",", residual_weight,
+      ":out=", alternative_margin, ",", max_alternatives, ",", confidence_scale);
+}
+
+std::string SparseShapeOptions::CacheKey() const {
+  return absl::StrCat(spectrum.CacheKey(), "|", distance.CacheKey(), "|", features.CacheKey());
+}
+
+absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
+                                                         const SparseFeatures& fs,
+                                                         const MeshData& target,
+                                                         const SparseFeatures& ft,
+                                                         const SparseMatchOptions& options) {
+  const auto start = Clock::now();
+  if (absl::Status s = ValidateOptions(options); !s.ok()) return s;
+  if (fs.distances.fields.rows() != source.num_vertices() ||
+      ft.distances.fields.rows() != target.num_vertices()) {
+    return absl::InvalidArgumentError("the features were computed on another mesh");
+  }
+  if (fs.descriptors.cols() != ft.descriptors.cols()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "the two meshes' HKS descriptors have ", fs.descriptors.cols(), " and ",
+        ft.descriptors.cols(), " times: compute both with the same descriptor options"));
+  }
+  const int min_count = options.count.min_count;
+  for (const auto& [f, side] :
+       {std::pair<const SparseFeatures*, const char*>{&fs, "source"}, {&ft, "target"}}) {
+    if (f->size() < min_count) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("the ", side, " mesh has ", f->size(), " feature point",
+                       f->size() == 1 ? "" : "s", " (HKS maxima: ", f->num_maxima,
+                       "); matching needs at least ", min_count, " (count.min_count)"));
+    }
+  }
+  SparseCorrespondence out;
+  const int m = std::min(ChooseFeatureCount(fs.persistence, options.count), ft.size());
+  const int own_target = ChooseFeatureCount(ft.persistence, options.count);
+  const int mt = std::min(
+      std::max(own_target + options.extra_target_features, m + options.min_extra_target_features),
+      ft.size());
+  out.source_count = m;
+  out.target_count = mt;
+  out.source_points.assign(fs.vertices.begin(), fs.vertices.begin() + m);
+  out.target_points.assign(ft.vertices.begin(), ft.vertices.begin() + mt);
+
+  // 2. The scorer.
+  auto t = Clock::now();
+  if (absl::Status s = options.stop.Check(); !s.ok()) return s;
+  absl::StatusOr<IntersectionConfiguration> ic_s =
+      ComputeIntersectionConfiguration(source, CandidateSubset(fs, m), options.ic);
+  if (!ic_s.ok()) return ic_s.status();
+  if (absl::Status s = options.stop.Check(); !s.ok()) return s;
+  absl::StatusOr<IntersectionConfiguration> ic_t =
+      ComputeIntersectionConfiguration(target, CandidateSubset(ft, mt), options.ic);
+  if (!ic_t.ok()) return ic_t.status();
+  absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> scorer = MakeIcdScorer(*ic_s, *ic_t);
+  if (!scorer.ok()) return scorer.status();
+  if (options.hks_weight > 0) {
+    scorer =
+        AddUnaryTerm(*std::move(scorer),
+                     HksDescriptorDistances(fs.descriptors.topRows(m), ft.descriptors.topRows(mt)),
+                     UnaryWeightPerIcdTerm(options.hks_weight, m), "hks");
+    if (!scorer.ok()) return scorer.status();
+  }
+  out.timings.ic = Since(t);
+
+  // 3. The search.
+  t = Clock::now();
+  if (absl::Status s = options.stop.Check(); !s.ok()) return s;
+  std::vector<ScoredMap> found;
+  if (options.search == SparseSearchMethod::kBeam) {
+    BeamOptions bo;
+    bo.prune_from_level = std::min(options.prune_from_level, m);
+    bo.beam_width = options.beam_width;
+    bo.top_k = options.top_k;
+    bo.stop = options.stop;
+    absl::StatusOr<BeamResult> r = BeamSearch(**scorer, bo);
+    if (!r.ok()) return r.status();
+    found = std::move(r->top);
+    out.search_nodes = r->nodes;
+  } else {
+    RankOptions ro;
+    ro.top_k = options.top_k;
+    ro.stop = options.stop;
+    absl::StatusOr<RankResult> r = RankPermutations(**scorer, ro);
+    if (!r.ok()) return r.status();
+    found = std::move(r->top);
+    out.search_nodes = r->nodes;
+  }
+  out.timings.search = Since(t);
+  if (found.empty()) return absl::InternalError("the search returned no map");
+
+  // 4. The distinct solutions ("heads", in search order: a map differing from every earlier
+  // head in at least half of the points starts a new one; the others are its variations), each
+  // represented by its best variation, then ranked with the distance-profile residual.
+  t = Clock::now();
+  const int distinct = (m + 1) / 2;
+  const int max_heads = std::max(options.verify_candidates, options.max_alternatives + 1);
+  std::vector<const ScoredMap*> heads;
+  const double head_limit =
+      found[0].score * (1.0 + std::max(options.verify_margin, options.alternative_margin));
+  for (const ScoredMap& f : found) {
+    if (static_cast<int>(heads.size()) >= max_heads || f.score > head_limit) break;
+    bool is_new = true;
+    for (const ScoredMap* h : heads) is_new &= Differences(f.map, h->map) >= distinct;
+    if (is_new) heads.push_back(&f);
+  }
+  const bool verify =
+      options.verify_candidates > 0 && fs.samples.size() > 0 && ft.samples.size() > 0;
+  const double m4 = static_cast<double>(m) * m * m * m;
+  const double verify_limit = found[0].score * (1.0 + options.verify_margin);
+  std::vector<Ranked> ranked;
+  for (size_t i = 0; i < heads.size(); ++i) {
+    const ScoredMap* h = heads[i];
+    if (verify && static_cast<int>(i) < options.verify_candidates && h->score <= verify_limit) {
+      if (absl::Status s = options.stop.Check(); !s.ok()) return s;
+      const double r = ProfileResidual(fs.samples, ft.samples, h->map);
+      ranked.push_back({h, h->score / m4 + options.residual_weight * r, r});
+    } else if (!verify) {
+      ranked.push_back({h, h->score, 0.0});
+    }
+  }
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const Ranked& a, const Ranked& b) { return a.score < b.score; });
+  out.timings.verify = Since(t);
+
+  // 5. Alternatives (the other heads within the margin) and confidences.
+  t = Clock::now();
+  if (absl::Status s = options.stop.Check(); !s.ok()) return s;
+  std::vector<const Ranked*> kept = {&ranked[0]};
+  const double limit = ranked[0].score * (1.0 + options.alternative_margin);
+  for (size_t i = 1; i < ranked.size(); ++i) {
+    if (static_cast<int>(kept.size()) > options.max_alternatives) break;
+    if (ranked[i].score > limit) break;
+    kept.push_back(&ranked[i]);
+  }
+  out.best =
+      MakeMap(**scorer, *kept[0], out.source_points, out.target_points, options.confidence_scale);
+  for (size_t i = 1; i < kept.size(); ++i) {
+    if (absl::Status s = options.stop.Check(); !s.ok()) return s;
+    out.alternatives.push_back(MakeMap(**scorer, *kept[i], out.source_points, out.target_points,
+                                       options.confidence_scale));
+  }
+  out.timings.output = Since(t);
+  out.timings.total = Since(start);
+  return out;
+}
+
+absl::Status PrepareSparseShape(const SparseShapeOptions& options, const StopCondition& stop,
+                                SparseShape* shape, SparseTimings* timings) {
+  if (shape->mesh == nullptr) return absl::InvalidArgumentError("the shape has no mesh");
+  SparseTimings local;
+  SparseTimings& tm = timings != nullptr ? *timings : local;
+  if (shape->spectrum == nullptr) {
+    if (absl::Status s = stop.Check(); !s.ok()) return s;
+    const auto t = Clock::now();
+    absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
+        LaplaceBeltramiSpectrum::Compute(shape->mesh, options.spectrum);
+    if (!s.ok()) return s.status();
+    shape->spectrum = *std::move(s);
+    tm.spectrum += Since(t);
+  }
+  if (shape->solver == nullptr) {
+    if (absl::Status s = stop.Check(); !s.ok()) return s;
+    const auto t = Clock::now();
+    absl::StatusOr<std::shared_ptr<const DistanceSolver>> s =
+        CreateDistanceSolver(shape->mesh, options.distance, shape->spectrum);
+    if (!s.ok()) return s.status();
+    shape->solver = *std::move(s);
+    tm.solver += Since(t);
+  }
+  if (shape->features == nullptr) {
+    const auto t = Clock::now();
+    absl::StatusOr<SparseFeatures> f =
+        ComputeSparseFeatures(*shape->spectrum, *shape->solver, options.features, stop);
+    if (!f.ok()) return f.status();
+    shape->features = std::make_shared<const SparseFeatures>(*std::move(f));
+    tm.features += Since(t);
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<SparseCorrespondence> MatchShapesSparse(SparseShape source, SparseShape target,
+                                                       const SparseShapeOptions& shape_options,
+                                                       const SparseMatchOptions& options) {
+  const auto start = Clock::now();
+  SparseTimings timings;
+  for (auto& [shape, side] :
+       {std::pair<SparseShape*, const char*>{&source, "source"}, {&target, "target"}}) {
+    if (absl::Status s = PrepareSparseShape(shape_options, options.stop, shape, &timings);
+        !s.ok()) {
+      return absl::Status(s.code(), absl::StrCat(side, ": ", s.message()));
+    }
+  }
+  absl::StatusOr<SparseCorrespondence> out =
+      MatchSparseFeatures(*source.mesh, *source.features, *target.mesh, *target.features, options);
+  if (!out.ok()) return out.status();
+  timings.ic = out->timings.ic;
+  timings.search = out->timings.search;
+  timings.verify = out->timings.verify;
+  timings.output = out->timings.output;
+  timings.total = Since(start);
+  out->timings = timings;
+  return out;
+}
+
+}  // namespace fuzzygeo

@@ -1,0 +1,202 @@
+// Automatic sparse correspondence between two shapes (issue 13a): the paper's pipeline without
+// landmarks (Sun, Chen, Funkhouser 2010, Section 5.2), with its choices made automatically.
+//
+//   per mesh (sparse_features.h): spectrum -> HKS maxima by persistence -> candidates, their
+//     HKS descriptors and distance fields;
+//   per pair (here):
+//     1. m, the source's feature count, from its persistence diagram within caller bounds;
+//        m' > m on the target (its own count plus slack), so that a source feature without a
+//        counterpart among the target's first m points can still find it;
+//     2. the scorer, ICD + lambda HKS (unary_term_scorer.h) on the intersection configurations
+//        of the two point sets (Definition 4.2);
+//     3. the search for the best injective maps of the m points into the m' (beam search,
+//        Section 5.2, or the exact ranking of permutation_ranking.h);
+//     4. the output: the best map with a per-match confidence and its score, and the
+//        alternatives: the other maps the scorer cannot tell apart from it within a stated
+//        margin (the symmetric solutions: the other side of a bilaterally symmetric shape, the
+//        rotations of an octopus), each with its score and confidences.
+//
+// Alternatives. A map found by the search is an alternative when its score is within
+// alternative_margin of the best (relative) and it differs from the best and from every
+// earlier alternative in at least half of the source points: a symmetric solution moves most
+// points (a human's flip moves 4 of its 5 extremities), while maps that differ in one or two
+// assignments are variations of one solution, which is what the confidences measure.
+//
+// Confidence of a match i -> t in a map h: how much the score rises when that match alone is
+// changed, delta_i = min over t' != t of score(h with i -> t') - score(h) (t' an unused target,
+// or the target of another source point j, which then takes t: a swap), as
+// confidence = 1 - exp(-delta_i / (confidence_scale * score(h))), in [0, 1). A match whose
+// removal the scorer barely notices (a neighbouring target fits as well) gets a confidence near
+// 0; SHREC'07 calibration in the README (issue 13).
+#ifndef FUZZYGEO_CORE_MATCH_SPARSE_CORRESPONDENCE_H_
+#define FUZZYGEO_CORE_MATCH_SPARSE_CORRESPONDENCE_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "core/features/laplace_beltrami.h"
+#include "core/geodesic/distance_solver.h"
+#include "core/ic/intersection_configuration.h"
+#include "core/match/sparse_features.h"
+#include "core/mesh/mesh_data.h"
+#include "core/util/stop_condition.h"
+
+namespace fuzzygeo {
+
+enum class SparseSearchMethod {
+  kBeam,   // beam search (Section 5.2), incremental scores, pruned from prune_from_level
+  kExact,  // branch and bound over all injective maps (permutation_ranking.h): the true top-K
+};
+
+absl::StatusOr<SparseSearchMethod> ParseSparseSearchMethod(absl::string_view name);
+absl::string_view SparseSearchMethodName(SparseSearchMethod method);
+
+// How the number of feature points is read off a persistence diagram.
+enum class FeatureCountRule {
+  // Every candidate whose relative persistence is at least min_relative_persistence.
+  kThreshold,
+  // The count k at the widest gap of the diagram: the largest ratio p_k / p_(k+1) over
+  // min_count <= k <= max_count (p relative persistence, decreasing).
+  kLargestGap,
+};
+
+absl::StatusOr<FeatureCountRule> ParseFeatureCountRule(absl::string_view name);
+absl::string_view FeatureCountRuleName(FeatureCountRule rule);
+
+struct FeatureCountOptions {
+  FeatureCountRule rule = FeatureCountRule::kThreshold;
+  int min_count = 3;   // fewer features on a mesh is FailedPrecondition (an ICD needs 3 points)
+  int max_count = 12;  // the search's cost grows like m'^5 for the beam
+  double min_relative_persistence = 0.05;  // kThreshold only, in (0, 1]
+};
+
+// The count the rule reads off `relative_persistence` (decreasing, as SparseFeatures holds it),
+// clamped to [min_count, max_count] and to the number of candidates. May be below min_count
+// only when there are fewer candidates than that (the caller reports it).
+int ChooseFeatureCount(absl::Span<const double> relative_persistence,
+                       const FeatureCountOptions& options);
+
+struct SparseMatchOptions {
+  // --- 1. feature counts
+  FeatureCountOptions count;
+  // m' = clamp(target's own count + extra_target_features, m + min_extra, n_target): slack for
+  // the target's detector to rank a counterpart lower than the source's did.
+  int extra_target_features = 3;
+  int min_extra_target_features = 1;
+
+  // --- 2. scoring: ICD (Definition 4.3) on ICs with these options, plus lambda HKS
+  IcOptions ic = {.p = 4.0,
+                  .weighting = IcWeighting::kAreaNormalized,
+                  .sigma = Sigma::FractionOfDiameter(0.05),
+                  .normalization = IcNormalization::kCosine};
+  // lambda of ICD + lambda HKS, per ICD term (UnaryWeightPerIcdTerm); 0 = ICD alone.
+  double hks_weight = 0.1;
+
+  // --- 3. search
+  SparseSearchMethod search = SparseSearchMethod::kBeam;
+  int prune_from_level = 5;  // beam: first pruned level (clamped to m)
+  int64_t beam_width = 0;    // beam: nodes per pruned level; 0 = the paper's 1/m' rule
+  int top_k = 256;           // maps kept from the search (alternatives are drawn from them)
+
+  // --- 4. verification (sparse_verification.h): the distinct solutions among the search's maps
+  // (see Alternatives above), each represented by its best-scoring variation, the first
+  // verify_candidates of them within verify_margin of the best (relative), are ranked by
+  //   score / m^4 + residual_weight * R(h),
+  // the mean ICD + lambda HKS term plus the distance-profile residual (units of sqrt(area)).
+  // verify_candidates = 0 (or features without samples) keeps the search's order.
+  int verify_candidates = 32;
+  double verify_margin = 0.5;
+  double residual_weight = 1.0;
+
+  // --- 5. output
+  double alternative_margin = 0.1;  // relative: ranking score <= best (1 + margin)
+  int max_alternatives = 16;        // at most this many alternatives (0: none)
+  double confidence_scale = 0.05;   // see the file comment, relative to the map's score
+
+  StopCondition stop;  // checked in every stage
+
+  // A short stable key of every option that changes the result (not `stop`).
+  std::string CacheKey() const;
+};
+
+struct SparseMatch {
+  VertexId source = -1;
+  VertexId target = -1;
+  double confidence = 0;  // in [0, 1), see the file comment
+};
+
+struct SparseMap {
+  std::vector<SparseMatch> matches;  // m, in the order of the source's features
+  std::vector<int> map;              // map[i] = index of the target feature of source feature i
+  // What maps are ranked by: score_icd / m^4 + residual_weight * residual (score_icd alone when
+  // verification is off).
+  double score = 0;
+  double score_icd = 0;  // ICD + lambda HKS (CorrespondenceScorer::Score)
+  double residual = 0;   // R(h), sparse_verification.h (0 when verification is off)
+};
+
+struct SparseTimings {  // seconds, wall clock
+  double spectrum = 0;  // Laplace-Beltrami spectra (both meshes; 0 when given)
+  double solver = 0;    // distance solver set-up (factorisations; 0 when given)
+  double features = 0;  // HKS maxima, descriptors and distance fields of the candidates
+  double ic = 0;        // the two intersection configurations and the scorer
+  double search = 0;
+  double verify = 0;  // distance-profile residuals
+  double output = 0;  // alternatives and confidences
+  double total = 0;
+};
+
+struct SparseCorrespondence {
+  SparseMap best;
+  std::vector<SparseMap> alternatives;  // best first; see the file comment
+  int source_count = 0;                 // m
+  int target_count = 0;                 // m'
+  std::vector<VertexId> source_points;  // the m source features
+  std::vector<VertexId> target_points;  // the m' target features
+  int64_t search_nodes = 0;
+  SparseTimings timings;
+};
+
+// The pair half, from each mesh's features (computed with the same distance method and
+// descriptor options on both). FailedPrecondition when a mesh has fewer than
+// count.min_count features (saying which mesh and how many were found); InvalidArgument for
+// bad options, naming the field and value; DeadlineExceeded / Cancelled when options.stop fires.
+absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
+                                                         const SparseFeatures& source_features,
+                                                         const MeshData& target,
+                                                         const SparseFeatures& target_features,
+                                                         const SparseMatchOptions& options = {});
+
+// What one mesh needs, computed by PrepareSparseShape or taken from a cache.
+struct SparseShape {
+  std::shared_ptr<const MeshData> mesh;
+  std::shared_ptr<const LaplaceBeltramiSpectrum> spectrum;
+  std::shared_ptr<const DistanceSolver> solver;
+  std::shared_ptr<const SparseFeatures> features;
+};
+
+struct SparseShapeOptions {
+  // The spectrum behind the HKS feature field and the descriptors.
+  SpectrumOptions spectrum = {.num_eigenpairs = 30};
+  DistanceOptions distance;  // the distances of the fuzzy geodesics (heat by default)
+  SparseFeatureOptions features;
+  std::string CacheKey() const;
+};
+
+// Fills what `shape` lacks (spectrum, solver, features) for shape.mesh; adds the time spent to
+// `timings` (spectrum, solver, features) when given.
+absl::Status PrepareSparseShape(const SparseShapeOptions& options, const StopCondition& stop,
+                                SparseShape* shape, SparseTimings* timings = nullptr);
+
+// Both halves: prepares what each shape lacks, then matches. timings covers every stage.
+absl::StatusOr<SparseCorrespondence> MatchShapesSparse(SparseShape source, SparseShape target,
+                                                       const SparseShapeOptions& shape_options,
+                                                       const SparseMatchOptions& options);
+
+}  // namespace fuzzygeo
+
+#endif  // FUZZYGEO_CORE_MATCH_SPARSE_CORRESPONDENCE_H_
