@@ -18,7 +18,7 @@
 namespace fuzzygeo::bench {
 namespace {
 
-constexpr char kMagic[8] = {'F', 'G', 'S', 'F', '0', '0', '0', '3'};
+constexpr char kMagic[8] = {'F', 'G', 'S', 'F', '0', '0', '0', '4'};
 
 uint64_t Fnv1a(const std::string& s) {
   uint64_t h = 1469598103934665603ull;
@@ -107,6 +107,7 @@ std::string EncodeSparseFeatures(const SparseFeatures& f) {
   Eigen::MatrixXd weights = f.samples.weights;
   w.PutMatrix(weights);
   w.PutMatrix(f.samples.profiles);
+  w.PutMatrix(f.distance_quantiles);
   return w.Take();
 }
 
@@ -126,7 +127,8 @@ absl::StatusOr<SparseFeatures> DecodeSparseFeatures(const std::string& bytes) {
     return absl::DataLossError("truncated or malformed features file");
   }
   Eigen::MatrixXd weights;
-  if (!r.GetMatrix(&weights) || !r.GetMatrix(&f.samples.profiles) || !r.done()) {
+  if (!r.GetMatrix(&weights) || !r.GetMatrix(&f.samples.profiles) ||
+      !r.GetMatrix(&f.distance_quantiles) || !r.done()) {
     return absl::DataLossError("truncated or malformed features file");
   }
   f.num_maxima = num_maxima;

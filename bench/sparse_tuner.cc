@@ -83,6 +83,8 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
     match->count.max_count = static_cast<int>(Num(key, v));
   } else if (key == "persistence") {
     match->count.min_relative_persistence = Num(key, v);
+  } else if (key == "extra_source") {
+    match->extra_source_features = static_cast<int>(Num(key, v));
   } else if (key == "extra") {
     match->extra_target_features = static_cast<int>(Num(key, v));
   } else if (key == "min_extra") {
@@ -95,6 +97,8 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
     match->ic.normalization = v == "cosine" ? IcNormalization::kCosine : IcNormalization::kNone;
   } else if (key == "lambda") {
     match->hks_weight = Num(key, v);
+  } else if (key == "mu") {
+    match->distance_weight = Num(key, v);
   } else if (key == "search") {
     match->search = Check(ParseSparseSearchMethod(v), key);
   } else if (key == "prune") {
@@ -109,6 +113,12 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
     match->residual_weight = Num(key, v);
   } else if (key == "verify_samples") {
     prep->shape.features.verify_samples = static_cast<int>(Num(key, v));
+  } else if (key == "outliers") {
+    match->max_outliers = static_cast<int>(Num(key, v));
+  } else if (key == "outlier_candidates") {
+    match->outlier_candidates = static_cast<int>(Num(key, v));
+  } else if (key == "outlier_gain") {
+    match->outlier_gain = Num(key, v);
   } else if (key == "top_k") {
     match->top_k = static_cast<int>(Num(key, v));
   } else {
@@ -129,8 +139,19 @@ void PrintDiagrams(const ManifestData& md) {
       "manifest point over sqrt(area))\n\n",
       md.manifest.manifest.name.c_str());
   for (const auto& [id, em] : md.meshes) {
-    std::string line =
-        absl::StrFormat("%4d n=%2d max=%3d:", id, em.features.size(), em.features.num_maxima);
+    const Eigen::MatrixXd& f = em.features.distances.fields;
+    const int zeros = static_cast<int>((f.array() == 0).count()) - static_cast<int>(f.cols());
+    // Broken fields: how far the pairwise distances are from symmetric.
+    double asym = 0;
+    for (int i = 0; i < f.cols(); ++i) {
+      for (int j = 0; j < f.cols(); ++j) {
+        if (i == j) continue;
+        const double a = f(em.features.vertices[j], i), b = f(em.features.vertices[i], j);
+        asym = std::max(asym, std::abs(a - b) / std::max({a, b, 1e-300}));
+      }
+    }
+    std::string line = absl::StrFormat("%4d n=%2d max=%3d zeros=%d asym=%.2f:", id,
+                                       em.features.size(), em.features.num_maxima, zeros, asym);
     const double scale = 1.0 / std::sqrt(em.features.surface_area);
     for (int i = 0; i < std::min(em.features.size(), 16); ++i) {
       double d = std::numeric_limits<double>::infinity();
@@ -175,7 +196,9 @@ Figure MatchAll(const ManifestData& md, const SparseMatchOptions& options) {
     ++fig.counts[{c->source_count, c->target_count}];
     fig.search_seconds += c->timings.search;
     std::vector<std::pair<int, int>> matches;
-    for (int i = 0; i < c->source_count; ++i) matches.push_back({i, c->best.map[i]});
+    for (int i = 0; i < c->source_count; ++i) {
+      matches.push_back({c->source_candidates[i], c->best.map[i]});
+    }
     const PairErrors e = SparseErrors(a, b, md.manifest, matches, c->target_count);
     fig.plain.insert(fig.plain.end(), e.plain.begin(), e.plain.end());
     fig.symmetric.insert(fig.symmetric.end(), e.symmetric.begin(), e.symmetric.end());
@@ -224,7 +247,9 @@ void DebugPairs(const ManifestData& md, SparseMatchOptions options,
     for (const SparseMap& alt : c->alternatives) maps.push_back(&alt);
     for (const SparseMap* sm : maps) {
       std::vector<std::pair<int, int>> matches;
-      for (int i = 0; i < c->source_count; ++i) matches.push_back({i, sm->map[i]});
+      for (int i = 0; i < c->source_count; ++i) {
+        matches.push_back({c->source_candidates[i], sm->map[i]});
+      }
       const PairErrors e = SparseErrors(a, b, md.manifest, matches, c->target_count);
       double mean = 0;
       for (double x : e.symmetric) mean += x / e.symmetric.size();
@@ -238,39 +263,67 @@ void DebugPairs(const ManifestData& md, SparseMatchOptions options,
   }
 }
 
+// The cartesian product of "key=v1,v2 key2=w1,w2" as lists of key=value settings.
+std::vector<std::vector<std::string>> Grid(const std::string& spec) {
+  std::vector<std::vector<std::string>> out = {{}};
+  for (absl::string_view dim : absl::StrSplit(spec, ' ', absl::SkipEmpty())) {
+    const std::vector<std::string> kv = absl::StrSplit(dim, absl::MaxSplits('=', 1));
+    if (kv.size() != 2) Die(absl::StrCat("bad grid dimension '", dim, "'"));
+    std::vector<std::vector<std::string>> next;
+    for (const auto& partial : out) {
+      for (absl::string_view v : absl::StrSplit(kv[1], ',')) {
+        std::vector<std::string> c = partial;
+        c.push_back(absl::StrCat(kv[0], "=", v));
+        next.push_back(std::move(c));
+      }
+    }
+    out = std::move(next);
+  }
+  return out;
+}
+
+void Apply(const std::vector<std::string>& settings, PrepareOptions* prep,
+           SparseMatchOptions* match) {
+  for (const std::string& kv : settings) {
+    const std::vector<std::string> parts = absl::StrSplit(kv, absl::MaxSplits('=', 1));
+    ParseOption(parts[0], parts[1], prep, match);
+  }
+}
+
 int Main(int argc, char** argv) {
-  PrepareOptions prep;
-  SparseMatchOptions match;
+  std::string cache_dir;
+  std::vector<std::string> base;
   std::vector<std::string> names = kAllManifests;
-  std::string phase = "match";
+  std::string phase = "match", grid;
   bool verbose = false;
   std::vector<std::string> debug_pairs;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--cache" && i + 1 < argc) {
-      prep.cache_dir = argv[++i];
+      cache_dir = argv[++i];
     } else if (arg == "--manifests" && i + 1 < argc) {
       names = absl::StrSplit(argv[++i], ',');
     } else if (arg == "--phase" && i + 1 < argc) {
       phase = argv[++i];
+    } else if (arg == "--grid" && i + 1 < argc) {
+      grid = argv[++i];
     } else if (arg == "--debug" && i + 1 < argc) {
       debug_pairs = absl::StrSplit(argv[++i], ',');
     } else if (arg == "-v") {
       verbose = true;
     } else if (arg.find('=') != std::string::npos) {
-      const std::vector<std::string> kv = absl::StrSplit(arg, absl::MaxSplits('=', 1));
-      ParseOption(kv[0], kv[1], &prep, &match);
+      base.push_back(arg);
     } else {
       Die(absl::StrCat("unknown argument '", arg, "'"));
     }
   }
   const std::string shrec = DataRoot() + "/shrec07";
-  std::printf("# sparse_tuner: shape %s\n# match %s\n", prep.shape.CacheKey().c_str(),
-              match.CacheKey().c_str());
-  Table table({"manifest", "pairs", "failed", "(m, m')", "plain <= .05/.10/.25",
-               "group <= .05/.10/.25", "oracle <= .10", "decisions right", "pairs right", "s/pair",
-               "search s/pair"});
-  for (const std::string& name : names) {
+  // Meshes per (manifest, shape options), kept across the grid's configurations.
+  std::map<std::string, ManifestData> loaded;
+  auto load = [&](const std::string& name, const PrepareOptions& prep) -> const ManifestData& {
+    const std::string key = absl::StrCat(name, "|", prep.shape.CacheKey());
+    auto it = loaded.find(key);
+    if (it != loaded.end()) return it->second;
     ManifestData md;
     md.manifest = Check(LoadEvalManifest(shrec, name), name);
     double prep_seconds = 0;
@@ -281,34 +334,73 @@ int Main(int argc, char** argv) {
     }
     std::fprintf(stderr, "%s: %zu meshes prepared in %.1f s\n", name.c_str(), md.meshes.size(),
                  prep_seconds);
-    if (!debug_pairs.empty()) {
-      DebugPairs(md, match, debug_pairs);
-      continue;
+    return loaded.emplace(key, std::move(md)).first->second;
+  };
+  const std::vector<std::vector<std::string>> configs = Grid(grid);
+  for (size_t ci = 0; ci < configs.size(); ++ci) {
+    PrepareOptions prep;
+    prep.cache_dir = cache_dir;
+    SparseMatchOptions match;
+    Apply(base, &prep, &match);
+    Apply(configs[ci], &prep, &match);
+    const std::string label = configs[ci].empty() ? "base" : absl::StrJoin(configs[ci], " ");
+    std::printf("# config %zu: %s\n#   shape %s\n#   match %s\n", ci, label.c_str(),
+                prep.shape.CacheKey().c_str(), match.CacheKey().c_str());
+    Table table({"manifest", "pairs", "failed", "(m, m')", "plain <= .05/.10/.25",
+                 "group <= .05/.10/.25", "oracle <= .10", "decisions right", "pairs right",
+                 "s/pair", "search s/pair"});
+    double sum_dec = 0, sum_g10 = 0, sum_pairs = 0;
+    int count = 0;
+    for (const std::string& name : names) {
+      const ManifestData& md = load(name, prep);
+      if (!debug_pairs.empty()) {
+        DebugPairs(md, match, debug_pairs);
+        continue;
+      }
+      if (phase == "features") {
+        PrintDiagrams(md);
+        continue;
+      }
+      const Figure fig = MatchAll(md, match);
+      const auto p = FractionWithin(fig.plain, kThresholds);
+      const auto s = FractionWithin(fig.symmetric, kThresholds);
+      const double dec = static_cast<double>(fig.decisions_right) / std::max(1, fig.decisions);
+      const double pairs_right = static_cast<double>(fig.pairs_right) / std::max(1, fig.pairs);
+      sum_dec += dec;
+      sum_g10 += s[1];
+      sum_pairs += pairs_right;
+      ++count;
+      std::string counts;
+      for (const auto& [mm, n] : fig.counts) {
+        absl::StrAppend(&counts, counts.empty() ? "" : " ", mm.first, "->", mm.second, ":", n);
+      }
+      if (!grid.empty()) {
+        std::printf(
+            "R %zu %-18s plain10 %5.1f g05 %5.1f g10 %5.1f g25 %5.1f oracle10 %5.1f "
+            "dec %5.1f pairs %5.1f failed %d s/pair %.3f\n",
+            ci, name.c_str(), 100 * p[1], 100 * s[0], 100 * s[1], 100 * s[2],
+            100 * FractionWithin(fig.oracle, {0.10})[0], 100 * dec, 100 * pairs_right, fig.failed,
+            fig.seconds / fig.pairs);
+      }
+      table.AddRow({name, absl::StrCat(fig.pairs), absl::StrCat(fig.failed), counts,
+                    absl::StrCat(Pct(p[0]), " / ", Pct(p[1]), " / ", Pct(p[2])),
+                    absl::StrCat(Pct(s[0]), " / ", Pct(s[1]), " / ", Pct(s[2])),
+                    Pct(FractionWithin(fig.oracle, {0.10})[0]), Pct(dec), Pct(pairs_right),
+                    absl::StrFormat("%.3f", fig.seconds / fig.pairs),
+                    absl::StrFormat("%.3f", fig.search_seconds / fig.pairs)});
+      if (verbose) {
+        for (const std::string& b : fig.bad) std::printf("  %s: %s\n", name.c_str(), b.c_str());
+      }
     }
-    if (phase == "features") {
-      PrintDiagrams(md);
-      continue;
+    if (phase == "match" && debug_pairs.empty()) {
+      if (grid.empty()) table.Print();
+      if (count > 0) {
+        std::printf("S %zu mean dec %5.1f g10 %5.1f pairs %5.1f  | %s\n", ci, 100 * sum_dec / count,
+                    100 * sum_g10 / count, 100 * sum_pairs / count, label.c_str());
+      }
     }
-    const Figure fig = MatchAll(md, match);
-    const auto p = FractionWithin(fig.plain, kThresholds);
-    const auto s = FractionWithin(fig.symmetric, kThresholds);
-    std::string counts;
-    for (const auto& [mm, n] : fig.counts) {
-      absl::StrAppend(&counts, counts.empty() ? "" : " ", mm.first, "->", mm.second, ":", n);
-    }
-    table.AddRow({name, absl::StrCat(fig.pairs), absl::StrCat(fig.failed), counts,
-                  absl::StrCat(Pct(p[0]), " / ", Pct(p[1]), " / ", Pct(p[2])),
-                  absl::StrCat(Pct(s[0]), " / ", Pct(s[1]), " / ", Pct(s[2])),
-                  Pct(FractionWithin(fig.oracle, {0.10})[0]),
-                  Pct(static_cast<double>(fig.decisions_right) / std::max(1, fig.decisions)),
-                  Pct(static_cast<double>(fig.pairs_right) / std::max(1, fig.pairs)),
-                  absl::StrFormat("%.3f", fig.seconds / fig.pairs),
-                  absl::StrFormat("%.3f", fig.search_seconds / fig.pairs)});
-    if (verbose) {
-      for (const std::string& b : fig.bad) std::printf("  %s: %s\n", name.c_str(), b.c_str());
-    }
+    std::fflush(stdout);
   }
-  if (phase == "match") table.Print();
   return 0;
 }
 

@@ -76,6 +76,7 @@ fuzzygeo_test(ic_test ic/intersection_configuration_test.cc ic/scorer_test.cc)
 fuzzygeo_test(search_test search/permutation_ranking_test.cc search/beam_search_test.cc
               search/shrec07_ranking_test.cc)
 fuzzygeo_test(eval_test eval/landmarks_test.cc)
+fuzzygeo_test(sparse_match_test match/sparse_correspondence_test.cc)
 if(TARGET fuzzygeo_server)
   add_subdirectory(fuzz)  # fuzz_replay_test and the seed corpus generator
 endif()

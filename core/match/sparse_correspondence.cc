@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <numeric>
+#include <optional>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -38,6 +40,10 @@ absl::Status ValidateOptions(const SparseMatchOptions& o) {
     return absl::InvalidArgumentError(absl::StrCat(
         "count.min_relative_persistence = ", c.min_relative_persistence, " must be in (0, 1]"));
   }
+  if (o.extra_source_features < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("extra_source_features = ", o.extra_source_features, " must be >= 0"));
+  }
   if (o.extra_target_features < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("extra_target_features = ", o.extra_target_features, " must be >= 0"));
@@ -45,6 +51,10 @@ absl::Status ValidateOptions(const SparseMatchOptions& o) {
   if (o.min_extra_target_features < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("min_extra_target_features = ", o.min_extra_target_features, " must be >= 0"));
+  }
+  if (!(o.distance_weight >= 0) || !std::isfinite(o.distance_weight)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("distance_weight = ", o.distance_weight, " must be a finite number >= 0"));
   }
   if (!(o.hks_weight >= 0) || !std::isfinite(o.hks_weight)) {
     return absl::InvalidArgumentError(
@@ -80,6 +90,18 @@ absl::Status ValidateOptions(const SparseMatchOptions& o) {
   if (!(o.residual_weight >= 0) || !std::isfinite(o.residual_weight)) {
     return absl::InvalidArgumentError(
         absl::StrCat("residual_weight = ", o.residual_weight, " must be a finite number >= 0"));
+  }
+  if (o.max_outliers < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_outliers = ", o.max_outliers, " must be >= 0"));
+  }
+  if (o.outlier_candidates < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("outlier_candidates = ", o.outlier_candidates, " must be >= 1"));
+  }
+  if (!(o.outlier_gain >= 0 && o.outlier_gain < 1)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("outlier_gain = ", o.outlier_gain, " must be in [0, 1)"));
   }
   if (!(o.confidence_scale > 0) || !std::isfinite(o.confidence_scale)) {
     return absl::InvalidArgumentError(absl::StrCat("confidence_scale = ", o.confidence_scale,
@@ -177,11 +199,12 @@ int ChooseFeatureCount(absl::Span<const double> p, const FeatureCountOptions& o)
     k = 0;
     while (k < n && p[k] >= o.min_relative_persistence) ++k;
   } else {
+    // Gaps are defined between candidates, so k = n (all of them) is never chosen here: past
+    // the last candidate the diagram may go on (the candidates are a prefix of the maxima).
     double best = -1;
-    for (int c = o.min_count; c <= hi; ++c) {
-      // p_(n+1) = 0 past the last candidate: an infinite gap, taken only if nothing else is.
-      const double next = c < n ? p[c] : 0.0;
-      const double gap = next > 0 ? p[c - 1] / next : std::numeric_limits<double>::max();
+    for (int c = o.min_count; c <= hi && c < n; ++c) {
+      const double gap =
+          p[c] > 0 ? p[c - 1] / p[c] : std::numeric_limits<double>::max();
       if (gap > best) {
         best = gap;
         k = c;
@@ -194,18 +217,147 @@ int ChooseFeatureCount(absl::Span<const double> p, const FeatureCountOptions& o)
 std::string SparseMatchOptions::CacheKey() const {
   return absl::StrCat(
       "sm:count=", FeatureCountRuleName(count.rule), ",", count.min_count, ",", count.max_count,
-      ",", count.min_relative_persistence, ":extra=", extra_target_features, ",",
-      min_extra_target_features, ":ic=p", ic.p, ",w", static_cast<int>(ic.weighting), ",s",
-      static_cast<int>(ic.sigma.kind), ",", ic.sigma.value, ",n",
-      static_cast<int>(ic.normalization), ":hks=", hks_weight,
+      ",", count.min_relative_persistence, ":extra=", extra_source_features, ",",
+      extra_target_features, ",", min_extra_target_features, ":ic=p", ic.p, ",w",
+      static_cast<int>(ic.weighting), ",s", static_cast<int>(ic.sigma.kind), ",", ic.sigma.value,
+      ",n", static_cast<int>(ic.normalization), ":hks=", hks_weight, ":dd=", distance_weight,
       ":search=", SparseSearchMethodName(search), ",", prune_from_level, ",", beam_width, ",",
       top_k, ":verify=", verify_candidates, ",", verify_margin, ",", residual_weight,
+      ":outliers=", max_outliers, ",", outlier_gain, ",", outlier_candidates,
       ":out=", alternative_margin, ",", max_alternatives, ",", confidence_scale);
 }
 
 std::string SparseShapeOptions::CacheKey() const {
   return absl::StrCat(spectrum.CacheKey(), "|", distance.CacheKey(), "|", features.CacheKey());
 }
+
+namespace {
+
+// What one pair's searches share: both point sets' intersection configurations and the HKS
+// distances of every source candidate in use to every target point.
+struct Problem {
+  const SparseFeatures* source = nullptr;
+  const SparseFeatures* target = nullptr;
+  IntersectionConfiguration ic_source;  // the m source points
+  IntersectionConfiguration ic_target;  // the m' target points
+  Eigen::MatrixXd unary;                // m x m': lambda HKS + mu distance distribution
+};
+
+// The source points [subset] of the problem's m as their own intersection configuration: the
+// entries of the pairs among them (the same sigma; cosine normalisation is per entry).
+IntersectionConfiguration SubsetIc(const IntersectionConfiguration& ic,
+                                   const std::vector<int>& subset) {
+  IntersectionConfiguration out = ic;
+  const int k = static_cast<int>(subset.size());
+  out.m = k;
+  std::vector<int> pair(out.num_pairs());
+  for (int i = 0; i < k; ++i) {
+    for (int j = i; j < k; ++j) {
+      pair[IntersectionConfiguration::PairIndex(i, j, k)] =
+          IntersectionConfiguration::PairIndex(subset[i], subset[j], ic.m);
+    }
+  }
+  out.matrix.resize(out.num_pairs(), out.num_pairs());
+  for (int c = 0; c < out.num_pairs(); ++c) {
+    for (int r = 0; r < out.num_pairs(); ++r) out.matrix(r, c) = ic.matrix(pair[r], pair[c]);
+  }
+  return out;
+}
+
+// The searches' result for one source subset: the distinct solutions ranked.
+struct Solution {
+  std::vector<int> subset;  // source candidate indices, in map order
+  std::unique_ptr<CorrespondenceScorer> scorer;
+  std::vector<ScoredMap> found;  // what the search returned (Ranked points into it)
+  std::vector<Ranked> ranked;    // the distinct solutions, best first
+  int64_t nodes = 0;
+  // The best score of the search made comparable across subset sizes: the mean ICD + unary
+  // term, score / k^4.
+  double icd_normalized = 0;
+  double search_seconds = 0, verify_seconds = 0;
+};
+
+absl::StatusOr<Solution> Solve(const Problem& p, std::vector<int> subset,
+                               const SparseMatchOptions& options, bool verify_heads) {
+  Solution sol;
+  sol.subset = std::move(subset);
+  const int m = static_cast<int>(sol.subset.size());
+  const int mt = p.ic_target.m;
+  const bool all = m == p.ic_source.m;
+  absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> scorer =
+      MakeIcdScorer(all ? p.ic_source : SubsetIc(p.ic_source, sol.subset), p.ic_target);
+  if (!scorer.ok()) return scorer.status();
+  if (options.hks_weight > 0 || options.distance_weight > 0) {
+    Eigen::MatrixXd unary(m, mt);
+    for (int i = 0; i < m; ++i) unary.row(i) = p.unary.row(sol.subset[i]);
+    scorer =
+        AddUnaryTerm(*std::move(scorer), std::move(unary), UnaryWeightPerIcdTerm(1.0, m), "unary");
+    if (!scorer.ok()) return scorer.status();
+  }
+  sol.scorer = *std::move(scorer);
+
+  auto t = Clock::now();
+  if (absl::Status s = options.stop.Check(); !s.ok()) return s;
+  if (options.search == SparseSearchMethod::kBeam) {
+    BeamOptions bo;
+    bo.prune_from_level = std::min(options.prune_from_level, m);
+    bo.beam_width = options.beam_width;
+    bo.top_k = options.top_k;
+    bo.stop = options.stop;
+    absl::StatusOr<BeamResult> r = BeamSearch(*sol.scorer, bo);
+    if (!r.ok()) return r.status();
+    sol.found = std::move(r->top);
+    sol.nodes = r->nodes;
+  } else {
+    RankOptions ro;
+    ro.top_k = options.top_k;
+    ro.stop = options.stop;
+    absl::StatusOr<RankResult> r = RankPermutations(*sol.scorer, ro);
+    if (!r.ok()) return r.status();
+    sol.found = std::move(r->top);
+    sol.nodes = r->nodes;
+  }
+  sol.search_seconds = Since(t);
+  if (sol.found.empty()) return absl::InternalError("the search returned no map");
+
+  // The distinct solutions ("heads", in search order: a map differing from every earlier head
+  // in at least half of the points starts a new one; the others are its variations), each
+  // represented by its best variation, then ranked with the distance-profile residual.
+  t = Clock::now();
+  const std::vector<ScoredMap>& found = sol.found;
+  const int distinct = (m + 1) / 2;
+  const int max_heads = std::max(options.verify_candidates, options.max_alternatives + 1);
+  std::vector<const ScoredMap*> heads;
+  const double head_limit =
+      found[0].score * (1.0 + std::max(options.verify_margin, options.alternative_margin));
+  for (const ScoredMap& f : found) {
+    if (static_cast<int>(heads.size()) >= max_heads || f.score > head_limit) break;
+    bool is_new = true;
+    for (const ScoredMap* h : heads) is_new &= Differences(f.map, h->map) >= distinct;
+    if (is_new) heads.push_back(&f);
+  }
+  const bool verify = verify_heads && options.verify_candidates > 0 &&
+                      p.source->samples.size() > 0 && p.target->samples.size() > 0;
+  const double m4 = static_cast<double>(m) * m * m * m;
+  const double verify_limit = found[0].score * (1.0 + options.verify_margin);
+  for (size_t i = 0; i < heads.size(); ++i) {
+    const ScoredMap* h = heads[i];
+    if (verify && static_cast<int>(i) < options.verify_candidates && h->score <= verify_limit) {
+      if (absl::Status s = options.stop.Check(); !s.ok()) return s;
+      const double r = ProfileResidual(p.source->samples, sol.subset, p.target->samples, h->map);
+      sol.ranked.push_back({h, h->score / m4 + options.residual_weight * r, r});
+    } else if (!verify) {
+      sol.ranked.push_back({h, h->score / m4, 0.0});
+    }
+  }
+  std::stable_sort(sol.ranked.begin(), sol.ranked.end(),
+                   [](const Ranked& a, const Ranked& b) { return a.score < b.score; });
+  sol.icd_normalized = found[0].score / m4;
+  sol.verify_seconds = Since(t);
+  return sol;
+}
+
+}  // namespace
 
 absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
                                                          const SparseFeatures& fs,
@@ -233,113 +385,114 @@ absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
                        "); matching needs at least ", min_count, " (count.min_count)"));
     }
   }
+  // 1. The counts.
   SparseCorrespondence out;
-  const int m = std::min(ChooseFeatureCount(fs.persistence, options.count), ft.size());
+  const int m =
+      std::min({ChooseFeatureCount(fs.persistence, options.count) + options.extra_source_features,
+                fs.size(), ft.size()});
   const int own_target = ChooseFeatureCount(ft.persistence, options.count);
   const int mt = std::min(
       std::max(own_target + options.extra_target_features, m + options.min_extra_target_features),
       ft.size());
-  out.source_count = m;
-  out.target_count = mt;
-  out.source_points.assign(fs.vertices.begin(), fs.vertices.begin() + m);
-  out.target_points.assign(ft.vertices.begin(), ft.vertices.begin() + mt);
 
-  // 2. The scorer.
+  // 2. The intersection configurations and HKS distances.
   auto t = Clock::now();
+  Problem p;
+  p.source = &fs;
+  p.target = &ft;
   if (absl::Status s = options.stop.Check(); !s.ok()) return s;
   absl::StatusOr<IntersectionConfiguration> ic_s =
       ComputeIntersectionConfiguration(source, CandidateSubset(fs, m), options.ic);
   if (!ic_s.ok()) return ic_s.status();
+  p.ic_source = *std::move(ic_s);
   if (absl::Status s = options.stop.Check(); !s.ok()) return s;
   absl::StatusOr<IntersectionConfiguration> ic_t =
       ComputeIntersectionConfiguration(target, CandidateSubset(ft, mt), options.ic);
   if (!ic_t.ok()) return ic_t.status();
-  absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> scorer = MakeIcdScorer(*ic_s, *ic_t);
-  if (!scorer.ok()) return scorer.status();
+  p.ic_target = *std::move(ic_t);
+  p.unary = Eigen::MatrixXd::Zero(m, mt);
   if (options.hks_weight > 0) {
-    scorer =
-        AddUnaryTerm(*std::move(scorer),
-                     HksDescriptorDistances(fs.descriptors.topRows(m), ft.descriptors.topRows(mt)),
-                     UnaryWeightPerIcdTerm(options.hks_weight, m), "hks");
-    if (!scorer.ok()) return scorer.status();
+    p.unary += options.hks_weight *
+               HksDescriptorDistances(fs.descriptors.topRows(m), ft.descriptors.topRows(mt));
+  }
+  if (options.distance_weight > 0) {
+    if (fs.distance_quantiles.cols() != ft.distance_quantiles.cols() ||
+        fs.distance_quantiles.rows() < m || ft.distance_quantiles.rows() < mt) {
+      return absl::InvalidArgumentError(
+          "distance_weight > 0 needs both meshes' distance_quantiles with the same levels");
+    }
+    // HksDescriptorDistances is the RMS row difference of any two descriptor matrices.
+    p.unary += options.distance_weight * HksDescriptorDistances(fs.distance_quantiles.topRows(m),
+                                                                ft.distance_quantiles.topRows(mt));
   }
   out.timings.ic = Since(t);
 
-  // 3. The search.
-  t = Clock::now();
-  if (absl::Status s = options.stop.Check(); !s.ok()) return s;
-  std::vector<ScoredMap> found;
-  if (options.search == SparseSearchMethod::kBeam) {
-    BeamOptions bo;
-    bo.prune_from_level = std::min(options.prune_from_level, m);
-    bo.beam_width = options.beam_width;
-    bo.top_k = options.top_k;
-    bo.stop = options.stop;
-    absl::StatusOr<BeamResult> r = BeamSearch(**scorer, bo);
-    if (!r.ok()) return r.status();
-    found = std::move(r->top);
-    out.search_nodes = r->nodes;
-  } else {
-    RankOptions ro;
-    ro.top_k = options.top_k;
-    ro.stop = options.stop;
-    absl::StatusOr<RankResult> r = RankPermutations(**scorer, ro);
-    if (!r.ok()) return r.status();
-    found = std::move(r->top);
-    out.search_nodes = r->nodes;
-  }
-  out.timings.search = Since(t);
-  if (found.empty()) return absl::InternalError("the search returned no map");
-
-  // 4. The distinct solutions ("heads", in search order: a map differing from every earlier
-  // head in at least half of the points starts a new one; the others are its variations), each
-  // represented by its best variation, then ranked with the distance-profile residual.
-  t = Clock::now();
-  const int distinct = (m + 1) / 2;
-  const int max_heads = std::max(options.verify_candidates, options.max_alternatives + 1);
-  std::vector<const ScoredMap*> heads;
-  const double head_limit =
-      found[0].score * (1.0 + std::max(options.verify_margin, options.alternative_margin));
-  for (const ScoredMap& f : found) {
-    if (static_cast<int>(heads.size()) >= max_heads || f.score > head_limit) break;
-    bool is_new = true;
-    for (const ScoredMap* h : heads) is_new &= Differences(f.map, h->map) >= distinct;
-    if (is_new) heads.push_back(&f);
-  }
-  const bool verify =
-      options.verify_candidates > 0 && fs.samples.size() > 0 && ft.samples.size() > 0;
-  const double m4 = static_cast<double>(m) * m * m * m;
-  const double verify_limit = found[0].score * (1.0 + options.verify_margin);
-  std::vector<Ranked> ranked;
-  for (size_t i = 0; i < heads.size(); ++i) {
-    const ScoredMap* h = heads[i];
-    if (verify && static_cast<int>(i) < options.verify_candidates && h->score <= verify_limit) {
-      if (absl::Status s = options.stop.Check(); !s.ok()) return s;
-      const double r = ProfileResidual(fs.samples, ft.samples, h->map);
-      ranked.push_back({h, h->score / m4 + options.residual_weight * r, r});
-    } else if (!verify) {
-      ranked.push_back({h, h->score, 0.0});
+  // 3. The search on all m points, then (outliers) without one of the least certain points at
+  // a time: a source feature without a counterpart on the target distorts every term it is in,
+  // so leaving it out lowers the mean term by much more than leaving out a point that fits.
+  // The subsets are compared by the search's score alone; the chosen one is then verified.
+  std::vector<int> all(m);
+  for (int i = 0; i < m; ++i) all[i] = i;
+  absl::StatusOr<Solution> best = Solve(p, all, options, /*verify_heads=*/true);
+  if (!best.ok()) return best.status();
+  out.search_nodes = best->nodes;
+  out.timings.search += best->search_seconds;
+  out.timings.verify += best->verify_seconds;
+  for (int drop = 0; drop < options.max_outliers; ++drop) {
+    const int k = static_cast<int>(best->subset.size());
+    if (k <= min_count) break;
+    // The candidates to leave out: the points whose match the score is least sure of.
+    const std::vector<double> delta =
+        ChangeCosts(*best->scorer, best->ranked[0].found->map, best->ranked[0].found->score);
+    std::vector<int> order(k);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int x, int y) { return delta[x] < delta[y]; });
+    order.resize(std::min(k, options.outlier_candidates));
+    std::optional<Solution> better;
+    for (int leave : order) {
+      std::vector<int> subset;
+      for (int i = 0; i < k; ++i) {
+        if (i != leave) subset.push_back(best->subset[i]);
+      }
+      absl::StatusOr<Solution> s = Solve(p, std::move(subset), options, /*verify_heads=*/false);
+      if (!s.ok()) return s.status();
+      out.search_nodes += s->nodes;
+      out.timings.search += s->search_seconds;
+      if (s->icd_normalized < (1.0 - options.outlier_gain) * best->icd_normalized &&
+          (!better.has_value() || s->icd_normalized < better->icd_normalized)) {
+        better = *std::move(s);
+      }
     }
+    if (!better.has_value()) break;
+    absl::StatusOr<Solution> verified = Solve(p, better->subset, options, /*verify_heads=*/true);
+    if (!verified.ok()) return verified.status();
+    out.search_nodes += verified->nodes;
+    out.timings.search += verified->search_seconds;
+    out.timings.verify += verified->verify_seconds;
+    best = *std::move(verified);
   }
-  std::stable_sort(ranked.begin(), ranked.end(),
-                   [](const Ranked& a, const Ranked& b) { return a.score < b.score; });
-  out.timings.verify = Since(t);
 
-  // 5. Alternatives (the other heads within the margin) and confidences.
+  // 4. Alternatives (the other distinct solutions within the margin) and confidences.
   t = Clock::now();
   if (absl::Status s = options.stop.Check(); !s.ok()) return s;
-  std::vector<const Ranked*> kept = {&ranked[0]};
-  const double limit = ranked[0].score * (1.0 + options.alternative_margin);
-  for (size_t i = 1; i < ranked.size(); ++i) {
+  const Solution& sol = *best;
+  out.source_count = static_cast<int>(sol.subset.size());
+  out.target_count = mt;
+  out.source_candidates = sol.subset;
+  for (int i : sol.subset) out.source_points.push_back(fs.vertices[i]);
+  out.target_points.assign(ft.vertices.begin(), ft.vertices.begin() + mt);
+  std::vector<const Ranked*> kept = {&sol.ranked[0]};
+  const double limit = sol.ranked[0].score * (1.0 + options.alternative_margin);
+  for (size_t i = 1; i < sol.ranked.size(); ++i) {
     if (static_cast<int>(kept.size()) > options.max_alternatives) break;
-    if (ranked[i].score > limit) break;
-    kept.push_back(&ranked[i]);
+    if (sol.ranked[i].score > limit) break;
+    kept.push_back(&sol.ranked[i]);
   }
-  out.best =
-      MakeMap(**scorer, *kept[0], out.source_points, out.target_points, options.confidence_scale);
+  out.best = MakeMap(*sol.scorer, *kept[0], out.source_points, out.target_points,
+                     options.confidence_scale);
   for (size_t i = 1; i < kept.size(); ++i) {
     if (absl::Status s = options.stop.Check(); !s.ok()) return s;
-    out.alternatives.push_back(MakeMap(**scorer, *kept[i], out.source_points, out.target_points,
+    out.alternatives.push_back(MakeMap(*sol.scorer, *kept[i], out.source_points, out.target_points,
                                        options.confidence_scale));
   }
   out.timings.output = Since(t);

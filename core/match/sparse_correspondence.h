@@ -60,7 +60,7 @@ enum class FeatureCountRule {
   // Every candidate whose relative persistence is at least min_relative_persistence.
   kThreshold,
   // The count k at the widest gap of the diagram: the largest ratio p_k / p_(k+1) over
-  // min_count <= k <= max_count (p relative persistence, decreasing).
+  // min_count <= k <= max_count, k < n (p relative persistence, decreasing; n candidates).
   kLargestGap,
 };
 
@@ -83,6 +83,10 @@ int ChooseFeatureCount(absl::Span<const double> relative_persistence,
 struct SparseMatchOptions {
   // --- 1. feature counts
   FeatureCountOptions count;
+  // m = the source's own count + extra_source_features (capped by its candidates): points the
+  // diagram calls weak but that may exist on both (a hand's forearm end); with max_outliers > 0
+  // the ones without a counterpart are left out again.
+  int extra_source_features = 0;
   // m' = clamp(target's own count + extra_target_features, m + min_extra, n_target): slack for
   // the target's detector to rank a counterpart lower than the source's did.
   int extra_target_features = 3;
@@ -95,6 +99,9 @@ struct SparseMatchOptions {
                   .normalization = IcNormalization::kCosine};
   // lambda of ICD + lambda HKS, per ICD term (UnaryWeightPerIcdTerm); 0 = ICD alone.
   double hks_weight = 0.1;
+  // mu of a second unary term, mu times the RMS difference of the two points' distance-
+  // distribution descriptors (SparseFeatures::distance_quantiles), per ICD term; 0 = off.
+  double distance_weight = 0.0;
 
   // --- 3. search
   SparseSearchMethod search = SparseSearchMethod::kBeam;
@@ -112,7 +119,15 @@ struct SparseMatchOptions {
   double verify_margin = 0.5;
   double residual_weight = 1.0;
 
-  // --- 5. output
+  // --- 5. outliers: up to max_outliers source points are left out, one at a time, when the
+  // best map without one of them has a mean term (score / k^4) lower by more than the fraction
+  // outlier_gain. Each round tries the outlier_candidates points whose match is least certain
+  // (smallest change cost, see Confidence), one search each.
+  int max_outliers = 0;
+  double outlier_gain = 0.3;
+  int outlier_candidates = 3;
+
+  // --- 6. output
   double alternative_margin = 0.1;  // relative: ranking score <= best (1 + margin)
   int max_alternatives = 16;        // at most this many alternatives (0: none)
   double confidence_scale = 0.05;   // see the file comment, relative to the map's score
@@ -153,10 +168,11 @@ struct SparseTimings {  // seconds, wall clock
 struct SparseCorrespondence {
   SparseMap best;
   std::vector<SparseMap> alternatives;  // best first; see the file comment
-  int source_count = 0;                 // m
+  int source_count = 0;                 // m (after leaving out outliers)
   int target_count = 0;                 // m'
+  std::vector<int> source_candidates;   // m: index into the source's SparseFeatures of each point
   std::vector<VertexId> source_points;  // the m source features
-  std::vector<VertexId> target_points;  // the m' target features
+  std::vector<VertexId> target_points;  // the m' target features (its first m' candidates)
   int64_t search_nodes = 0;
   SparseTimings timings;
 };

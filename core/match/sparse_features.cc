@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "core/features/feature_points.h"
 
 namespace fuzzygeo {
@@ -19,11 +20,13 @@ constexpr int kDistanceBatch = 8;
 std::string SparseFeatureOptions::CacheKey() const {
   return absl::StrCat("sf:t=", hks_time_factor, ":n=", max_candidates, ":sep=", min_separation,
                       ":hks=", descriptor.num_times, ",", descriptor.min_time_factor, ",",
-                      descriptor.max_time_factor, ":vs=", verify_samples);
+                      descriptor.max_time_factor, ":vs=", verify_samples,
+                      ":dq=", absl::StrJoin(distance_quantiles, ","));
 }
 
 size_t SparseFeatures::MemoryBytes() const {
   return sizeof(*this) + vertices.size() * (sizeof(VertexId) + 2 * sizeof(double)) +
+         sizeof(double) * distance_quantiles.size() +
          sizeof(double) *
              (descriptors.size() + distances.fields.size() + distances.pairwise.size()) +
          sizeof(VertexId) * distances.points.size() +
@@ -37,6 +40,13 @@ absl::StatusOr<SparseFeatures> ComputeSparseFeatures(const LaplaceBeltramiSpectr
   if (options.max_candidates < 1) {
     return absl::InvalidArgumentError(
         absl::StrCat("max_candidates = ", options.max_candidates, " must be at least 1"));
+  }
+  for (size_t i = 0; i < options.distance_quantiles.size(); ++i) {
+    const double q = options.distance_quantiles[i];
+    if (!(q > 0 && q < 1) || (i > 0 && !(q > options.distance_quantiles[i - 1]))) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("distance_quantiles[", i, "] = ", q, " must be in (0, 1) and ascending"));
+    }
   }
   if (options.verify_samples < 0) {
     return absl::InvalidArgumentError(
@@ -109,9 +119,39 @@ absl::StatusOr<SparseFeatures> ComputeSparseFeatures(const LaplaceBeltramiSpectr
           0.5 * (d.fields(out.vertices[j], i) + d.fields(out.vertices[i], j));
     }
   }
+  out.distance_quantiles = DistanceQuantiles(
+      d.fields, data.vertex_areas, options.distance_quantiles, 1.0 / std::sqrt(out.surface_area));
   if (options.verify_samples > 0) {
     if (absl::Status s = stop.Check(); !s.ok()) return s;
     out.samples = SampleFields(data, d.fields, options.verify_samples);
+  }
+  return out;
+}
+
+Eigen::MatrixXd DistanceQuantiles(const Eigen::MatrixXd& fields, const Eigen::VectorXd& areas,
+                                  absl::Span<const double> levels, double scale) {
+  const int n = static_cast<int>(fields.cols());
+  Eigen::MatrixXd out(n, static_cast<int>(levels.size()));
+  std::vector<std::pair<double, double>> values;  // (distance, area)
+  for (int j = 0; j < n; ++j) {
+    values.clear();
+    double total = 0;
+    for (int v = 0; v < fields.rows(); ++v) {
+      if (areas[v] > 0 && std::isfinite(fields(v, j))) {
+        values.push_back({fields(v, j), areas[v]});
+        total += areas[v];
+      }
+    }
+    std::sort(values.begin(), values.end());
+    double cumulative = 0;
+    size_t k = 0;
+    for (size_t q = 0; q < levels.size(); ++q) {
+      while (k + 1 < values.size() && cumulative + values[k].second < levels[q] * total) {
+        cumulative += values[k].second;
+        ++k;
+      }
+      out(j, static_cast<int>(q)) = values.empty() ? 0.0 : values[k].first * scale;
+    }
   }
   return out;
 }

@@ -52,6 +52,8 @@ struct SparseFeatureOptions {
   HksDescriptorOptions descriptor;
   // Faces sampled for the verification of maps (sparse_verification.h); 0 = none.
   int verify_samples = 600;
+  // Levels of the distance-distribution descriptor (below), in (0, 1), ascending.
+  std::vector<double> distance_quantiles = {0.1, 0.25, 0.5, 0.75, 0.9};
 
   // A short stable key for caches, e.g. "sf:t=1:n=24:sep=0:hks=6,0.25,4:vs=600".
   std::string CacheKey() const;
@@ -67,7 +69,11 @@ struct SparseFeatures {
   Eigen::MatrixXd descriptors;      // n x T HKS descriptors (hks_descriptor.h)
   PointSetDistances distances;      // from the n candidates: fields #V x n, pairwise n x n
   FieldSample samples;              // the n fields on verify_samples faces
-  double surface_area = 0;          // of the mesh, length unit squared
+  // n x Q: the distance-distribution descriptor of each candidate, the area-weighted quantiles
+  // of d(x, candidate) over the surface, over sqrt(area). Intrinsic and global: it tells an
+  // extremity near the body's mass (a thumb, near the wrist) from one far out (a little finger).
+  Eigen::MatrixXd distance_quantiles;
+  double surface_area = 0;  // of the mesh, length unit squared
 
   int size() const { return static_cast<int>(vertices.size()); }
   size_t MemoryBytes() const;
@@ -81,6 +87,11 @@ absl::StatusOr<SparseFeatures> ComputeSparseFeatures(const LaplaceBeltramiSpectr
                                                      const DistanceSolver& solver,
                                                      const SparseFeatureOptions& options = {},
                                                      const StopCondition& stop = {});
+
+// The area-weighted quantiles (levels ascending in (0, 1)) of each column of `fields` (#V x n)
+// over the vertices with area, times `scale`: n x levels.size().
+Eigen::MatrixXd DistanceQuantiles(const Eigen::MatrixXd& fields, const Eigen::VectorXd& areas,
+                                  absl::Span<const double> levels, double scale);
 
 // The first `count` candidates of `features` as a point set: their distance fields and pairwise
 // distances (columns / blocks of features.distances, nothing recomputed). count <= size().

@@ -48,11 +48,15 @@ FieldSample SampleFields(const MeshData& data, const Eigen::MatrixXd& fields, in
   return s;
 }
 
-double ProfileResidual(const FieldSample& a, const FieldSample& b, absl::Span<const int> map) {
+double ProfileResidual(const FieldSample& a, absl::Span<const int> source_columns,
+                       const FieldSample& b, absl::Span<const int> map) {
   const int m = static_cast<int>(map.size());
   if (a.size() == 0 || b.size() == 0 || m == 0) return 0.0;
-  Eigen::MatrixXd pa = a.profiles.leftCols(m), pb(b.size(), m);
-  for (int i = 0; i < m; ++i) pb.col(i) = b.profiles.col(map[i]);
+  Eigen::MatrixXd pa(a.size(), m), pb(b.size(), m);
+  for (int i = 0; i < m; ++i) {
+    pa.col(i) = a.profiles.col(source_columns[i]);
+    pb.col(i) = b.profiles.col(map[i]);
+  }
   // |a_x - b_y|^2 = |a_x|^2 + |b_y|^2 - 2 a_x . b_y, one product for all pairs.
   Eigen::MatrixXd d2 = -2.0 * pa * pb.transpose();
   d2.colwise() += pa.rowwise().squaredNorm();

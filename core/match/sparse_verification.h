@@ -44,8 +44,9 @@ struct FieldSample {
 // (#V x n, distances) sampled on them. Faces where a field is not finite are left out.
 FieldSample SampleFields(const MeshData& data, const Eigen::MatrixXd& fields, int count);
 
-// R(h) for the map h: column i of `a` (source point i) -> column map[i] of `b`.
-double ProfileResidual(const FieldSample& a, const FieldSample& b, absl::Span<const int> map);
+// R(h) for the map h: column source_columns[i] of `a` (source point i) -> column map[i] of `b`.
+double ProfileResidual(const FieldSample& a, absl::Span<const int> source_columns,
+                       const FieldSample& b, absl::Span<const int> map);
 
 }  // namespace fuzzygeo
 

@@ -1,0 +1,303 @@
+#include "core/match/sparse_correspondence.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <vector>
+
+#include "core/match/sparse_features.h"
+#include "core/match/sparse_verification.h"
+#include "core/mesh/generators.h"
+#include "core/mesh/mesh_data.h"
+
+namespace fuzzygeo {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::shared_ptr<const MeshData> Prepare(Mesh m) {
+  absl::StatusOr<std::shared_ptr<const MeshData>> d = PrepareMesh(std::move(m));
+  EXPECT_TRUE(d.ok()) << d.status();
+  return d.ok() ? *d : nullptr;
+}
+
+// Six arms of different lengths on icosahedron vertex directions (every tip is a vertex; the
+// directions are at least 63 degrees apart, wider than two arm half-angles).
+const std::vector<Eigen::Vector3d> kSixDirections = [] {
+  const std::vector<Eigen::Vector3d> ico = IcosahedronDirections();
+  return std::vector<Eigen::Vector3d>{ico[0], ico[3], ico[4], ico[7], ico[8], ico[11]};
+}();
+const std::vector<double> kSixLengths = {0.8, 1.0, 1.2, 1.4, 1.6, 1.8};
+
+StarShape SixArmStar(int subdivisions = 4) {
+  return MakeStar(kSixDirections, kSixLengths, 0.45, subdivisions);
+}
+
+// `mesh` rotated, translated and re-indexed: vertex v becomes vertex perm[v].
+Mesh MovedAndReindexed(const Mesh& mesh, std::vector<VertexId>* perm) {
+  const int n = mesh.num_vertices();
+  perm->resize(n);
+  std::iota(perm->begin(), perm->end(), 0);
+  std::mt19937 rng(7);
+  std::shuffle(perm->begin(), perm->end(), rng);
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(0.9, Eigen::Vector3d(1, 2, -0.5).normalized()).toRotationMatrix();
+  const Eigen::Vector3d t(3.0, -1.0, 0.5);
+  Mesh out;
+  out.vertices.resize(n, 3);
+  for (int v = 0; v < n; ++v) {
+    out.vertices.row((*perm)[v]) = (r * mesh.vertices.row(v).transpose() + t).transpose();
+  }
+  out.faces.resize(mesh.num_faces(), 3);
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    for (int c = 0; c < 3; ++c) out.faces(f, c) = (*perm)[mesh.faces(f, c)];
+  }
+  return out;
+}
+
+SparseShape Shape(Mesh m) {
+  SparseShape s;
+  s.mesh = Prepare(std::move(m));
+  return s;
+}
+
+// Index of the tip nearest (Euclidean) to vertex v of `mesh`.
+int NearestTip(const Mesh& mesh, const std::vector<VertexId>& tips, VertexId v) {
+  int best = 0;
+  for (size_t i = 1; i < tips.size(); ++i) {
+    if ((mesh.vertices.row(v) - mesh.vertices.row(tips[i])).norm() <
+        (mesh.vertices.row(v) - mesh.vertices.row(tips[best])).norm()) {
+      best = static_cast<int>(i);
+    }
+  }
+  return best;
+}
+
+TEST(SparseCorrespondenceTest, RecoversARigidlyMovedReindexedCopy) {
+  const StarShape star = SixArmStar();
+  std::vector<VertexId> perm;
+  const Mesh copy = MovedAndReindexed(star.mesh, &perm);
+  absl::StatusOr<SparseCorrespondence> c =
+      MatchShapesSparse(Shape(star.mesh), Shape(copy), SparseShapeOptions(), SparseMatchOptions());
+  ASSERT_TRUE(c.ok()) << c.status();
+  // The six tips are the features, and each goes to its own image.
+  ASSERT_EQ(c->source_count, 6);
+  std::vector<VertexId> sources;
+  for (const SparseMatch& m : c->best.matches) {
+    sources.push_back(m.source);
+    EXPECT_EQ(m.target, perm[m.source]) << "source " << m.source;
+    EXPECT_GE(m.confidence, 0.0);
+    EXPECT_LT(m.confidence, 1.0 + 1e-12);
+  }
+  EXPECT_THAT(sources, ::testing::UnorderedElementsAreArray(star.tips));
+  // The same intrinsic geometry: the intersection configurations agree up to rounding.
+  EXPECT_LT(c->best.score_icd, 1e-6 * std::pow(6.0, 4));
+  EXPECT_LT(c->best.residual, 1e-6);
+  // Every stage was timed.
+  EXPECT_GT(c->timings.spectrum, 0);
+  EXPECT_GT(c->timings.solver, 0);
+  EXPECT_GT(c->timings.features, 0);
+  EXPECT_GT(c->timings.ic, 0);
+  EXPECT_GT(c->timings.search, 0);
+  EXPECT_GE(c->timings.total, c->timings.spectrum + c->timings.search);
+}
+
+TEST(SparseCorrespondenceTest, RecoversTheArmsOnARemeshedCopy) {
+  // The same star built on a finer icosphere: other vertices, the same arms.
+  const StarShape a = SixArmStar(4), b = SixArmStar(5);
+  absl::StatusOr<SparseCorrespondence> c =
+      MatchShapesSparse(Shape(a.mesh), Shape(b.mesh), SparseShapeOptions(), SparseMatchOptions());
+  ASSERT_TRUE(c.ok()) << c.status();
+  ASSERT_EQ(c->source_count, 6);
+  for (const SparseMatch& m : c->best.matches) {
+    EXPECT_EQ(NearestTip(b.mesh, b.tips, m.target), NearestTip(a.mesh, a.tips, m.source))
+        << "source " << m.source << " -> " << m.target;
+  }
+}
+
+TEST(SparseCorrespondenceTest, ReportsTheMirrorImageOfASymmetricShapeAsAnAlternative) {
+  // Two equal arms mirrored by x -> -x (the icosphere is mirror symmetric), two other arms on
+  // the mirror plane: the map that swaps the two equal arms fits exactly as well.
+  const std::vector<Eigen::Vector3d> ico = IcosahedronDirections();
+  const StarShape star = MakeStar({ico[9], ico[11], ico[7], ico[6]}, {1.2, 1.2, 0.7, 1.5}, 0.45, 4);
+  const int left = star.tips[0], right = star.tips[1];
+  absl::StatusOr<SparseCorrespondence> c = MatchShapesSparse(
+      Shape(star.mesh), Shape(star.mesh), SparseShapeOptions(), SparseMatchOptions());
+  ASSERT_TRUE(c.ok()) << c.status();
+  ASSERT_EQ(c->source_count, 4);
+  for (const SparseMatch& m : c->best.matches) EXPECT_EQ(m.target, m.source);
+  ASSERT_FALSE(c->alternatives.empty());
+  const SparseMap& mirror = c->alternatives[0];
+  EXPECT_LE(mirror.score, c->best.score * 1.1 + 1e-9);
+  for (const SparseMatch& m : mirror.matches) {
+    const VertexId expected = m.source == left ? right : m.source == right ? left : m.source;
+    EXPECT_EQ(m.target, expected) << "source " << m.source;
+  }
+}
+
+TEST(SparseCorrespondenceTest, TooFewFeaturesIsAFailedPreconditionWithTheCount) {
+  // An elongated ellipsoid has two HKS maxima, its poles.
+  absl::StatusOr<SparseCorrespondence> c =
+      MatchShapesSparse(Shape(SixArmStar().mesh), Shape(MakeEllipsoid(4, 3.0, 1.0, 0.8)),
+                        SparseShapeOptions(), SparseMatchOptions());
+  ASSERT_EQ(c.status().code(), absl::StatusCode::kFailedPrecondition) << c.status();
+  EXPECT_THAT(c.status().message(), HasSubstr("target mesh has 2 feature points"));
+  EXPECT_THAT(c.status().message(), HasSubstr("at least 3"));
+}
+
+// A stop condition that cancels at its k-th check (never when k = 0) and counts checks.
+struct CountingStop {
+  int cancel_at = 0;
+  std::shared_ptr<std::atomic<int>> calls = std::make_shared<std::atomic<int>>(0);
+  StopCondition Make() const {
+    auto c = calls;
+    const int k = cancel_at;
+    return StopCondition().set_cancel_callback([c, k] { return ++*c == k; });
+  }
+};
+
+TEST(SparseCorrespondenceTest, AStopConditionStopsEveryStage) {
+  const StarShape a = SixArmStar();
+  std::vector<VertexId> perm;
+  const Mesh b = MovedAndReindexed(a.mesh, &perm);
+  SparseShapeOptions shape_options;
+  SparseMatchOptions options;
+  options.max_outliers = 1;  // the outlier stage checks too
+
+  // From bare meshes: count the checks of a full run, then cancel at each of them.
+  CountingStop counter;
+  options.stop = counter.Make();
+  ASSERT_TRUE(MatchShapesSparse(Shape(a.mesh), Shape(b), shape_options, options).ok());
+  const int checks = *counter.calls;
+  ASSERT_GT(checks, 8);  // spectrum, solver, features (several), IC, search, verify, output
+  std::vector<int> stop_at;
+  for (int k = 1; k <= checks; ++k) stop_at.push_back(k);
+  const SparseShape sa = Shape(a.mesh), sb = Shape(b);
+  for (int k : stop_at) {
+    CountingStop at;
+    at.cancel_at = k;
+    options.stop = at.Make();
+    absl::StatusOr<SparseCorrespondence> c = MatchShapesSparse(sa, sb, shape_options, options);
+    EXPECT_EQ(c.status().code(), absl::StatusCode::kCancelled) << "check " << k << " of " << checks;
+  }
+  // A deadline already past stops before any work.
+  options.stop = StopCondition().set_deadline(StopCondition::Clock::now());
+  EXPECT_EQ(MatchShapesSparse(sa, sb, shape_options, options).status().code(),
+            absl::StatusCode::kDeadlineExceeded);
+}
+
+TEST(SparseCorrespondenceTest, LeavesOutASourceFeatureWithoutCounterpart) {
+  // The target lacks the source's 1.2 arm.
+  std::vector<Eigen::Vector3d> dirs = kSixDirections;
+  std::vector<double> lengths = kSixLengths;
+  dirs.erase(dirs.begin() + 2);
+  lengths.erase(lengths.begin() + 2);
+  const StarShape a = SixArmStar(), b = MakeStar(dirs, lengths, 0.45, 4);
+  SparseMatchOptions options;
+  options.max_outliers = 1;
+  absl::StatusOr<SparseCorrespondence> c =
+      MatchShapesSparse(Shape(a.mesh), Shape(b.mesh), SparseShapeOptions(), options);
+  ASSERT_TRUE(c.ok()) << c.status();
+  EXPECT_EQ(c->source_count, 4);  // 5 (the target's count) less the arm it lacks
+  for (const SparseMatch& m : c->best.matches) {
+    const int arm = NearestTip(a.mesh, a.tips, m.source);
+    EXPECT_NE(arm, 2) << "the arm without a counterpart was matched";
+    EXPECT_EQ(NearestTip(b.mesh, b.tips, m.target), arm < 2 ? arm : arm - 1)
+        << "source " << m.source;
+  }
+}
+
+TEST(SparseCorrespondenceTest, BadOptionsNameTheField) {
+  const SparseShape s = Shape(SixArmStar().mesh);
+  SparseMatchOptions options;
+  options.count.min_count = 2;
+  absl::StatusOr<SparseCorrespondence> c = MatchShapesSparse(s, s, SparseShapeOptions(), options);
+  EXPECT_EQ(c.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(c.status().message(), HasSubstr("count.min_count = 2"));
+  options = SparseMatchOptions();
+  options.alternative_margin = -1;
+  c = MatchShapesSparse(s, s, SparseShapeOptions(), options);
+  EXPECT_THAT(c.status().message(), HasSubstr("alternative_margin = -1"));
+  SparseShapeOptions shape_options;
+  shape_options.features.max_candidates = 0;
+  c = MatchShapesSparse(s, s, shape_options, SparseMatchOptions());
+  EXPECT_EQ(c.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(c.status().message(), HasSubstr("max_candidates = 0"));
+}
+
+TEST(SparseCorrespondenceTest, CacheKeysChangeWithEveryOption) {
+  const SparseMatchOptions base;
+  std::vector<SparseMatchOptions> variants(9, base);
+  variants[0].count.min_relative_persistence = 0.07;
+  variants[1].extra_target_features = 5;
+  variants[2].ic.p = 2;
+  variants[3].hks_weight = 0.5;
+  variants[4].residual_weight = 0.2;
+  variants[5].alternative_margin = 0.3;
+  variants[6].max_outliers = 1;
+  variants[7].distance_weight = 0.2;
+  variants[8].extra_source_features = 1;
+  for (const SparseMatchOptions& v : variants) EXPECT_NE(v.CacheKey(), base.CacheKey());
+  SparseShapeOptions shape, other;
+  other.features.min_separation = 0.3;
+  EXPECT_NE(shape.CacheKey(), other.CacheKey());
+  // The stop condition is not an option of the result.
+  SparseMatchOptions stopped = base;
+  stopped.stop = StopCondition().set_timeout(std::chrono::seconds(1));
+  EXPECT_EQ(stopped.CacheKey(), base.CacheKey());
+}
+
+TEST(FeatureCountTest, ThresholdAndGapRules) {
+  const std::vector<double> p = {1.0, 0.9, 0.8, 0.5, 0.04, 0.03, 0.01};
+  FeatureCountOptions o;
+  o.min_relative_persistence = 0.05;
+  EXPECT_EQ(ChooseFeatureCount(p, o), 4);
+  o.min_relative_persistence = 0.6;
+  EXPECT_EQ(ChooseFeatureCount(p, o), 3);  // clamped up to min_count
+  o.min_relative_persistence = 0.02;
+  o.max_count = 5;
+  EXPECT_EQ(ChooseFeatureCount(p, o), 5);  // clamped down to max_count
+  o = FeatureCountOptions();
+  o.rule = FeatureCountRule::kLargestGap;
+  EXPECT_EQ(ChooseFeatureCount(p, o), 4);  // 0.5 / 0.04 is the widest ratio
+  // Fewer candidates than min_count: all of them (the caller reports the shortage).
+  EXPECT_EQ(ChooseFeatureCount(std::vector<double>{1.0, 0.5}, o), 2);
+}
+
+TEST(SparseVerificationTest, ProfileResidualIsZeroForTheIdentityAndPositiveForASwap) {
+  const StarShape star = SixArmStar();
+  const auto data = Prepare(star.mesh);
+  absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver = CreateDistanceSolver(data);
+  ASSERT_TRUE(solver.ok());
+  absl::StatusOr<Eigen::MatrixXd> fields = (*solver)->Distances(star.tips);
+  ASSERT_TRUE(fields.ok());
+  const FieldSample s = SampleFields(*data, *fields, 300);
+  EXPECT_NEAR(s.weights.sum(), 1.0, 1e-12);
+  EXPECT_GE(s.size(), 250);
+  EXPECT_LE(s.size(), 300);
+  const std::vector<int> identity = {0, 1, 2, 3, 4, 5};
+  EXPECT_NEAR(ProfileResidual(s, identity, s, identity), 0.0, 1e-8);  // sqrt of rounding
+  // Swapping the shortest and the longest arm: no vertex of the short arm has a counterpart.
+  EXPECT_GT(ProfileResidual(s, identity, s, {5, 1, 2, 3, 4, 0}), 0.05);
+}
+
+TEST(SparseFeaturesTest, DistanceQuantilesOfAKnownDistribution) {
+  // Four vertices of equal area at distances 1, 2, 3, 4 (and one without area, ignored).
+  Eigen::MatrixXd fields(5, 1);
+  fields << 1, 2, 3, 4, 100;
+  Eigen::VectorXd areas(5);
+  areas << 1, 1, 1, 1, 0;
+  const Eigen::MatrixXd q = DistanceQuantiles(fields, areas, {0.2, 0.5, 0.99}, 0.5);
+  EXPECT_DOUBLE_EQ(q(0, 0), 0.5);  // the first value reaching 20% of the area: 1
+  EXPECT_DOUBLE_EQ(q(0, 1), 1.0);  // 50%: 2
+  EXPECT_DOUBLE_EQ(q(0, 2), 2.0);  // 99%: 4
+}
+
+}  // namespace
+}  // namespace fuzzygeo
