@@ -79,11 +79,7 @@ if(FUZZYGEO_FUZZ)
   add_subdirectory(tests/fuzz)
 else()
   add_subdirectory(tests)
-  if(FUZZYGEO_BUILD_BENCH)
+  if(FUZZYGEO_BUILD_BENCH)  # tests link no bench code
     add_subdirectory(bench)
-  else()
-    # No benchmark executables by default, but the libraries tests link (fuzzygeo_feature_eval)
-    # are still built as their dependencies.
-    add_subdirectory(bench EXCLUDE_FROM_ALL)
   endif()
 endif()

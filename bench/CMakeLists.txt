@@ -7,18 +7,17 @@ target_compile_definitions(fuzzygeo_bench_support PRIVATE
 add_executable(geodesic_bench geodesic_bench.cc)
 target_link_libraries(geodesic_bench PRIVATE fuzzygeo_bench_support)
 
-add_library(fuzzygeo_feature_eval STATIC feature_eval.cc)
-target_link_libraries(fuzzygeo_feature_eval PUBLIC fuzzygeo_bench_support)
 add_executable(features_shrec07 features_shrec07.cc)
-target_link_libraries(features_shrec07 PRIVATE fuzzygeo_feature_eval)
+target_link_libraries(features_shrec07 PRIVATE fuzzygeo_bench_support fuzzygeo_eval)
 add_executable(features_bench features_bench.cc)
 target_link_libraries(features_bench PRIVATE fuzzygeo_bench_support)
 add_executable(ic_bench ic_bench.cc)
-target_link_libraries(ic_bench PRIVATE fuzzygeo_bench_support)
+target_link_libraries(ic_bench PRIVATE fuzzygeo_bench_support fuzzygeo_eval)
 
 if(TARGET fuzzygeo_server)
   add_executable(service_bench service_bench.cc)
   target_link_libraries(service_bench PRIVATE fuzzygeo_bench_support fuzzygeo_server fuzzygeo_client
+                        fuzzygeo_eval
                         spdlog::spdlog)
   # Starts the fuzzygeo-server this build made (or loads one given by --address).
   add_executable(load_bench load_bench.cc)
@@ -31,4 +30,5 @@ endif()
 # Issue 7 (beyond the paper): spectral truncation, accuracy against sigma, Theorem 3.2
 # measured (OpenMesh's decimater makes the remeshed copy).
 add_executable(beyond_bench beyond_bench.cc)
-target_link_libraries(beyond_bench PRIVATE fuzzygeo_bench_support OpenMeshTools OpenMeshCore)
+target_link_libraries(beyond_bench PRIVATE fuzzygeo_bench_support fuzzygeo_eval OpenMeshTools
+                      OpenMeshCore)

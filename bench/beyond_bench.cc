@@ -40,7 +40,7 @@
 #include "core/eval/landmarks.h"
 #include "core/eval/manifest.h"
 #include "core/eval/svg_line_chart.h"
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/geodesic/fuzzy_geodesic.h"
 #include "core/ic/icd_scorer.h"

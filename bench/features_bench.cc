@@ -13,7 +13,7 @@
 #include "bench/bench_util.h"
 #include "core/features/feature_points.h"
 #include "core/features/heat_kernel_signature.h"
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 #include "core/features/persistence.h"
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"

@@ -1,7 +1,7 @@
 // Feature detection on real data (issue 4): for the SHREC'07 Octopus, Human and Ant meshes, how
 // many ground-truth extremities have one of the m most persistent HKS maxima within 5% of the
 // extremities' geodesic diameter (m = number of extremities: 8, 5, 9). The meshes and
-// extremities are those of the manifests in feature_eval.h (kExtremityManifests).
+// extremities are those of the manifests in core/eval/feature_detection.h (kExtremityManifests).
 //
 //   features_shrec07 [--time_factors=0.3,1,3] [--k=20] [--min_separation=0] [--per_mesh]
 //                    [--manifests=octopus-tips,human-extremities,...] [--ply_dir=DIR]
@@ -23,7 +23,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "bench/bench_util.h"
-#include "bench/feature_eval.h"
+#include "core/eval/feature_detection.h"
 #include "core/io/field_io.h"
 #include "core/util/file_util.h"
 

@@ -17,7 +17,7 @@
 #include "absl/strings/str_split.h"
 #include "client/client.h"
 #include "client/json_writer.h"
-#include "core/eval/correspondence_picture.h"
+#include "core/io/correspondence_picture.h"
 #include "core/io/field_io.h"
 #include "core/mesh/mesh_data.h"
 #include "core/util/file_util.h"

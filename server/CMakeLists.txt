@@ -1,15 +1,27 @@
-# fuzzygeo_server: the store, the cache, the request handler and the gRPC transport.
+# fuzzygeo_proto_options: the wire's option messages <-> core's option structs (the server and
+# the CLI both convert through it).
+add_library(fuzzygeo_proto_options STATIC proto_options.cc)
+target_include_directories(fuzzygeo_proto_options PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(fuzzygeo_proto_options PRIVATE ${FUZZYGEO_WARNINGS})
+target_link_libraries(fuzzygeo_proto_options PUBLIC fuzzygeo_core fuzzygeo_proto)
+
+# fuzzygeo_server: the store, the cache, the request handlers and the gRPC transport.
 add_library(fuzzygeo_server STATIC
+  cached_pipeline.cc
+  compute_gate.cc
   derived_cache.cc
+  field_handlers.cc
+  limits.cc
+  mesh_handlers.cc
   mesh_store.cc
-  request_handler.cc
+  search_handlers.cc
   server.cc
   service.cc
 )
 target_include_directories(fuzzygeo_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_server PRIVATE ${FUZZYGEO_WARNINGS})
 target_link_libraries(fuzzygeo_server
-  PUBLIC fuzzygeo_core fuzzygeo_proto absl::flat_hash_map absl::statusor
+  PUBLIC fuzzygeo_core fuzzygeo_proto fuzzygeo_proto_options absl::flat_hash_map absl::statusor
   PRIVATE gRPC::grpc++ gRPC::grpc++_reflection spdlog::spdlog absl::str_format)
 
 add_executable(fuzzygeo-server main.cc)

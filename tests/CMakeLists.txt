@@ -33,6 +33,7 @@ fuzzygeo_test(io_test io/field_io_test.cc)
 fuzzygeo_test(util_test util/sparse_cholesky_test.cc)
 fuzzygeo_test(eval_stats_test eval/manifest_test.cc eval/figure5_test.cc
               eval/benchmark_error_test.cc)
+target_link_libraries(eval_stats_test PRIVATE fuzzygeo_eval)
 
 if(TARGET fuzzygeo_server)
   add_library(fuzzygeo_server_test_support STATIC server/server_process.cc)
@@ -67,15 +68,18 @@ if(TARGET fuzzygeo_server)
   gtest_discover_tests(crash_safety_test DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT ${FUZZYGEO_CRASH_TEST_TIMEOUT} LABELS "crash;server")
 endif()
-fuzzygeo_test(features_test features/laplace_beltrami_test.cc features/heat_kernel_signature_test.cc
+fuzzygeo_test(spectral_test spectral/laplace_beltrami_test.cc)
+fuzzygeo_test(features_test features/heat_kernel_signature_test.cc
               features/persistence_test.cc features/feature_points_test.cc
               features/hks_descriptor_test.cc)
 fuzzygeo_test(features_shrec07_test features/features_shrec07_test.cc)
-target_link_libraries(features_shrec07_test PRIVATE fuzzygeo_feature_eval)
+target_link_libraries(features_shrec07_test PRIVATE fuzzygeo_eval)
 fuzzygeo_test(ic_test ic/intersection_configuration_test.cc ic/scorer_test.cc)
 fuzzygeo_test(search_test search/permutation_ranking_test.cc search/beam_search_test.cc
               search/shrec07_ranking_test.cc)
+target_link_libraries(search_test PRIVATE fuzzygeo_eval)
 fuzzygeo_test(eval_test eval/landmarks_test.cc)
+target_link_libraries(eval_test PRIVATE fuzzygeo_eval)
 if(TARGET fuzzygeo_server)
   add_subdirectory(fuzz)  # fuzz_replay_test and the seed corpus generator
 endif()

@@ -6,10 +6,16 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "core/features/persistence.h"
 #include "core/io/field_io.h"
 
 namespace fuzzygeo {
+
+std::string FeatureOptions::CacheKey() const {
+  return absl::StrFormat("m=%d:t=%.17g:tf=%.17g:sep=%.17g:%s", count, time, time_factor,
+                         min_separation, distance.CacheKey());
+}
 
 absl::StatusOr<FeaturePoints> DetectFeaturePoints(const LaplaceBeltramiSpectrum& spectrum,
                                                   const FeatureOptions& options,
@@ -85,32 +91,6 @@ absl::StatusOr<FeaturePoints> DetectFeaturePoints(const LaplaceBeltramiSpectrum&
     out.persistence.push_back(m.persistence);
   }
   return out;
-}
-
-void PaintVertexDisks(const MeshData& data, absl::Span<const VertexId> centers, double radius,
-                      const Eigen::Matrix<uint8_t, 1, 3>& color, VertexColors* colors) {
-  const double r = radius * std::sqrt(data.stats.surface_area);
-  const MeshTopology& t = data.topology;
-  std::vector<VertexId> stack;
-  std::vector<uint8_t> seen(data.num_vertices(), 0);
-  for (VertexId c : centers) {
-    const Eigen::RowVector3d center = data.mesh.vertices.row(c);
-    std::fill(seen.begin(), seen.end(), 0);
-    stack.assign(1, c);
-    seen[c] = 1;
-    while (!stack.empty()) {
-      const VertexId v = stack.back();
-      stack.pop_back();
-      colors->row(v) = color;
-      for (int32_t e = t.offsets[v]; e < t.offsets[v + 1]; ++e) {
-        const VertexId u = t.neighbors[e];
-        if (!seen[u] && (data.mesh.vertices.row(u) - center).norm() <= r) {
-          seen[u] = 1;
-          stack.push_back(u);
-        }
-      }
-    }
-  }
 }
 
 std::string EncodeFeaturePointsPly(const MeshData& data, const FeaturePoints& features,

@@ -19,8 +19,9 @@
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
 #include "core/features/heat_kernel_signature.h"
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 #include "core/geodesic/distance_solver.h"
+#include "core/io/vertex_painting.h"
 
 namespace fuzzygeo {
 
@@ -35,6 +36,9 @@ struct FeatureOptions {
   double min_separation = 0;
   // Distances for min_separation when DetectFeaturePoints is given no solver.
   DistanceOptions distance = {.method = DistanceMethod::kDijkstra};
+
+  // A short stable key for caches, e.g. "m=8:t=0:tf=1:sep=0:dijkstra".
+  std::string CacheKey() const;
 };
 
 struct FeaturePoints {
@@ -54,14 +58,6 @@ struct FeaturePoints {
 absl::StatusOr<FeaturePoints> DetectFeaturePoints(const LaplaceBeltramiSpectrum& spectrum,
                                                   const FeatureOptions& options = {},
                                                   const DistanceSolver* distances = nullptr);
-
-using VertexColors = Eigen::Matrix<uint8_t, Eigen::Dynamic, 3, Eigen::RowMajor>;
-
-// Paints, around each center, the patch of vertices within Euclidean distance
-// radius * sqrt(surface area) that is reached along edges (so a marker does not jump to a
-// nearby other part, e.g. a neighbouring finger). `colors` is #V x 3.
-void PaintVertexDisks(const MeshData& data, absl::Span<const VertexId> centers, double radius,
-                      const Eigen::Matrix<uint8_t, 1, 3>& color, VertexColors* colors);
 
 // Binary PLY of the mesh coloured by the HKS field (viridis, EncodeFieldPly) with a red disk of
 // marker_radius * sqrt(surface area) on every feature point, for f3d or MeshLab.

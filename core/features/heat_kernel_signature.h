@@ -26,7 +26,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 
 namespace fuzzygeo {
 

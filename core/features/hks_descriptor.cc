@@ -3,9 +3,15 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "core/mesh/mesh_data.h"
 
 namespace fuzzygeo {
+
+std::string HksDescriptorOptions::CacheKey() const {
+  return absl::StrFormat("T=%d:lo=%.17g:hi=%.17g:k=%d", num_times, min_time_factor,
+                         max_time_factor, num_eigenpairs);
+}
 
 absl::StatusOr<std::vector<double>> HksDescriptorTimes(const LaplaceBeltramiSpectrum& spectrum,
                                                        const HksDescriptorOptions& options) {

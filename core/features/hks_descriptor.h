@@ -19,13 +19,14 @@
 #ifndef FUZZYGEO_CORE_FEATURES_HKS_DESCRIPTOR_H_
 #define FUZZYGEO_CORE_FEATURES_HKS_DESCRIPTOR_H_
 
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 
 namespace fuzzygeo {
 
@@ -33,6 +34,13 @@ struct HksDescriptorOptions {
   int num_times = 6;             // T >= 1
   double min_time_factor = 0.25;  // t_1 = min_time_factor / lambda_2 (unit-area time)
   double max_time_factor = 4.0;   // t_T = max_time_factor / lambda_2; >= min_time_factor
+  // k, the Laplace-Beltrami eigenpairs of the spectrum the descriptors are computed from (the
+  // caller computes it; HksDescriptors uses whatever spectrum it is given). 100 keeps the
+  // truncation below 1e-3 at the smallest default time (see above).
+  int num_eigenpairs = 100;
+
+  // A short stable key for caches, e.g. "T=6:lo=0.25:hi=4:k=100".
+  std::string CacheKey() const;
 };
 
 // The T unit-area times of `spectrum` (ascending). InvalidArgument for bad options (naming the

@@ -25,7 +25,7 @@
 
 namespace fuzzygeo {
 
-class LaplaceBeltramiSpectrum;  // core/features/laplace_beltrami.h
+class LaplaceBeltramiSpectrum;  // core/spectral/laplace_beltrami.h
 
 enum class DistanceMethod { kDijkstra, kHeat, kDiffusion, kBiharmonic };
 

@@ -3,8 +3,13 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 
 namespace fuzzygeo {
+
+std::string Sigma::CacheKey() const {
+  return absl::StrFormat("%s%.17g", kind == Kind::kAbsolute ? "abs" : "frac", value);
+}
 
 double PointSetDistances::Diameter() const {
   return pairwise.size() == 0 ? 0.0 : pairwise.maxCoeff();
@@ -65,6 +70,49 @@ Eigen::VectorXd FuzzyGeodesicSum(const PointSetDistances& distances, double sigm
     for (int j = i + 1; j < distances.size(); ++j) sum += FuzzyGeodesic(distances, i, j, sigma);
   }
   return sum;
+}
+
+namespace {
+// Largest exponent p d(s_i, s_j) / sigma for which G^p is evaluated as a product.
+constexpr double kMaxProductExponent = 300.0;
+}  // namespace
+
+FuzzyGeodesicBlock::FuzzyGeodesicBlock(const PointSetDistances& d, double p_over_sigma,
+                                       Eigen::Index block)
+    : d_(d), p_over_sigma_(p_over_sigma) {
+  product_ = p_over_sigma * d.Diameter() <= kMaxProductExponent;
+  if (product_) e_.resize(block, d.size());
+}
+
+void FuzzyGeodesicBlock::Fill(const Eigen::VectorXd* scale, Eigen::Index r0, Eigen::Index n,
+                              Eigen::MatrixXd& out) {
+  const int m = d_.size();
+  if (product_) {
+    for (int i = 0; i < m; ++i) {
+      e_.col(i).head(n).array() = (-p_over_sigma_ * d_.fields.col(i).segment(r0, n)).array().exp();
+    }
+  }
+  int c = 0;
+  for (int i = 0; i < m; ++i) {
+    for (int j = i; j < m; ++j, ++c) {
+      auto col = out.col(c).head(n);
+      const double dij = d_.pairwise(i, j);
+      if (product_) {
+        col.array() = e_.col(i).head(n).array() * e_.col(j).head(n).array() *
+                      std::exp(p_over_sigma_ * dij);
+        if (col.maxCoeff() > 1.0) {
+          for (Eigen::Index x = 0; x < n; ++x) {
+            if (col[x] > 1.0) col[x] = 1.0 / col[x];
+          }
+        }
+      } else {
+        col.array() = (-p_over_sigma_ * ((d_.fields.col(i).segment(r0, n) +
+                                          d_.fields.col(j).segment(r0, n)).array() - dij).abs())
+                          .exp();
+      }
+      if (scale != nullptr) col.array() *= scale->segment(r0, n).array();
+    }
+  }
 }
 
 }  // namespace fuzzygeo

@@ -6,6 +6,7 @@
 #ifndef FUZZYGEO_CORE_GEODESIC_FUZZY_GEODESIC_H_
 #define FUZZYGEO_CORE_GEODESIC_FUZZY_GEODESIC_H_
 
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -44,6 +45,9 @@ struct Sigma {
 
   static Sigma Absolute(double s) { return {Kind::kAbsolute, s}; }
   static Sigma FractionOfDiameter(double f) { return {Kind::kFractionOfDiameter, f}; }
+
+  // A short stable key for caches: "abs0.5", "frac0.10000000000000001" (%.17g).
+  std::string CacheKey() const;
 };
 
 // The absolute sigma for a point set. InvalidArgument unless value > 0 and finite, or when a
@@ -60,6 +64,38 @@ Eigen::VectorXd FuzzyGeodesic(const Eigen::Ref<const Eigen::VectorXd>& d_p,
 
 // Figure 1: sum of G_{s_i s_j} over all unordered pairs i < j, #V.
 Eigen::VectorXd FuzzyGeodesicSum(const PointSetDistances& distances, double sigma);
+
+// Eq. 1 for every unordered pair of S at once, on a block of vertices, raised to a power p
+// (the p-norm of Definition 4.2 integrates G_ij(x)^p G_kl(x)^p, and G^p is G at sigma / p):
+//
+//   out(x - r0, PairIndex(i, j)) = scale(x) * G_ij(x)^p   for x in [r0, r0 + n), i <= j,
+//
+// columns in the order of IntersectionConfiguration::PairIndex: (0,0), (0,1), .., (1,1), ..
+// (P = m (m + 1) / 2 columns). The intersection configuration (core/ic) is the weighted Gram
+// matrix of these columns, summed block by block.
+//
+// G_ij^p = exp(-p |d_i + d_j - d_ij| / sigma). When d_i(x) + d_j(x) >= d_ij (the triangle
+// inequality: exact for Dijkstra, nearly so for the heat method) that is the product
+// E_i(x) E_j(x) exp(p d_ij / sigma) with E_i = exp(-p d_i / sigma): m exponentials per vertex
+// instead of m (m + 1) / 2. Where the inequality fails the product P exceeds 1 and the true
+// value is 1 / P. When exp(p d_ij / sigma) could overflow, every entry gets its own
+// exponential instead. Stateful (holds the E_i of one block): one per thread.
+class FuzzyGeodesicBlock {
+ public:
+  // p_over_sigma = p / sigma (1 / mesh length unit); block = the most rows a Fill writes.
+  FuzzyGeodesicBlock(const PointSetDistances& distances, double p_over_sigma,
+                     Eigen::Index block);
+
+  // Fills the first n rows of `out` (at least n x P); `scale` (#V, optional) multiplies row x.
+  void Fill(const Eigen::VectorXd* scale, Eigen::Index r0, Eigen::Index n,
+            Eigen::MatrixXd& out);
+
+ private:
+  const PointSetDistances& d_;
+  double p_over_sigma_;
+  bool product_;
+  Eigen::MatrixXd e_;  // block x m: E_i
+};
 
 }  // namespace fuzzygeo
 

@@ -1,4 +1,4 @@
-// Spectral distances from the Laplace-Beltrami spectrum (core/features/laplace_beltrami.h),
+// Spectral distances from the Laplace-Beltrami spectrum (core/spectral/laplace_beltrami.h),
 // the metrics the paper's Section 3 suggests fuzzy geodesics could be built on:
 //
 //   diffusion   d_t(x, y)^2 = sum_{i >= 2} exp(-2 lambda_i t) (phi_i(x) - phi_i(y))^2
@@ -34,7 +34,7 @@
 #include <Eigen/Core>
 
 #include "absl/status/statusor.h"
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 #include "core/geodesic/distance_solver.h"
 
 namespace fuzzygeo {

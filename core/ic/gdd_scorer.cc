@@ -8,6 +8,11 @@
 #include "absl/strings/str_cat.h"
 
 namespace fuzzygeo {
+
+std::string GddOptions::CacheKey() const {
+  return normalization == GddNormalization::kPointSetDiameter ? "diameter" : "none";
+}
+
 namespace {
 
 class GddScorer;

@@ -8,6 +8,7 @@
 #define FUZZYGEO_CORE_IC_GDD_SCORER_H_
 
 #include <memory>
+#include <string>
 
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
@@ -26,6 +27,8 @@ enum class GddNormalization {
 
 struct GddOptions {
   GddNormalization normalization = GddNormalization::kNone;
+
+  std::string CacheKey() const;  // "none" or "diameter"
 };
 
 // A scorer mapping the m points of `source` into the m' >= m points of `target`; only the

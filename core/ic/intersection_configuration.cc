@@ -7,7 +7,9 @@
 
 #include <Eigen/Core>
 
+#include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 
 namespace fuzzygeo {
 namespace {
@@ -41,64 +43,6 @@ absl::Status ValidateInputs(const MeshData& data, const PointSetDistances& d,
   return absl::OkStatus();
 }
 
-// Largest exponent p d(s_i, s_j) / sigma for which G^p is evaluated as a product (below).
-constexpr double kMaxProductExponent = 300.0;
-
-// Column c of `out` (rows [0, n)) = scale(x) * G_ij(x)^p for the block of vertices starting at
-// row r0, for every pair c = (i, j), i <= j.
-//
-// G_ij^p = exp(-p |d_i + d_j - d_ij| / sigma). When d_i(x) + d_j(x) >= d_ij (the triangle
-// inequality: exact for Dijkstra, nearly so for the heat method) that is the product
-// E_i(x) E_j(x) exp(p d_ij / sigma) with E_i = exp(-p d_i / sigma): m exponentials per vertex
-// instead of m (m + 1) / 2. Where the inequality fails the product P exceeds 1 and the true
-// value is 1 / P. `product` is false when exp(p d_ij / sigma) could overflow; then every entry
-// gets its own exponential.
-class FuzzyGeodesicBlock {
- public:
-  FuzzyGeodesicBlock(const PointSetDistances& d, double p_over_sigma, Eigen::Index block)
-      : d_(d), p_over_sigma_(p_over_sigma) {
-    product_ = p_over_sigma * d.Diameter() <= kMaxProductExponent;
-    if (product_) e_.resize(block, d.size());
-  }
-
-  void Fill(const Eigen::VectorXd* scale, Eigen::Index r0, Eigen::Index n,
-            Eigen::MatrixXd& out) {
-    const int m = d_.size();
-    if (product_) {
-      for (int i = 0; i < m; ++i) {
-        e_.col(i).head(n).array() = (-p_over_sigma_ * d_.fields.col(i).segment(r0, n)).array().exp();
-      }
-    }
-    int c = 0;
-    for (int i = 0; i < m; ++i) {
-      for (int j = i; j < m; ++j, ++c) {
-        auto col = out.col(c).head(n);
-        const double dij = d_.pairwise(i, j);
-        if (product_) {
-          col.array() = e_.col(i).head(n).array() * e_.col(j).head(n).array() *
-                        std::exp(p_over_sigma_ * dij);
-          if (col.maxCoeff() > 1.0) {
-            for (Eigen::Index x = 0; x < n; ++x) {
-              if (col[x] > 1.0) col[x] = 1.0 / col[x];
-            }
-          }
-        } else {
-          col.array() = (-p_over_sigma_ * ((d_.fields.col(i).segment(r0, n) +
-                                            d_.fields.col(j).segment(r0, n)).array() - dij).abs())
-                            .exp();
-        }
-        if (scale != nullptr) col.array() *= scale->segment(r0, n).array();
-      }
-    }
-  }
-
- private:
-  const PointSetDistances& d_;
-  double p_over_sigma_;
-  bool product_;
-  Eigen::MatrixXd e_;  // block x m: E_i
-};
-
 IntersectionConfiguration Normalized(IntersectionConfiguration ic, IcNormalization normalization) {
   ic.normalization = normalization;
   if (normalization == IcNormalization::kCosine) {
@@ -112,6 +56,40 @@ IntersectionConfiguration Normalized(IntersectionConfiguration ic, IcNormalizati
 }
 
 }  // namespace
+
+std::string IcOptions::CacheKey() const {
+  return absl::StrFormat("p=%.17g:w=%s:n=%s:s=%s:b=%d", p, IcWeightingName(weighting),
+                         IcNormalizationName(normalization), sigma.CacheKey(), block_vertices);
+}
+
+absl::string_view IcWeightingName(IcWeighting weighting) {
+  return weighting == IcWeighting::kVertexSum ? "vertex" : "area";
+}
+
+absl::StatusOr<IcWeighting> ParseIcWeighting(absl::string_view name) {
+  const std::string n = absl::AsciiStrToLower(name);
+  if (n == "area") return IcWeighting::kAreaNormalized;
+  if (n == "vertex") return IcWeighting::kVertexSum;
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown IC weighting '", name, "': expected area or vertex"));
+}
+
+absl::string_view IcNormalizationName(IcNormalization normalization) {
+  return normalization == IcNormalization::kCosine ? "cosine" : "none";
+}
+
+absl::StatusOr<IcNormalization> ParseIcNormalization(absl::string_view name) {
+  const std::string n = absl::AsciiStrToLower(name);
+  if (n == "none") return IcNormalization::kNone;
+  if (n == "cosine") return IcNormalization::kCosine;
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown IC normalization '", name, "': expected none or cosine"));
+}
+
+Eigen::VectorXd FuzzyGeodesicIntersection(const Eigen::Ref<const Eigen::VectorXd>& g_pq,
+                                          const Eigen::Ref<const Eigen::VectorXd>& g_uv) {
+  return g_pq.cwiseProduct(g_uv);
+}
 
 absl::StatusOr<IntersectionConfiguration> ComputeIntersectionConfiguration(
     const MeshData& data, const PointSetDistances& distances, const IcOptions& options) {

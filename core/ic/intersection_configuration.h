@@ -18,10 +18,12 @@
 #define FUZZYGEO_CORE_IC_INTERSECTION_CONFIGURATION_H_
 
 #include <cstddef>
+#include <string>
 
 #include <Eigen/Core>
 
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "core/geodesic/fuzzy_geodesic.h"
 #include "core/mesh/mesh_data.h"
 
@@ -50,7 +52,22 @@ struct IcOptions {
   // Vertices per block of the Gram product: bounds the scratch memory to
   // 8 * block_vertices * P bytes (P = 210 for m = 20: 6.9 MB at the default).
   int block_vertices = 4096;
+
+  // A short stable key for caches: every field that changes a value (the block size changes
+  // the order of the sums, hence the last bits), e.g. "p=1:w=area:n=none:s=frac0.1..:b=4096".
+  std::string CacheKey() const;
 };
+
+absl::string_view IcWeightingName(IcWeighting weighting);            // "area", "vertex"
+absl::StatusOr<IcWeighting> ParseIcWeighting(absl::string_view name);
+absl::string_view IcNormalizationName(IcNormalization normalization);  // "none", "cosine"
+absl::StatusOr<IcNormalization> ParseIcNormalization(absl::string_view name);
+
+// Definition 4.1 (Eq. 6): the intersection of two fuzzy geodesics, their point-wise product
+// I^{uv}_{pq}(x) = G_pq(x) * G_uv(x) (#V each). Definition 4.2's entry is its p-norm; the
+// tensor is computed without forming it, as the Gram matrix of FuzzyGeodesicBlock's columns.
+Eigen::VectorXd FuzzyGeodesicIntersection(const Eigen::Ref<const Eigen::VectorXd>& g_pq,
+                                          const Eigen::Ref<const Eigen::VectorXd>& g_uv);
 
 struct IntersectionConfiguration {
   int m = 0;           // points in S

@@ -12,7 +12,7 @@
 #include "core/geodesic/distance_solver.h"
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
-#include "tests/features/spectrum_test_util.h"
+#include "tests/spectral/spectrum_test_util.h"
 
 namespace fuzzygeo {
 namespace {

@@ -4,7 +4,7 @@
 // bench/features_shrec07 prints the per-mesh tables behind these counts.
 #include <gtest/gtest.h>
 
-#include "bench/feature_eval.h"
+#include "core/eval/feature_detection.h"
 #include "tests/test_data.h"
 
 namespace fuzzygeo {
@@ -14,8 +14,8 @@ namespace {
 int MeshesWithHits(const Manifest& manifest, int min_hits) {
   int count = 0;
   for (int id : manifest.ids) {
-    absl::StatusOr<bench::DetectionResult> r =
-        bench::EvaluateDetection(testing::Shrec07Dir(), manifest, id, {}, {});
+    absl::StatusOr<DetectionResult> r =
+        EvaluateDetection(testing::Shrec07Dir(), manifest, id, {}, {});
     EXPECT_TRUE(r.ok()) << id << ": " << r.status();
     if (r.ok() && r->hits >= min_hits) ++count;
   }
@@ -23,7 +23,7 @@ int MeshesWithHits(const Manifest& manifest, int min_hits) {
 }
 
 Manifest Load(const std::string& name) {
-  absl::StatusOr<Manifest> m = bench::LoadExtremityManifest(testing::Shrec07Dir(), name);
+  absl::StatusOr<Manifest> m = LoadExtremityManifest(testing::Shrec07Dir(), name);
   EXPECT_TRUE(m.ok()) << m.status();
   return m.ok() ? *m : Manifest{};
 }

@@ -8,7 +8,7 @@
 
 #include "core/features/heat_kernel_signature.h"
 #include "core/mesh/generators.h"
-#include "tests/features/spectrum_test_util.h"
+#include "tests/spectral/spectrum_test_util.h"
 
 namespace fuzzygeo {
 namespace {

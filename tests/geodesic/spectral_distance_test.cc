@@ -10,11 +10,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
-#include "tests/features/spectrum_test_util.h"
+#include "tests/spectral/spectrum_test_util.h"
 
 namespace fuzzygeo {
 namespace {

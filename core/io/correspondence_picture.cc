@@ -1,22 +1,11 @@
-#include "core/eval/correspondence_picture.h"
+#include "core/io/correspondence_picture.h"
 
 #include "absl/strings/str_cat.h"
-#include "core/features/feature_points.h"
 #include "core/io/field_io.h"
+#include "core/io/vertex_painting.h"
 #include "core/mesh/generators.h"
 
 namespace fuzzygeo {
-
-Eigen::Matrix<uint8_t, 1, 3> PaletteColor(int i) {
-  // Tableau 20, strong colours first.
-  static constexpr uint8_t kColors[20][3] = {
-      {31, 119, 180},  {255, 127, 14},  {44, 160, 44},   {214, 39, 40},   {148, 103, 189},
-      {140, 86, 75},   {227, 119, 194}, {188, 189, 34},  {23, 190, 207},  {127, 127, 127},
-      {174, 199, 232}, {255, 187, 120}, {152, 223, 138}, {255, 152, 150}, {197, 176, 213},
-      {196, 156, 148}, {247, 182, 210}, {219, 219, 141}, {158, 218, 229}, {199, 199, 199}};
-  const auto* c = kColors[((i % 20) + 20) % 20];
-  return Eigen::Matrix<uint8_t, 1, 3>(c[0], c[1], c[2]);
-}
 
 absl::StatusOr<std::string> EncodeCorrespondencePly(const MeshData& a, const MeshData& b,
                                                     absl::Span<const VertexId> a_points,

@@ -1,7 +1,7 @@
 // Pictures of correspondences like the paper's Figures 6-12: two meshes side by side in one
 // coloured PLY, source point i and its image in the same colour.
-#ifndef FUZZYGEO_CORE_EVAL_CORRESPONDENCE_PICTURE_H_
-#define FUZZYGEO_CORE_EVAL_CORRESPONDENCE_PICTURE_H_
+#ifndef FUZZYGEO_CORE_IO_CORRESPONDENCE_PICTURE_H_
+#define FUZZYGEO_CORE_IO_CORRESPONDENCE_PICTURE_H_
 
 #include <string>
 
@@ -12,9 +12,6 @@
 #include "core/mesh/mesh_data.h"
 
 namespace fuzzygeo {
-
-// The i-th of 20 distinct, well separated colours (i wraps around).
-Eigen::Matrix<uint8_t, 1, 3> PaletteColor(int i);
 
 // B is scaled to A's bounding-box diagonal and placed to A's right (+x), both light grey; a disk
 // of radius * sqrt(area) around a_points[i] on A and around b_points[map[i]] on B is painted in
@@ -27,4 +24,4 @@ absl::StatusOr<std::string> EncodeCorrespondencePly(const MeshData& a, const Mes
 
 }  // namespace fuzzygeo
 
-#endif  // FUZZYGEO_CORE_EVAL_CORRESPONDENCE_PICTURE_H_
+#endif  // FUZZYGEO_CORE_IO_CORRESPONDENCE_PICTURE_H_

@@ -1,7 +1,7 @@
 // The only translation unit that includes Spectra: header-only, and ~10 s to compile on its
 // own, so it is kept apart from the checks in laplace_beltrami.cc (which then rebuild quickly
 // and compile in parallel with it).
-#include "core/features/shift_invert_lanczos.h"
+#include "core/spectral/shift_invert_lanczos.h"
 
 #include <Spectra/SymEigsShiftSolver.h>
 

@@ -1,13 +1,13 @@
 // Helpers shared by the feature tests: meshes and spectra that are expected to build.
-#ifndef FUZZYGEO_TESTS_FEATURES_SPECTRUM_TEST_UTIL_H_
-#define FUZZYGEO_TESTS_FEATURES_SPECTRUM_TEST_UTIL_H_
+#ifndef FUZZYGEO_TESTS_SPECTRAL_SPECTRUM_TEST_UTIL_H_
+#define FUZZYGEO_TESTS_SPECTRAL_SPECTRUM_TEST_UTIL_H_
 
 #include <gtest/gtest.h>
 
 #include <memory>
 #include <utility>
 
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 #include "core/mesh/mesh_data.h"
 
 namespace fuzzygeo::testing {
@@ -38,4 +38,4 @@ inline std::shared_ptr<const LaplaceBeltramiSpectrum> Spectrum(Mesh m, int k = 3
 
 }  // namespace fuzzygeo::testing
 
-#endif  // FUZZYGEO_TESTS_FEATURES_SPECTRUM_TEST_UTIL_H_
+#endif  // FUZZYGEO_TESTS_SPECTRAL_SPECTRUM_TEST_UTIL_H_

@@ -1,4 +1,4 @@
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -10,7 +10,7 @@
 
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
-#include "tests/features/spectrum_test_util.h"
+#include "tests/spectral/spectrum_test_util.h"
 
 namespace fuzzygeo {
 namespace {

@@ -27,8 +27,8 @@
 // cotangent weight (otherwise lambda = 0 is repeated, once per part: split the mesh first).
 // Vertices without area (isolated, or touching only degenerate faces) have no equation of their
 // own: their eigenvector entries are the mean of their neighbours' with area (0 if none).
-#ifndef FUZZYGEO_CORE_FEATURES_LAPLACE_BELTRAMI_H_
-#define FUZZYGEO_CORE_FEATURES_LAPLACE_BELTRAMI_H_
+#ifndef FUZZYGEO_CORE_SPECTRAL_LAPLACE_BELTRAMI_H_
+#define FUZZYGEO_CORE_SPECTRAL_LAPLACE_BELTRAMI_H_
 
 #include <Eigen/Core>
 #include <memory>
@@ -134,4 +134,4 @@ class LaplaceBeltramiSpectrum {
 
 }  // namespace fuzzygeo
 
-#endif  // FUZZYGEO_CORE_FEATURES_LAPLACE_BELTRAMI_H_
+#endif  // FUZZYGEO_CORE_SPECTRAL_LAPLACE_BELTRAMI_H_

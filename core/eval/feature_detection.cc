@@ -1,15 +1,15 @@
-#include "bench/feature_eval.h"
+#include "core/eval/feature_detection.h"
 
 #include <chrono>
-#include <fstream>
-#include <sstream>
+#include <limits>
 
 #include "absl/strings/str_cat.h"
+#include "core/eval/landmarks.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/mesh/mesh_data.h"
 #include "core/mesh/mesh_io.h"
 
-namespace fuzzygeo::bench {
+namespace fuzzygeo {
 namespace {
 
 double Since(std::chrono::steady_clock::time_point start) {
@@ -23,28 +23,6 @@ absl::StatusOr<Manifest> LoadExtremityManifest(const std::string& shrec07_dir,
   return LoadManifest(absl::StrCat(shrec07_dir, "/manifests/", name, ".json"));
 }
 
-absl::StatusOr<std::vector<VertexId>> ReadLandmarkRows(const std::string& path,
-                                                       const std::vector<int>& rows) {
-  std::ifstream in(path);
-  if (!in) return absl::NotFoundError(absl::StrCat("cannot open ", path));
-  std::vector<VertexId> all;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream fields(line);
-    long id;
-    if (fields >> id) all.push_back(static_cast<VertexId>(id));
-  }
-  std::vector<VertexId> out;
-  for (int r : rows) {
-    if (r < 0 || r >= static_cast<int>(all.size())) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(path, " has ", all.size(), " landmarks, row ", r, " is missing"));
-    }
-    out.push_back(all[r]);
-  }
-  return out;
-}
-
 absl::StatusOr<DetectionResult> EvaluateDetection(const std::string& shrec07_dir,
                                                   const Manifest& manifest, int id,
                                                   const SpectrumOptions& spectrum_options,
@@ -53,8 +31,10 @@ absl::StatusOr<DetectionResult> EvaluateDetection(const std::string& shrec07_dir
   if (!mesh.ok()) return mesh.status();
   absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(*std::move(mesh));
   if (!data.ok()) return data.status();
-  absl::StatusOr<std::vector<VertexId>> tips =
-      ReadLandmarkRows(manifest.LandmarksPath(shrec07_dir, id), manifest.points);
+  absl::StatusOr<std::vector<VertexId>> landmarks =
+      ReadLandmarkVertexIds(manifest.LandmarksPath(shrec07_dir, id));
+  if (!landmarks.ok()) return landmarks.status();
+  absl::StatusOr<std::vector<VertexId>> tips = SelectLandmarks(*landmarks, manifest.points);
   if (!tips.ok()) return tips.status();
 
   DetectionResult r;
@@ -93,4 +73,4 @@ absl::StatusOr<DetectionResult> EvaluateDetection(const std::string& shrec07_dir
   return r;
 }
 
-}  // namespace fuzzygeo::bench
+}  // namespace fuzzygeo

@@ -1,4 +1,4 @@
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 
 #include <Eigen/SparseCholesky>
 #include <algorithm>
@@ -9,7 +9,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "core/features/shift_invert_lanczos.h"
+#include "core/spectral/shift_invert_lanczos.h"
 #include "core/mesh/operators.h"
 
 namespace fuzzygeo {

@@ -1,13 +1,13 @@
 // Internal to LaplaceBeltramiSpectrum: one run of Spectra's shift-invert Lanczos
 // (SymEigsShiftSolver) on C = M^-1/2 L M^-1/2, behind a plain function so that Spectra is
 // compiled in exactly one translation unit (shift_invert_lanczos.cc).
-#ifndef FUZZYGEO_CORE_FEATURES_SHIFT_INVERT_LANCZOS_H_
-#define FUZZYGEO_CORE_FEATURES_SHIFT_INVERT_LANCZOS_H_
+#ifndef FUZZYGEO_CORE_SPECTRAL_SHIFT_INVERT_LANCZOS_H_
+#define FUZZYGEO_CORE_SPECTRAL_SHIFT_INVERT_LANCZOS_H_
 
 #include <Eigen/Core>
 
 #include "absl/status/statusor.h"
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 #include "core/util/sparse_cholesky.h"
 
 namespace fuzzygeo {
@@ -29,4 +29,4 @@ absl::StatusOr<LanczosEigenpairs> ShiftInvertLanczos(const SparseCholesky& facto
 
 }  // namespace fuzzygeo
 
-#endif  // FUZZYGEO_CORE_FEATURES_SHIFT_INVERT_LANCZOS_H_
+#endif  // FUZZYGEO_CORE_SPECTRAL_SHIFT_INVERT_LANCZOS_H_

@@ -1,9 +1,9 @@
 // Real-data check of the feature detector (issue 4): on the SHREC'07 categories with known
 // extremities, how many ground-truth extremities have a detected feature point within a
 // geodesic radius of 5% of the extremities' geodesic diameter. Shared by the
-// features_shrec07 CLI (which prints the tables) and tests/features/features_shrec07_test.
-#ifndef FUZZYGEO_BENCH_FEATURE_EVAL_H_
-#define FUZZYGEO_BENCH_FEATURE_EVAL_H_
+// features_shrec07 bench (which prints the tables) and tests/features/features_shrec07_test.
+#ifndef FUZZYGEO_CORE_EVAL_FEATURE_DETECTION_H_
+#define FUZZYGEO_CORE_EVAL_FEATURE_DETECTION_H_
 
 #include <string>
 #include <vector>
@@ -11,9 +11,9 @@
 #include "absl/status/statusor.h"
 #include "core/eval/manifest.h"
 #include "core/features/feature_points.h"
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 
-namespace fuzzygeo::bench {
+namespace fuzzygeo {
 
 // The benchmark manifests (<shrec07>/manifests/<name>.json) whose `points` are extremities:
 // Octopus arm tips (125 excluded as in the paper), Human toes, middle fingers and top of head
@@ -24,10 +24,6 @@ inline constexpr const char* kExtremityManifests[] = {"octopus-tips", "human-ext
 // Loads one of them from shrec07_dir/manifests (core/eval/manifest.h validates it).
 absl::StatusOr<Manifest> LoadExtremityManifest(const std::string& shrec07_dir,
                                                const std::string& name);
-
-// Vertex ids on the given rows of a .vts file (lines "vertex_id x y z").
-absl::StatusOr<std::vector<VertexId>> ReadLandmarkRows(const std::string& path,
-                                                       const std::vector<int>& rows);
 
 struct DetectionResult {
   int id = 0;
@@ -54,6 +50,6 @@ absl::StatusOr<DetectionResult> EvaluateDetection(const std::string& shrec07_dir
                                                   FeatureOptions options,
                                                   double radius_fraction = 0.05);
 
-}  // namespace fuzzygeo::bench
+}  // namespace fuzzygeo
 
-#endif  // FUZZYGEO_BENCH_FEATURE_EVAL_H_
+#endif  // FUZZYGEO_CORE_EVAL_FEATURE_DETECTION_H_

@@ -1,0 +1,135 @@
+#include "core/pipeline/derived_data.h"
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+
+namespace fuzzygeo {
+
+std::string PointsCacheKey(absl::Span<const VertexId> points) {
+  return absl::StrJoin(points, ",");
+}
+
+absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> DerivedData::Spectrum(
+    const std::shared_ptr<const MeshData>& mesh, const SpectrumOptions& options,
+    const StopCondition& stop) {
+  return Get<LaplaceBeltramiSpectrum>(
+      kSpectrum, absl::StrCat(mesh->id, "|spectrum|", options.CacheKey()),
+      [&]() -> Computed {
+        absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
+            LaplaceBeltramiSpectrum::Compute(mesh, options);
+        if (!s.ok()) return s.status();
+        const int64_t bytes = static_cast<int64_t>((*s)->MemoryBytes());
+        return std::make_pair(std::shared_ptr<const void>(*std::move(s)), bytes);
+      },
+      stop);
+}
+
+absl::StatusOr<std::shared_ptr<const DistanceSolver>> DerivedData::Solver(
+    const std::shared_ptr<const MeshData>& mesh, const DistanceOptions& options,
+    const StopCondition& stop) {
+  // The spectral methods share the mesh's spectrum, fetched outside the solver's own
+  // computation so that feature detection and the HKS descriptors reuse it too.
+  std::shared_ptr<const LaplaceBeltramiSpectrum> spectrum;
+  if (IsSpectralDistance(options.method)) {
+    SpectrumOptions so;
+    so.num_eigenpairs = options.spectral_eigenpairs;
+    absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s = Spectrum(mesh, so, stop);
+    if (!s.ok()) return s.status();
+    spectrum = *std::move(s);
+  }
+  return Get<DistanceSolver>(
+      kSolver, absl::StrCat(mesh->id, "|solver|", options.CacheKey()),
+      [&]() -> Computed {
+        absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver =
+            CreateDistanceSolver(mesh, options, spectrum);
+        if (!solver.ok()) return solver.status();
+        const int64_t bytes = static_cast<int64_t>((*solver)->MemoryBytes());
+        return std::make_pair(std::shared_ptr<const void>(*std::move(solver)), bytes);
+      },
+      stop);
+}
+
+absl::StatusOr<std::shared_ptr<const PointSetDistances>> DerivedData::PointDistances(
+    const std::shared_ptr<const MeshData>& mesh, const DistanceOptions& options,
+    absl::Span<const VertexId> points, const StopCondition& stop) {
+  if (points.empty()) return absl::InvalidArgumentError("points: the point set is empty");
+  if (absl::Status s = ValidatePointSet(*mesh, points, "points"); !s.ok()) return s;
+  absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver = Solver(mesh, options, stop);
+  if (!solver.ok()) return solver.status();
+  return Get<PointSetDistances>(
+      kPointDistances,
+      absl::StrCat(mesh->id, "|points|", options.CacheKey(), "|", PointsCacheKey(points)),
+      [&]() -> Computed {
+        absl::StatusOr<PointSetDistances> d = ComputePointSetDistances(**solver, points);
+        if (!d.ok()) return d.status();
+        const int64_t bytes = static_cast<int64_t>(d->fields.size() + d->pairwise.size()) * 8;
+        return std::make_pair(
+            std::shared_ptr<const void>(std::make_shared<const PointSetDistances>(*std::move(d))),
+            bytes);
+      },
+      stop);
+}
+
+absl::StatusOr<std::shared_ptr<const IntersectionConfiguration>> DerivedData::Ic(
+    const std::shared_ptr<const MeshData>& mesh, const DistanceOptions& distance,
+    const IcOptions& ic, absl::Span<const VertexId> points, const StopCondition& stop) {
+  absl::StatusOr<std::shared_ptr<const PointSetDistances>> d =
+      PointDistances(mesh, distance, points, stop);
+  if (!d.ok()) return d.status();
+  return Get<IntersectionConfiguration>(
+      kIc,
+      absl::StrCat(mesh->id, "|ic|", distance.CacheKey(), "|", PointsCacheKey(points), "|",
+                   ic.CacheKey()),
+      [&]() -> Computed {
+        absl::StatusOr<IntersectionConfiguration> c =
+            ComputeIntersectionConfiguration(*mesh, **d, ic);
+        if (!c.ok()) return c.status();
+        const int64_t bytes = static_cast<int64_t>(c->MemoryBytes());
+        return std::make_pair(std::shared_ptr<const void>(
+                                  std::make_shared<const IntersectionConfiguration>(*std::move(c))),
+                              bytes);
+      },
+      stop);
+}
+
+absl::StatusOr<Eigen::MatrixXd> DerivedData::HksDescriptorsOf(
+    const std::shared_ptr<const MeshData>& mesh, absl::Span<const VertexId> points,
+    const HksDescriptorOptions& options, const StopCondition& stop) {
+  SpectrumOptions so;
+  so.num_eigenpairs = options.num_eigenpairs;
+  absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s = Spectrum(mesh, so, stop);
+  if (!s.ok()) return s.status();
+  return HksDescriptors(**s, points, options);
+}
+
+absl::StatusOr<std::shared_ptr<const void>> InMemoryDerivedData::GetOrCompute(
+    absl::string_view /*kind*/, const std::string& key, absl::FunctionRef<Computed()> compute,
+    const StopCondition& stop) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = values_.find(key);
+    if (it != values_.end()) return it->second;
+  }
+  if (absl::Status s = stop.Check(); !s.ok()) return s;
+  Computed c = compute();
+  if (!c.ok()) return c.status();
+  std::lock_guard<std::mutex> lock(mu_);
+  auto [it, inserted] = values_.emplace(key, c->first);
+  if (inserted) {
+    ++computations_;
+    bytes_ += c->second;
+  }
+  return it->second;
+}
+
+int64_t InMemoryDerivedData::computations() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return computations_;
+}
+
+int64_t InMemoryDerivedData::bytes() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return bytes_;
+}
+
+}  // namespace fuzzygeo
