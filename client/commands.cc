@@ -16,7 +16,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "client/client.h"
-#include "client/json_writer.h"
+#include "core/util/json_writer.h"
 #include "core/io/correspondence_picture.h"
 #include "core/io/field_io.h"
 #include "core/mesh/mesh_data.h"

@@ -24,7 +24,7 @@ function(fuzzygeo_floor name)
 endfunction()
 
 fuzzygeo_floor(util
-  SOURCES util/file_util.cc util/sparse_cholesky.cc
+  SOURCES util/file_util.cc util/parallel_for.cc util/sparse_cholesky.cc
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::span
   PRIVATE fuzzygeo_cholmod absl::str_format)
 fuzzygeo_floor(mesh
@@ -99,6 +99,8 @@ add_library(fuzzygeo_eval STATIC
   eval/benchmark_error.cc
   eval/landmarks.cc
   eval/feature_detection.cc
+  eval/manifest_eval.cc
+  eval/in_process_backend.cc
 )
 target_include_directories(fuzzygeo_eval PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_eval PRIVATE ${FUZZYGEO_WARNINGS})

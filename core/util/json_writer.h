@@ -1,6 +1,7 @@
-// A minimal JSON writer for the CLI's --json output (numbers, strings, arrays, objects).
-#ifndef FUZZYGEO_CLIENT_JSON_WRITER_H_
-#define FUZZYGEO_CLIENT_JSON_WRITER_H_
+// A minimal JSON writer (numbers, strings, arrays, objects) for the CLI's --json output and
+// the evaluation reports.
+#ifndef FUZZYGEO_CORE_UTIL_JSON_WRITER_H_
+#define FUZZYGEO_CORE_UTIL_JSON_WRITER_H_
 
 #include <cmath>
 #include <cstdint>
@@ -10,7 +11,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 
-namespace fuzzygeo::client {
+namespace fuzzygeo {
 
 class JsonWriter {
  public:
@@ -111,6 +112,6 @@ class JsonWriter {
   bool after_key_ = false;
 };
 
-}  // namespace fuzzygeo::client
+}  // namespace fuzzygeo
 
-#endif  // FUZZYGEO_CLIENT_JSON_WRITER_H_
+#endif  // FUZZYGEO_CORE_UTIL_JSON_WRITER_H_

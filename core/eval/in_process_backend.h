@@ -1,0 +1,57 @@
+// An EvalBackend that computes in this process through core's pipeline (DerivedData +
+// MakeScorer + core/search), for benches, tests and tuning: the same figures the service
+// produces for `fuzzygeo eval`, without a server. Defaults follow the service's: top_k = the
+// number of correct maps, exact search, beam pruning from min(5, m).
+#ifndef FUZZYGEO_CORE_EVAL_IN_PROCESS_BACKEND_H_
+#define FUZZYGEO_CORE_EVAL_IN_PROCESS_BACKEND_H_
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "core/eval/manifest_eval.h"
+#include "core/pipeline/derived_data.h"
+#include "core/pipeline/scoring_options.h"
+
+namespace fuzzygeo {
+
+class InProcessEvalBackend final : public EvalBackend {
+ public:
+  // `scorers` maps each name used in EvalOptions::scorers to its configuration. `data`
+  // memoises the per-mesh stages and must outlive the backend.
+  InProcessEvalBackend(DerivedData* data, std::map<std::string, ScoringOptions> scorers)
+      : data_(data), scorers_(std::move(scorers)) {}
+
+  absl::StatusOr<std::string> AddMesh(const std::string& path) override;
+  absl::StatusOr<std::vector<CorrectMapRank>> RankCorrectMaps(
+      absl::string_view scorer, const EvalMesh& a, absl::Span<const VertexId> a_points,
+      const EvalMesh& b, absl::Span<const VertexId> b_points,
+      const std::vector<std::vector<int>>& correct) override;
+  absl::StatusOr<std::optional<ScoredMap>> BestBeamMap(absl::string_view scorer,
+                                                       const EvalMesh& a,
+                                                       absl::Span<const VertexId> a_points,
+                                                       const EvalMesh& b,
+                                                       absl::Span<const VertexId> b_points,
+                                                       const EvalBeamSettings& beam) override;
+  absl::StatusOr<std::vector<VertexId>> FeaturePoints(const EvalMesh& mesh, int count) override;
+  absl::StatusOr<Eigen::MatrixXd> DistancesToLandmarks(
+      absl::string_view scorer, const EvalMesh& mesh,
+      absl::Span<const VertexId> sources) override;
+  absl::StatusOr<double> SurfaceArea(const EvalMesh& mesh) override;
+
+  // The prepared mesh of a handle returned by AddMesh.
+  absl::StatusOr<std::shared_ptr<const MeshData>> Mesh(const std::string& handle) const;
+
+ private:
+  absl::StatusOr<const ScoringOptions*> Scoring(absl::string_view scorer) const;
+
+  DerivedData* data_;
+  std::map<std::string, ScoringOptions> scorers_;
+  mutable std::mutex mu_;
+  std::map<std::string, std::shared_ptr<const MeshData>> meshes_;  // by handle (mesh id)
+};
+
+}  // namespace fuzzygeo
+
+#endif  // FUZZYGEO_CORE_EVAL_IN_PROCESS_BACKEND_H_
