@@ -2,7 +2,7 @@
 add_library(fuzzygeo_client STATIC client.cc commands.cc eval.cc)
 target_include_directories(fuzzygeo_client PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_client PRIVATE ${FUZZYGEO_WARNINGS})
-target_link_libraries(fuzzygeo_client PUBLIC fuzzygeo_core fuzzygeo_eval fuzzygeo_proto gRPC::grpc++
+target_link_libraries(fuzzygeo_client PUBLIC fuzzygeo_core fuzzygeo_eval fuzzygeo_proto fuzzygeo_proto_options gRPC::grpc++
                       PRIVATE absl::str_format)
 
 add_executable(fuzzygeo main.cc)

@@ -4,11 +4,11 @@
 
 #include <cmath>
 #include <cstdio>
-#include <initializer_list>
 #include <iostream>
 #include <utility>
 #include <vector>
 
+#include "absl/functional/function_ref.h"
 #include "absl/strings/ascii.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
@@ -17,8 +17,10 @@
 #include "absl/strings/str_split.h"
 #include "client/client.h"
 #include "core/util/json_writer.h"
+#include "server/proto_options.h"
 #include "core/io/correspondence_picture.h"
 #include "core/io/field_io.h"
+#include "core/features/feature_points.h"
 #include "core/mesh/mesh_data.h"
 #include "core/util/file_util.h"
 #include "core/mesh/mesh_hash.h"
@@ -64,36 +66,29 @@ absl::StatusOr<std::vector<int32_t>> ParseIds(const std::string& text, const cha
   return ids;
 }
 
-// The value of a flag that names one of a few choices (case-insensitive). InvalidArgument
-// names the flag, the value and every choice.
-template <typename E>
-absl::StatusOr<E> ParseChoice(absl::string_view flag, const std::string& text,
-                              std::initializer_list<std::pair<absl::string_view, E>> choices) {
-  const std::string lower = absl::AsciiStrToLower(text);
-  std::vector<absl::string_view> names;
-  for (const auto& [name, value] : choices) {
-    if (lower == name) return value;
-    names.push_back(name);
+// A flag naming one of core's choices, parsed by core's parser (so the names are core's) and
+// converted to the wire's enum; empty leaves the field unset (the server's default, which is
+// core's). InvalidArgument names the flag and the value.
+template <typename Core, typename Proto>
+absl::StatusOr<Proto> Choice(absl::string_view flag, const std::string& text,
+                             absl::StatusOr<Core> (*parse)(absl::string_view)) {
+  if (text.empty()) return static_cast<Proto>(0);
+  absl::StatusOr<Core> value = parse(text);
+  if (!value.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(flag, ": ", value.status().message()));
   }
-  const absl::string_view last = names.back();
-  names.pop_back();
-  return absl::InvalidArgumentError(absl::StrCat(flag, ": '", text, "' is not ",
-                                                 absl::StrJoin(names, ", "), " or ", last));
+  return server::ToProto(*value);
 }
 
 absl::StatusOr<v1::DistanceOptions> ToProto(const DistanceArgs& a) {
   v1::DistanceOptions p;
-  absl::StatusOr<v1::DistanceMethod> method = ParseChoice<v1::DistanceMethod>(
-      "--method", a.method,
-      {{"dijkstra", v1::DISTANCE_METHOD_DIJKSTRA},
-       {"heat", v1::DISTANCE_METHOD_HEAT},
-       {"diffusion", v1::DISTANCE_METHOD_DIFFUSION},
-       {"biharmonic", v1::DISTANCE_METHOD_BIHARMONIC}});
+  absl::StatusOr<v1::DistanceMethod> method =
+      Choice<DistanceMethod, v1::DistanceMethod>("--method", a.method, ParseDistanceMethod);
   if (!method.ok()) return method.status();
   p.set_method(*method);
-  absl::StatusOr<v1::HeatBoundary> boundary = ParseChoice<v1::HeatBoundary>(
-      "--heat-boundary", a.heat_boundary,
-      {{"averaged", v1::HEAT_BOUNDARY_AVERAGED}, {"neumann", v1::HEAT_BOUNDARY_NEUMANN}});
+  absl::StatusOr<v1::HeatBoundary> boundary =
+      Choice<HeatBoundary, v1::HeatBoundary>("--heat-boundary", a.heat_boundary,
+                                             ParseHeatBoundary);
   if (!boundary.ok()) return boundary.status();
   p.set_heat_boundary(*boundary);
   p.set_heat_time_factor(a.heat_time_factor);
@@ -121,7 +116,7 @@ absl::StatusOr<v1::IcOptions> IcToProto(const SigmaArgs& sigma, const std::strin
   *ic.mutable_sigma() = *s;
   if (absl::AsciiStrToLower(p_text) == "inf") {
     ic.set_p_norm_infinity(true);
-  } else {
+  } else if (!p_text.empty()) {
     double p;
     if (!absl::SimpleAtod(p_text, &p)) {
       return absl::InvalidArgumentError(
@@ -129,14 +124,12 @@ absl::StatusOr<v1::IcOptions> IcToProto(const SigmaArgs& sigma, const std::strin
     }
     ic.set_p_norm(p);
   }
-  absl::StatusOr<v1::IcWeighting> w = ParseChoice<v1::IcWeighting>(
-      "--weighting", weighting,
-      {{"area", v1::IC_WEIGHTING_AREA_NORMALIZED}, {"vertex", v1::IC_WEIGHTING_VERTEX_SUM}});
+  absl::StatusOr<v1::IcWeighting> w =
+      Choice<IcWeighting, v1::IcWeighting>("--weighting", weighting, ParseIcWeighting);
   if (!w.ok()) return w.status();
   ic.set_weighting(*w);
-  absl::StatusOr<v1::IcNormalization> n = ParseChoice<v1::IcNormalization>(
-      "--normalize", normalize,
-      {{"none", v1::IC_NORMALIZATION_NONE}, {"cosine", v1::IC_NORMALIZATION_COSINE}});
+  absl::StatusOr<v1::IcNormalization> n =
+      Choice<IcNormalization, v1::IcNormalization>("--normalize", normalize, ParseIcNormalization);
   if (!n.ok()) return n.status();
   ic.set_normalization(*n);
   return ic;
@@ -144,10 +137,14 @@ absl::StatusOr<v1::IcOptions> IcToProto(const SigmaArgs& sigma, const std::strin
 
 }  // namespace
 
+std::string EffectiveMethodName(const DistanceArgs& a) {
+  return a.method.empty() ? std::string(DistanceMethodName(DistanceOptions().method)) : a.method;
+}
+
 absl::StatusOr<v1::ScoringOptions> ScoringToProto(const ScoringArgs& a) {
   v1::ScoringOptions p;
-  absl::StatusOr<v1::Scorer> scorer = ParseChoice<v1::Scorer>(
-      "--scorer", a.scorer, {{"icd", v1::SCORER_ICD}, {"gdd", v1::SCORER_GDD}});
+  absl::StatusOr<v1::Scorer> scorer =
+      Choice<ScorerKind, v1::Scorer>("--scorer", a.scorer, ParseScorerKind);
   if (!scorer.ok()) return scorer.status();
   p.set_scorer(*scorer);
   absl::StatusOr<v1::DistanceOptions> d = ToProto(a.distance);
@@ -197,14 +194,14 @@ absl::Status WriteFieldFile(FuzzyGeoClient& client, const std::string& mesh_arg,
   return WriteFields(path, fields, names, mesh ? &*mesh : nullptr);
 }
 
-void PrintStats(const v1::MeshInfo& m) {
+std::string StatsText(const v1::MeshInfo& m) {
   const v1::MeshStats& s = m.stats();
-  std::printf("id               %s\nname             %s\nvertices         %d\nfaces            %d\n"
+  return absl::StrFormat("id               %s\nname             %s\nvertices         %d\nfaces            %d\n"
               "edges            %d\nsurface area     %.6g\nmean edge length %.6g\n"
               "bounding box     [%.6g %.6g %.6g] - [%.6g %.6g %.6g]\ncomponents       %d\n"
               "genus            %d\ndegenerate faces %d\nboundary loops   %d\n"
               "non-manifold     %d edges\nisolated         %d vertices\nstored           %lld bytes\n",
-              m.mesh_id().c_str(), m.name().c_str(), s.num_vertices(), s.num_faces(),
+              m.mesh_id(), m.name(), s.num_vertices(), s.num_faces(),
               s.num_edges(), s.surface_area(), s.mean_edge_length(),
               s.bbox_min_size() == 3 ? s.bbox_min(0) : 0.0, s.bbox_min_size() == 3 ? s.bbox_min(1) : 0.0,
               s.bbox_min_size() == 3 ? s.bbox_min(2) : 0.0, s.bbox_max_size() == 3 ? s.bbox_max(0) : 0.0,
@@ -255,125 +252,150 @@ absl::Status WritePicture(FuzzyGeoClient& client, const std::string& source_arg,
   return WriteFileAtomically(path, *ply);
 }
 
-void PrintJson(const JsonWriter& j) { std::printf("%s\n", j.str().c_str()); }
+// What a verb prints: `json` with --json, else `text`; `exit_code` on success (0 unless the
+// verb reports a negative answer, as `health` does for NOT_SERVING).
+struct Output {
+  JsonWriter json;
+  std::string text;
+  int exit_code = 0;
+};
 
-void PrintScoredMaps(const GlobalArgs& g, const google::protobuf::RepeatedPtrField<v1::ScoredMap>& results,
-                     int64_t nodes, const v1::RankPermutationsResponse* ranks) {
+// The one path of every verb: a client for the global flags, the verb's body (resolve meshes,
+// build and send the request, write files, fill the output), then either the output in the
+// chosen form on stdout or the error on stderr.
+int RunVerb(const GlobalArgs& g, absl::FunctionRef<absl::Status(FuzzyGeoClient&, Output&)> body) {
+  FuzzyGeoClient client = MakeClient(g);
+  Output out;
+  if (absl::Status s = body(client, out); !s.ok()) return Fail(s);
   if (g.json) {
-    JsonWriter j;
-    j.BeginObject().Key("results").BeginArray();
-    for (const auto& r : results) {
-      j.BeginObject().Key("map").IntArray(r.map()).Key("score").Double(r.score()).EndObject();
-    }
-    j.EndArray().Key("nodes").Int(nodes);
-    if (ranks != nullptr && ranks->ranks_size() > 0) {
-      j.Key("ranks").BeginArray();
-      for (const auto& r : ranks->ranks()) {
-        j.BeginObject().Key("rank").Int(r.rank()).Key("better").Int(r.better());
-        j.Key("tied").Int(r.tied()).EndObject();
-      }
-      j.EndArray();
-    }
-    PrintJson(j.EndObject());
-    return;
+    std::printf("%s\n", out.json.str().c_str());
+  } else {
+    std::fputs(out.text.c_str(), stdout);
   }
-  std::printf("%-5s %-14s %s\n", "#", "score", "map (source point i -> target position)");
+  return out.exit_code;
+}
+
+// A MESH argument as an id, uploading the file (with progress) if the server lacks it.
+absl::StatusOr<std::string> Resolve(FuzzyGeoClient& client, const std::string& arg) {
+  return client.ResolveMesh(arg, Progress("upload " + arg));
+}
+
+absl::StatusOr<std::vector<int32_t>> ParsePointSets(const std::string& source,
+                                                    const std::string& target,
+                                                    std::vector<int32_t>* target_ids) {
+  absl::StatusOr<std::vector<int32_t>> sp = ParseIds(source, "--src-points");
+  if (!sp.ok()) return sp.status();
+  absl::StatusOr<std::vector<int32_t>> tp = ParseIds(target, "--dst-points");
+  if (!tp.ok()) return tp.status();
+  *target_ids = *std::move(tp);
+  return sp;
+}
+
+void ScoredMapsOutput(const google::protobuf::RepeatedPtrField<v1::ScoredMap>& results,
+                      int64_t nodes, const v1::RankPermutationsResponse* ranks, Output& out) {
+  JsonWriter& j = out.json;
+  j.BeginObject().Key("results").BeginArray();
+  for (const auto& r : results) {
+    j.BeginObject().Key("map").IntArray(r.map()).Key("score").Double(r.score()).EndObject();
+  }
+  j.EndArray().Key("nodes").Int(nodes);
+  if (ranks != nullptr && ranks->ranks_size() > 0) {
+    j.Key("ranks").BeginArray();
+    for (const auto& r : ranks->ranks()) {
+      j.BeginObject().Key("rank").Int(r.rank()).Key("better").Int(r.better());
+      j.Key("tied").Int(r.tied()).EndObject();
+    }
+    j.EndArray();
+  }
+  j.EndObject();
+  std::string& t = out.text;
+  absl::StrAppendFormat(&t, "%-5s %-14s %s\n", "#", "score",
+                        "map (source point i -> target position)");
   int i = 0;
   for (const auto& r : results) {
-    std::printf("%-5d %-14.8g %s\n", ++i, r.score(), absl::StrJoin(r.map(), ",").c_str());
+    absl::StrAppendFormat(&t, "%-5d %-14.8g %s\n", ++i, r.score(), absl::StrJoin(r.map(), ","));
   }
   if (ranks != nullptr) {
     for (int k = 0; k < ranks->ranks_size(); ++k) {
       const auto& r = ranks->ranks(k);
-      std::printf("rank of --rank-of %d: %lld (%lld better, %lld tied)\n", k + 1,
-                  static_cast<long long>(r.rank()), static_cast<long long>(r.better()),
-                  static_cast<long long>(r.tied()));
+      absl::StrAppendFormat(&t, "rank of --rank-of %d: %d (%d better, %d tied)\n", k + 1,
+                            r.rank(), r.better(), r.tied());
     }
   }
-  std::printf("%lld search nodes\n", static_cast<long long>(nodes));
+  absl::StrAppendFormat(&t, "%d search nodes\n", nodes);
 }
 
 }  // namespace
 
 int Upload(const GlobalArgs& g, const std::vector<std::string>& files) {
-  FuzzyGeoClient client = MakeClient(g);
-  JsonWriter j;
-  j.BeginObject().Key("meshes").BeginArray();
-  for (const std::string& f : files) {
-    absl::StatusOr<v1::UploadMeshResponse> r = client.UploadFile(f, Progress("upload " + f));
-    if (!r.ok()) {
-      return Fail(absl::Status(r.status().code(), absl::StrCat(f, ": ", r.status().message())));
-    }
-    if (g.json) {
+  return RunVerb(g, [&](FuzzyGeoClient& client, Output& out) -> absl::Status {
+    out.json.BeginObject().Key("meshes").BeginArray();
+    for (const std::string& f : files) {
+      absl::StatusOr<v1::UploadMeshResponse> r = client.UploadFile(f, Progress("upload " + f));
+      if (!r.ok()) return absl::Status(r.status().code(), absl::StrCat(f, ": ", r.status().message()));
+      JsonWriter& j = out.json;
       j.BeginObject().Key("file").String(f).Key("id").String(r->mesh().mesh_id());
       j.Key("already_stored").Bool(r->already_stored()).Key("mesh");
       JsonMeshInfo(j, r->mesh());
       j.EndObject();
-    } else {
-      std::printf("%s  %s  %d vertices, %d faces%s\n", r->mesh().mesh_id().c_str(), f.c_str(),
-                  r->mesh().stats().num_vertices(), r->mesh().stats().num_faces(),
-                  r->already_stored() ? "  (already stored)" : "");
+      absl::StrAppendFormat(&out.text, "%s  %s  %d vertices, %d faces%s\n", r->mesh().mesh_id(), f,
+                            r->mesh().stats().num_vertices(), r->mesh().stats().num_faces(),
+                            r->already_stored() ? "  (already stored)" : "");
     }
-  }
-  if (g.json) PrintJson(j.EndArray().EndObject());
-  return 0;
+    out.json.EndArray().EndObject();
+    return absl::OkStatus();
+  });
 }
 
 int Info(const GlobalArgs& g, const std::string& mesh) {
-  FuzzyGeoClient client = MakeClient(g);
-  absl::StatusOr<std::string> id = client.ResolveMesh(mesh, Progress("upload " + mesh));
-  if (!id.ok()) return Fail(id.status());
-  absl::StatusOr<v1::GetMeshResponse> r = client.GetMesh(*id, false);
-  if (!r.ok()) return Fail(r.status());
-  if (g.json) {
-    JsonWriter j;
-    JsonMeshInfo(j, r->mesh());
-    PrintJson(j);
-  } else {
-    PrintStats(r->mesh());
-  }
-  return 0;
+  return RunVerb(g, [&](FuzzyGeoClient& client, Output& out) -> absl::Status {
+    absl::StatusOr<std::string> id = Resolve(client, mesh);
+    if (!id.ok()) return id.status();
+    absl::StatusOr<v1::GetMeshResponse> r = client.GetMesh(*id, false);
+    if (!r.ok()) return r.status();
+    JsonMeshInfo(out.json, r->mesh());
+    out.text = StatsText(r->mesh());
+    return absl::OkStatus();
+  });
 }
 
 int List(const GlobalArgs& g) {
-  FuzzyGeoClient client = MakeClient(g);
-  absl::StatusOr<v1::ListMeshesResponse> r = client.ListMeshes();
-  if (!r.ok()) return Fail(r.status());
-  if (g.json) {
-    JsonWriter j;
-    j.BeginObject().Key("meshes").BeginArray();
-    for (const auto& m : r->meshes()) JsonMeshInfo(j, m);
-    PrintJson(j.EndArray().EndObject());
-    return 0;
-  }
-  for (const auto& m : r->meshes()) {
-    std::printf("%s  %8d vertices  %8d faces  %s\n", m.mesh_id().c_str(),
-                m.stats().num_vertices(), m.stats().num_faces(), m.name().c_str());
-  }
-  std::printf("%d meshes\n", r->meshes_size());
-  return 0;
+  return RunVerb(g, [&](FuzzyGeoClient& client, Output& out) -> absl::Status {
+    absl::StatusOr<v1::ListMeshesResponse> r = client.ListMeshes();
+    if (!r.ok()) return r.status();
+    out.json.BeginObject().Key("meshes").BeginArray();
+    for (const auto& m : r->meshes()) {
+      JsonMeshInfo(out.json, m);
+      absl::StrAppendFormat(&out.text, "%s  %8d vertices  %8d faces  %s\n", m.mesh_id(),
+                            m.stats().num_vertices(), m.stats().num_faces(), m.name());
+    }
+    out.json.EndArray().EndObject();
+    absl::StrAppendFormat(&out.text, "%d meshes\n", r->meshes_size());
+    return absl::OkStatus();
+  });
 }
 
 int Delete(const GlobalArgs& g, const std::vector<std::string>& meshes) {
-  FuzzyGeoClient client = MakeClient(g);
-  for (const std::string& m : meshes) {
-    if (!IsMeshId(m)) {
-      return Fail(absl::InvalidArgumentError(
-          absl::StrCat("delete: '", m, "' is not a mesh id (64 hex digits)")));
+  return RunVerb(g, [&](FuzzyGeoClient& client, Output& out) -> absl::Status {
+    for (const std::string& m : meshes) {
+      if (!IsMeshId(m)) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("delete: '", m, "' is not a mesh id (64 hex digits)"));
+      }
+      if (absl::Status s = client.DeleteMesh(m); !s.ok()) return s;
+      // Printed as it goes: an error on a later id must not hide what was deleted.
+      if (!g.json) std::printf("deleted %s\n", m.c_str());
     }
-    if (absl::Status s = client.DeleteMesh(m); !s.ok()) return Fail(s);
-    if (!g.json) std::printf("deleted %s\n", m.c_str());
-  }
-  if (g.json) std::printf("{\"deleted\": %zu}\n", meshes.size());
-  return 0;
+    out.json.BeginObject().Key("deleted").Int(static_cast<int64_t>(meshes.size())).EndObject();
+    return absl::OkStatus();
+  });
 }
 
 int Stats(const GlobalArgs& g) {
-  FuzzyGeoClient client = MakeClient(g);
-  absl::StatusOr<v1::GetServerStatsResponse> r = client.GetServerStats();
-  if (!r.ok()) return Fail(r.status());
-  if (g.json) {
-    JsonWriter j;
+  return RunVerb(g, [&](FuzzyGeoClient& client, Output& out) -> absl::Status {
+    absl::StatusOr<v1::GetServerStatsResponse> r = client.GetServerStats();
+    if (!r.ok()) return r.status();
+    JsonWriter& j = out.json;
     j.BeginObject().Key("version").String(r->version()).Key("uptime_seconds").Double(r->uptime_seconds());
     j.Key("requests").Int(r->requests()).Key("store_meshes").Int(r->store_meshes());
     j.Key("store_bytes").Int(r->store_bytes()).Key("cache_bytes").Int(r->cache_bytes());
@@ -383,272 +405,260 @@ int Stats(const GlobalArgs& g) {
       j.Key("bytes").Int(k.bytes()).Key("hits").Int(k.hits()).Key("misses").Int(k.misses());
       j.Key("waits").Int(k.waits()).Key("evictions").Int(k.evictions()).EndObject();
     }
-    PrintJson(j.EndArray().EndObject());
-    return 0;
-  }
-  std::printf("%s, up %.0f s, %lld requests\nstore: %lld meshes, %lld bytes\n"
-              "cache: %lld of %lld bytes\n",
-              r->version().c_str(), r->uptime_seconds(), static_cast<long long>(r->requests()),
-              static_cast<long long>(r->store_meshes()), static_cast<long long>(r->store_bytes()),
-              static_cast<long long>(r->cache_bytes()),
-              static_cast<long long>(r->cache_budget_bytes()));
-  std::printf("%-16s %8s %12s %8s %8s %8s %9s\n", "kind", "entries", "bytes", "hits", "misses",
-              "waits", "evictions");
-  for (const auto& k : r->cache()) {
-    std::printf("%-16s %8lld %12lld %8lld %8lld %8lld %9lld\n", k.kind().c_str(),
-                static_cast<long long>(k.entries()), static_cast<long long>(k.bytes()),
-                static_cast<long long>(k.hits()), static_cast<long long>(k.misses()),
-                static_cast<long long>(k.waits()), static_cast<long long>(k.evictions()));
-  }
-  return 0;
+    j.EndArray().EndObject();
+    std::string& t = out.text;
+    absl::StrAppendFormat(&t, "%s, up %.0f s, %d requests\nstore: %d meshes, %d bytes\n"
+                              "cache: %d of %d bytes\n",
+                          r->version(), r->uptime_seconds(), r->requests(), r->store_meshes(),
+                          r->store_bytes(), r->cache_bytes(), r->cache_budget_bytes());
+    absl::StrAppendFormat(&t, "%-16s %8s %12s %8s %8s %8s %9s\n", "kind", "entries", "bytes",
+                          "hits", "misses", "waits", "evictions");
+    for (const auto& k : r->cache()) {
+      absl::StrAppendFormat(&t, "%-16s %8d %12d %8d %8d %8d %9d\n", k.kind(), k.entries(),
+                            k.bytes(), k.hits(), k.misses(), k.waits(), k.evictions());
+    }
+    return absl::OkStatus();
+  });
 }
 
 int Health(const GlobalArgs& g) {
-  FuzzyGeoClient client = MakeClient(g);
-  absl::StatusOr<bool> serving = client.CheckHealth();
-  if (!serving.ok()) return Fail(serving.status());
-  if (g.json) {
-    std::printf("{\"serving\": %s}\n", *serving ? "true" : "false");
-  } else {
-    std::printf("%s\n", *serving ? "SERVING" : "NOT_SERVING");
-  }
-  return *serving ? 0 : 1;
+  return RunVerb(g, [&](FuzzyGeoClient& client, Output& out) -> absl::Status {
+    absl::StatusOr<bool> serving = client.CheckHealth();
+    if (!serving.ok()) return serving.status();
+    out.json.BeginObject().Key("serving").Bool(*serving).EndObject();
+    out.text = *serving ? "SERVING\n" : "NOT_SERVING\n";
+    out.exit_code = *serving ? 0 : 1;
+    return absl::OkStatus();
+  });
 }
 
 int Features(const GlobalArgs& g, const FeaturesArgs& a) {
-  FuzzyGeoClient client = MakeClient(g);
-  absl::StatusOr<std::string> id = client.ResolveMesh(a.mesh, Progress("upload " + a.mesh));
-  if (!id.ok()) return Fail(id.status());
-  v1::DetectFeaturesRequest request;
-  request.set_mesh_id(*id);
-  request.set_count(a.count);
-  request.set_time_scale(a.time_scale);
-  request.set_min_separation(a.min_separation);
-  request.set_num_eigenpairs(a.num_eigenpairs);
-  request.set_include_hks_field(!a.out.empty());
-  absl::StatusOr<v1::DetectFeaturesResponse> r = client.DetectFeatures(request);
-  if (!r.ok()) return Fail(r.status());
-  if (!a.out.empty()) {
-    const Eigen::VectorXd field =
-        Eigen::Map<const Eigen::VectorXd>(r->hks_field().data(), r->hks_field_size());
-    if (absl::Status s = WriteFieldFile(client, a.mesh, *id, a.out, field, {"hks"}); !s.ok()) {
-      return Fail(s);
+  return RunVerb(g, [&](FuzzyGeoClient& client, Output& out) -> absl::Status {
+    absl::StatusOr<std::string> id = Resolve(client, a.mesh);
+    if (!id.ok()) return id.status();
+    v1::DetectFeaturesRequest request;
+    request.set_mesh_id(*id);
+    request.set_count(a.count != 0 ? a.count : FeatureOptions().count);
+    request.set_time_scale(a.time_scale);
+    request.set_min_separation(a.min_separation);
+    request.set_num_eigenpairs(a.num_eigenpairs);
+    request.set_include_hks_field(!a.out.empty());
+    absl::StatusOr<v1::DetectFeaturesResponse> r = client.DetectFeatures(request);
+    if (!r.ok()) return r.status();
+    if (!a.out.empty()) {
+      const Eigen::VectorXd field =
+          Eigen::Map<const Eigen::VectorXd>(r->hks_field().data(), r->hks_field_size());
+      if (absl::Status s = WriteFieldFile(client, a.mesh, *id, a.out, field, {"hks"}); !s.ok()) {
+        return s;
+      }
     }
-  }
-  if (g.json) {
-    JsonWriter j;
+    JsonWriter& j = out.json;
     j.BeginObject().Key("mesh").String(*id).Key("time_scale").Double(r->time_scale());
     j.Key("vertices").IntArray(r->vertices()).Key("hks").DoubleArray(r->hks());
     j.Key("persistence").DoubleArray(r->persistence()).EndObject();
-    PrintJson(j);
-    return 0;
-  }
-  std::printf("HKS time scale %.6g (unit-area mesh)\n%-4s %-8s %-14s %s\n", r->time_scale(), "#",
-              "vertex", "hks", "persistence");
-  for (int i = 0; i < r->vertices_size(); ++i) {
-    std::printf("%-4d %-8d %-14.8g %.6g\n", i + 1, r->vertices(i), r->hks(i), r->persistence(i));
-  }
-  if (!a.out.empty()) std::printf("wrote %s\n", a.out.c_str());
-  return 0;
+    std::string& t = out.text;
+    absl::StrAppendFormat(&t, "HKS time scale %.6g (unit-area mesh)\n%-4s %-8s %-14s %s\n",
+                          r->time_scale(), "#", "vertex", "hks", "persistence");
+    for (int i = 0; i < r->vertices_size(); ++i) {
+      absl::StrAppendFormat(&t, "%-4d %-8d %-14.8g %.6g\n", i + 1, r->vertices(i), r->hks(i),
+                            r->persistence(i));
+    }
+    if (!a.out.empty()) absl::StrAppend(&t, "wrote ", a.out, "\n");
+    return absl::OkStatus();
+  });
 }
 
 int Distances(const GlobalArgs& g, const DistancesArgs& a) {
-  absl::StatusOr<std::vector<int32_t>> sources = ParseIds(a.from, "--from");
-  if (!sources.ok()) return Fail(sources.status());
-  absl::StatusOr<v1::DistanceOptions> d = ToProto(a.distance);
-  if (!d.ok()) return Fail(d.status());
-  if (absl::StatusOr<FieldFormat> f = FieldFormatFromPath(a.out); !f.ok()) return Fail(f.status());
-  FuzzyGeoClient client = MakeClient(g);
-  absl::StatusOr<std::string> id = client.ResolveMesh(a.mesh, Progress("upload " + a.mesh));
-  if (!id.ok()) return Fail(id.status());
-  v1::GetDistanceFieldsRequest request;
-  request.set_mesh_id(*id);
-  request.mutable_sources()->Add(sources->begin(), sources->end());
-  *request.mutable_distance() = *d;
-  absl::StatusOr<std::vector<v1::DistanceField>> fields = client.GetDistanceFields(request);
-  if (!fields.ok()) return Fail(fields.status());
-  const int nv = fields->empty() ? 0 : fields->front().values_size();
-  Eigen::MatrixXd m(nv, static_cast<int>(fields->size()));
-  std::vector<std::string> names;
-  for (size_t j = 0; j < fields->size(); ++j) {
-    m.col(j) = Eigen::Map<const Eigen::VectorXd>((*fields)[j].values().data(), nv);
-    names.push_back(absl::StrCat("d_", (*fields)[j].source()));
-  }
-  if (absl::Status s = WriteFieldFile(client, a.mesh, *id, a.out, m, names); !s.ok()) {
-    return Fail(s);
-  }
-  if (g.json) {
-    std::printf("{\"mesh\": \"%s\", \"out\": \"%s\", \"vertices\": %d, \"sources\": %zu}\n",
-                id->c_str(), a.out.c_str(), nv, fields->size());
-  } else {
-    std::printf("wrote %s: %d vertices x %zu sources (%s)\n", a.out.c_str(), nv, fields->size(),
-                a.distance.method.c_str());
-  }
-  return 0;
+  return RunVerb(g, [&](FuzzyGeoClient& client, Output& out) -> absl::Status {
+    absl::StatusOr<std::vector<int32_t>> sources = ParseIds(a.from, "--from");
+    if (!sources.ok()) return sources.status();
+    absl::StatusOr<v1::DistanceOptions> d = ToProto(a.distance);
+    if (!d.ok()) return d.status();
+    if (absl::StatusOr<FieldFormat> f = FieldFormatFromPath(a.out); !f.ok()) return f.status();
+    absl::StatusOr<std::string> id = Resolve(client, a.mesh);
+    if (!id.ok()) return id.status();
+    v1::GetDistanceFieldsRequest request;
+    request.set_mesh_id(*id);
+    request.mutable_sources()->Add(sources->begin(), sources->end());
+    *request.mutable_distance() = *d;
+    absl::StatusOr<std::vector<v1::DistanceField>> fields = client.GetDistanceFields(request);
+    if (!fields.ok()) return fields.status();
+    const int nv = fields->empty() ? 0 : fields->front().values_size();
+    Eigen::MatrixXd m(nv, static_cast<int>(fields->size()));
+    std::vector<std::string> names;
+    for (size_t j = 0; j < fields->size(); ++j) {
+      m.col(j) = Eigen::Map<const Eigen::VectorXd>((*fields)[j].values().data(), nv);
+      names.push_back(absl::StrCat("d_", (*fields)[j].source()));
+    }
+    if (absl::Status s = WriteFieldFile(client, a.mesh, *id, a.out, m, names); !s.ok()) return s;
+    out.json.BeginObject().Key("mesh").String(*id).Key("out").String(a.out);
+    out.json.Key("vertices").Int(nv).Key("sources").Int(static_cast<int64_t>(fields->size()));
+    out.json.EndObject();
+    out.text = absl::StrFormat("wrote %s: %d vertices x %d sources (%s)\n", a.out, nv,
+                               fields->size(), EffectiveMethodName(a.distance));
+    return absl::OkStatus();
+  });
 }
 
 int Fuzzy(const GlobalArgs& g, const FuzzyArgs& a) {
-  const bool one_pair = !a.sum && !a.pair.empty() && a.points.empty();
-  const bool all_pairs = a.sum && a.pair.empty() && !a.points.empty();
-  if (!one_pair && !all_pairs) {
-    return Fail(absl::InvalidArgumentError(
-        "fuzzy: give --pair P,Q for one fuzzy geodesic, or --sum --points a,b,c,... for the "
-        "sum over all pairs"));
-  }
-  absl::StatusOr<std::vector<int32_t>> points =
-      a.sum ? ParseIds(a.points, "--points") : ParseIds(a.pair, "--pair");
-  if (!points.ok()) return Fail(points.status());
-  absl::StatusOr<v1::DistanceOptions> d = ToProto(a.distance);
-  if (!d.ok()) return Fail(d.status());
-  absl::StatusOr<v1::Sigma> sigma = ToProto(a.sigma);
-  if (!sigma.ok()) return Fail(sigma.status());
-  if (absl::StatusOr<FieldFormat> f = FieldFormatFromPath(a.out); !f.ok()) return Fail(f.status());
-  FuzzyGeoClient client = MakeClient(g);
-  absl::StatusOr<std::string> id = client.ResolveMesh(a.mesh, Progress("upload " + a.mesh));
-  if (!id.ok()) return Fail(id.status());
-  v1::GetFuzzyGeodesicRequest request;
-  request.set_mesh_id(*id);
-  request.mutable_points()->Add(points->begin(), points->end());
-  request.set_sum_all_pairs(a.sum);
-  *request.mutable_sigma() = *sigma;
-  *request.mutable_distance() = *d;
-  absl::StatusOr<v1::GetFuzzyGeodesicResponse> r = client.GetFuzzyGeodesic(request);
-  if (!r.ok()) return Fail(r.status());
-  const Eigen::VectorXd field = Eigen::Map<const Eigen::VectorXd>(r->values().data(), r->values_size());
-  if (absl::Status s = WriteFieldFile(client, a.mesh, *id, a.out, field, {"fuzzy_geodesic"});
-      !s.ok()) {
-    return Fail(s);
-  }
-  if (g.json) {
-    std::printf("{\"mesh\": \"%s\", \"out\": \"%s\", \"sigma\": %.17g}\n", id->c_str(),
-                a.out.c_str(), r->sigma());
-  } else {
-    std::printf("wrote %s (sigma = %.6g)\n", a.out.c_str(), r->sigma());
-  }
-  return 0;
+  return RunVerb(g, [&](FuzzyGeoClient& client, Output& out) -> absl::Status {
+    const bool one_pair = !a.sum && !a.pair.empty() && a.points.empty();
+    const bool all_pairs = a.sum && a.pair.empty() && !a.points.empty();
+    if (!one_pair && !all_pairs) {
+      return absl::InvalidArgumentError(
+          "fuzzy: give --pair P,Q for one fuzzy geodesic, or --sum --points a,b,c,... for the "
+          "sum over all pairs");
+    }
+    absl::StatusOr<std::vector<int32_t>> points =
+        a.sum ? ParseIds(a.points, "--points") : ParseIds(a.pair, "--pair");
+    if (!points.ok()) return points.status();
+    absl::StatusOr<v1::DistanceOptions> d = ToProto(a.distance);
+    if (!d.ok()) return d.status();
+    absl::StatusOr<v1::Sigma> sigma = ToProto(a.sigma);
+    if (!sigma.ok()) return sigma.status();
+    if (absl::StatusOr<FieldFormat> f = FieldFormatFromPath(a.out); !f.ok()) return f.status();
+    absl::StatusOr<std::string> id = Resolve(client, a.mesh);
+    if (!id.ok()) return id.status();
+    v1::GetFuzzyGeodesicRequest request;
+    request.set_mesh_id(*id);
+    request.mutable_points()->Add(points->begin(), points->end());
+    request.set_sum_all_pairs(a.sum);
+    *request.mutable_sigma() = *sigma;
+    *request.mutable_distance() = *d;
+    absl::StatusOr<v1::GetFuzzyGeodesicResponse> r = client.GetFuzzyGeodesic(request);
+    if (!r.ok()) return r.status();
+    const Eigen::VectorXd field =
+        Eigen::Map<const Eigen::VectorXd>(r->values().data(), r->values_size());
+    if (absl::Status s = WriteFieldFile(client, a.mesh, *id, a.out, field, {"fuzzy_geodesic"});
+        !s.ok()) {
+      return s;
+    }
+    out.json.BeginObject().Key("mesh").String(*id).Key("out").String(a.out);
+    out.json.Key("sigma").Double(r->sigma()).EndObject();
+    out.text = absl::StrFormat("wrote %s (sigma = %.6g)\n", a.out, r->sigma());
+    return absl::OkStatus();
+  });
 }
 
 int Ic(const GlobalArgs& g, const IcArgs& a) {
-  absl::StatusOr<std::vector<int32_t>> points = ParseIds(a.points, "--points");
-  if (!points.ok()) return Fail(points.status());
-  absl::StatusOr<v1::DistanceOptions> d = ToProto(a.distance);
-  if (!d.ok()) return Fail(d.status());
-  absl::StatusOr<v1::IcOptions> ic = IcToProto(a.sigma, a.p, a.weighting, a.normalize);
-  if (!ic.ok()) return Fail(ic.status());
-  FuzzyGeoClient client = MakeClient(g);
-  absl::StatusOr<std::string> id = client.ResolveMesh(a.mesh, Progress("upload " + a.mesh));
-  if (!id.ok()) return Fail(id.status());
-  v1::GetIntersectionConfigurationRequest request;
-  request.set_mesh_id(*id);
-  request.mutable_points()->Add(points->begin(), points->end());
-  *request.mutable_ic() = *ic;
-  *request.mutable_distance() = *d;
-  absl::StatusOr<v1::GetIntersectionConfigurationResponse> r =
-      client.GetIntersectionConfiguration(request);
-  if (!r.ok()) return Fail(r.status());
-  const int P = r->num_pairs();
-  if (!a.out.empty()) {
-    Eigen::MatrixXd m(P, P);
-    for (int i = 0; i < P; ++i) {
-      for (int j = 0; j < P; ++j) m(i, j) = r->matrix(i * P + j);
+  return RunVerb(g, [&](FuzzyGeoClient& client, Output& out) -> absl::Status {
+    absl::StatusOr<std::vector<int32_t>> points = ParseIds(a.points, "--points");
+    if (!points.ok()) return points.status();
+    absl::StatusOr<v1::DistanceOptions> d = ToProto(a.distance);
+    if (!d.ok()) return d.status();
+    absl::StatusOr<v1::IcOptions> ic = IcToProto(a.sigma, a.p, a.weighting, a.normalize);
+    if (!ic.ok()) return ic.status();
+    absl::StatusOr<std::string> id = Resolve(client, a.mesh);
+    if (!id.ok()) return id.status();
+    v1::GetIntersectionConfigurationRequest request;
+    request.set_mesh_id(*id);
+    request.mutable_points()->Add(points->begin(), points->end());
+    *request.mutable_ic() = *ic;
+    *request.mutable_distance() = *d;
+    absl::StatusOr<v1::GetIntersectionConfigurationResponse> r =
+        client.GetIntersectionConfiguration(request);
+    if (!r.ok()) return r.status();
+    const int P = r->num_pairs();
+    if (!a.out.empty()) {
+      Eigen::MatrixXd m(P, P);
+      for (int i = 0; i < P; ++i) {
+        for (int j = 0; j < P; ++j) m(i, j) = r->matrix(i * P + j);
+      }
+      if (absl::Status s = WriteFields(a.out, m, {}, nullptr); !s.ok()) return s;
     }
-    if (absl::Status s = WriteFields(a.out, m, {}, nullptr); !s.ok()) return Fail(s);
-  }
-  if (g.json) {
-    JsonWriter j;
+    JsonWriter& j = out.json;
     j.BeginObject().Key("mesh").String(*id).Key("m").Int(r->m()).Key("num_pairs").Int(P);
     j.Key("sigma").Double(r->sigma()).Key("matrix").DoubleArray(r->matrix()).EndObject();
-    PrintJson(j);
-    return 0;
-  }
-  std::printf("intersection configuration: m = %d points, %d x %d over pairs i <= j, sigma = %.6g\n",
-              r->m(), P, P, r->sigma());
-  if (P <= 10) {
-    for (int i = 0; i < P; ++i) {
-      for (int j = 0; j < P; ++j) std::printf(" %10.4g", r->matrix(i * P + j));
-      std::printf("\n");
+    std::string& t = out.text;
+    absl::StrAppendFormat(
+        &t, "intersection configuration: m = %d points, %d x %d over pairs i <= j, sigma = %.6g\n",
+        r->m(), P, P, r->sigma());
+    if (P <= 10) {
+      for (int i = 0; i < P; ++i) {
+        for (int k = 0; k < P; ++k) absl::StrAppendFormat(&t, " %10.4g", r->matrix(i * P + k));
+        t += "\n";
+      }
+    } else if (a.out.empty()) {
+      t += "(matrix not shown: use --out F.csv or --json)\n";
     }
-  } else if (a.out.empty()) {
-    std::printf("(matrix not shown: use --out F.csv or --json)\n");
-  }
-  if (!a.out.empty()) std::printf("wrote %s\n", a.out.c_str());
-  return 0;
+    if (!a.out.empty()) absl::StrAppend(&t, "wrote ", a.out, "\n");
+    return absl::OkStatus();
+  });
 }
 
 int Rank(const GlobalArgs& g, const RankArgs& a) {
-  absl::StatusOr<std::vector<int32_t>> sp = ParseIds(a.source_points, "--src-points");
-  if (!sp.ok()) return Fail(sp.status());
-  absl::StatusOr<std::vector<int32_t>> tp = ParseIds(a.target_points, "--dst-points");
-  if (!tp.ok()) return Fail(tp.status());
-  absl::StatusOr<v1::ScoringOptions> scoring = ScoringToProto(a.scoring);
-  if (!scoring.ok()) return Fail(scoring.status());
-  v1::RankPermutationsRequest request;
-  absl::StatusOr<v1::SearchMethod> search = ParseChoice<v1::SearchMethod>(
-      "--search", a.search,
-      {{"exhaustive", v1::SEARCH_METHOD_EXHAUSTIVE}, {"exact", v1::SEARCH_METHOD_EXACT}});
-  if (!search.ok()) return Fail(search.status());
-  request.set_search(*search);
-  for (const std::string& map : a.rank_of) {
-    absl::StatusOr<std::vector<int32_t>> m = ParseIds(map, "--rank-of");
-    if (!m.ok()) return Fail(m.status());
-    request.add_rank_of()->mutable_map()->Add(m->begin(), m->end());
-  }
-  FuzzyGeoClient client = MakeClient(g);
-  absl::StatusOr<std::string> src = client.ResolveMesh(a.source, Progress("upload " + a.source));
-  if (!src.ok()) return Fail(src.status());
-  absl::StatusOr<std::string> dst = client.ResolveMesh(a.target, Progress("upload " + a.target));
-  if (!dst.ok()) return Fail(dst.status());
-  request.mutable_source()->set_mesh_id(*src);
-  request.mutable_source()->mutable_points()->Add(sp->begin(), sp->end());
-  request.mutable_target()->set_mesh_id(*dst);
-  request.mutable_target()->mutable_points()->Add(tp->begin(), tp->end());
-  *request.mutable_scoring() = *scoring;
-  request.set_top_k(a.top);
-  absl::StatusOr<v1::RankPermutationsResponse> r = client.RankPermutations(request);
-  if (!r.ok()) return Fail(r.status());
-  if (!a.picture.empty()) {
-    if (absl::Status s = WritePicture(client, a.source, *src, a.target, *dst, *sp, *tp,
-                                      r->results(), a.picture_result, a.picture);
-        !s.ok()) {
-      return Fail(s);
+  return RunVerb(g, [&](FuzzyGeoClient& client, Output& out) -> absl::Status {
+    std::vector<int32_t> tp;
+    absl::StatusOr<std::vector<int32_t>> sp = ParsePointSets(a.source_points, a.target_points, &tp);
+    if (!sp.ok()) return sp.status();
+    absl::StatusOr<v1::ScoringOptions> scoring = ScoringToProto(a.scoring);
+    if (!scoring.ok()) return scoring.status();
+    v1::RankPermutationsRequest request;
+    absl::StatusOr<v1::SearchMethod> search =
+        Choice<RankMethod, v1::SearchMethod>("--search", a.search, ParseRankMethod);
+    if (!search.ok()) return search.status();
+    request.set_search(*search);
+    for (const std::string& map : a.rank_of) {
+      absl::StatusOr<std::vector<int32_t>> m = ParseIds(map, "--rank-of");
+      if (!m.ok()) return m.status();
+      request.add_rank_of()->mutable_map()->Add(m->begin(), m->end());
     }
-  }
-  PrintScoredMaps(g, r->results(), r->nodes(), &*r);
-  return 0;
+    absl::StatusOr<std::string> src = Resolve(client, a.source);
+    if (!src.ok()) return src.status();
+    absl::StatusOr<std::string> dst = Resolve(client, a.target);
+    if (!dst.ok()) return dst.status();
+    request.mutable_source()->set_mesh_id(*src);
+    request.mutable_source()->mutable_points()->Add(sp->begin(), sp->end());
+    request.mutable_target()->set_mesh_id(*dst);
+    request.mutable_target()->mutable_points()->Add(tp.begin(), tp.end());
+    *request.mutable_scoring() = *scoring;
+    request.set_top_k(a.top);
+    absl::StatusOr<v1::RankPermutationsResponse> r = client.RankPermutations(request);
+    if (!r.ok()) return r.status();
+    if (!a.picture.empty()) {
+      if (absl::Status s = WritePicture(client, a.source, *src, a.target, *dst, *sp, tp,
+                                        r->results(), a.picture_result, a.picture);
+          !s.ok()) {
+        return s;
+      }
+    }
+    ScoredMapsOutput(r->results(), r->nodes(), &*r, out);
+    return absl::OkStatus();
+  });
 }
 
 int Beam(const GlobalArgs& g, const BeamArgs& a) {
-  absl::StatusOr<std::vector<int32_t>> sp = ParseIds(a.source_points, "--src-points");
-  if (!sp.ok()) return Fail(sp.status());
-  absl::StatusOr<std::vector<int32_t>> tp = ParseIds(a.target_points, "--dst-points");
-  if (!tp.ok()) return Fail(tp.status());
-  absl::StatusOr<v1::ScoringOptions> scoring = ScoringToProto(a.scoring);
-  if (!scoring.ok()) return Fail(scoring.status());
-  FuzzyGeoClient client = MakeClient(g);
-  absl::StatusOr<std::string> src = client.ResolveMesh(a.source, Progress("upload " + a.source));
-  if (!src.ok()) return Fail(src.status());
-  absl::StatusOr<std::string> dst = client.ResolveMesh(a.target, Progress("upload " + a.target));
-  if (!dst.ok()) return Fail(dst.status());
-  v1::BeamSearchRequest request;
-  request.mutable_source()->set_mesh_id(*src);
-  request.mutable_source()->mutable_points()->Add(sp->begin(), sp->end());
-  request.mutable_target()->set_mesh_id(*dst);
-  request.mutable_target()->mutable_points()->Add(tp->begin(), tp->end());
-  *request.mutable_scoring() = *scoring;
-  request.set_top_k(a.top);
-  request.set_prune_from_level(a.prune_from);
-  request.set_beam_width(a.width);
-  absl::StatusOr<v1::BeamSearchResponse> r = client.BeamSearch(request);
-  if (!r.ok()) return Fail(r.status());
-  if (!a.picture.empty()) {
-    if (absl::Status s = WritePicture(client, a.source, *src, a.target, *dst, *sp, *tp,
-                                      r->results(), a.picture_result, a.picture);
-        !s.ok()) {
-      return Fail(s);
+  return RunVerb(g, [&](FuzzyGeoClient& client, Output& out) -> absl::Status {
+    std::vector<int32_t> tp;
+    absl::StatusOr<std::vector<int32_t>> sp = ParsePointSets(a.source_points, a.target_points, &tp);
+    if (!sp.ok()) return sp.status();
+    absl::StatusOr<v1::ScoringOptions> scoring = ScoringToProto(a.scoring);
+    if (!scoring.ok()) return scoring.status();
+    absl::StatusOr<std::string> src = Resolve(client, a.source);
+    if (!src.ok()) return src.status();
+    absl::StatusOr<std::string> dst = Resolve(client, a.target);
+    if (!dst.ok()) return dst.status();
+    v1::BeamSearchRequest request;
+    request.mutable_source()->set_mesh_id(*src);
+    request.mutable_source()->mutable_points()->Add(sp->begin(), sp->end());
+    request.mutable_target()->set_mesh_id(*dst);
+    request.mutable_target()->mutable_points()->Add(tp.begin(), tp.end());
+    *request.mutable_scoring() = *scoring;
+    request.set_top_k(a.top);
+    request.set_prune_from_level(a.prune_from);
+    request.set_beam_width(a.width);
+    absl::StatusOr<v1::BeamSearchResponse> r = client.BeamSearch(request);
+    if (!r.ok()) return r.status();
+    if (!a.picture.empty()) {
+      if (absl::Status s = WritePicture(client, a.source, *src, a.target, *dst, *sp, tp,
+                                        r->results(), a.picture_result, a.picture);
+          !s.ok()) {
+        return s;
+      }
     }
-  }
-  PrintScoredMaps(g, r->results(), r->nodes(), nullptr);
-  return 0;
+    ScoredMapsOutput(r->results(), r->nodes(), nullptr, out);
+    return absl::OkStatus();
+  });
 }
 
 }  // namespace fuzzygeo::client

@@ -1,6 +1,11 @@
 // The CLI's verbs, one function each, with their arguments already parsed (main.cc owns the
 // command-line parsing, so CLI11 stays in one file). Each returns the process exit code and
-// prints results on stdout (human-readable, or JSON with --json) and errors on stderr.
+// prints results on stdout (human-readable, or JSON with --json) and errors on stderr, all
+// through one path (RunVerb in commands.cc).
+//
+// Options left empty or 0 are unset: the request leaves them unset and the server applies
+// core's defaults (core/pipeline/scoring_options.h and the options structs it holds); names of
+// choices (methods, weightings, ...) are core's (ParseDistanceMethod, ...).
 #ifndef FUZZYGEO_CLIENT_COMMANDS_H_
 #define FUZZYGEO_CLIENT_COMMANDS_H_
 
@@ -19,16 +24,16 @@ struct GlobalArgs {
 };
 
 struct DistanceArgs {
-  std::string method = "heat";    // dijkstra | heat | diffusion | biharmonic
-  double heat_time_factor = 0;    // 0: server default
-  int spectral_eigenpairs = 0;    // diffusion, biharmonic; 0: server default (100)
-  double diffusion_time_factor = 0;  // diffusion: t = factor / lambda_2; 0: default (1)
-  std::string heat_boundary = "averaged";  // heat: averaged | neumann
+  std::string method;             // dijkstra | heat | diffusion | biharmonic; "": default
+  double heat_time_factor = 0;    // 0: default
+  int spectral_eigenpairs = 0;    // diffusion, biharmonic; 0: default
+  double diffusion_time_factor = 0;  // diffusion: t = factor / lambda_2; 0: default
+  std::string heat_boundary;      // heat: averaged | neumann; "": default
 };
 
 struct SigmaArgs {
   double sigma = 0;           // absolute; 0 = unset
-  double sigma_fraction = 0;  // of the point-set diameter; 0 = unset (default 0.1)
+  double sigma_fraction = 0;  // of the point-set diameter; 0 = unset
 };
 
 int Upload(const GlobalArgs& g, const std::vector<std::string>& files);
@@ -40,7 +45,7 @@ int Health(const GlobalArgs& g);
 
 struct FeaturesArgs {
   std::string mesh;
-  int count = 8;
+  int count = 0;  // 0: core's FeatureOptions().count
   double time_scale = 0;
   double min_separation = 0;
   int num_eigenpairs = 0;
@@ -71,20 +76,20 @@ struct IcArgs {
   std::string mesh;
   std::string points;
   SigmaArgs sigma;
-  std::string p = "1";           // a number >= 1 or "inf"
-  std::string weighting = "area";  // area | vertex
-  std::string normalize = "none";  // none | cosine
+  std::string p;          // a number >= 1 or "inf"; "": default
+  std::string weighting;  // area | vertex; "": default
+  std::string normalize;  // none | cosine; "": default
   DistanceArgs distance;
   std::string out;  // optional .csv/.npy of the P x P matrix
 };
 int Ic(const GlobalArgs& g, const IcArgs& a);
 
 struct ScoringArgs {
-  std::string scorer = "icd";  // icd | gdd
+  std::string scorer;  // icd | gdd; "": default
   SigmaArgs sigma;
-  std::string p = "1";
-  std::string weighting = "area";
-  std::string normalize = "none";  // IC normalization: none | cosine
+  std::string p;
+  std::string weighting;
+  std::string normalize;  // IC normalization: none | cosine
   bool gdd_normalize = false;
   DistanceArgs distance;
   // ICD + lambda * HKS descriptor distance (0: plain ICD); the others 0 = server defaults.
@@ -98,8 +103,8 @@ struct RankArgs {
   std::string source, target;
   std::string source_points, target_points;
   ScoringArgs scoring;
-  int top = 16;
-  std::string search = "exact";  // exhaustive | exact
+  int top = 0;         // 0: default
+  std::string search;  // exhaustive | exact; "": default
   std::vector<std::string> rank_of;  // maps "a,b,c"
   std::string picture;  // optional: both meshes with the matched points coloured (.ply)
   int picture_result = 1;  // which result to draw (1 = the best)
@@ -110,7 +115,7 @@ struct BeamArgs {
   std::string source, target;
   std::string source_points, target_points;
   ScoringArgs scoring;
-  int top = 16;
+  int top = 0;  // 0: default
   int prune_from = 0;
   long width = 0;
   std::string picture;
@@ -120,6 +125,9 @@ int Beam(const GlobalArgs& g, const BeamArgs& a);
 
 // The scoring flags as the request message (shared by rank, beam and eval).
 absl::StatusOr<fuzzygeo::v1::ScoringOptions> ScoringToProto(const ScoringArgs& a);
+
+// The distance method a request with these flags uses ("heat" when unset): for messages.
+std::string EffectiveMethodName(const DistanceArgs& a);
 
 }  // namespace fuzzygeo::client
 

@@ -17,6 +17,8 @@
 #include "client/client.h"
 #include "core/eval/manifest.h"
 #include "core/eval/manifest_eval.h"
+#include "core/geodesic/distance_solver.h"
+#include "core/ic/intersection_configuration.h"
 
 namespace fuzzygeo::client {
 namespace {
@@ -136,8 +138,37 @@ class RpcEvalBackend final : public EvalBackend {
   std::map<std::string, v1::ScoringOptions> scorers_;
 };
 
-bool IsSpectral(const std::string& method) {
-  return method == "diffusion" || method == "biharmonic";
+// One line naming every setting in effect, unset flags shown with core's defaults.
+std::string SettingsLine(const ScoringArgs& s) {
+  const DistanceOptions distance;
+  const IcOptions ic;
+  const std::string method = EffectiveMethodName(s.distance);
+  std::string spectral;
+  if (method == "diffusion" || method == "biharmonic") {
+    spectral = absl::StrCat(
+        " (", s.distance.spectral_eigenpairs == 0 ? distance.spectral_eigenpairs
+                                                  : s.distance.spectral_eigenpairs,
+        " eigenpairs",
+        method == "diffusion"
+            ? absl::StrCat(", t = ",
+                           s.distance.diffusion_time_factor == 0 ? distance.diffusion_time_factor
+                                                                 : s.distance.diffusion_time_factor,
+                           " / lambda_2")
+            : "",
+        ")");
+  }
+  return absl::StrCat(
+      "distance ", method, ", sigma ",
+      s.sigma.sigma != 0
+          ? absl::StrCat(s.sigma.sigma, " absolute")
+          : absl::StrCat(s.sigma.sigma_fraction != 0 ? s.sigma.sigma_fraction : ic.sigma.value,
+                         " of the point-set diameter"),
+      spectral, s.hks_weight > 0 ? absl::StrCat(", ICD + ", s.hks_weight, " * HKS") : "",
+      ", IC p = ", s.p.empty() ? absl::StrCat(ic.p) : s.p, ", weighting ",
+      s.weighting.empty() ? std::string(IcWeightingName(ic.weighting)) : s.weighting,
+      ", normalization ",
+      s.normalize.empty() ? std::string(IcNormalizationName(ic.normalization)) : s.normalize,
+      ", GDD ", s.gdd_normalize ? "normalised by each mesh's point-set diameter" : "raw");
 }
 
 }  // namespace
@@ -194,31 +225,7 @@ int Eval(const GlobalArgs& g, const EvalArgs& a) {
   }
   const double total = std::chrono::duration<double>(Clock::now() - start_all).count();
 
-  const std::string settings = absl::StrCat(
-      "distance ", a.scoring.distance.method, ", sigma ",
-      a.scoring.sigma.sigma != 0 ? absl::StrCat(a.scoring.sigma.sigma, " absolute")
-                                 : absl::StrCat(a.scoring.sigma.sigma_fraction != 0
-                                                    ? a.scoring.sigma.sigma_fraction
-                                                    : 0.1,
-                                                " of the point-set diameter"),
-      IsSpectral(a.scoring.distance.method)
-          ? absl::StrCat(" (", a.scoring.distance.spectral_eigenpairs == 0
-                                   ? 100
-                                   : a.scoring.distance.spectral_eigenpairs,
-                         " eigenpairs",
-                         a.scoring.distance.method == "diffusion"
-                             ? absl::StrCat(", t = ",
-                                            a.scoring.distance.diffusion_time_factor == 0
-                                                ? 1.0
-                                                : a.scoring.distance.diffusion_time_factor,
-                                            " / lambda_2")
-                             : "",
-                         ")")
-          : "",
-      a.scoring.hks_weight > 0 ? absl::StrCat(", ICD + ", a.scoring.hks_weight, " * HKS") : "",
-      ", IC p = ", a.scoring.p, ", weighting ", a.scoring.weighting, ", normalization ",
-      a.scoring.normalize, ", GDD ",
-      a.scoring.gdd_normalize ? "normalised by each mesh's point-set diameter" : "raw");
+  const std::string settings = SettingsLine(a.scoring);
   if (!a.report_dir.empty()) {
     if (absl::Status s = WriteManifestReport(a.report_dir, results, total, settings); !s.ok()) {
       return Fail(s);

@@ -10,60 +10,105 @@
 
 #include <CLI/CLI.hpp>
 
+#include "absl/strings/str_cat.h"
 #include "client/commands.h"
 #include "client/eval.h"
+#include "core/features/feature_points.h"
+#include "core/geodesic/distance_solver.h"
+#include "core/ic/intersection_configuration.h"
+#include "core/pipeline/scoring_options.h"
+#include "core/search/beam_search.h"
+#include "core/search/permutation_ranking.h"
+#include "core/spectral/laplace_beltrami.h"
 
 namespace {
 
 using namespace fuzzygeo::client;
+using fuzzygeo::BeamOptions;
+using fuzzygeo::DistanceOptions;
+using fuzzygeo::FeatureOptions;
+using fuzzygeo::HksDescriptorOptions;
+using fuzzygeo::IcOptions;
+using fuzzygeo::RankOptions;
+using fuzzygeo::ScoringOptions;
+
+// Help text with core's default for an option left unset (the server applies it).
+template <typename T>
+std::string WithDefault(const std::string& help, const T& value) {
+  return absl::StrCat(help, " (default ", value, ")");
+}
+
+std::string SigmaDefault() {
+  const fuzzygeo::Sigma s = IcOptions().sigma;
+  return s.kind == fuzzygeo::Sigma::Kind::kAbsolute
+             ? absl::StrCat("unset: an absolute sigma of ", s.value)
+             : absl::StrCat(s.value);
+}
 
 // The parameters of every distance method (--method itself is added by the caller).
 void AddMethodParameters(CLI::App* cmd, DistanceArgs* d) {
+  const DistanceOptions defaults;
   cmd->add_option("--heat-time", d->heat_time_factor,
-                  "heat method time step factor c in t = c * mean_edge_length^2 (default 1)");
+                  WithDefault("heat method time step factor c in t = c * mean_edge_length^2",
+                              defaults.heat_time_factor));
   cmd->add_option("--heat-boundary", d->heat_boundary,
-                  "heat method on meshes with boundary: averaged (Neumann and Dirichlet, "
-                  "Crane et al.) or neumann")
-      ->capture_default_str();
+                  WithDefault("heat method on meshes with boundary: averaged (Neumann and "
+                              "Dirichlet, Crane et al.) or neumann",
+                              fuzzygeo::HeatBoundaryName(defaults.heat_boundary)));
   cmd->add_option("--spectral-eigenpairs", d->spectral_eigenpairs,
-                  "diffusion, biharmonic: Laplace-Beltrami eigenpairs (0: the server's 100)");
+                  WithDefault("diffusion, biharmonic: Laplace-Beltrami eigenpairs",
+                              defaults.spectral_eigenpairs));
   cmd->add_option("--diffusion-time", d->diffusion_time_factor,
-                  "diffusion: time t = factor / lambda_2 on the unit-area mesh (0: 1)");
+                  WithDefault("diffusion: time t = factor / lambda_2 on the unit-area mesh",
+                              defaults.diffusion_time_factor));
 }
 
 void AddDistance(CLI::App* cmd, DistanceArgs* d) {
-  cmd->add_option("--method", d->method, "distance: dijkstra, heat, diffusion or biharmonic")
-      ->capture_default_str();
+  cmd->add_option("--method", d->method,
+                  WithDefault("distance: dijkstra, heat, diffusion or biharmonic",
+                              fuzzygeo::DistanceMethodName(DistanceOptions().method)));
   AddMethodParameters(cmd, d);
 }
 
 void AddHks(CLI::App* cmd, ScoringArgs* s) {
+  const HksDescriptorOptions hks;
   cmd->add_option("--hks-weight", s->hks_weight,
-                  "ICD + lambda * HKS descriptor distance of matched points, lambda per ICD "
-                  "term (0: plain ICD)");
-  cmd->add_option("--hks-times", s->hks_times, "HKS descriptor: number of times (0: 6)");
+                  WithDefault("ICD + lambda * HKS descriptor distance of matched points, lambda "
+                              "per ICD term (0: plain ICD)",
+                              ScoringOptions().hks_weight));
+  cmd->add_option("--hks-times", s->hks_times,
+                  WithDefault("HKS descriptor: number of times", hks.num_times));
   cmd->add_option("--hks-min-time", s->hks_min_time,
-                  "HKS descriptor: smallest time, times lambda_2 (0: 0.25)");
+                  WithDefault("HKS descriptor: smallest time, times lambda_2", hks.min_time_factor));
   cmd->add_option("--hks-max-time", s->hks_max_time,
-                  "HKS descriptor: largest time, times lambda_2 (0: 4)");
+                  WithDefault("HKS descriptor: largest time, times lambda_2", hks.max_time_factor));
   cmd->add_option("--hks-eigenpairs", s->hks_eigenpairs,
-                  "HKS descriptor: Laplace-Beltrami eigenpairs (0: 100)");
+                  WithDefault("HKS descriptor: Laplace-Beltrami eigenpairs", hks.num_eigenpairs));
 }
 
 void AddSigma(CLI::App* cmd, SigmaArgs* s) {
   cmd->add_option("--sigma", s->sigma, "absolute sigma of Eq. 1, in mesh units");
   cmd->add_option("--sigma-fraction", s->sigma_fraction,
-                  "sigma as a fraction of the point set's geodesic diameter (default 0.1)");
+                  "sigma as a fraction of the point set's geodesic diameter (default " +
+                      SigmaDefault() + ")");
+}
+
+// The IC's p-norm, weighting and normalization (Definition 4.2 and beyond).
+void AddIcNorm(CLI::App* cmd, std::string* p, std::string* weighting, std::string* normalize) {
+  const IcOptions ic;
+  cmd->add_option("--p", *p, WithDefault("IC p-norm: a number >= 1 or inf", ic.p));
+  cmd->add_option("--weighting", *weighting,
+                  WithDefault("IC weighting: area or vertex", fuzzygeo::IcWeightingName(ic.weighting)));
+  cmd->add_option("--normalize", *normalize,
+                  WithDefault("IC normalization: none or cosine",
+                              fuzzygeo::IcNormalizationName(ic.normalization)));
 }
 
 void AddScoring(CLI::App* cmd, ScoringArgs* s) {
-  cmd->add_option("--scorer", s->scorer, "icd or gdd")->capture_default_str();
+  cmd->add_option("--scorer", s->scorer,
+                  WithDefault("icd or gdd", fuzzygeo::ScorerKindName(ScoringOptions().scorer)));
   AddSigma(cmd, &s->sigma);
-  cmd->add_option("--p", s->p, "IC p-norm: a number >= 1 or inf")->capture_default_str();
-  cmd->add_option("--weighting", s->weighting, "IC weighting: area or vertex")
-      ->capture_default_str();
-  cmd->add_option("--normalize", s->normalize, "IC normalization: none or cosine")
-      ->capture_default_str();
+  AddIcNorm(cmd, &s->p, &s->weighting, &s->normalize);
   cmd->add_flag("--gdd-normalize", s->gdd_normalize,
                 "GDD: divide distances by each mesh's point-set diameter");
   AddDistance(cmd, &s->distance);
@@ -112,11 +157,13 @@ int main(int argc, char** argv) {
   FeaturesArgs fa;
   auto* features = app.add_subcommand("features", "feature points: most persistent HKS maxima");
   features->add_option("mesh", fa.mesh, "mesh file or id")->required();
-  features->add_option("--count", fa.count, "how many points (m)")->capture_default_str();
+  features->add_option("--count", fa.count, WithDefault("how many points (m)", FeatureOptions().count));
   features->add_option("--time", fa.time_scale, "HKS time scale on the unit-area mesh (0: default)");
   features->add_option("--min-separation", fa.min_separation,
                        "minimum geodesic distance between points, as a fraction of the diameter");
-  features->add_option("--eigenpairs", fa.num_eigenpairs, "Laplace-Beltrami eigenpairs (0: default)");
+  features->add_option("--eigenpairs", fa.num_eigenpairs,
+                       WithDefault("Laplace-Beltrami eigenpairs",
+                                   fuzzygeo::SpectrumOptions().num_eigenpairs));
   features->add_option("--out", fa.out, "also write the HKS field (.ply, .csv, .npy)");
   features->callback([&] { code = Features(g, fa); });
 
@@ -145,9 +192,7 @@ int main(int argc, char** argv) {
   ic->add_option("mesh", ia.mesh, "mesh file or id")->required();
   ic->add_option("--points", ia.points, "vertex ids, comma-separated")->required();
   AddSigma(ic, &ia.sigma);
-  ic->add_option("--p", ia.p, "p-norm: a number >= 1 or inf")->capture_default_str();
-  ic->add_option("--weighting", ia.weighting, "area or vertex")->capture_default_str();
-  ic->add_option("--normalize", ia.normalize, "none or cosine")->capture_default_str();
+  AddIcNorm(ic, &ia.p, &ia.weighting, &ia.normalize);
   AddDistance(ic, &ia.distance);
   ic->add_option("--out", ia.out, "write the P x P matrix (.csv or .npy)");
   ic->callback([&] { code = Ic(g, ia); });
@@ -159,8 +204,9 @@ int main(int argc, char** argv) {
   rank->add_option("--src-points", ra.source_points, "source vertex ids")->required();
   rank->add_option("--dst-points", ra.target_points, "target vertex ids (same count)")->required();
   AddScoring(rank, &ra.scoring);
-  rank->add_option("--top", ra.top, "how many permutations")->capture_default_str();
-  rank->add_option("--search", ra.search, "exhaustive or exact")->capture_default_str();
+  rank->add_option("--top", ra.top, WithDefault("how many permutations", RankOptions().top_k));
+  rank->add_option("--search", ra.search,
+                   WithDefault("exhaustive or exact", fuzzygeo::RankMethodName(RankOptions().method)));
   rank->add_option("--rank-of", ra.rank_of, "report the rank of this map (repeatable)");
   rank->add_option("--picture", ra.picture, "write both meshes with matched points coloured (.ply)");
   rank->add_option("--picture-result", ra.picture_result, "which result to draw (1 = best)");
@@ -173,8 +219,9 @@ int main(int argc, char** argv) {
   beam->add_option("--src-points", ba.source_points, "m source vertex ids")->required();
   beam->add_option("--dst-points", ba.target_points, "m' >= m target vertex ids")->required();
   AddScoring(beam, &ba.scoring);
-  beam->add_option("--top", ba.top, "how many maps")->capture_default_str();
-  beam->add_option("--prune-from", ba.prune_from, "first level that is pruned (0: the paper's 5)");
+  beam->add_option("--top", ba.top, WithDefault("how many maps", BeamOptions().top_k));
+  beam->add_option("--prune-from", ba.prune_from,
+                   WithDefault("first level that is pruned", BeamOptions().prune_from_level));
   beam->add_option("--width", ba.width, "nodes kept per level (0: the paper's rule)");
   beam->add_option("--picture", ba.picture, "write both meshes with matched points coloured (.ply)");
   beam->add_option("--picture-result", ba.picture_result, "which result to draw (1 = best)");
@@ -200,23 +247,21 @@ int main(int argc, char** argv) {
                                             "absolute sigma of Eq. 1, in mesh units");
   CLI::Option* fraction_opt =
       eval->add_option("--sigma-fraction", ea.scoring.sigma.sigma_fraction,
-                       "sigma as a fraction of the point set's geodesic diameter (default 0.1)");
-  CLI::Option* p_opt =
-      eval->add_option("--p", ea.scoring.p, "IC p-norm: a number >= 1 or inf")->capture_default_str();
-  eval->add_option("--weighting", ea.scoring.weighting, "IC weighting: area or vertex")
-      ->capture_default_str();
-  CLI::Option* normalize_opt =
-      eval->add_option("--normalize", ea.scoring.normalize, "IC normalization: none or cosine")
-          ->capture_default_str();
+                       "sigma as a fraction of the point set's geodesic diameter (default " +
+                           SigmaDefault() + ")");
+  AddIcNorm(eval, &ea.scoring.p, &ea.scoring.weighting, &ea.scoring.normalize);
+  CLI::Option* p_opt = eval->get_option("--p");
+  CLI::Option* normalize_opt = eval->get_option("--normalize");
   eval->add_flag("--gdd-normalize,!--gdd-raw", ea.scoring.gdd_normalize,
                  "GDD on distances divided by each mesh's point-set diameter (default on)");
   CLI::Option* method_opt =
       eval->add_option("--method", ea.scoring.distance.method,
-                       "distance: dijkstra, heat, diffusion or biharmonic")
-          ->capture_default_str();
+                       WithDefault("distance: dijkstra, heat, diffusion or biharmonic",
+                                   fuzzygeo::DistanceMethodName(DistanceOptions().method)));
   AddMethodParameters(eval, &ea.scoring.distance);
   AddHks(eval, &ea.scoring);
-  eval->add_option("--prune-from", ea.prune_from, "beam manifests: first pruned level (0: 5)");
+  eval->add_option("--prune-from", ea.prune_from,
+                   WithDefault("beam manifests: first pruned level", BeamOptions().prune_from_level));
   eval->add_option("--width", ea.beam_width, "beam manifests: nodes per level (0: the paper's rule)");
   eval->add_option("--max-pairs", ea.max_pairs, "only the first N pairs of each manifest (0: all)");
   eval->add_flag("--auto", ea.automatic,

@@ -20,6 +20,7 @@
 namespace fuzzygeo::testing {
 namespace {
 
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 std::string WriteMesh(const Mesh& m, const std::string& name) {
@@ -134,7 +135,8 @@ TEST_F(IntegrationTest, HeatBoundaryConditionEndToEnd) {
   CommandResult bad = Cli({"distances", path, "--from", "0", "--heat-boundary", "dirichlet",
                            "--out", dir + "/x.npy"});
   EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_THAT(bad.err, HasSubstr("--heat-boundary: 'dirichlet' is not averaged or neumann"));
+  EXPECT_THAT(bad.err, AllOf(HasSubstr("--heat-boundary: "), HasSubstr("'dirichlet'"),
+                             HasSubstr("averaged or neumann")));
 }
 
 TEST_F(IntegrationTest, ErrorsHaveTheRightCodeAndSayWhy) {

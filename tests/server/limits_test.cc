@@ -123,7 +123,8 @@ TEST_F(LimitsTest, SourcesFeaturesAndEigenpairs) {
                 "count = 5 exceeds the server's limit of 4 (--max-feature-count)");
   ExpectRefused(Cli({"features", s, "--count", "2", "--eigenpairs", "11"}), "RESOURCE_EXHAUSTED",
                 "num_eigenpairs = 11 exceeds the server's limit of 10 (--max-eigenpairs)");
-  ExpectRefused(Cli({"features", s, "--count", "0"}), "INVALID_ARGUMENT", "count = 0 must be >= 1");
+  // --count 0 means the default (8), so the server's check is reached with a negative count.
+  ExpectRefused(Cli({"features", s, "--count", "-1"}), "INVALID_ARGUMENT", "count = -1 must be >= 1");
 }
 
 TEST_F(LimitsTest, ResponsesLargerThanAMessage) {
