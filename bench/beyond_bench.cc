@@ -37,8 +37,10 @@
 #include "absl/strings/str_format.h"
 #include "bench/bench_util.h"
 #include "core/eval/figure5.h"
+#include "core/eval/in_process_backend.h"
 #include "core/eval/landmarks.h"
 #include "core/eval/manifest.h"
+#include "core/eval/manifest_eval.h"
 #include "core/eval/svg_line_chart.h"
 #include "core/spectral/laplace_beltrami.h"
 #include "core/geodesic/distance_solver.h"
@@ -47,6 +49,8 @@
 #include "core/ic/intersection_configuration.h"
 #include "core/mesh/mesh_data.h"
 #include "core/mesh/mesh_io.h"
+#include "core/pipeline/derived_data.h"
+#include "core/pipeline/scoring_options.h"
 #include "core/search/permutation_ranking.h"
 #include "core/util/file_util.h"
 
@@ -128,11 +132,6 @@ void Truncation(const std::string& shrec) {
 
 // ------------------------------------------------------------------------------ 1. sweep
 
-struct SweepMesh {
-  std::shared_ptr<const MeshData> data;
-  PointSetDistances distances;
-};
-
 void SigmaSweep(const std::string& shrec, const std::string& out_dir) {
   const std::vector<std::string> names = {"octopus-tips", "human-extremities-paper",
                                           "human-extremities", "ant-extremities", "hand-tips"};
@@ -144,43 +143,26 @@ void SigmaSweep(const std::string& shrec, const std::string& out_dir) {
   first.y_max = all.y_max = 1;
   Table table({"manifest", "statistic", "0.02", "0.03", "0.05", "0.075", "0.1", "0.15", "0.2",
                "0.3", "0.5"});
+  // One pipeline for the whole sweep: each mesh's distances are computed once, the IC per sigma.
+  InMemoryDerivedData data;
+  InProcessEvalBackend backend(&data, {});
+  EvalOptions eval;
+  eval.scorers = {"icd"};
+  eval.jobs = 1;
   for (size_t n = 0; n < names.size(); ++n) {
     const Manifest m = Check(LoadManifest(absl::StrCat(shrec, "/manifests/", names[n], ".json")),
                              names[n]);
-    std::map<int, SweepMesh> meshes;
-    for (int id : m.ids) {
-      SweepMesh sm;
-      sm.data = Check(PrepareMesh(Check(ReadMeshFromFile(m.MeshPath(shrec, id)), "read")),
-                      "prepare");
-      const auto landmarks = Check(ReadLandmarkVertexIds(m.LandmarksPath(shrec, id)), "gt");
-      const auto points = Check(SelectLandmarks(landmarks, m.points), "points");
-      auto solver = Check(CreateDistanceSolver(sm.data, Heat()), "solver");
-      sm.distances = Check(ComputePointSetDistances(*solver, points), "distances");
-      meshes.emplace(id, std::move(sm));
-    }
     LineSeries s1{m.name, kColors[n % 8]}, s2{m.name, kColors[n % 8]};
     std::vector<std::string> row1 = {m.name, "first = 1"}, row2 = {m.name, "all k in first k"};
     for (double sigma : kSigmas) {
-      IcOptions ic;
-      ic.p = 4;
-      ic.sigma = Sigma::FractionOfDiameter(sigma);
-      ic.normalization = IcNormalization::kCosine;
-      std::map<int, IntersectionConfiguration> ics;
-      for (const auto& [id, sm] : meshes) {
-        ics.emplace(id, Check(ComputeIntersectionConfiguration(*sm.data, sm.distances, ic), "ic"));
-      }
-      std::vector<PairStatistics> pairs;
-      for (const auto& [a, b] : m.Pairs()) {
-        auto scorer = Check(MakeIcdScorer(ics.at(a), ics.at(b)), "scorer");
-        RankOptions o;
-        o.top_k = static_cast<int>(m.correct.size());
-        o.rank_of = m.correct;
-        const RankResult r = Check(RankPermutations(*scorer, o), "rank");
-        std::vector<CorrectMapRank> ranks;
-        for (const MapRank& mr : r.ranks) ranks.push_back({mr.score, mr.better, mr.tied});
-        pairs.push_back(Figure5Statistics(ranks));
-      }
-      const Figure5Summary s = Summarize(pairs, static_cast<int>(m.correct.size()));
+      ScoringOptions scoring;
+      scoring.distance = Heat();
+      scoring.ic.p = 4;
+      scoring.ic.sigma = Sigma::FractionOfDiameter(sigma);
+      scoring.ic.normalization = IcNormalization::kCosine;
+      backend.SetScorer("icd", scoring);
+      const ManifestResult r = Check(EvaluateManifest(m, shrec, backend, eval), "eval");
+      const Figure5Summary& s = r.permutation.front().summary;
       s1.x.push_back(sigma);
       s1.y.push_back(s.first_correct_is_1);
       s2.x.push_back(sigma);

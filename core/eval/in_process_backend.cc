@@ -12,12 +12,18 @@
 namespace fuzzygeo {
 
 absl::StatusOr<std::string> InProcessEvalBackend::AddMesh(const std::string& path) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = handles_.find(path);
+    if (it != handles_.end()) return it->second;
+  }
   absl::StatusOr<fuzzygeo::Mesh> mesh = ReadMeshFromFile(path);
   if (!mesh.ok()) return mesh.status();
   absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(*std::move(mesh));
   if (!data.ok()) return data.status();
   std::lock_guard<std::mutex> lock(mu_);
   meshes_.emplace((*data)->id, *data);
+  handles_[path] = (*data)->id;
   return (*data)->id;
 }
 

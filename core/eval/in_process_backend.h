@@ -1,7 +1,8 @@
 // An EvalBackend that computes in this process through core's pipeline (DerivedData +
 // MakeScorer + core/search), for benches, tests and tuning: the same figures the service
 // produces for `fuzzygeo eval`, without a server. Defaults follow the service's: top_k = the
-// number of correct maps, exact search, beam pruning from min(5, m).
+// number of correct maps, exact search, beam pruning from min(5, m). Each mesh file is read and
+// prepared once, whatever the number of evaluations.
 #ifndef FUZZYGEO_CORE_EVAL_IN_PROCESS_BACKEND_H_
 #define FUZZYGEO_CORE_EVAL_IN_PROCESS_BACKEND_H_
 
@@ -40,6 +41,11 @@ class InProcessEvalBackend final : public EvalBackend {
       absl::Span<const VertexId> sources) override;
   absl::StatusOr<double> SurfaceArea(const EvalMesh& mesh) override;
 
+  // Adds or replaces a scorer's configuration (not while an evaluation runs).
+  void SetScorer(const std::string& name, const ScoringOptions& options) {
+    scorers_[name] = options;
+  }
+
   // The prepared mesh of a handle returned by AddMesh.
   absl::StatusOr<std::shared_ptr<const MeshData>> Mesh(const std::string& handle) const;
 
@@ -50,6 +56,7 @@ class InProcessEvalBackend final : public EvalBackend {
   std::map<std::string, ScoringOptions> scorers_;
   mutable std::mutex mu_;
   std::map<std::string, std::shared_ptr<const MeshData>> meshes_;  // by handle (mesh id)
+  std::map<std::string, std::string> handles_;  // by path: each file is read once
 };
 
 }  // namespace fuzzygeo

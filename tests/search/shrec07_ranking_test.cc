@@ -15,11 +15,10 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "core/eval/landmarks.h"
-#include "core/geodesic/distance_solver.h"
-#include "core/ic/gdd_scorer.h"
 #include "core/eval/manifest.h"
-#include "core/ic/icd_scorer.h"
 #include "core/mesh/mesh_io.h"
+#include "core/pipeline/derived_data.h"
+#include "core/pipeline/scorer_factory.h"
 #include "core/search/permutation_ranking.h"
 #include "core/util/file_util.h"
 #include "tests/test_data.h"
@@ -30,39 +29,43 @@ namespace {
 struct Category {
   std::vector<int> ids;
   std::vector<std::vector<int>> correct;
-  std::map<int, std::shared_ptr<const MeshData>> meshes;
-  std::map<int, PointSetDistances> distances;
-  std::map<int, IntersectionConfiguration> ics;
+  std::map<int, MeshPoints> meshes;  // the manifest's points on each mesh
+  InMemoryDerivedData data;          // distances and ICs, computed once per setting
 
-  void ComputeIcs(const IcOptions& options) {
-    for (int id : ids) ics[id] = *ComputeIntersectionConfiguration(*meshes[id], distances[id], options);
+  std::unique_ptr<CorrespondenceScorer> Scorer(int a, int b, const ScoringOptions& o) {
+    absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> s =
+        MakeScorer(data, meshes.at(a), meshes.at(b), o);
+    EXPECT_TRUE(s.ok()) << s.status();
+    return *std::move(s);
   }
 };
 
-// Loads every mesh of a manifest: landmarks -> point set -> Dijkstra distances -> IC.
-Category LoadCategory(const std::string& manifest_name) {
+// BASELINES.md's settings: Dijkstra distances, the IC options given (sigma 10%, area weights).
+ScoringOptions Baseline(IcOptions ic = {}) {
+  ScoringOptions o;
+  o.distance.method = DistanceMethod::kDijkstra;
+  o.ic = ic;
+  return o;
+}
+
+// Loads every mesh of a manifest with its point set (landmark rows).
+std::unique_ptr<Category> LoadCategory(const std::string& manifest_name) {
   const std::string dir = testing::Shrec07Dir();
-  Category c;
+  auto c = std::make_unique<Category>();
   const absl::StatusOr<Manifest> manifest =
       LoadManifest(dir + "/manifests/" + manifest_name + ".json");
   EXPECT_TRUE(manifest.ok()) << manifest.status();
   if (!manifest.ok()) return c;
-  c.ids = manifest->ids;
-  const std::vector<int> rows = manifest->points;
-  c.correct = manifest->correct;
-  for (int id : c.ids) {
+  c->ids = manifest->ids;
+  c->correct = manifest->correct;
+  for (int id : c->ids) {
     const std::string name = absl::StrCat(id);
     absl::StatusOr<Mesh> mesh = ReadMeshFromFile(dir + "/meshes/" + name + ".off");
     EXPECT_TRUE(mesh.ok()) << mesh.status();
-    c.meshes[id] = *PrepareMesh(*std::move(mesh));
     const auto landmarks = ReadLandmarkVertexIds(dir + "/gt/" + name + ".vts");
     EXPECT_TRUE(landmarks.ok()) << landmarks.status();
-    const std::vector<VertexId> points = *SelectLandmarks(*landmarks, rows);
-    DistanceOptions o;
-    o.method = DistanceMethod::kDijkstra;
-    c.distances[id] = *ComputePointSetDistances(**CreateDistanceSolver(c.meshes[id], o), points);
+    c->meshes[id] = {*PrepareMesh(*std::move(mesh)), *SelectLandmarks(*landmarks, manifest->points)};
   }
-  c.ComputeIcs(IcOptions{});
   return c;
 }
 
@@ -72,13 +75,13 @@ struct PairStats {
   int64_t worst_identity = 0, median_last = 0, max_last = 0, nodes = 0;
 };
 
-PairStats RankAllPairs(const Category& c, bool expect_identity_in_16) {
+PairStats RankAllPairs(Category& c, const ScoringOptions& scoring, bool expect_identity_in_16) {
   PairStats st;
   std::vector<int64_t> last_correct;
   const int k = static_cast<int>(c.correct.size());
   for (size_t a = 0; a < c.ids.size(); ++a) {
     for (size_t b = a + 1; b < c.ids.size(); ++b) {
-      auto scorer = *MakeIcdScorer(c.ics.at(c.ids[a]), c.ics.at(c.ids[b]));
+      const std::unique_ptr<CorrespondenceScorer> scorer = c.Scorer(c.ids[a], c.ids[b], scoring);
       RankOptions o;
       o.top_k = 16;
       o.rank_of = c.correct;
@@ -119,7 +122,7 @@ void Print(const char* what, const PairStats& st) {
 class Shrec07OctopusTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    if (testing::Shrec07Available()) category_ = new Category(LoadCategory("octopus-tips"));
+    if (testing::Shrec07Available()) category_ = LoadCategory("octopus-tips").release();
   }
   static void TearDownTestSuite() {
     delete category_;
@@ -140,8 +143,7 @@ TEST_F(Shrec07OctopusTest, IdentityIsAmongTheFirst16WithTheMaxNorm) {
   ASSERT_EQ(c.correct[0], (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7}));
   IcOptions o;
   o.p = std::numeric_limits<double>::infinity();
-  c.ComputeIcs(o);
-  const PairStats st = RankAllPairs(c, /*expect_identity_in_16=*/true);
+  const PairStats st = RankAllPairs(c, Baseline(o), /*expect_identity_in_16=*/true);
   Print("octopus-tips, ICD area p=inf, Dijkstra", st);
   EXPECT_EQ(st.pairs, 171);
   EXPECT_EQ(st.identity_in_16, 171);
@@ -155,8 +157,7 @@ TEST_F(Shrec07OctopusTest, IdentityIsAmongTheFirst16WithTheMaxNorm) {
 TEST_F(Shrec07OctopusTest, OneNormReproducesTheBaseline) {
   FUZZYGEO_REQUIRE_SHREC07();
   Category& c = *category_;
-  c.ComputeIcs(IcOptions{});
-  const PairStats st = RankAllPairs(c, /*expect_identity_in_16=*/false);
+  const PairStats st = RankAllPairs(c, Baseline(), /*expect_identity_in_16=*/false);
   Print("octopus-tips, ICD area p=1, Dijkstra", st);
   EXPECT_EQ(st.pairs, 171);
   EXPECT_EQ(st.first_correct, 168);  // 0.982
@@ -172,24 +173,23 @@ TEST(Shrec07RankingTest, ExactEqualsExhaustiveOnRealPairs) {
   FUZZYGEO_REQUIRE_SHREC07();
   for (const char* manifest : {"human-extremities", "hand-tips", "octopus-tips",
                                "ant-extremities"}) {
-    const Category c = LoadCategory(manifest);
-    ASSERT_GE(c.ids.size(), 4u);
+    const std::unique_ptr<Category> c = LoadCategory(manifest);
+    ASSERT_GE(c->ids.size(), 4u);
+    IcOptions max_norm;
+    max_norm.p = std::numeric_limits<double>::infinity();
+    ScoringOptions gdd = Baseline();
+    gdd.scorer = ScorerKind::kGdd;
+    gdd.gdd.normalization = GddNormalization::kPointSetDiameter;
     for (size_t a = 0; a + 1 < 4; ++a) {
-      const int ia = c.ids[a], ib = c.ids[a + 1];
+      const int ia = c->ids[a], ib = c->ids[a + 1];
       std::vector<std::unique_ptr<CorrespondenceScorer>> scorers;
-      scorers.push_back(*MakeIcdScorer(c.ics.at(ia), c.ics.at(ib)));
-      IcOptions max_norm;
-      max_norm.p = std::numeric_limits<double>::infinity();
-      scorers.push_back(*MakeIcdScorer(
-          *ComputeIntersectionConfiguration(*c.meshes.at(ia), c.distances.at(ia), max_norm),
-          *ComputeIntersectionConfiguration(*c.meshes.at(ib), c.distances.at(ib), max_norm)));
-      GddOptions g;
-      g.normalization = GddNormalization::kPointSetDiameter;
-      scorers.push_back(*MakeGddScorer(c.distances.at(ia), c.distances.at(ib), g));
+      for (const ScoringOptions& o : {Baseline(), Baseline(max_norm), gdd}) {
+        scorers.push_back(c->Scorer(ia, ib, o));
+      }
       for (const auto& scorer : scorers) {
         RankOptions o;
         o.top_k = 16;
-        o.rank_of = c.correct;
+        o.rank_of = c->correct;
         o.method = RankMethod::kExhaustive;
         const RankResult exhaustive = *RankPermutations(*scorer, o);
         o.method = RankMethod::kExact;
