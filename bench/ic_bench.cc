@@ -31,6 +31,8 @@
 #include "core/mesh/mesh_data.h"
 #include "core/mesh/mesh_io.h"
 #include "core/search/beam_search.h"
+#include "core/pipeline/derived_data.h"
+#include "core/pipeline/scorer_factory.h"
 #include "core/search/permutation_ranking.h"
 
 namespace fuzzygeo::bench {
@@ -180,9 +182,20 @@ void IcTable(bool quick) {
 struct SearchCase {
   std::string name;
   int m;
-  PointSetDistances source, target;
-  IntersectionConfiguration ic_source, ic_target;
+  // The scorers of the paper's settings (Dijkstra, sigma 10%, p = 1, area weights) through
+  // core's pipeline: ICD, and GDD on distances over each point set's diameter.
+  std::unique_ptr<CorrespondenceScorer> icd, gdd;
 };
+
+void MakeScorers(const MeshPoints& source, const MeshPoints& target, SearchCase* c) {
+  InMemoryDerivedData data;
+  ScoringOptions o;
+  o.distance.method = DistanceMethod::kDijkstra;
+  c->icd = *MakeScorer(data, source, target, o);
+  o.scorer = ScorerKind::kGdd;
+  o.gdd.normalization = GddNormalization::kPointSetDiameter;
+  c->gdd = *MakeScorer(data, source, target, o);
+}
 
 // Rows `rows` of mesh a into rows `target_rows` of mesh b (the same rows by default).
 SearchCase MakeCase(std::string name, int id_a, int id_b, const std::vector<int>& rows,
@@ -206,16 +219,11 @@ SearchCase MakeCase(std::string name, int id_a, int id_b, const std::vector<int>
     StarShape sa = star(), sb = star();
     std::vector<VertexId> points(sa.tips.begin(), sa.tips.begin() + std::min(c.m, 12));
     while (static_cast<int>(points.size()) < c.m) points.push_back(37 * points.size());
-    a = *PrepareMesh(sa.mesh);
-    b = *PrepareMesh(sb.mesh);
-    c.source = Distances(a, points);
-    c.target = Distances(b, points);
+    const MeshPoints source{*PrepareMesh(sa.mesh), points}, target{*PrepareMesh(sb.mesh), points};
+    MakeScorers(source, target, &c);
   } else {
-    c.source = Distances(a, pa);
-    c.target = Distances(b, pb);
+    MakeScorers({a, pa}, {b, pb}, &c);
   }
-  c.ic_source = *ComputeIntersectionConfiguration(*a, c.source);
-  c.ic_target = *ComputeIntersectionConfiguration(*b, c.target);
   return c;
 }
 
@@ -242,11 +250,7 @@ void SearchTable(bool quick) {
   for (const SearchCase& c : cases) {
     std::vector<int> id(c.m);
     for (int i = 0; i < c.m; ++i) id[i] = i;
-    auto icd = *MakeIcdScorer(c.ic_source, c.ic_target);
-    GddOptions g;
-    g.normalization = GddNormalization::kPointSetDiameter;
-    auto gdd = *MakeGddScorer(c.source, c.target, g);
-    for (const CorrespondenceScorer* scorer : {icd.get(), gdd.get()}) {
+    for (const CorrespondenceScorer* scorer : {c.icd.get(), c.gdd.get()}) {
       RankOptions o;
       o.top_k = 16;
       RankResult exact, exhaustive;
@@ -302,7 +306,7 @@ void BeamTable(bool quick) {
   Table table({"case", "m -> m'", "search", "width", "time (s)", "nodes", "best ICD",
                "right", "truth ICD"});
   for (const SearchCase& c : cases) {
-    auto icd = *MakeIcdScorer(c.ic_source, c.ic_target);
+    const CorrespondenceScorer* icd = c.icd.get();
     std::vector<int> truth(c.m);
     for (int i = 0; i < c.m; ++i) truth[i] = i;
     const std::string sizes = absl::StrCat(c.m, " -> ", icd->target_size());
