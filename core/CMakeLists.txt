@@ -14,6 +14,7 @@
 # fuzzygeo_eval (eval/: benchmark manifests, landmarks, statistics, reports) sits beside the
 # service, above the pipeline: the server does not link it. None links gRPC or protobuf.
 set(FUZZYGEO_CORE_FLOORS util mesh io spectral geodesic features ic search pipeline)
+set(FUZZYGEO_CORE_FLOORS ${FUZZYGEO_CORE_FLOORS} PARENT_SCOPE)  # for tests/layering
 
 function(fuzzygeo_floor name)
   cmake_parse_arguments(F "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})

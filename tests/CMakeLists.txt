@@ -78,6 +78,7 @@ fuzzygeo_test(ic_test ic/intersection_configuration_test.cc ic/scorer_test.cc)
 fuzzygeo_test(search_test search/permutation_ranking_test.cc search/beam_search_test.cc
               search/shrec07_ranking_test.cc)
 target_link_libraries(search_test PRIVATE fuzzygeo_eval)
+add_subdirectory(layering)
 fuzzygeo_test(eval_test eval/landmarks_test.cc)
 target_link_libraries(eval_test PRIVATE fuzzygeo_eval)
 if(TARGET fuzzygeo_server)
