@@ -160,7 +160,7 @@ absl::StatusOr<Inputs> Upload(FuzzyGeoClient& c) {
       {"torus", MakeTorus(1.0, 0.35, 64, 32)},
       {"grid", MakeGrid(50, 50, 2.0, 2.0)}};
   for (const auto& [name, mesh] : meshes) {
-    absl::StatusOr<v1::UploadMeshResponse> r = c.UploadBytes(EncodeMeshOff(mesh), "off", name);
+    absl::StatusOr<v1::UploadMeshResponse> r = c.UploadBytes(EncodeMeshOff(mesh), MeshFormat::kOff, name);
     if (!r.ok()) return r.status();
     in.ids.push_back(r->mesh().mesh_id());
     in.num_vertices.push_back(mesh.num_vertices());
@@ -196,12 +196,12 @@ absl::Status Call(FuzzyGeoClient& c, Rpc rpc, const Inputs& in, std::mt19937_64&
       if (!ok.ok()) return ok.status();
       return *ok ? absl::OkStatus() : absl::UnavailableError("health: NOT_SERVING");
     }
-    case kGetMesh: return c.GetMesh(id, /*include_geometry=*/false).status();
+    case kGetMesh: return c.GetMesh(id).status();
     case kDistance: {
       v1::GetDistanceFieldsRequest q;
       q.set_mesh_id(id);
-      q.add_sources(point());
-      q.add_sources(point());
+      q.add_source_vertex_ids(point());
+      q.add_source_vertex_ids(point());
       return c.GetDistanceFields(q).status();
     }
     case kFuzzy: {
@@ -209,14 +209,14 @@ absl::Status Call(FuzzyGeoClient& c, Rpc rpc, const Inputs& in, std::mt19937_64&
       q.set_mesh_id(id);
       int32_t p = point(), s = point();
       while (s == p) s = point();
-      q.add_points(p);
-      q.add_points(s);
+      q.add_vertex_ids(p);
+      q.add_vertex_ids(s);
       return c.GetFuzzyGeodesic(q).status();
     }
     case kIc: {
       v1::GetIntersectionConfigurationRequest q;
       q.set_mesh_id(r() % 2 ? in.star_a : in.star_b);
-      for (int arm : FiveArms(r)) q.add_points(in.tips_a[arm]);
+      for (int arm : FiveArms(r)) q.add_vertex_ids(in.tips_a[arm]);
       // tips_a are vertex ids of star a; both stars share the icosphere's vertex order and the
       // tips lie on the same icosahedron vertices, so they are valid on star b too.
       return c.GetIntersectionConfiguration(q).status();
@@ -227,8 +227,8 @@ absl::Status Call(FuzzyGeoClient& c, Rpc rpc, const Inputs& in, std::mt19937_64&
       q.mutable_source()->set_mesh_id(in.star_a);
       q.mutable_target()->set_mesh_id(in.star_b);
       for (int arm : arms) {
-        q.mutable_source()->add_points(in.tips_a[arm]);
-        q.mutable_target()->add_points(in.tips_b[arm]);
+        q.mutable_source()->add_vertex_ids(in.tips_a[arm]);
+        q.mutable_target()->add_vertex_ids(in.tips_b[arm]);
       }
       q.set_top_k(4);
       q.set_search(v1::SEARCH_METHOD_EXACT);
@@ -238,8 +238,8 @@ absl::Status Call(FuzzyGeoClient& c, Rpc rpc, const Inputs& in, std::mt19937_64&
       v1::BeamSearchRequest q;
       q.mutable_source()->set_mesh_id(in.star_a);
       q.mutable_target()->set_mesh_id(in.star_b);
-      for (int arm : FiveArms(r)) q.mutable_source()->add_points(in.tips_a[arm]);
-      for (int32_t t : in.tips_b) q.mutable_target()->add_points(t);
+      for (int arm : FiveArms(r)) q.mutable_source()->add_vertex_ids(in.tips_a[arm]);
+      for (int32_t t : in.tips_b) q.mutable_target()->add_vertex_ids(t);
       q.set_top_k(4);
       return c.BeamSearch(q).status();
     }

@@ -112,9 +112,9 @@ int Main(int argc, char** argv) {
   auto request_for = [&](const std::string& a, const std::string& b) {
     client::v1::RankPermutationsRequest r;
     r.mutable_source()->set_mesh_id(a);
-    r.mutable_source()->mutable_points()->Add(in.a_points.begin(), in.a_points.end());
+    r.mutable_source()->mutable_vertex_ids()->Add(in.a_points.begin(), in.a_points.end());
     r.mutable_target()->set_mesh_id(b);
-    r.mutable_target()->mutable_points()->Add(in.b_points.begin(), in.b_points.end());
+    r.mutable_target()->mutable_vertex_ids()->Add(in.b_points.begin(), in.b_points.end());
     r.set_top_k(16);
     r.set_search(client::v1::SEARCH_METHOD_EXACT);
     return r;
@@ -125,8 +125,8 @@ int Main(int argc, char** argv) {
   for (int i = 0; i < std::max(3, repeats / 10); ++i) {
     InProcessServer s(threads);
     FuzzyGeoClient c(s.address());
-    const std::string a = c.UploadBytes(in.a_bytes, "off", "a")->mesh().mesh_id();
-    const std::string b = c.UploadBytes(in.b_bytes, "off", "b")->mesh().mesh_id();
+    const std::string a = c.UploadBytes(in.a_bytes, MeshFormat::kOff, "a")->mesh().mesh_id();
+    const std::string b = c.UploadBytes(in.b_bytes, MeshFormat::kOff, "b")->mesh().mesh_id();
     const auto t0 = Clock::now();
     auto r = c.RankPermutations(request_for(a, b));
     cold.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
@@ -138,8 +138,8 @@ int Main(int argc, char** argv) {
 
   InProcessServer s(threads);
   FuzzyGeoClient c(s.address());
-  const std::string a = c.UploadBytes(in.a_bytes, "off", "a")->mesh().mesh_id();
-  const std::string b = c.UploadBytes(in.b_bytes, "off", "b")->mesh().mesh_id();
+  const std::string a = c.UploadBytes(in.a_bytes, MeshFormat::kOff, "a")->mesh().mesh_id();
+  const std::string b = c.UploadBytes(in.b_bytes, MeshFormat::kOff, "b")->mesh().mesh_id();
   const auto request = request_for(a, b);
   (void)c.RankPermutations(request);  // warm the cache
   std::vector<double> cached;

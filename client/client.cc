@@ -2,17 +2,87 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <bit>
+#include <cstring>
+#include <map>
+
 #include "absl/strings/str_cat.h"
 #include "core/mesh/mesh_hash.h"
-#include "core/mesh/mesh_io.h"
+#include "core/mesh/raw_mesh.h"
 #include "core/util/file_util.h"
-#include "grpc/health/v1/health.grpc.pb.h"
+#include "fuzzygeo/health/v1/health.grpc.pb.h"
 
 namespace fuzzygeo::client {
+namespace {
+
+static_assert(std::endian::native == std::endian::little, "the wire's arrays are little-endian");
+
+// A streaming response: its first message (without its chunk) and every array, reassembled.
+template <typename Response>
+struct Collected {
+  Response first;
+  std::map<std::string, std::string> arrays;  // by ArrayChunk::array
+};
+
+// Reads a whole server stream whose messages carry an ArrayChunk `chunk`, checking that each
+// array's chunks arrive in order and add up to its total.
+template <typename Response>
+absl::StatusOr<Collected<Response>> Collect(grpc::ClientReader<Response>* reader) {
+  Collected<Response> out;
+  Response message;
+  bool first = true;
+  while (reader->Read(&message)) {
+    const v1::ArrayChunk& c = message.chunk();
+    if (!c.array().empty()) {
+      std::string& bytes = out.arrays[c.array()];
+      if (c.offset() != static_cast<int64_t>(bytes.size()) ||
+          static_cast<int64_t>(bytes.size() + c.data().size()) > c.total_bytes()) {
+        return absl::DataLossError(absl::StrCat("array '", c.array(), "': a chunk at offset ",
+                                                c.offset(), " arrived after ", bytes.size(),
+                                                " of ", c.total_bytes(), " bytes"));
+      }
+      if (bytes.empty()) bytes.reserve(c.total_bytes());
+      bytes += c.data();
+    }
+    if (first) {
+      out.first = message;
+      out.first.clear_chunk();
+      first = false;
+    }
+  }
+  if (grpc::Status s = reader->Finish(); !s.ok()) return FromGrpcStatus(s);
+  return out;
+}
+
+// The array `name` as `count` values of T (little-endian on the wire, as in memory here).
+template <typename T>
+absl::Status DecodeArray(const std::map<std::string, std::string>& arrays, const std::string& name,
+                         int64_t count, T* out) {
+  auto it = arrays.find(name);
+  const int64_t have = it == arrays.end() ? 0 : static_cast<int64_t>(it->second.size());
+  if (have != count * static_cast<int64_t>(sizeof(T))) {
+    return absl::DataLossError(absl::StrCat("array '", name, "' has ", have, " bytes, expected ",
+                                            count * sizeof(T)));
+  }
+  if (count > 0) std::memcpy(out, it->second.data(), have);
+  return absl::OkStatus();
+}
+
+}  // namespace
 
 absl::Status FromGrpcStatus(const grpc::Status& status) {
   if (status.ok()) return absl::OkStatus();
   return absl::Status(static_cast<absl::StatusCode>(status.error_code()), status.error_message());
+}
+
+v1::MeshFormat ToProto(MeshFormat format) {
+  switch (format) {
+    case MeshFormat::kOff: return v1::MESH_FORMAT_OFF;
+    case MeshFormat::kObj: return v1::MESH_FORMAT_OBJ;
+    case MeshFormat::kPly: return v1::MESH_FORMAT_PLY;
+    case MeshFormat::kStl: return v1::MESH_FORMAT_STL;
+  }
+  return v1::MESH_FORMAT_UNSPECIFIED;
 }
 
 FuzzyGeoClient::FuzzyGeoClient(const std::string& server, ClientOptions options)
@@ -30,17 +100,16 @@ void FuzzyGeoClient::Prepare(grpc::ClientContext* ctx) const {
   }
 }
 
-absl::StatusOr<v1::UploadMeshResponse> FuzzyGeoClient::UploadBytes(
-    const std::string& bytes, const std::string& format, const std::string& name,
-    const ProgressCallback& progress) {
+absl::StatusOr<v1::UploadMeshResponse> FuzzyGeoClient::Upload(const v1::UploadHeader& header,
+                                                              const std::string& bytes,
+                                                              const ProgressCallback& progress) {
   grpc::ClientContext ctx;
   Prepare(&ctx);
   v1::UploadMeshResponse response;
   std::unique_ptr<grpc::ClientWriter<v1::UploadMeshRequest>> writer(
       stub_->UploadMesh(&ctx, &response));
   v1::UploadMeshRequest part;
-  part.mutable_header()->set_format(format);
-  part.mutable_header()->set_name(name);
+  *part.mutable_header() = header;
   part.mutable_header()->set_total_bytes(bytes.size());
   bool ok = writer->Write(part);
   for (size_t offset = 0; ok && offset < bytes.size(); offset += options_.upload_chunk_bytes) {
@@ -57,6 +126,15 @@ absl::StatusOr<v1::UploadMeshResponse> FuzzyGeoClient::UploadBytes(
   return response;
 }
 
+absl::StatusOr<v1::UploadMeshResponse> FuzzyGeoClient::UploadBytes(
+    const std::string& bytes, MeshFormat format, const std::string& name,
+    const ProgressCallback& progress) {
+  v1::UploadHeader header;
+  header.set_format(ToProto(format));
+  header.set_name(name);
+  return Upload(header, bytes, progress);
+}
+
 absl::StatusOr<v1::UploadMeshResponse> FuzzyGeoClient::UploadFile(const std::string& path,
                                                                   const ProgressCallback& progress) {
   absl::StatusOr<MeshFormat> format = MeshFormatFromPath(path);
@@ -64,7 +142,17 @@ absl::StatusOr<v1::UploadMeshResponse> FuzzyGeoClient::UploadFile(const std::str
   absl::StatusOr<std::string> bytes = ReadFileBytes(path);
   if (!bytes.ok()) return bytes.status();
   const std::string name = path.substr(path.find_last_of('/') + 1);
-  return UploadBytes(*bytes, std::string(MeshFormatName(*format)), name, progress);
+  return UploadBytes(*bytes, *format, name, progress);
+}
+
+absl::StatusOr<v1::UploadMeshResponse> FuzzyGeoClient::UploadMesh(
+    const Mesh& mesh, const std::string& name, const ProgressCallback& progress) {
+  v1::UploadHeader header;
+  header.set_format(v1::MESH_FORMAT_RAW);
+  header.set_name(name);
+  header.set_num_vertices(mesh.num_vertices());
+  header.set_num_faces(mesh.num_faces());
+  return Upload(header, EncodeRawMesh(mesh), progress);
 }
 
 absl::StatusOr<std::string> FuzzyGeoClient::ResolveMesh(const std::string& mesh_or_path,
@@ -86,26 +174,46 @@ absl::StatusOr<std::string> FuzzyGeoClient::ResolveMesh(const std::string& mesh_
                         absl::StrCat(mesh_or_path, ": ", mesh.status().message()));
   }
   const std::string id = MeshContentHash(*mesh);
-  absl::StatusOr<v1::GetMeshResponse> known = GetMesh(id, false);
+  absl::StatusOr<v1::GetMeshResponse> known = GetMesh(id);
   if (known.ok()) return id;
   if (known.status().code() != absl::StatusCode::kNotFound) return known.status();
   const std::string name = mesh_or_path.substr(mesh_or_path.find_last_of('/') + 1);
-  absl::StatusOr<v1::UploadMeshResponse> up =
-      UploadBytes(*bytes, std::string(MeshFormatName(*format)), name, progress);
+  absl::StatusOr<v1::UploadMeshResponse> up = UploadBytes(*bytes, *format, name, progress);
   if (!up.ok()) return up.status();
   return up->mesh().mesh_id();
 }
 
-absl::StatusOr<v1::GetMeshResponse> FuzzyGeoClient::GetMesh(const std::string& id,
-                                                            bool include_geometry) {
+absl::StatusOr<v1::GetMeshResponse> FuzzyGeoClient::GetMesh(const std::string& id) {
   grpc::ClientContext ctx;
   Prepare(&ctx);
   v1::GetMeshRequest request;
   request.set_mesh_id(id);
-  request.set_include_geometry(include_geometry);
   v1::GetMeshResponse response;
   if (grpc::Status s = stub_->GetMesh(&ctx, request, &response); !s.ok()) return FromGrpcStatus(s);
   return response;
+}
+
+absl::StatusOr<Mesh> FuzzyGeoClient::GetMeshGeometry(const std::string& id) {
+  grpc::ClientContext ctx;
+  Prepare(&ctx);
+  v1::GetMeshGeometryRequest request;
+  request.set_mesh_id(id);
+  auto reader = stub_->GetMeshGeometry(&ctx, request);
+  absl::StatusOr<Collected<v1::GetMeshGeometryResponse>> c = Collect(reader.get());
+  if (!c.ok()) return c.status();
+  Mesh mesh;
+  mesh.vertices.resize(c->first.num_vertices(), 3);
+  mesh.faces.resize(c->first.num_faces(), 3);
+  if (absl::Status s = DecodeArray(c->arrays, "positions", mesh.vertices.size(),
+                                   mesh.vertices.data());
+      !s.ok()) {
+    return s;
+  }
+  if (absl::Status s = DecodeArray(c->arrays, "faces", mesh.faces.size(), mesh.faces.data());
+      !s.ok()) {
+    return s;
+  }
+  return mesh;
 }
 
 absl::StatusOr<v1::ListMeshesResponse> FuzzyGeoClient::ListMeshes() {
@@ -125,36 +233,96 @@ absl::Status FuzzyGeoClient::DeleteMesh(const std::string& id) {
   return FromGrpcStatus(stub_->DeleteMesh(&ctx, request, &response));
 }
 
-#define FUZZYGEO_UNARY(Method, Request, Response)                                      \
-  absl::StatusOr<v1::Response> FuzzyGeoClient::Method(const v1::Request& request) {    \
-    grpc::ClientContext ctx;                                                           \
-    Prepare(&ctx);                                                                     \
-    v1::Response response;                                                             \
-    if (grpc::Status s = stub_->Method(&ctx, request, &response); !s.ok()) {           \
-      return FromGrpcStatus(s);                                                        \
-    }                                                                                  \
-    return response;                                                                   \
+absl::StatusOr<DetectedFeatures> FuzzyGeoClient::DetectFeatures(
+    const v1::DetectFeaturesRequest& request) {
+  grpc::ClientContext ctx;
+  Prepare(&ctx);
+  auto reader = stub_->DetectFeatures(&ctx, request);
+  absl::StatusOr<Collected<v1::DetectFeaturesResponse>> c = Collect(reader.get());
+  if (!c.ok()) return c.status();
+  DetectedFeatures out;
+  out.response = std::move(c->first);
+  if (request.include_hks_field()) {
+    out.hks_field.resize(out.response.num_vertices());
+    if (absl::Status s = DecodeArray(c->arrays, "hks", out.hks_field.size(), out.hks_field.data());
+        !s.ok()) {
+      return s;
+    }
   }
+  return out;
+}
 
-FUZZYGEO_UNARY(DetectFeatures, DetectFeaturesRequest, DetectFeaturesResponse)
-FUZZYGEO_UNARY(GetFuzzyGeodesic, GetFuzzyGeodesicRequest, GetFuzzyGeodesicResponse)
-FUZZYGEO_UNARY(GetIntersectionConfiguration, GetIntersectionConfigurationRequest,
-               GetIntersectionConfigurationResponse)
-FUZZYGEO_UNARY(RankPermutations, RankPermutationsRequest, RankPermutationsResponse)
-FUZZYGEO_UNARY(BeamSearch, BeamSearchRequest, BeamSearchResponse)
-#undef FUZZYGEO_UNARY
-
-absl::StatusOr<std::vector<v1::DistanceField>> FuzzyGeoClient::GetDistanceFields(
+absl::StatusOr<Eigen::MatrixXd> FuzzyGeoClient::GetDistanceFields(
     const v1::GetDistanceFieldsRequest& request) {
   grpc::ClientContext ctx;
   Prepare(&ctx);
-  std::unique_ptr<grpc::ClientReader<v1::DistanceField>> reader(
-      stub_->GetDistanceFields(&ctx, request));
-  std::vector<v1::DistanceField> fields;
-  v1::DistanceField field;
-  while (reader->Read(&field)) fields.push_back(field);
-  if (grpc::Status s = reader->Finish(); !s.ok()) return FromGrpcStatus(s);
+  auto reader = stub_->GetDistanceFields(&ctx, request);
+  absl::StatusOr<Collected<v1::GetDistanceFieldsResponse>> c = Collect(reader.get());
+  if (!c.ok()) return c.status();
+  // (num_sources, #V) in C order is #V x num_sources in Eigen's column-major order.
+  Eigen::MatrixXd fields(c->first.num_vertices(), c->first.num_sources());
+  if (absl::Status s = DecodeArray(c->arrays, "distances", fields.size(), fields.data()); !s.ok()) {
+    return s;
+  }
   return fields;
+}
+
+absl::StatusOr<FuzzyGeodesicField> FuzzyGeoClient::GetFuzzyGeodesic(
+    const v1::GetFuzzyGeodesicRequest& request) {
+  grpc::ClientContext ctx;
+  Prepare(&ctx);
+  auto reader = stub_->GetFuzzyGeodesic(&ctx, request);
+  absl::StatusOr<Collected<v1::GetFuzzyGeodesicResponse>> c = Collect(reader.get());
+  if (!c.ok()) return c.status();
+  FuzzyGeodesicField out;
+  out.sigma = c->first.sigma();
+  out.values.resize(c->first.num_vertices());
+  if (absl::Status s = DecodeArray(c->arrays, "values", out.values.size(), out.values.data());
+      !s.ok()) {
+    return s;
+  }
+  return out;
+}
+
+absl::StatusOr<IntersectionConfigurationMatrix> FuzzyGeoClient::GetIntersectionConfiguration(
+    const v1::GetIntersectionConfigurationRequest& request) {
+  grpc::ClientContext ctx;
+  Prepare(&ctx);
+  auto reader = stub_->GetIntersectionConfiguration(&ctx, request);
+  absl::StatusOr<Collected<v1::GetIntersectionConfigurationResponse>> c = Collect(reader.get());
+  if (!c.ok()) return c.status();
+  IntersectionConfigurationMatrix out;
+  out.m = c->first.m();
+  out.sigma = c->first.sigma();
+  const int P = c->first.num_pairs();
+  out.matrix.resize(P, P);  // symmetric: either order reads the same
+  if (absl::Status s = DecodeArray(c->arrays, "matrix", out.matrix.size(), out.matrix.data());
+      !s.ok()) {
+    return s;
+  }
+  return out;
+}
+
+absl::StatusOr<v1::RankPermutationsResponse> FuzzyGeoClient::RankPermutations(
+    const v1::RankPermutationsRequest& request) {
+  grpc::ClientContext ctx;
+  Prepare(&ctx);
+  v1::RankPermutationsResponse response;
+  if (grpc::Status s = stub_->RankPermutations(&ctx, request, &response); !s.ok()) {
+    return FromGrpcStatus(s);
+  }
+  return response;
+}
+
+absl::StatusOr<v1::BeamSearchResponse> FuzzyGeoClient::BeamSearch(
+    const v1::BeamSearchRequest& request) {
+  grpc::ClientContext ctx;
+  Prepare(&ctx);
+  v1::BeamSearchResponse response;
+  if (grpc::Status s = stub_->BeamSearch(&ctx, request, &response); !s.ok()) {
+    return FromGrpcStatus(s);
+  }
+  return response;
 }
 
 absl::StatusOr<v1::GetServerStatsResponse> FuzzyGeoClient::GetServerStats() {

@@ -1,6 +1,7 @@
 // A small client library over the fuzzygeo.v1 service: one method per RPC, absl::Status
 // errors (the gRPC code and message kept as they are), mesh arguments given as a file path or
-// a mesh id, and uploads streamed in chunks by content hash.
+// a mesh id, uploads streamed in chunks by content hash, and the chunked arrays of streaming
+// responses reassembled into Eigen / core types.
 #ifndef FUZZYGEO_CLIENT_CLIENT_H_
 #define FUZZYGEO_CLIENT_CLIENT_H_
 
@@ -11,7 +12,11 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "absl/status/statusor.h"
+#include "core/mesh/mesh.h"
+#include "core/mesh/mesh_io.h"
 #include "fuzzygeo/v1/service.grpc.pb.h"
 
 namespace fuzzygeo::client {
@@ -19,7 +24,9 @@ namespace fuzzygeo::client {
 namespace v1 = ::fuzzygeo::v1;
 
 struct ClientOptions {
-  int64_t max_message_bytes = int64_t{64} << 20;
+  // gRPC's default receive limit: every response of the service fits in it (large arrays
+  // arrive in chunks).
+  int64_t max_message_bytes = int64_t{4} << 20;
   // Deadline of every call; zero means none (the server then applies its own time limit).
   std::chrono::milliseconds timeout{0};
   size_t upload_chunk_bytes = 256 * 1024;
@@ -28,31 +35,52 @@ struct ClientOptions {
 // Progress of a long operation: done and total units (bytes for uploads).
 using ProgressCallback = std::function<void(int64_t done, int64_t total)>;
 
+// DetectFeatures: the feature points (and time) and, if asked for, HKS at every vertex.
+struct DetectedFeatures {
+  v1::DetectFeaturesResponse response;  // features, time_scale, num_maxima (no chunk)
+  Eigen::VectorXd hks_field;            // #V, empty unless include_hks_field
+};
+
+// GetFuzzyGeodesic: one value per vertex and the absolute sigma used.
+struct FuzzyGeodesicField {
+  Eigen::VectorXd values;  // #V
+  double sigma = 0;
+};
+
+// GetIntersectionConfiguration: the P x P matrix over unordered pairs (P = m (m + 1) / 2).
+struct IntersectionConfigurationMatrix {
+  int m = 0;
+  double sigma = 0;
+  Eigen::MatrixXd matrix;  // P x P, symmetric
+};
+
 class FuzzyGeoClient {
  public:
   explicit FuzzyGeoClient(const std::string& server, ClientOptions options = {});
 
-  // Uploads file bytes in chunks. `format` is the file's format (off, obj, ply, stl).
-  absl::StatusOr<v1::UploadMeshResponse> UploadBytes(const std::string& bytes,
-                                                     const std::string& format,
+  // Uploads a file's bytes in chunks.
+  absl::StatusOr<v1::UploadMeshResponse> UploadBytes(const std::string& bytes, MeshFormat format,
                                                      const std::string& name,
                                                      const ProgressCallback& progress = {});
   absl::StatusOr<v1::UploadMeshResponse> UploadFile(const std::string& path,
+                                                    const ProgressCallback& progress = {});
+  // Uploads the arrays themselves (MESH_FORMAT_RAW).
+  absl::StatusOr<v1::UploadMeshResponse> UploadMesh(const Mesh& mesh, const std::string& name,
                                                     const ProgressCallback& progress = {});
   // A MESH argument: a mesh id is returned as it is; a file path is read and hashed locally,
   // and uploaded only if the server does not have that id yet.
   absl::StatusOr<std::string> ResolveMesh(const std::string& mesh_or_path,
                                           const ProgressCallback& progress = {});
 
-  absl::StatusOr<v1::GetMeshResponse> GetMesh(const std::string& id, bool include_geometry);
+  absl::StatusOr<v1::GetMeshResponse> GetMesh(const std::string& id);
+  absl::StatusOr<Mesh> GetMeshGeometry(const std::string& id);
   absl::StatusOr<v1::ListMeshesResponse> ListMeshes();
   absl::Status DeleteMesh(const std::string& id);
-  absl::StatusOr<v1::DetectFeaturesResponse> DetectFeatures(const v1::DetectFeaturesRequest& r);
-  absl::StatusOr<std::vector<v1::DistanceField>> GetDistanceFields(
-      const v1::GetDistanceFieldsRequest& r);
-  absl::StatusOr<v1::GetFuzzyGeodesicResponse> GetFuzzyGeodesic(
-      const v1::GetFuzzyGeodesicRequest& r);
-  absl::StatusOr<v1::GetIntersectionConfigurationResponse> GetIntersectionConfiguration(
+  absl::StatusOr<DetectedFeatures> DetectFeatures(const v1::DetectFeaturesRequest& r);
+  // #V x k: column j = the distances to r.source_vertex_ids(j).
+  absl::StatusOr<Eigen::MatrixXd> GetDistanceFields(const v1::GetDistanceFieldsRequest& r);
+  absl::StatusOr<FuzzyGeodesicField> GetFuzzyGeodesic(const v1::GetFuzzyGeodesicRequest& r);
+  absl::StatusOr<IntersectionConfigurationMatrix> GetIntersectionConfiguration(
       const v1::GetIntersectionConfigurationRequest& r);
   absl::StatusOr<v1::RankPermutationsResponse> RankPermutations(
       const v1::RankPermutationsRequest& r);
@@ -63,6 +91,9 @@ class FuzzyGeoClient {
 
  private:
   void Prepare(grpc::ClientContext* ctx) const;
+  absl::StatusOr<v1::UploadMeshResponse> Upload(const v1::UploadHeader& header,
+                                                const std::string& bytes,
+                                                const ProgressCallback& progress);
 
   ClientOptions options_;
   std::shared_ptr<grpc::Channel> channel_;
@@ -71,6 +102,9 @@ class FuzzyGeoClient {
 
 // grpc::Status -> absl::Status, code and message unchanged.
 absl::Status FromGrpcStatus(const grpc::Status& status);
+
+// The wire's MeshFormat of a core format.
+v1::MeshFormat ToProto(MeshFormat format);
 
 }  // namespace fuzzygeo::client
 

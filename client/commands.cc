@@ -169,15 +169,7 @@ namespace {
 absl::StatusOr<Mesh> GeometryOf(FuzzyGeoClient& client, const std::string& arg,
                                 const std::string& id) {
   if (!IsMeshId(arg)) return ReadMeshFromFile(arg);
-  absl::StatusOr<v1::GetMeshResponse> r = client.GetMesh(id, /*include_geometry=*/true);
-  if (!r.ok()) return r.status();
-  Mesh m;
-  const auto& g = r->geometry();
-  m.vertices.resize(g.vertices_size() / 3, 3);
-  std::copy(g.vertices().begin(), g.vertices().end(), m.vertices.data());
-  m.faces.resize(g.faces_size() / 3, 3);
-  std::copy(g.faces().begin(), g.faces().end(), m.faces.data());
-  return m;
+  return client.GetMeshGeometry(id);
 }
 
 absl::Status WriteFieldFile(FuzzyGeoClient& client, const std::string& mesh_arg,
@@ -231,7 +223,7 @@ absl::Status WritePicture(FuzzyGeoClient& client, const std::string& source_arg,
                           const std::string& source_id, const std::string& target_arg,
                           const std::string& target_id, const std::vector<int32_t>& source_points,
                           const std::vector<int32_t>& target_points,
-                          const google::protobuf::RepeatedPtrField<v1::ScoredMap>& results,
+                          const google::protobuf::RepeatedPtrField<v1::ScoredPointMap>& results,
                           int which, const std::string& path) {
   if (which < 1 || which > results.size()) {
     return absl::InvalidArgumentError(absl::StrCat("--picture-result = ", which, ": there are ",
@@ -245,7 +237,7 @@ absl::Status WritePicture(FuzzyGeoClient& client, const std::string& source_arg,
   if (!da.ok()) return da.status();
   absl::StatusOr<std::shared_ptr<const MeshData>> db = PrepareMesh(*std::move(b));
   if (!db.ok()) return db.status();
-  const auto& map = results[which - 1].map();
+  const auto& map = results[which - 1].map().target_positions();
   absl::StatusOr<std::string> ply = EncodeCorrespondencePly(
       **da, **db, source_points, target_points, std::vector<int>(map.begin(), map.end()));
   if (!ply.ok()) return ply.status();
@@ -291,12 +283,13 @@ absl::StatusOr<std::vector<int32_t>> ParsePointSets(const std::string& source,
   return sp;
 }
 
-void ScoredMapsOutput(const google::protobuf::RepeatedPtrField<v1::ScoredMap>& results,
+void ScoredMapsOutput(const google::protobuf::RepeatedPtrField<v1::ScoredPointMap>& results,
                       int64_t nodes, const v1::RankPermutationsResponse* ranks, Output& out) {
   JsonWriter& j = out.json;
   j.BeginObject().Key("results").BeginArray();
   for (const auto& r : results) {
-    j.BeginObject().Key("map").IntArray(r.map()).Key("score").Double(r.score()).EndObject();
+    j.BeginObject().Key("map").IntArray(r.map().target_positions()).Key("score").Double(r.score());
+    j.EndObject();
   }
   j.EndArray().Key("nodes").Int(nodes);
   if (ranks != nullptr && ranks->ranks_size() > 0) {
@@ -313,7 +306,8 @@ void ScoredMapsOutput(const google::protobuf::RepeatedPtrField<v1::ScoredMap>& r
                         "map (source point i -> target position)");
   int i = 0;
   for (const auto& r : results) {
-    absl::StrAppendFormat(&t, "%-5d %-14.8g %s\n", ++i, r.score(), absl::StrJoin(r.map(), ","));
+    absl::StrAppendFormat(&t, "%-5d %-14.8g %s\n", ++i, r.score(),
+                          absl::StrJoin(r.map().target_positions(), ","));
   }
   if (ranks != nullptr) {
     for (int k = 0; k < ranks->ranks_size(); ++k) {
@@ -351,7 +345,7 @@ int Info(const GlobalArgs& g, const std::string& mesh) {
   return RunVerb(g, [&](FuzzyGeoClient& client, Output& out) -> absl::Status {
     absl::StatusOr<std::string> id = Resolve(client, mesh);
     if (!id.ok()) return id.status();
-    absl::StatusOr<v1::GetMeshResponse> r = client.GetMesh(*id, false);
+    absl::StatusOr<v1::GetMeshResponse> r = client.GetMesh(*id);
     if (!r.ok()) return r.status();
     JsonMeshInfo(out.json, r->mesh());
     out.text = StatsText(r->mesh());
@@ -443,25 +437,32 @@ int Features(const GlobalArgs& g, const FeaturesArgs& a) {
     request.set_min_separation(a.min_separation);
     request.set_num_eigenpairs(a.num_eigenpairs);
     request.set_include_hks_field(!a.out.empty());
-    absl::StatusOr<v1::DetectFeaturesResponse> r = client.DetectFeatures(request);
-    if (!r.ok()) return r.status();
+    absl::StatusOr<DetectedFeatures> detected = client.DetectFeatures(request);
+    if (!detected.ok()) return detected.status();
     if (!a.out.empty()) {
-      const Eigen::VectorXd field =
-          Eigen::Map<const Eigen::VectorXd>(r->hks_field().data(), r->hks_field_size());
-      if (absl::Status s = WriteFieldFile(client, a.mesh, *id, a.out, field, {"hks"}); !s.ok()) {
+      if (absl::Status s = WriteFieldFile(client, a.mesh, *id, a.out, detected->hks_field, {"hks"});
+          !s.ok()) {
         return s;
       }
     }
+    const v1::DetectFeaturesResponse& r = detected->response;
     JsonWriter& j = out.json;
-    j.BeginObject().Key("mesh").String(*id).Key("time_scale").Double(r->time_scale());
-    j.Key("vertices").IntArray(r->vertices()).Key("hks").DoubleArray(r->hks());
-    j.Key("persistence").DoubleArray(r->persistence()).EndObject();
+    j.BeginObject().Key("mesh").String(*id).Key("time_scale").Double(r.time_scale());
+    j.Key("num_maxima").Int(r.num_maxima()).Key("features").BeginArray();
+    for (const v1::FeaturePoint& f : r.features()) {
+      j.BeginObject().Key("vertex").Int(f.vertex_id()).Key("hks").Double(f.hks());
+      j.Key("persistence").Double(f.persistence()).Key("essential").Bool(f.essential());
+      j.EndObject();
+    }
+    j.EndArray().EndObject();
     std::string& t = out.text;
     absl::StrAppendFormat(&t, "HKS time scale %.6g (unit-area mesh)\n%-4s %-8s %-14s %s\n",
-                          r->time_scale(), "#", "vertex", "hks", "persistence");
-    for (int i = 0; i < r->vertices_size(); ++i) {
-      absl::StrAppendFormat(&t, "%-4d %-8d %-14.8g %.6g\n", i + 1, r->vertices(i), r->hks(i),
-                            r->persistence(i));
+                          r.time_scale(), "#", "vertex", "hks", "persistence");
+    int i = 0;
+    for (const v1::FeaturePoint& f : r.features()) {
+      // The global maximum's class never dies: its persistence is infinite by convention.
+      absl::StrAppendFormat(&t, "%-4d %-8d %-14.8g %s\n", ++i, f.vertex_id(), f.hks(),
+                            f.essential() ? "inf" : absl::StrFormat("%.6g", f.persistence()));
     }
     if (!a.out.empty()) absl::StrAppend(&t, "wrote ", a.out, "\n");
     return absl::OkStatus();
@@ -479,23 +480,21 @@ int Distances(const GlobalArgs& g, const DistancesArgs& a) {
     if (!id.ok()) return id.status();
     v1::GetDistanceFieldsRequest request;
     request.set_mesh_id(*id);
-    request.mutable_sources()->Add(sources->begin(), sources->end());
+    request.mutable_source_vertex_ids()->Add(sources->begin(), sources->end());
     *request.mutable_distance() = *d;
-    absl::StatusOr<std::vector<v1::DistanceField>> fields = client.GetDistanceFields(request);
+    absl::StatusOr<Eigen::MatrixXd> fields = client.GetDistanceFields(request);
     if (!fields.ok()) return fields.status();
-    const int nv = fields->empty() ? 0 : fields->front().values_size();
-    Eigen::MatrixXd m(nv, static_cast<int>(fields->size()));
     std::vector<std::string> names;
-    for (size_t j = 0; j < fields->size(); ++j) {
-      m.col(j) = Eigen::Map<const Eigen::VectorXd>((*fields)[j].values().data(), nv);
-      names.push_back(absl::StrCat("d_", (*fields)[j].source()));
+    for (int32_t source : *sources) names.push_back(absl::StrCat("d_", source));
+    if (absl::Status s = WriteFieldFile(client, a.mesh, *id, a.out, *fields, names); !s.ok()) {
+      return s;
     }
-    if (absl::Status s = WriteFieldFile(client, a.mesh, *id, a.out, m, names); !s.ok()) return s;
+    const int64_t nv = fields->rows();
     out.json.BeginObject().Key("mesh").String(*id).Key("out").String(a.out);
-    out.json.Key("vertices").Int(nv).Key("sources").Int(static_cast<int64_t>(fields->size()));
+    out.json.Key("vertices").Int(nv).Key("sources").Int(fields->cols());
     out.json.EndObject();
     out.text = absl::StrFormat("wrote %s: %d vertices x %d sources (%s)\n", a.out, nv,
-                               fields->size(), EffectiveMethodName(a.distance));
+                               fields->cols(), EffectiveMethodName(a.distance));
     return absl::OkStatus();
   });
 }
@@ -521,21 +520,19 @@ int Fuzzy(const GlobalArgs& g, const FuzzyArgs& a) {
     if (!id.ok()) return id.status();
     v1::GetFuzzyGeodesicRequest request;
     request.set_mesh_id(*id);
-    request.mutable_points()->Add(points->begin(), points->end());
+    request.mutable_vertex_ids()->Add(points->begin(), points->end());
     request.set_sum_all_pairs(a.sum);
     *request.mutable_sigma() = *sigma;
     *request.mutable_distance() = *d;
-    absl::StatusOr<v1::GetFuzzyGeodesicResponse> r = client.GetFuzzyGeodesic(request);
+    absl::StatusOr<FuzzyGeodesicField> r = client.GetFuzzyGeodesic(request);
     if (!r.ok()) return r.status();
-    const Eigen::VectorXd field =
-        Eigen::Map<const Eigen::VectorXd>(r->values().data(), r->values_size());
-    if (absl::Status s = WriteFieldFile(client, a.mesh, *id, a.out, field, {"fuzzy_geodesic"});
+    if (absl::Status s = WriteFieldFile(client, a.mesh, *id, a.out, r->values, {"fuzzy_geodesic"});
         !s.ok()) {
       return s;
     }
     out.json.BeginObject().Key("mesh").String(*id).Key("out").String(a.out);
-    out.json.Key("sigma").Double(r->sigma()).EndObject();
-    out.text = absl::StrFormat("wrote %s (sigma = %.6g)\n", a.out, r->sigma());
+    out.json.Key("sigma").Double(r->sigma).EndObject();
+    out.text = absl::StrFormat("wrote %s (sigma = %.6g)\n", a.out, r->sigma);
     return absl::OkStatus();
   });
 }
@@ -552,30 +549,26 @@ int Ic(const GlobalArgs& g, const IcArgs& a) {
     if (!id.ok()) return id.status();
     v1::GetIntersectionConfigurationRequest request;
     request.set_mesh_id(*id);
-    request.mutable_points()->Add(points->begin(), points->end());
+    request.mutable_vertex_ids()->Add(points->begin(), points->end());
     *request.mutable_ic() = *ic;
     *request.mutable_distance() = *d;
-    absl::StatusOr<v1::GetIntersectionConfigurationResponse> r =
-        client.GetIntersectionConfiguration(request);
+    absl::StatusOr<IntersectionConfigurationMatrix> r = client.GetIntersectionConfiguration(request);
     if (!r.ok()) return r.status();
-    const int P = r->num_pairs();
+    const int P = static_cast<int>(r->matrix.rows());
     if (!a.out.empty()) {
-      Eigen::MatrixXd m(P, P);
-      for (int i = 0; i < P; ++i) {
-        for (int j = 0; j < P; ++j) m(i, j) = r->matrix(i * P + j);
-      }
-      if (absl::Status s = WriteFields(a.out, m, {}, nullptr); !s.ok()) return s;
+      if (absl::Status s = WriteFields(a.out, r->matrix, {}, nullptr); !s.ok()) return s;
     }
     JsonWriter& j = out.json;
-    j.BeginObject().Key("mesh").String(*id).Key("m").Int(r->m()).Key("num_pairs").Int(P);
-    j.Key("sigma").Double(r->sigma()).Key("matrix").DoubleArray(r->matrix()).EndObject();
+    j.BeginObject().Key("mesh").String(*id).Key("m").Int(r->m).Key("num_pairs").Int(P);
+    const std::vector<double> entries(r->matrix.data(), r->matrix.data() + r->matrix.size());
+    j.Key("sigma").Double(r->sigma).Key("matrix").DoubleArray(entries).EndObject();
     std::string& t = out.text;
     absl::StrAppendFormat(
         &t, "intersection configuration: m = %d points, %d x %d over pairs i <= j, sigma = %.6g\n",
-        r->m(), P, P, r->sigma());
+        r->m, P, P, r->sigma);
     if (P <= 10) {
       for (int i = 0; i < P; ++i) {
-        for (int k = 0; k < P; ++k) absl::StrAppendFormat(&t, " %10.4g", r->matrix(i * P + k));
+        for (int k = 0; k < P; ++k) absl::StrAppendFormat(&t, " %10.4g", r->matrix(i, k));
         t += "\n";
       }
     } else if (a.out.empty()) {
@@ -601,16 +594,16 @@ int Rank(const GlobalArgs& g, const RankArgs& a) {
     for (const std::string& map : a.rank_of) {
       absl::StatusOr<std::vector<int32_t>> m = ParseIds(map, "--rank-of");
       if (!m.ok()) return m.status();
-      request.add_rank_of()->mutable_map()->Add(m->begin(), m->end());
+      request.add_rank_of()->mutable_target_positions()->Add(m->begin(), m->end());
     }
     absl::StatusOr<std::string> src = Resolve(client, a.source);
     if (!src.ok()) return src.status();
     absl::StatusOr<std::string> dst = Resolve(client, a.target);
     if (!dst.ok()) return dst.status();
     request.mutable_source()->set_mesh_id(*src);
-    request.mutable_source()->mutable_points()->Add(sp->begin(), sp->end());
+    request.mutable_source()->mutable_vertex_ids()->Add(sp->begin(), sp->end());
     request.mutable_target()->set_mesh_id(*dst);
-    request.mutable_target()->mutable_points()->Add(tp.begin(), tp.end());
+    request.mutable_target()->mutable_vertex_ids()->Add(tp.begin(), tp.end());
     *request.mutable_scoring() = *scoring;
     request.set_top_k(a.top);
     absl::StatusOr<v1::RankPermutationsResponse> r = client.RankPermutations(request);
@@ -640,9 +633,9 @@ int Beam(const GlobalArgs& g, const BeamArgs& a) {
     if (!dst.ok()) return dst.status();
     v1::BeamSearchRequest request;
     request.mutable_source()->set_mesh_id(*src);
-    request.mutable_source()->mutable_points()->Add(sp->begin(), sp->end());
+    request.mutable_source()->mutable_vertex_ids()->Add(sp->begin(), sp->end());
     request.mutable_target()->set_mesh_id(*dst);
-    request.mutable_target()->mutable_points()->Add(tp.begin(), tp.end());
+    request.mutable_target()->mutable_vertex_ids()->Add(tp.begin(), tp.end());
     *request.mutable_scoring() = *scoring;
     request.set_top_k(a.top);
     request.set_prune_from_level(a.prune_from);

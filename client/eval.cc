@@ -64,7 +64,9 @@ class RpcEvalBackend final : public EvalBackend {
     *request.mutable_scoring() = scorers_.at(std::string(scorer));
     request.set_top_k(static_cast<int>(correct.size()));
     request.set_search(v1::SEARCH_METHOD_EXACT);
-    for (const auto& c : correct) request.add_rank_of()->mutable_map()->Add(c.begin(), c.end());
+    for (const auto& c : correct) {
+      request.add_rank_of()->mutable_target_positions()->Add(c.begin(), c.end());
+    }
     absl::StatusOr<v1::RankPermutationsResponse> r = client_->RankPermutations(request);
     if (!r.ok()) return r.status();
     std::vector<CorrectMapRank> ranks;
@@ -89,7 +91,8 @@ class RpcEvalBackend final : public EvalBackend {
     if (!r.ok()) return r.status();
     if (r->results_size() == 0) return std::optional<ScoredMap>();
     ScoredMap best;
-    best.map.assign(r->results(0).map().begin(), r->results(0).map().end());
+    const auto& positions = r->results(0).map().target_positions();
+    best.map.assign(positions.begin(), positions.end());
     best.score = r->results(0).score();
     return std::optional<ScoredMap>(std::move(best));
   }
@@ -98,9 +101,11 @@ class RpcEvalBackend final : public EvalBackend {
     v1::DetectFeaturesRequest request;
     request.set_mesh_id(mesh.handle);
     request.set_count(count);
-    absl::StatusOr<v1::DetectFeaturesResponse> f = client_->DetectFeatures(request);
+    absl::StatusOr<DetectedFeatures> f = client_->DetectFeatures(request);
     if (!f.ok()) return f.status();
-    return std::vector<VertexId>(f->vertices().begin(), f->vertices().end());
+    std::vector<VertexId> vertices;
+    for (const v1::FeaturePoint& p : f->response.features()) vertices.push_back(p.vertex_id());
+    return vertices;
   }
 
   absl::StatusOr<Eigen::MatrixXd> DistancesToLandmarks(
@@ -108,22 +113,21 @@ class RpcEvalBackend final : public EvalBackend {
       absl::Span<const VertexId> sources) override {
     v1::GetDistanceFieldsRequest request;
     request.set_mesh_id(mesh.handle);
-    request.mutable_sources()->Add(sources.begin(), sources.end());
+    request.mutable_source_vertex_ids()->Add(sources.begin(), sources.end());
     *request.mutable_distance() = scorers_.at(std::string(scorer)).distance();
-    absl::StatusOr<std::vector<v1::DistanceField>> fields = client_->GetDistanceFields(request);
+    absl::StatusOr<Eigen::MatrixXd> fields = client_->GetDistanceFields(request);
     if (!fields.ok()) return fields.status();
-    Eigen::MatrixXd out(static_cast<Eigen::Index>(fields->size()),
-                        static_cast<Eigen::Index>(mesh.landmarks.size()));
-    for (size_t i = 0; i < fields->size(); ++i) {
+    Eigen::MatrixXd out(fields->cols(), static_cast<Eigen::Index>(mesh.landmarks.size()));
+    for (Eigen::Index i = 0; i < fields->cols(); ++i) {
       for (size_t k = 0; k < mesh.landmarks.size(); ++k) {
-        out(i, k) = (*fields)[i].values(mesh.landmarks[k]);
+        out(i, k) = (*fields)(mesh.landmarks[k], i);
       }
     }
     return out;
   }
 
   absl::StatusOr<double> SurfaceArea(const EvalMesh& mesh) override {
-    absl::StatusOr<v1::GetMeshResponse> info = client_->GetMesh(mesh.handle, false);
+    absl::StatusOr<v1::GetMeshResponse> info = client_->GetMesh(mesh.handle);
     if (!info.ok()) return info.status();
     return info->mesh().stats().surface_area();
   }
@@ -131,7 +135,7 @@ class RpcEvalBackend final : public EvalBackend {
  private:
   static void SetPoints(const EvalMesh& m, absl::Span<const VertexId> points, v1::PointSet* out) {
     out->set_mesh_id(m.handle);
-    out->mutable_points()->Add(points.begin(), points.end());
+    out->mutable_vertex_ids()->Add(points.begin(), points.end());
   }
 
   FuzzyGeoClient* client_;

@@ -36,6 +36,7 @@ fuzzygeo_floor(mesh
     mesh/mesh_io.cc
     mesh/mesh_scan.cc
     mesh/mesh_topology.cc
+    mesh/raw_mesh.cc
     mesh/operators.cc
     mesh/generators.cc
   PUBLIC fuzzygeo_util

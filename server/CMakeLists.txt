@@ -10,6 +10,7 @@ add_library(fuzzygeo_server STATIC
   cached_pipeline.cc
   compute_gate.cc
   derived_cache.cc
+  array_chunks.cc
   field_handlers.cc
   limits.cc
   mesh_handlers.cc

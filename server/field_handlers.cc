@@ -2,11 +2,13 @@
 // GetIntersectionConfiguration).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "core/features/feature_points.h"
 #include "core/geodesic/fuzzy_geodesic.h"
+#include "server/array_chunks.h"
 #include "server/proto_options.h"
 #include "server/request_handler.h"
 
@@ -19,29 +21,37 @@ std::vector<VertexId> Points(const google::protobuf::RepeatedField<int32_t>& p) 
 
 }  // namespace
 
-absl::Status RequestHandler::GetDistanceFields(
-    const v1::GetDistanceFieldsRequest& request, const StopCondition& stop,
-    const std::function<absl::Status(const v1::DistanceField&)>& emit) {
+absl::Status RequestHandler::GetDistanceFields(const v1::GetDistanceFieldsRequest& request,
+                                               const StopCondition& stop,
+                                               const Emit<v1::GetDistanceFieldsResponse>& emit) {
   absl::StatusOr<DistanceOptions> options = FromProto(request.distance(), limits_.max_eigenpairs);
   if (!options.ok()) return options.status();
-  if (request.sources_size() == 0) return absl::InvalidArgumentError("sources: no source given");
-  if (request.sources_size() > limits_.max_distance_sources) {
-    return OverLimit("the number of sources", request.sources_size(),
+  if (request.source_vertex_ids_size() == 0) {
+    return absl::InvalidArgumentError("source_vertex_ids: no source given");
+  }
+  if (request.source_vertex_ids_size() > limits_.max_distance_sources) {
+    return OverLimit("the number of sources", request.source_vertex_ids_size(),
                      limits_.max_distance_sources, "--max-distance-sources",
                      "; split them over several calls");
   }
   absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(request.mesh_id(), stop);
   if (!mesh.ok()) return mesh.status();
-  const std::vector<VertexId> sources = Points(request.sources());
-  if (absl::Status s = ValidateVertexIds((*mesh)->mesh, sources, "sources"); !s.ok()) return s;
-  if (absl::Status s = CheckResponseBytes(limits_, 8 * int64_t{(*mesh)->num_vertices()} + 64,
-                                          "one distance field (a value per vertex)");
-      !s.ok()) {
+  const std::vector<VertexId> sources = Points(request.source_vertex_ids());
+  if (absl::Status s = ValidateVertexIds((*mesh)->mesh, sources, "source_vertex_ids"); !s.ok()) {
     return s;
   }
   absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver =
       pipeline_.Solver(*mesh, *options, stop);
   if (!solver.ok()) return solver.status();
+  // One array, (num_sources, #V): each batch's columns are its rows, sent as they are computed.
+  const int64_t nv = (*mesh)->num_vertices();
+  const int64_t total = 8 * nv * static_cast<int64_t>(sources.size());
+  v1::GetDistanceFieldsResponse response;
+  response.set_num_sources(static_cast<int>(sources.size()));
+  response.set_num_vertices(static_cast<int>(nv));
+  v1::ArrayChunk* chunk = response.mutable_chunk();
+  chunk->set_array("distances");
+  chunk->set_total_bytes(total);
   constexpr size_t kBatch = 32;
   for (size_t start = 0; start < sources.size(); start += kBatch) {
     if (absl::Status s = stop.Check(); !s.ok()) return s;
@@ -54,41 +64,45 @@ absl::Status RequestHandler::GetDistanceFields(
       fields = (*solver)->Distances(batch);
     }
     if (!fields.ok()) return fields.status();
-    for (size_t j = 0; j < batch.size(); ++j) {
-      v1::DistanceField field;
-      field.set_source(batch[j]);
-      field.mutable_values()->Add(fields->col(j).data(), fields->col(j).data() + fields->rows());
-      if (absl::Status s = emit(field); !s.ok()) return s;
+    // Column-major #V x batch is already (batch, #V) in C order.
+    const int64_t base = 8 * nv * static_cast<int64_t>(start);
+    if (absl::Status s = ForEachArrayChunk(
+            "distances", fields->data(), 8 * fields->size(), ChunkBytes(),
+            [&](const v1::ArrayChunk& c) {
+              chunk->set_offset(base + c.offset());
+              chunk->set_data(c.data());
+              return emit(response);
+            });
+        !s.ok()) {
+      return s;
     }
   }
   return absl::OkStatus();
 }
 
-absl::StatusOr<v1::GetFuzzyGeodesicResponse> RequestHandler::GetFuzzyGeodesic(
-    const v1::GetFuzzyGeodesicRequest& request, const StopCondition& stop) {
+absl::Status RequestHandler::GetFuzzyGeodesic(const v1::GetFuzzyGeodesicRequest& request,
+                                              const StopCondition& stop,
+                                              const Emit<v1::GetFuzzyGeodesicResponse>& emit) {
   absl::StatusOr<DistanceOptions> options = FromProto(request.distance(), limits_.max_eigenpairs);
   if (!options.ok()) return options.status();
-  const std::vector<VertexId> points = Points(request.points());
+  const std::vector<VertexId> points = Points(request.vertex_ids());
   if (!request.sum_all_pairs() && points.size() != 2) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "points: a fuzzy geodesic needs exactly 2 points (got ", points.size(),
+        "vertex_ids: a fuzzy geodesic needs exactly 2 points (got ", points.size(),
         "); set sum_all_pairs for the sum over all pairs of a larger set"));
   }
   if (request.sum_all_pairs() && points.size() < 2) {
     return absl::InvalidArgumentError(
-        absl::StrCat("points: sum_all_pairs needs at least 2 points (got ", points.size(), ")"));
+        absl::StrCat("vertex_ids: sum_all_pairs needs at least 2 points (got ", points.size(),
+                     ")"));
   }
   if (static_cast<int>(points.size()) > limits_.max_ic_points) {
-    return OverLimit("points: m", static_cast<int64_t>(points.size()), limits_.max_ic_points,
+    return OverLimit("vertex_ids: m", static_cast<int64_t>(points.size()), limits_.max_ic_points,
                      "--max-ic-points");
   }
   absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(request.mesh_id(), stop);
   if (!mesh.ok()) return mesh.status();
-  if (absl::Status s = CheckResponseBytes(limits_, 8 * int64_t{(*mesh)->num_vertices()} + 64,
-                                          "the fuzzy geodesic (a value per vertex)");
-      !s.ok()) {
-    return s;
-  }
+  if (absl::Status s = ValidatePointSet(**mesh, points, "vertex_ids"); !s.ok()) return s;
   absl::StatusOr<std::shared_ptr<const PointSetDistances>> d =
       pipeline_.PointDistances(*mesh, *options, points, stop);
   if (!d.ok()) return d.status();
@@ -97,57 +111,62 @@ absl::StatusOr<v1::GetFuzzyGeodesicResponse> RequestHandler::GetFuzzyGeodesic(
   const Eigen::VectorXd field = request.sum_all_pairs() ? FuzzyGeodesicSum(**d, *sigma)
                                                         : FuzzyGeodesic(**d, 0, 1, *sigma);
   v1::GetFuzzyGeodesicResponse response;
-  response.mutable_values()->Add(field.data(), field.data() + field.size());
   response.set_sigma(*sigma);
-  return response;
+  response.set_num_vertices(static_cast<int>(field.size()));
+  return ForEachArrayChunk("values", field.data(), 8 * int64_t{field.size()}, ChunkBytes(),
+                           [&](const v1::ArrayChunk& c) {
+                             *response.mutable_chunk() = c;
+                             return emit(response);
+                           });
 }
 
-absl::StatusOr<v1::GetIntersectionConfigurationResponse>
-RequestHandler::GetIntersectionConfiguration(const v1::GetIntersectionConfigurationRequest& request,
-                                             const StopCondition& stop) {
+absl::Status RequestHandler::GetIntersectionConfiguration(
+    const v1::GetIntersectionConfigurationRequest& request, const StopCondition& stop,
+    const Emit<v1::GetIntersectionConfigurationResponse>& emit) {
   absl::StatusOr<DistanceOptions> distance = FromProto(request.distance(), limits_.max_eigenpairs);
   if (!distance.ok()) return distance.status();
   absl::StatusOr<IcOptions> ic = FromProto(request.ic());
   if (!ic.ok()) return ic.status();
-  const std::vector<VertexId> points = Points(request.points());
+  const std::vector<VertexId> points = Points(request.vertex_ids());
   if (points.size() < 2) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "points: an intersection configuration needs at least 2 points (got ", points.size(), ")"));
+        "vertex_ids: an intersection configuration needs at least 2 points (got ",
+        points.size(), ")"));
   }
   if (static_cast<int>(points.size()) > limits_.max_ic_points) {
-    return OverLimit("points: m", static_cast<int64_t>(points.size()), limits_.max_ic_points,
+    return OverLimit("vertex_ids: m", static_cast<int64_t>(points.size()), limits_.max_ic_points,
                      "--max-ic-points", "; the tensor has m^2 (m+1)^2 / 4 entries");
-  }
-  const int64_t pairs = static_cast<int64_t>(points.size()) * (points.size() + 1) / 2;
-  if (absl::Status s = CheckResponseBytes(limits_, 8 * pairs * pairs + 64, "the P x P matrix");
-      !s.ok()) {
-    return s;
   }
   absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(request.mesh_id(), stop);
   if (!mesh.ok()) return mesh.status();
+  if (absl::Status s = ValidatePointSet(**mesh, points, "vertex_ids"); !s.ok()) return s;
   absl::StatusOr<std::shared_ptr<const IntersectionConfiguration>> c =
       pipeline_.Ic(*mesh, *distance, *ic, points, stop);
   if (!c.ok()) return c.status();
   v1::GetIntersectionConfigurationResponse response;
-  const int P = (*c)->num_pairs();
   response.set_m((*c)->m);
-  response.set_num_pairs(P);
+  response.set_num_pairs((*c)->num_pairs());
   response.set_sigma((*c)->sigma);
-  auto* out = response.mutable_matrix();
-  out->Reserve(P * P);
-  for (int i = 0; i < P; ++i) {
-    for (int j = 0; j < P; ++j) out->Add((*c)->matrix(i, j));
-  }
-  return response;
+  // Symmetric: column-major storage is also the row-major matrix.
+  const Eigen::MatrixXd& matrix = (*c)->matrix;
+  return ForEachArrayChunk("matrix", matrix.data(), 8 * int64_t{matrix.size()}, ChunkBytes(),
+                           [&](const v1::ArrayChunk& chunk) {
+                             *response.mutable_chunk() = chunk;
+                             return emit(response);
+                           });
 }
 
-absl::StatusOr<v1::DetectFeaturesResponse> RequestHandler::DetectFeatures(
-    const v1::DetectFeaturesRequest& request, const StopCondition& stop) {
-  if (request.count() < 1) {
-    return absl::InvalidArgumentError(absl::StrCat("count = ", request.count(), " must be >= 1"));
+absl::Status RequestHandler::DetectFeatures(const v1::DetectFeaturesRequest& request,
+                                            const StopCondition& stop,
+                                            const Emit<v1::DetectFeaturesResponse>& emit) {
+  FeatureOptions fo;
+  if (request.count() < 0) {
+    return absl::InvalidArgumentError(absl::StrCat("count = ", request.count(),
+                                                   " must be >= 1 (0 means ", fo.count, ")"));
   }
-  if (request.count() > limits_.max_feature_count) {
-    return OverLimit("count", request.count(), limits_.max_feature_count, "--max-feature-count");
+  if (request.count() != 0) fo.count = request.count();
+  if (fo.count > limits_.max_feature_count) {
+    return OverLimit("count", fo.count, limits_.max_feature_count, "--max-feature-count");
   }
   if (!(request.time_scale() >= 0) || !std::isfinite(request.time_scale())) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -156,7 +175,7 @@ absl::StatusOr<v1::DetectFeaturesResponse> RequestHandler::DetectFeatures(
   if (!(request.min_separation() >= 0 && request.min_separation() < 1)) {
     return absl::InvalidArgumentError(
         absl::StrCat("min_separation = ", request.min_separation(),
-                     " must be a fraction of the geodesic diameter in [0, 1)"));
+                     " must be in [0, 1) (units of sqrt(surface area))"));
   }
   SpectrumOptions so;
   if (request.num_eigenpairs() != 0) so.num_eigenpairs = request.num_eigenpairs();
@@ -170,18 +189,9 @@ absl::StatusOr<v1::DetectFeaturesResponse> RequestHandler::DetectFeatures(
   }
   absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(request.mesh_id(), stop);
   if (!mesh.ok()) return mesh.status();
-  if (request.include_hks_field()) {
-    if (absl::Status s = CheckResponseBytes(limits_, 8 * int64_t{(*mesh)->num_vertices()} + 1024,
-                                            "the HKS field (a value per vertex)");
-        !s.ok()) {
-      return s;
-    }
-  }
   absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> spectrum =
       pipeline_.Spectrum(*mesh, so, stop);
   if (!spectrum.ok()) return spectrum.status();
-  FeatureOptions fo;
-  fo.count = request.count();
   fo.time = request.time_scale();
   fo.min_separation = request.min_separation();
   std::shared_ptr<const DistanceSolver> solver;
@@ -191,20 +201,39 @@ absl::StatusOr<v1::DetectFeaturesResponse> RequestHandler::DetectFeatures(
     if (!s.ok()) return s.status();
     solver = *s;
   }
-  absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(stop);
-  if (!slot.ok()) return slot.status();
-  absl::StatusOr<FeaturePoints> f = DetectFeaturePoints(**spectrum, fo, solver.get());
+  absl::StatusOr<FeaturePoints> f;
+  {  // a compute slot for the detection only, not for the encoding below
+    absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(stop);
+    if (!slot.ok()) return slot.status();
+    f = DetectFeaturePoints(**spectrum, fo, solver.get());
+  }
   if (!f.ok()) return f.status();
   v1::DetectFeaturesResponse response;
-  response.mutable_vertices()->Add(f->vertices.begin(), f->vertices.end());
-  response.mutable_hks()->Add(f->hks.begin(), f->hks.end());
-  response.mutable_persistence()->Add(f->persistence.begin(), f->persistence.end());
-  response.set_time_scale(f->time);
-  if (request.include_hks_field()) {
-    response.mutable_hks_field()->Add(f->hks_field.data(),
-                                      f->hks_field.data() + f->hks_field.size());
+  // The essential class (the global maximum) never dies: its persistence is reported as its
+  // value minus the field's smallest finite value, with `essential` set.
+  double lowest = std::numeric_limits<double>::infinity();
+  for (Eigen::Index v = 0; v < f->hks_field.size(); ++v) {
+    if (std::isfinite(f->hks_field[v])) lowest = std::min(lowest, f->hks_field[v]);
   }
-  return response;
+  for (size_t i = 0; i < f->vertices.size(); ++i) {
+    v1::FeaturePoint* p = response.add_features();
+    p->set_vertex_id(f->vertices[i]);
+    p->set_hks(f->hks[i]);
+    const bool essential = std::isinf(f->persistence[i]);
+    p->set_persistence(essential ? f->hks[i] - lowest : f->persistence[i]);
+    p->set_essential(essential);
+  }
+  response.set_time_scale(f->time);
+  response.set_num_maxima(f->num_maxima);
+  response.set_num_vertices(static_cast<int>(f->hks_field.size()));
+  if (!request.include_hks_field()) return emit(response);
+  return ForEachArrayChunk("hks", f->hks_field.data(), 8 * int64_t{f->hks_field.size()},
+                           ChunkBytes(), [&](const v1::ArrayChunk& c) {
+                             *response.mutable_chunk() = c;
+                             absl::Status s = emit(response);
+                             response.clear_features();  // the first message only
+                             return s;
+                           });
 }
 
 }  // namespace fuzzygeo::server

@@ -1,8 +1,12 @@
 // RequestHandler: the mesh RPCs (UploadMesh, GetMesh, ListMeshes, DeleteMesh) and
 // GetServerStats.
+#include <optional>
+
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "core/mesh/mesh_io.h"
+#include "core/mesh/raw_mesh.h"
+#include "server/array_chunks.h"
 #include "server/proto_options.h"
 #include "server/request_handler.h"
 
@@ -25,11 +29,24 @@ RequestHandler::RequestHandler(MeshStore* store, DerivedCache* cache, int comput
                                HandlerLimits limits)
     : store_(store), cache_(cache), pipeline_(store, cache, compute_threads), limits_(limits) {}
 
+int64_t RequestHandler::ChunkBytes() const {
+  return ArrayChunkBytes(limits_.max_response_bytes);
+}
+
 absl::StatusOr<v1::UploadMeshResponse> RequestHandler::UploadMesh(const v1::UploadHeader& header,
                                                                   absl::string_view bytes) {
-  absl::StatusOr<MeshFormat> format = ParseMeshFormat(header.format());
-  if (!format.ok()) {
-    return absl::InvalidArgumentError(absl::StrCat("header.format: ", format.status().message()));
+  std::optional<MeshFormat> format;
+  switch (header.format()) {
+    case v1::MESH_FORMAT_OFF: format = MeshFormat::kOff; break;
+    case v1::MESH_FORMAT_OBJ: format = MeshFormat::kObj; break;
+    case v1::MESH_FORMAT_PLY: format = MeshFormat::kPly; break;
+    case v1::MESH_FORMAT_STL: format = MeshFormat::kStl; break;
+    case v1::MESH_FORMAT_RAW: break;
+    default:
+      return absl::InvalidArgumentError(absl::StrCat(
+          "header.format = ", v1::MeshFormat_Name(header.format()),
+          header.format() == v1::MESH_FORMAT_UNSPECIFIED ? "" : absl::StrCat(" (", header.format(), ")"),
+          ": the format must be MESH_FORMAT_OFF, _OBJ, _PLY, _STL or _RAW"));
   }
   if (static_cast<int>(header.name().size()) > limits_.max_name_bytes) {
     return absl::InvalidArgumentError(absl::StrCat("header.name is ", header.name().size(),
@@ -43,7 +60,10 @@ absl::StatusOr<v1::UploadMeshResponse> RequestHandler::UploadMesh(const v1::Uplo
   MeshReadLimits read_limits;
   read_limits.max_vertices = limits_.max_mesh_vertices;
   read_limits.max_faces = limits_.max_mesh_faces;
-  absl::StatusOr<Mesh> mesh = ReadMeshFromBytes(bytes, *format, read_limits);
+  absl::StatusOr<Mesh> mesh =
+      format.has_value()
+          ? ReadMeshFromBytes(bytes, *format, read_limits)
+          : DecodeRawMesh(bytes, header.num_vertices(), header.num_faces(), read_limits);
   if (!mesh.ok()) {
     if (absl::IsResourceExhausted(mesh.status())) {
       // Core names the count; the flag is the server's.
@@ -76,22 +96,30 @@ absl::StatusOr<v1::GetMeshResponse> RequestHandler::GetMesh(const v1::GetMeshReq
   if (!info.ok()) return info.status();
   v1::GetMeshResponse response;
   ToProto(*info, response.mutable_mesh());
-  if (request.include_geometry()) {
-    const MeshStats& st = info->stats;
-    if (absl::Status s = CheckResponseBytes(
-            limits_, 24 * int64_t{st.num_vertices} + 12 * int64_t{st.num_faces} + 1024,
-            "the mesh's geometry");
-        !s.ok()) {
-      return s;
-    }
-    absl::StatusOr<std::shared_ptr<const MeshData>> data = LoadMesh(request.mesh_id(), {});
-    if (!data.ok()) return data.status();
-    const Mesh& m = (*data)->mesh;
-    auto* g = response.mutable_geometry();
-    g->mutable_vertices()->Add(m.vertices.data(), m.vertices.data() + m.vertices.size());
-    g->mutable_faces()->Add(m.faces.data(), m.faces.data() + m.faces.size());
-  }
   return response;
+}
+
+absl::Status RequestHandler::GetMeshGeometry(const v1::GetMeshGeometryRequest& request,
+                                             const StopCondition& stop,
+                                             const Emit<v1::GetMeshGeometryResponse>& emit) {
+  absl::StatusOr<std::shared_ptr<const MeshData>> data = LoadMesh(request.mesh_id(), stop);
+  if (!data.ok()) return data.status();
+  const Mesh& m = (*data)->mesh;
+  v1::GetMeshGeometryResponse response;
+  response.set_num_vertices(m.num_vertices());
+  response.set_num_faces(m.num_faces());
+  auto send = [&](const v1::ArrayChunk& chunk) {
+    if (absl::Status s = stop.Check(); !s.ok()) return s;
+    *response.mutable_chunk() = chunk;
+    return emit(response);
+  };
+  if (absl::Status s = ForEachArrayChunk("positions", m.vertices.data(),
+                                         8 * int64_t{m.vertices.size()}, ChunkBytes(), send);
+      !s.ok()) {
+    return s;
+  }
+  return ForEachArrayChunk("faces", m.faces.data(), 4 * int64_t{m.faces.size()}, ChunkBytes(),
+                           send);
 }
 
 absl::StatusOr<v1::ListMeshesResponse> RequestHandler::ListMeshes(const v1::ListMeshesRequest&) {

@@ -29,6 +29,11 @@ namespace fuzzygeo::server {
 
 namespace v1 = ::fuzzygeo::v1;
 
+// How a streaming RPC's handler hands each response message to the transport (which stops
+// the handler by returning an error, e.g. when the client went away).
+template <typename Response>
+using Emit = std::function<absl::Status(const Response&)>;
+
 class RequestHandler {
  public:
   RequestHandler(MeshStore* store, DerivedCache* cache, int compute_threads,
@@ -41,23 +46,29 @@ class RequestHandler {
   absl::StatusOr<v1::UploadMeshResponse> UploadMesh(const v1::UploadHeader& header,
                                                     absl::string_view bytes);
   absl::StatusOr<v1::GetMeshResponse> GetMesh(const v1::GetMeshRequest& request);
+  absl::Status GetMeshGeometry(const v1::GetMeshGeometryRequest& request,
+                               const StopCondition& stop,
+                               const Emit<v1::GetMeshGeometryResponse>& emit);
   absl::StatusOr<v1::ListMeshesResponse> ListMeshes(const v1::ListMeshesRequest& request);
   absl::StatusOr<v1::DeleteMeshResponse> DeleteMesh(const v1::DeleteMeshRequest& request);
 
-  // Calls `emit` once per source, in order; stops at the first error `emit` returns.
+  // The streaming RPCs call `emit` for each response message, in order, and stop at the first
+  // error it returns.
   absl::Status GetDistanceFields(const v1::GetDistanceFieldsRequest& request,
                                  const StopCondition& stop,
-                                 const std::function<absl::Status(const v1::DistanceField&)>& emit);
-  absl::StatusOr<v1::GetFuzzyGeodesicResponse> GetFuzzyGeodesic(
-      const v1::GetFuzzyGeodesicRequest& request, const StopCondition& stop);
-  absl::StatusOr<v1::GetIntersectionConfigurationResponse> GetIntersectionConfiguration(
-      const v1::GetIntersectionConfigurationRequest& request, const StopCondition& stop);
+                                 const Emit<v1::GetDistanceFieldsResponse>& emit);
+  absl::Status GetFuzzyGeodesic(const v1::GetFuzzyGeodesicRequest& request,
+                                const StopCondition& stop,
+                                const Emit<v1::GetFuzzyGeodesicResponse>& emit);
+  absl::Status GetIntersectionConfiguration(
+      const v1::GetIntersectionConfigurationRequest& request, const StopCondition& stop,
+      const Emit<v1::GetIntersectionConfigurationResponse>& emit);
   absl::StatusOr<v1::RankPermutationsResponse> RankPermutations(
       const v1::RankPermutationsRequest& request, const StopCondition& stop);
   absl::StatusOr<v1::BeamSearchResponse> BeamSearch(const v1::BeamSearchRequest& request,
                                                     const StopCondition& stop);
-  absl::StatusOr<v1::DetectFeaturesResponse> DetectFeatures(
-      const v1::DetectFeaturesRequest& request, const StopCondition& stop);
+  absl::Status DetectFeatures(const v1::DetectFeaturesRequest& request, const StopCondition& stop,
+                              const Emit<v1::DetectFeaturesResponse>& emit);
   absl::StatusOr<v1::GetServerStatsResponse> GetServerStats(
       const v1::GetServerStatsRequest& request);
 
@@ -80,6 +91,8 @@ class RequestHandler {
   // top_k of a ranking or beam search: 0 means core's default (or max_top_k if smaller);
   // INVALID_ARGUMENT below 0, RESOURCE_EXHAUSTED above limits_.max_top_k.
   absl::StatusOr<int> TopK(int top_k) const;
+  // The size of the array chunks of streaming responses (server/array_chunks.h).
+  int64_t ChunkBytes() const;
 
   MeshStore* store_;
   DerivedCache* cache_;

@@ -15,10 +15,10 @@ namespace fuzzygeo::server {
 namespace {
 
 void AddResults(const std::vector<ScoredMap>& top,
-                google::protobuf::RepeatedPtrField<v1::ScoredMap>* out) {
+                google::protobuf::RepeatedPtrField<v1::ScoredPointMap>* out) {
   for (const ScoredMap& sm : top) {
-    v1::ScoredMap* r = out->Add();
-    r->mutable_map()->Add(sm.map.begin(), sm.map.end());
+    v1::ScoredPointMap* r = out->Add();
+    r->mutable_map()->mutable_target_positions()->Add(sm.map.begin(), sm.map.end());
     r->set_score(sm.score);
   }
 }
@@ -44,10 +44,10 @@ absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> RequestHandler::Scorer(
   if (options->scorer == ScorerKind::kIcd) {
     // ICD compares the two tensors: m'^2 (m'+1)^2 / 4 entries on the target side (8.7 GB for
     // m' = 256), so both sides are bounded like GetIntersectionConfiguration.
-    for (const auto& [side, n] : {std::pair<const char*, int>{"source", source.points_size()},
-                                  {"target", target.points_size()}}) {
+    for (const auto& [side, n] : {std::pair<const char*, int>{"source", source.vertex_ids_size()},
+                                  {"target", target.vertex_ids_size()}}) {
       if (n > limits_.max_ic_points) {
-        return OverLimit(absl::StrCat(side, ".points with scorer = ICD: m"), n,
+        return OverLimit(absl::StrCat(side, ".vertex_ids with scorer = ICD: m"), n,
                          limits_.max_ic_points, "--max-ic-points",
                          "; the intersection configuration has m^2 (m+1)^2 / 4 entries (use "
                          "scorer = GDD for larger sets)");
@@ -64,23 +64,27 @@ absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> RequestHandler::Scorer(
     return absl::Status(mb.status().code(), absl::StrCat("target: ", mb.status().message()));
   }
   a.mesh = *std::move(ma);
-  a.points.assign(source.points().begin(), source.points().end());
+  a.points.assign(source.vertex_ids().begin(), source.vertex_ids().end());
   b.mesh = *std::move(mb);
-  b.points.assign(target.points().begin(), target.points().end());
+  b.points.assign(target.vertex_ids().begin(), target.vertex_ids().end());
+  // Named by their request fields here; core checks again under its own names.
+  if (absl::Status s = ValidatePointSet(*a.mesh, a.points, "source.vertex_ids"); !s.ok()) return s;
+  if (absl::Status s = ValidatePointSet(*b.mesh, b.points, "target.vertex_ids"); !s.ok()) return s;
   return MakeScorer(pipeline_, a, b, *options, stop);
 }
 
 absl::StatusOr<v1::RankPermutationsResponse> RequestHandler::RankPermutations(
     const v1::RankPermutationsRequest& request, const StopCondition& stop) {
-  const int m = request.source().points_size();
+  const int m = request.source().vertex_ids_size();
   if (m < 2) {
     return absl::InvalidArgumentError(
-        absl::StrCat("source.points: ranking needs at least 2 points (got ", m, ")"));
+        absl::StrCat("source.vertex_ids: ranking needs at least 2 points (got ", m, ")"));
   }
-  if (request.target().points_size() != m) {
+  if (request.target().vertex_ids_size() != m) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "target.points has ", request.target().points_size(), " points but source.points has ",
-        m, ": permutations need two point sets of the same size (use BeamSearch for m < m')"));
+        "target.vertex_ids has ", request.target().vertex_ids_size(),
+        " points but source.vertex_ids has ", m,
+        ": permutations need two point sets of the same size (use BeamSearch for m < m')"));
   }
   RankOptions options;
   if (request.search() == v1::SEARCH_METHOD_EXHAUSTIVE) options.method = RankMethod::kExhaustive;
@@ -96,8 +100,8 @@ absl::StatusOr<v1::RankPermutationsResponse> RequestHandler::RankPermutations(
   absl::StatusOr<int> top_k = TopK(request.top_k());
   if (!top_k.ok()) return top_k.status();
   options.top_k = *top_k;
-  for (const v1::Map& map : request.rank_of()) {
-    options.rank_of.emplace_back(map.map().begin(), map.map().end());
+  for (const v1::PointMap& map : request.rank_of()) {
+    options.rank_of.emplace_back(map.target_positions().begin(), map.target_positions().end());
   }
   options.stop = stop;
   absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> scorer =
@@ -122,18 +126,18 @@ absl::StatusOr<v1::RankPermutationsResponse> RequestHandler::RankPermutations(
 
 absl::StatusOr<v1::BeamSearchResponse> RequestHandler::BeamSearch(
     const v1::BeamSearchRequest& request, const StopCondition& stop) {
-  const int m = request.source().points_size(), mt = request.target().points_size();
+  const int m = request.source().vertex_ids_size(), mt = request.target().vertex_ids_size();
   if (m < 2) {
     return absl::InvalidArgumentError(
-        absl::StrCat("source.points: beam search needs at least 2 points (got ", m, ")"));
+        absl::StrCat("source.vertex_ids: beam search needs at least 2 points (got ", m, ")"));
   }
   if (mt < m) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "target.points has ", mt, " points, fewer than source.points (", m,
+        "target.vertex_ids has ", mt, " points, fewer than source.vertex_ids (", m,
         "): maps are injective, so m' >= m"));
   }
   if (mt > limits_.max_beam_target_points) {
-    return OverLimit("target.points: m'", mt, limits_.max_beam_target_points,
+    return OverLimit("target.vertex_ids: m'", mt, limits_.max_beam_target_points,
                      "--max-beam-target-points");
   }
   if (request.beam_width() < 0) {

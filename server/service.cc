@@ -41,6 +41,15 @@ class RequestLog {
 
 std::string Short(const std::string& id) { return id.size() > 12 ? id.substr(0, 12) : id; }
 
+// A streaming handler's emit: each message to the client, or CANCELLED if it went away.
+template <typename Response>
+Emit<Response> WriteTo(grpc::ServerWriter<Response>* writer) {
+  return [writer](const Response& message) {
+    return writer->Write(message) ? absl::OkStatus()
+                                  : absl::CancelledError("the client stopped reading");
+  };
+}
+
 template <typename Response>
 absl::Status Assign(absl::StatusOr<Response> result, Response* out) {
   if (!result.ok()) return result.status();
@@ -164,6 +173,11 @@ grpc::Status FuzzyGeoService::UploadMesh(grpc::ServerContext* ctx,
     }
     bytes += part.chunk();
   }
+  if (header.total_bytes() > 0 && bytes.size() != header.total_bytes() && !ctx->IsCancelled()) {
+    return log.Finish(absl::InvalidArgumentError(
+        absl::StrCat("header.total_bytes = ", header.total_bytes(), " but ", bytes.size(),
+                     " bytes arrived: the upload is incomplete or the header is wrong")));
+  }
   if (ctx->IsCancelled()) {
     return log.Finish(absl::CancelledError(absl::StrCat(
         "the upload was cancelled: by the client, or because it took longer than the server's "
@@ -181,6 +195,14 @@ grpc::Status FuzzyGeoService::GetMesh(grpc::ServerContext*, const v1::GetMeshReq
   return log.Finish(Assign(handler_->GetMesh(*request), response));
 }
 
+grpc::Status FuzzyGeoService::GetMeshGeometry(
+    grpc::ServerContext* ctx, const v1::GetMeshGeometryRequest* request,
+    grpc::ServerWriter<v1::GetMeshGeometryResponse>* writer) {
+  RequestLog log(handler_, "GetMeshGeometry", Short(request->mesh_id()));
+  const CallWatchdog::Watch watch = Watch(ctx);
+  return log.Finish(handler_->GetMeshGeometry(*request, StopFor(ctx), WriteTo(writer)));
+}
+
 grpc::Status FuzzyGeoService::ListMeshes(grpc::ServerContext*, const v1::ListMeshesRequest* request,
                                          v1::ListMeshesResponse* response) {
   RequestLog log(handler_, "ListMeshes", "-");
@@ -195,39 +217,35 @@ grpc::Status FuzzyGeoService::DeleteMesh(grpc::ServerContext*, const v1::DeleteM
 
 grpc::Status FuzzyGeoService::DetectFeatures(grpc::ServerContext* ctx,
                                              const v1::DetectFeaturesRequest* request,
-                                             v1::DetectFeaturesResponse* response) {
+                                             grpc::ServerWriter<v1::DetectFeaturesResponse>* writer) {
   RequestLog log(handler_, "DetectFeatures", Short(request->mesh_id()));
   const CallWatchdog::Watch watch = Watch(ctx);
-  return log.Finish(Assign(handler_->DetectFeatures(*request, StopFor(ctx)), response));
+  return log.Finish(handler_->DetectFeatures(*request, StopFor(ctx), WriteTo(writer)));
 }
 
-grpc::Status FuzzyGeoService::GetDistanceFields(grpc::ServerContext* ctx,
-                                                const v1::GetDistanceFieldsRequest* request,
-                                                grpc::ServerWriter<v1::DistanceField>* writer) {
+grpc::Status FuzzyGeoService::GetDistanceFields(
+    grpc::ServerContext* ctx, const v1::GetDistanceFieldsRequest* request,
+    grpc::ServerWriter<v1::GetDistanceFieldsResponse>* writer) {
   RequestLog log(handler_, "GetDistanceFields", Short(request->mesh_id()));
   const CallWatchdog::Watch watch = Watch(ctx);
-  return log.Finish(handler_->GetDistanceFields(
-      *request, StopFor(ctx), [&](const v1::DistanceField& field) {
-        return writer->Write(field) ? absl::OkStatus()
-                                    : absl::CancelledError("the client stopped reading");
-      }));
+  return log.Finish(handler_->GetDistanceFields(*request, StopFor(ctx), WriteTo(writer)));
 }
 
-grpc::Status FuzzyGeoService::GetFuzzyGeodesic(grpc::ServerContext* ctx,
-                                               const v1::GetFuzzyGeodesicRequest* request,
-                                               v1::GetFuzzyGeodesicResponse* response) {
+grpc::Status FuzzyGeoService::GetFuzzyGeodesic(
+    grpc::ServerContext* ctx, const v1::GetFuzzyGeodesicRequest* request,
+    grpc::ServerWriter<v1::GetFuzzyGeodesicResponse>* writer) {
   RequestLog log(handler_, "GetFuzzyGeodesic", Short(request->mesh_id()));
   const CallWatchdog::Watch watch = Watch(ctx);
-  return log.Finish(Assign(handler_->GetFuzzyGeodesic(*request, StopFor(ctx)), response));
+  return log.Finish(handler_->GetFuzzyGeodesic(*request, StopFor(ctx), WriteTo(writer)));
 }
 
 grpc::Status FuzzyGeoService::GetIntersectionConfiguration(
     grpc::ServerContext* ctx, const v1::GetIntersectionConfigurationRequest* request,
-    v1::GetIntersectionConfigurationResponse* response) {
+    grpc::ServerWriter<v1::GetIntersectionConfigurationResponse>* writer) {
   RequestLog log(handler_, "GetIntersectionConfiguration", Short(request->mesh_id()));
   const CallWatchdog::Watch watch = Watch(ctx);
   return log.Finish(
-      Assign(handler_->GetIntersectionConfiguration(*request, StopFor(ctx)), response));
+      handler_->GetIntersectionConfiguration(*request, StopFor(ctx), WriteTo(writer)));
 }
 
 grpc::Status FuzzyGeoService::RankPermutations(grpc::ServerContext* ctx,

@@ -62,21 +62,23 @@ class FuzzyGeoService final : public v1::FuzzyGeo::Service {
                           v1::UploadMeshResponse* response) override;
   grpc::Status GetMesh(grpc::ServerContext* ctx, const v1::GetMeshRequest* request,
                        v1::GetMeshResponse* response) override;
+  grpc::Status GetMeshGeometry(grpc::ServerContext* ctx, const v1::GetMeshGeometryRequest* request,
+                               grpc::ServerWriter<v1::GetMeshGeometryResponse>* writer) override;
   grpc::Status ListMeshes(grpc::ServerContext* ctx, const v1::ListMeshesRequest* request,
                           v1::ListMeshesResponse* response) override;
   grpc::Status DeleteMesh(grpc::ServerContext* ctx, const v1::DeleteMeshRequest* request,
                           v1::DeleteMeshResponse* response) override;
   grpc::Status DetectFeatures(grpc::ServerContext* ctx, const v1::DetectFeaturesRequest* request,
-                              v1::DetectFeaturesResponse* response) override;
+                              grpc::ServerWriter<v1::DetectFeaturesResponse>* writer) override;
   grpc::Status GetDistanceFields(grpc::ServerContext* ctx,
                                  const v1::GetDistanceFieldsRequest* request,
-                                 grpc::ServerWriter<v1::DistanceField>* writer) override;
+                                 grpc::ServerWriter<v1::GetDistanceFieldsResponse>* writer) override;
   grpc::Status GetFuzzyGeodesic(grpc::ServerContext* ctx,
                                 const v1::GetFuzzyGeodesicRequest* request,
-                                v1::GetFuzzyGeodesicResponse* response) override;
+                                grpc::ServerWriter<v1::GetFuzzyGeodesicResponse>* writer) override;
   grpc::Status GetIntersectionConfiguration(
       grpc::ServerContext* ctx, const v1::GetIntersectionConfigurationRequest* request,
-      v1::GetIntersectionConfigurationResponse* response) override;
+      grpc::ServerWriter<v1::GetIntersectionConfigurationResponse>* writer) override;
   grpc::Status RankPermutations(grpc::ServerContext* ctx,
                                 const v1::RankPermutationsRequest* request,
                                 v1::RankPermutationsResponse* response) override;

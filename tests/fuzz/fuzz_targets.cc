@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <map>
 #include <memory>
 
@@ -23,6 +24,7 @@ namespace {
 
 namespace v1 = ::fuzzygeo::v1;
 using server::DerivedCache;
+using server::Emit;
 using server::HandlerLimits;
 using server::MemoryMeshStore;
 using server::RequestHandler;
@@ -84,25 +86,65 @@ absl::Status CheckRefusal(const absl::Status& s, absl::string_view rpc) {
   }
 }
 
-bool AllFinite(const google::protobuf::RepeatedField<double>& v) {
+bool AllFinite(const std::vector<double>& v) {
   return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
 }
 
 // NaN anywhere is a defect; +inf is how distances say "another component".
-bool NoNan(const google::protobuf::RepeatedField<double>& v) {
+bool NoNan(const std::vector<double>& v) {
   return std::none_of(v.begin(), v.end(), [](double x) { return std::isnan(x); });
+}
+
+// What a streaming handler emitted: every message, and each array reassembled from its chunks.
+template <typename Response>
+struct Streamed {
+  std::vector<Response> messages;
+  std::map<std::string, std::string> arrays;
+  absl::Status property;  // the first violation of the wire's chunk rules
+};
+
+// The handler's emit for a Streamed: every message fits gRPC's default 4 MiB, and each array's
+// chunks arrive in order of offset, at most 1 MiB each, never past the announced total.
+template <typename Response>
+Emit<Response> Into(Streamed<Response>* out) {
+  return [out](const Response& message) {
+    out->messages.push_back(message);
+    const v1::ArrayChunk& c = message.chunk();
+    std::string& bytes = out->arrays[c.array()];
+    if (out->property.ok() &&
+        (message.ByteSizeLong() > (size_t{4} << 20) || c.data().size() > (size_t{1} << 20) ||
+         c.offset() != static_cast<int64_t>(bytes.size()) ||
+         static_cast<int64_t>(bytes.size() + c.data().size()) > c.total_bytes())) {
+      out->property = Violation(absl::StrCat("chunk ", out->messages.size() - 1, " of array '",
+                                             c.array(), "' breaks the chunk rules"));
+    }
+    bytes += c.data();
+    return absl::OkStatus();
+  };
+}
+
+template <typename Response>
+std::vector<double> Doubles(const Streamed<Response>& s, const std::string& name) {
+  auto it = s.arrays.find(name);
+  std::vector<double> v;
+  if (it == s.arrays.end()) return v;
+  v.resize(it->second.size() / 8);
+  std::memcpy(v.data(), it->second.data(), 8 * v.size());
+  return v;
 }
 
 // Scores of a ranking come best first, and a map sends the m source points to distinct
 // targets in [0, targets).
-absl::Status CheckScoredMaps(const google::protobuf::RepeatedPtrField<v1::ScoredMap>& maps, int m,
-                             int targets, int top_k) {
+absl::Status CheckScoredMaps(const google::protobuf::RepeatedPtrField<v1::ScoredPointMap>& maps,
+                             int m, int targets, int top_k) {
   FUZZ_CHECK(maps.size() <= top_k, absl::StrCat(maps.size(), " results for top_k ", top_k));
   for (int r = 0; r < maps.size(); ++r) {
-    const v1::ScoredMap& sm = maps[r];
-    FUZZ_CHECK(sm.map_size() == m, absl::StrCat("result ", r, " has ", sm.map_size(), " entries"));
+    const v1::ScoredPointMap& sm = maps[r];
+    const auto& positions = sm.map().target_positions();
+    FUZZ_CHECK(positions.size() == m,
+               absl::StrCat("result ", r, " has ", positions.size(), " entries"));
     FUZZ_CHECK(!std::isnan(sm.score()), absl::StrCat("result ", r, " has a NaN score"));
-    std::vector<int> sorted(sm.map().begin(), sm.map().end());
+    std::vector<int> sorted(positions.begin(), positions.end());
     std::sort(sorted.begin(), sorted.end());
     FUZZ_CHECK(sorted.empty() || (sorted.front() >= 0 && sorted.back() < targets),
                absl::StrCat("result ", r, " maps outside the targets"));
@@ -131,7 +173,7 @@ struct Harness {
   absl::Status Seed(const std::vector<Mesh>& meshes) {
     for (const Mesh& m : meshes) {
       absl::StatusOr<v1::UploadMeshResponse> r = handler.UploadMesh(
-          [] { v1::UploadHeader h; h.set_format("off"); return h; }(), EncodeMeshOff(m));
+          [] { v1::UploadHeader h; h.set_format(v1::MESH_FORMAT_OFF); return h; }(), EncodeMeshOff(m));
       if (!r.ok()) return r.status();
       ids.push_back(r->mesh().mesh_id());
       vertices[r->mesh().mesh_id()] = m.num_vertices();
@@ -181,12 +223,18 @@ absl::Status Harness::Upload(const v1::UploadHeader& header, absl::string_view b
   vertices[info.mesh_id()] = info.stats().num_vertices();
   v1::GetMeshRequest get;
   get.set_mesh_id(info.mesh_id());
-  get.set_include_geometry(true);
   absl::StatusOr<v1::GetMeshResponse> back = handler.GetMesh(get);
-  FUZZ_CHECK(back.ok(), absl::StrCat("an accepted upload is not readable: ", back.status().ToString()));
-  FUZZ_CHECK(back->geometry().vertices_size() == 3 * info.stats().num_vertices(),
-             "geometry and stats disagree");
+  FUZZ_CHECK(back.ok(), absl::StrCat("an accepted upload is not listed: ", back.status().ToString()));
   FUZZ_CHECK(back->mesh().mesh_id() == info.mesh_id(), "a different mesh came back");
+  v1::GetMeshGeometryRequest geometry;
+  geometry.set_mesh_id(info.mesh_id());
+  Streamed<v1::GetMeshGeometryResponse> g;
+  const absl::Status gs = handler.GetMeshGeometry(geometry, Stop(), Into(&g));
+  FUZZ_CHECK(gs.ok(), absl::StrCat("an accepted upload is not readable: ", gs.ToString()));
+  if (!g.property.ok()) return g.property;
+  FUZZ_CHECK(static_cast<int64_t>(g.arrays["positions"].size()) ==
+                 24 * int64_t{info.stats().num_vertices()},
+             "geometry and stats disagree");
   return absl::OkStatus();
 }
 
@@ -200,10 +248,21 @@ absl::Status Harness::Run(RequestKind kind, absl::string_view payload) {
       absl::StatusOr<v1::GetMeshResponse> out = handler.GetMesh(r);
       if (absl::Status c = CheckRefusal(out.status(), "GetMesh"); !c.ok() || !out.ok()) return c;
       const int nv = out->mesh().stats().num_vertices();
-      if (r.include_geometry()) {
-        FUZZ_CHECK(out->geometry().vertices_size() == 3 * nv, "geometry size");
-        FUZZ_CHECK(out->geometry().faces_size() == 3 * out->mesh().stats().num_faces(), "faces");
-        for (int32_t v : out->geometry().faces()) FUZZ_CHECK(v >= 0 && v < nv, "face index");
+      const int nf = out->mesh().stats().num_faces();
+      v1::GetMeshGeometryRequest geometry;
+      geometry.set_mesh_id(r.mesh_id());
+      Streamed<v1::GetMeshGeometryResponse> g;
+      const absl::Status gs = handler.GetMeshGeometry(geometry, Stop(), Into(&g));
+      if (absl::Status c = CheckRefusal(gs, "GetMeshGeometry"); !c.ok() || !gs.ok()) return c;
+      if (!g.property.ok()) return g.property;
+      FUZZ_CHECK(static_cast<int64_t>(g.arrays["positions"].size()) == 24 * int64_t{nv},
+                 "geometry size");
+      const std::string& faces = g.arrays["faces"];
+      FUZZ_CHECK(static_cast<int64_t>(faces.size()) == 12 * int64_t{nf}, "faces");
+      for (size_t i = 0; i + 4 <= faces.size(); i += 4) {
+        int32_t v;
+        std::memcpy(&v, faces.data() + i, 4);
+        FUZZ_CHECK(v >= 0 && v < nv, "face index");
       }
       return absl::OkStatus();
     }
@@ -228,16 +287,25 @@ absl::Status Harness::Run(RequestKind kind, absl::string_view payload) {
       v1::DetectFeaturesRequest r;
       if (!Parse(payload, &r)) return absl::OkStatus();
       Alias(r.mutable_mesh_id());
-      absl::StatusOr<v1::DetectFeaturesResponse> out = handler.DetectFeatures(r, Stop());
-      if (absl::Status c = CheckRefusal(out.status(), "DetectFeatures"); !c.ok() || !out.ok()) return c;
+      Streamed<v1::DetectFeaturesResponse> out;
+      const absl::Status s = handler.DetectFeatures(r, Stop(), Into(&out));
+      if (absl::Status c = CheckRefusal(s, "DetectFeatures"); !c.ok() || !s.ok()) return c;
+      if (!out.property.ok()) return out.property;
+      FUZZ_CHECK(!out.messages.empty(), "no response");
       const int nv = VerticesOf(r.mesh_id());
-      FUZZ_CHECK(out->vertices_size() <= r.count(), "more features than asked for");
-      FUZZ_CHECK(out->hks_size() == out->vertices_size(), "hks size");
-      FUZZ_CHECK(out->persistence_size() == out->vertices_size(), "persistence size");
-      for (int32_t v : out->vertices()) FUZZ_CHECK(v >= 0 && v < nv, "feature vertex");
-      FUZZ_CHECK(AllFinite(out->hks()), "non-finite HKS");
-      FUZZ_CHECK(NoNan(out->persistence()), "NaN persistence");
-      if (r.include_hks_field()) FUZZ_CHECK(out->hks_field_size() == nv, "hks field size");
+      const auto& features = out.messages.front().features();
+      FUZZ_CHECK(features.size() <= (r.count() == 0 ? 8 : r.count()), "more features than asked for");
+      int essential = 0;
+      for (const v1::FeaturePoint& f : features) {
+        FUZZ_CHECK(f.vertex_id() >= 0 && f.vertex_id() < nv, "feature vertex");
+        FUZZ_CHECK(std::isfinite(f.hks()), "non-finite HKS");
+        FUZZ_CHECK(std::isfinite(f.persistence()) && f.persistence() >= 0, "persistence");
+        essential += f.essential();
+      }
+      FUZZ_CHECK(essential <= 1, "more than one global maximum");
+      if (r.include_hks_field()) {
+        FUZZ_CHECK(static_cast<int>(Doubles(out, "hks").size()) == nv, "hks field size");
+      }
       return absl::OkStatus();
     }
     case RequestKind::kGetDistanceFields: {
@@ -245,33 +313,35 @@ absl::Status Harness::Run(RequestKind kind, absl::string_view payload) {
       if (!Parse(payload, &r)) return absl::OkStatus();
       Alias(r.mutable_mesh_id());
       const int nv = VerticesOf(r.mesh_id());
-      int emitted = 0;
-      absl::Status property;
-      absl::Status s = handler.GetDistanceFields(r, Stop(), [&](const v1::DistanceField& f) {
-        if (property.ok() && (emitted >= r.sources_size() || f.source() != r.sources(emitted) ||
-                              f.values_size() != nv || !NoNan(f.values()) ||
-                              f.values(f.source()) != 0)) {
-          property = Violation(absl::StrCat("distance field ", emitted, " is malformed"));
-        }
-        ++emitted;
-        return absl::OkStatus();
-      });
-      if (!property.ok()) return property;
+      Streamed<v1::GetDistanceFieldsResponse> out;
+      const absl::Status s = handler.GetDistanceFields(r, Stop(), Into(&out));
       if (absl::Status c = CheckRefusal(s, "GetDistanceFields"); !c.ok() || !s.ok()) return c;
-      FUZZ_CHECK(emitted == r.sources_size(), "a field per source");
+      if (!out.property.ok()) return out.property;
+      const std::vector<double> d = Doubles(out, "distances");
+      const int k = r.source_vertex_ids_size();
+      FUZZ_CHECK(static_cast<int64_t>(d.size()) == int64_t{k} * nv, "a field per source");
+      FUZZ_CHECK(NoNan(d), "NaN distance");
+      for (int j = 0; j < k; ++j) {
+        FUZZ_CHECK(d[int64_t{j} * nv + r.source_vertex_ids(j)] == 0,
+                   absl::StrCat("distance field ", j, " is not 0 at its source"));
+      }
       return absl::OkStatus();
     }
     case RequestKind::kGetFuzzyGeodesic: {
       v1::GetFuzzyGeodesicRequest r;
       if (!Parse(payload, &r)) return absl::OkStatus();
       Alias(r.mutable_mesh_id());
-      absl::StatusOr<v1::GetFuzzyGeodesicResponse> out = handler.GetFuzzyGeodesic(r, Stop());
-      if (absl::Status c = CheckRefusal(out.status(), "GetFuzzyGeodesic"); !c.ok() || !out.ok()) return c;
-      FUZZ_CHECK(out->values_size() == VerticesOf(r.mesh_id()), "values size");
-      FUZZ_CHECK(out->sigma() > 0 && std::isfinite(out->sigma()), "sigma");
-      const double m = r.points_size();
+      Streamed<v1::GetFuzzyGeodesicResponse> out;
+      const absl::Status s = handler.GetFuzzyGeodesic(r, Stop(), Into(&out));
+      if (absl::Status c = CheckRefusal(s, "GetFuzzyGeodesic"); !c.ok() || !s.ok()) return c;
+      if (!out.property.ok()) return out.property;
+      const std::vector<double> values = Doubles(out, "values");
+      FUZZ_CHECK(static_cast<int>(values.size()) == VerticesOf(r.mesh_id()), "values size");
+      const double sigma = out.messages.front().sigma();
+      FUZZ_CHECK(sigma > 0 && std::isfinite(sigma), "sigma");
+      const double m = r.vertex_ids_size();
       const double most = r.sum_all_pairs() ? m * (m - 1) / 2 : 1.0;
-      for (double g : out->values()) {
+      for (double g : values) {
         FUZZ_CHECK(g >= 0 && g <= most * (1 + 1e-12), absl::StrCat("fuzzy geodesic value ", g));
       }
       return absl::OkStatus();
@@ -280,13 +350,17 @@ absl::Status Harness::Run(RequestKind kind, absl::string_view payload) {
       v1::GetIntersectionConfigurationRequest r;
       if (!Parse(payload, &r)) return absl::OkStatus();
       Alias(r.mutable_mesh_id());
-      absl::StatusOr<v1::GetIntersectionConfigurationResponse> out =
-          handler.GetIntersectionConfiguration(r, Stop());
-      if (absl::Status c = CheckRefusal(out.status(), "GetIntersectionConfiguration"); !c.ok() || !out.ok()) return c;
-      const int m = r.points_size(), p = m * (m + 1) / 2;
-      FUZZ_CHECK(out->m() == m && out->num_pairs() == p, "shape");
-      FUZZ_CHECK(out->matrix_size() == p * p, "matrix size");
-      FUZZ_CHECK(AllFinite(out->matrix()), "non-finite IC entry");
+      Streamed<v1::GetIntersectionConfigurationResponse> out;
+      const absl::Status s = handler.GetIntersectionConfiguration(r, Stop(), Into(&out));
+      if (absl::Status c = CheckRefusal(s, "GetIntersectionConfiguration"); !c.ok() || !s.ok()) {
+        return c;
+      }
+      if (!out.property.ok()) return out.property;
+      const int m = r.vertex_ids_size(), p = m * (m + 1) / 2;
+      FUZZ_CHECK(out.messages.front().m() == m && out.messages.front().num_pairs() == p, "shape");
+      const std::vector<double> matrix = Doubles(out, "matrix");
+      FUZZ_CHECK(static_cast<int>(matrix.size()) == p * p, "matrix size");
+      FUZZ_CHECK(AllFinite(matrix), "non-finite IC entry");
       return absl::OkStatus();
     }
     case RequestKind::kRankPermutations: {
@@ -296,7 +370,7 @@ absl::Status Harness::Run(RequestKind kind, absl::string_view payload) {
       Alias(r.mutable_target()->mutable_mesh_id());
       absl::StatusOr<v1::RankPermutationsResponse> out = handler.RankPermutations(r, Stop());
       if (absl::Status c = CheckRefusal(out.status(), "RankPermutations"); !c.ok() || !out.ok()) return c;
-      const int m = r.source().points_size();
+      const int m = r.source().vertex_ids_size();
       if (absl::Status s = CheckScoredMaps(out->results(), m, m, r.top_k() == 0 ? 16 : r.top_k());
           !s.ok()) {
         return s;
@@ -315,7 +389,7 @@ absl::Status Harness::Run(RequestKind kind, absl::string_view payload) {
       Alias(r.mutable_target()->mutable_mesh_id());
       absl::StatusOr<v1::BeamSearchResponse> out = handler.BeamSearch(r, Stop());
       if (absl::Status c = CheckRefusal(out.status(), "BeamSearch"); !c.ok() || !out.ok()) return c;
-      return CheckScoredMaps(out->results(), r.source().points_size(), r.target().points_size(),
+      return CheckScoredMaps(out->results(), r.source().vertex_ids_size(), r.target().vertex_ids_size(),
                              r.top_k() == 0 ? 16 : r.top_k());
     }
     case RequestKind::kGetServerStats: {
@@ -405,7 +479,8 @@ absl::Status FuzzRequests(absl::string_view bytes) {
 
 absl::Status FuzzUpload(absl::string_view bytes) {
   if (bytes.empty()) return absl::OkStatus();
-  static constexpr const char* kFormats[] = {"off", "obj", "ply", "stl"};
+  static constexpr v1::MeshFormat kFormats[] = {v1::MESH_FORMAT_OFF, v1::MESH_FORMAT_OBJ,
+                                                 v1::MESH_FORMAT_PLY, v1::MESH_FORMAT_STL};
   v1::UploadHeader header;
   header.set_format(kFormats[static_cast<uint8_t>(bytes[0]) % 4]);
   header.set_name("fuzz");
@@ -424,21 +499,21 @@ absl::Status FuzzUpload(absl::string_view bytes) {
   for (v1::DistanceMethod method : {v1::DISTANCE_METHOD_DIJKSTRA, v1::DISTANCE_METHOD_HEAT}) {
     v1::GetDistanceFieldsRequest d;
     d.set_mesh_id(id);
-    points(d.mutable_sources(), {0, nv - 1});
+    points(d.mutable_source_vertex_ids(), {0, nv - 1});
     d.mutable_distance()->set_method(method);
     requests += RequestRecord(RequestKind::kGetDistanceFields, d.SerializeAsString());
   }
   v1::GetFuzzyGeodesicRequest f;
   f.set_mesh_id(id);
-  points(f.mutable_points(), {0, nv - 1});
+  points(f.mutable_vertex_ids(), {0, nv - 1});
   requests += RequestRecord(RequestKind::kGetFuzzyGeodesic, f.SerializeAsString());
   v1::GetIntersectionConfigurationRequest ic;
   ic.set_mesh_id(id);
-  points(ic.mutable_points(), three);
+  points(ic.mutable_vertex_ids(), three);
   requests += RequestRecord(RequestKind::kGetIntersectionConfiguration, ic.SerializeAsString());
   v1::RankPermutationsRequest rank;
   rank.mutable_source()->set_mesh_id(id);
-  points(rank.mutable_source()->mutable_points(), three);
+  points(rank.mutable_source()->mutable_vertex_ids(), three);
   *rank.mutable_target() = rank.source();
   requests += RequestRecord(RequestKind::kRankPermutations, rank.SerializeAsString());
   v1::DetectFeaturesRequest features;

@@ -75,13 +75,12 @@ std::string Record(RequestKind kind, const google::protobuf::Message& m) {
 // The star ("b") has its 8 tips among its first 12 vertices (icosahedron directions).
 void PointSet(v1::PointSet* p, const std::string& mesh, std::vector<int> points) {
   p->set_mesh_id(mesh);
-  for (int v : points) p->add_points(v);
+  for (int v : points) p->add_vertex_ids(v);
 }
 
 void WriteRequests(const std::string& dir) {
   v1::GetMeshRequest get;
   get.set_mesh_id("a");
-  get.set_include_geometry(true);
   Write(dir, "get_mesh", Record(RequestKind::kGetMesh, get));
   Write(dir, "list_and_stats", Record(RequestKind::kListMeshes, v1::ListMeshesRequest()) +
                                    Record(RequestKind::kGetServerStats, v1::GetServerStatsRequest()));
@@ -100,8 +99,8 @@ void WriteRequests(const std::string& dir) {
 
   v1::GetDistanceFieldsRequest distances;
   distances.set_mesh_id("a");
-  distances.add_sources(0);
-  distances.add_sources(17);
+  distances.add_source_vertex_ids(0);
+  distances.add_source_vertex_ids(17);
   distances.mutable_distance()->set_method(v1::DISTANCE_METHOD_DIJKSTRA);
   Write(dir, "distances_dijkstra", Record(RequestKind::kGetDistanceFields, distances));
   distances.set_mesh_id("c");
@@ -111,18 +110,18 @@ void WriteRequests(const std::string& dir) {
 
   v1::GetFuzzyGeodesicRequest fuzzy;
   fuzzy.set_mesh_id("a");
-  fuzzy.add_points(0);
-  fuzzy.add_points(11);
+  fuzzy.add_vertex_ids(0);
+  fuzzy.add_vertex_ids(11);
   fuzzy.mutable_sigma()->set_fraction_of_diameter(0.1);
   Write(dir, "fuzzy_pair", Record(RequestKind::kGetFuzzyGeodesic, fuzzy));
-  fuzzy.add_points(5);
+  fuzzy.add_vertex_ids(5);
   fuzzy.set_sum_all_pairs(true);
   fuzzy.mutable_sigma()->set_absolute(0.2);
   Write(dir, "fuzzy_sum", Record(RequestKind::kGetFuzzyGeodesic, fuzzy));
 
   v1::GetIntersectionConfigurationRequest ic;
   ic.set_mesh_id("b");
-  for (int v : {0, 1, 2, 3, 4}) ic.add_points(v);
+  for (int v : {0, 1, 2, 3, 4}) ic.add_vertex_ids(v);
   ic.mutable_ic()->set_p_norm(4);
   ic.mutable_ic()->set_normalization(v1::IC_NORMALIZATION_COSINE);
   ic.mutable_ic()->mutable_sigma()->set_fraction_of_diameter(0.05);
@@ -133,8 +132,8 @@ void WriteRequests(const std::string& dir) {
   PointSet(rank.mutable_target(), "b", {0, 1, 2, 3, 4, 5});
   rank.set_top_k(4);
   rank.set_search(v1::SEARCH_METHOD_EXACT);
-  v1::Map* identity = rank.add_rank_of();
-  for (int i = 0; i < 6; ++i) identity->add_map(i);
+  v1::PointMap* identity = rank.add_rank_of();
+  for (int i = 0; i < 6; ++i) identity->add_target_positions(i);
   Write(dir, "rank_exact_icd", Record(RequestKind::kRankPermutations, rank));
   rank.set_search(v1::SEARCH_METHOD_EXHAUSTIVE);
   rank.mutable_scoring()->set_scorer(v1::SCORER_GDD);
@@ -153,7 +152,7 @@ void WriteRequests(const std::string& dir) {
 
   // An upload followed by a question about what it stored.
   v1::UploadHeader header;
-  header.set_format("off");
+  header.set_format(v1::MESH_FORMAT_OFF);
   header.set_name("tetrahedron");
   const std::string h = header.SerializeAsString();
   const std::string tetra = "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n";

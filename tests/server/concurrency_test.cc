@@ -25,14 +25,14 @@ TEST(ConcurrencyTest, SixtyFourConcurrentSearchesAreServedNotRefused) {
   const StarShape a = MakeStar(arms, {1.0, 1.2, 1.4, 1.6, 1.8, 2.0, 2.2, 2.4}, 0.5, 3);
   client::FuzzyGeoClient setup(server.address());
   absl::StatusOr<client::v1::UploadMeshResponse> up =
-      setup.UploadBytes(EncodeMeshOff(a.mesh), "off", "star");
+      setup.UploadBytes(EncodeMeshOff(a.mesh), MeshFormat::kOff, "star");
   ASSERT_TRUE(up.ok()) << up.status();
   client::v1::RankPermutationsRequest request;
   request.mutable_source()->set_mesh_id(up->mesh().mesh_id());
   request.mutable_target()->set_mesh_id(up->mesh().mesh_id());
   for (VertexId t : a.tips) {
-    request.mutable_source()->add_points(t);
-    request.mutable_target()->add_points(t);
+    request.mutable_source()->add_vertex_ids(t);
+    request.mutable_target()->add_vertex_ids(t);
   }
   request.set_search(client::v1::SEARCH_METHOD_EXHAUSTIVE);  // 8! maps each
   request.set_top_k(1);

@@ -205,24 +205,20 @@ class CrashSafetyTest : public ::testing::Test {
     }
     for (const std::string& id : listed) {
       if (!all_geometry && verified_.count(id)) continue;
-      absl::StatusOr<client::v1::GetMeshResponse> got = c.GetMesh(id, /*include_geometry=*/true);
-      ASSERT_TRUE(got.ok()) << "listed mesh " << id << " does not load: " << got.status();
+      absl::StatusOr<Mesh> back = c.GetMeshGeometry(id);
+      ASSERT_TRUE(back.ok()) << "listed mesh " << id << " does not load: " << back.status();
       const Mesh expected = MakeUpload(bases_, sent_.at(id)).mesh;
-      const auto& g = got->geometry();
-      ASSERT_EQ(g.vertices_size(), expected.vertices.size()) << id;
-      ASSERT_EQ(g.faces_size(), expected.faces.size()) << id;
-      EXPECT_EQ(std::memcmp(g.vertices().data(), expected.vertices.data(),
+      ASSERT_EQ(back->vertices.size(), expected.vertices.size()) << id;
+      ASSERT_EQ(back->faces.size(), expected.faces.size()) << id;
+      EXPECT_EQ(std::memcmp(back->vertices.data(), expected.vertices.data(),
                             sizeof(double) * expected.vertices.size()),
                 0)
           << "vertices of " << id << " differ from the uploaded ones";
-      EXPECT_EQ(std::memcmp(g.faces().data(), expected.faces.data(),
+      EXPECT_EQ(std::memcmp(back->faces.data(), expected.faces.data(),
                             sizeof(int32_t) * expected.faces.size()),
                 0)
           << "faces of " << id << " differ from the uploaded ones";
-      Mesh back;
-      back.vertices = Eigen::Map<const VertexMatrix>(g.vertices().data(), g.vertices_size() / 3, 3);
-      back.faces = Eigen::Map<const FaceMatrix>(g.faces().data(), g.faces_size() / 3, 3);
-      EXPECT_EQ(MeshContentHash(back), id) << "returned geometry does not hash to its id";
+      EXPECT_EQ(MeshContentHash(*back), id) << "returned geometry does not hash to its id";
       if (!acked_.count(id) && !verified_.count(id)) ++unacknowledged_but_stored_;
       verified_.insert(id);
     }
@@ -266,7 +262,7 @@ TEST_F(CrashSafetyTest, AcknowledgedUploadsSurviveSigkillAndNothingPartialAppear
       const Upload u = MakeUpload(bases_, s);
       const std::string id = NoteSent(s, u);
       FuzzyGeoClient c = Client(*server);
-      absl::StatusOr<client::v1::UploadMeshResponse> up = c.UploadBytes(u.bytes, "off", "first");
+      absl::StatusOr<client::v1::UploadMeshResponse> up = c.UploadBytes(u.bytes, MeshFormat::kOff, "first");
       ASSERT_TRUE(up.ok()) << up.status();
       ASSERT_EQ(up->mesh().mesh_id(), id);
       acked_.insert(id);
@@ -289,7 +285,7 @@ TEST_F(CrashSafetyTest, AcknowledgedUploadsSurviveSigkillAndNothingPartialAppear
         const Upload u = MakeUpload(bases_, s);
         const std::string id = NoteSent(s, u);
         absl::StatusOr<client::v1::UploadMeshResponse> up =
-            c.UploadBytes(u.bytes, "off", bases_[s.base].name);
+            c.UploadBytes(u.bytes, MeshFormat::kOff, bases_[s.base].name);
         if (!up.ok()) {
           if (!killed) {
             ++unexpected_errors;
@@ -323,14 +319,14 @@ TEST_F(CrashSafetyTest, AcknowledgedUploadsSurviveSigkillAndNothingPartialAppear
         if (r() % 2 == 0) {
           client::v1::GetDistanceFieldsRequest q;
           q.set_mesh_id(id);
-          q.add_sources(0);
-          q.add_sources(nv - 1);
+          q.add_source_vertex_ids(0);
+          q.add_source_vertex_ids(nv - 1);
           status = c.GetDistanceFields(q).status();
         } else {
           client::v1::GetFuzzyGeodesicRequest q;
           q.set_mesh_id(id);
-          q.add_points(0);
-          q.add_points(nv / 2);
+          q.add_vertex_ids(0);
+          q.add_vertex_ids(nv / 2);
           status = c.GetFuzzyGeodesic(q).status();
         }
         if (!status.ok()) {
@@ -391,7 +387,7 @@ TEST_F(CrashSafetyTest, AcknowledgedUploadsSurviveSigkillAndNothingPartialAppear
     const Upload u = MakeUpload(bases_, s);
     const std::string id = NoteSent(s, u);
     FuzzyGeoClient c = Client(*server);
-    absl::StatusOr<client::v1::UploadMeshResponse> up = c.UploadBytes(u.bytes, "off", "");
+    absl::StatusOr<client::v1::UploadMeshResponse> up = c.UploadBytes(u.bytes, MeshFormat::kOff, "");
     ASSERT_TRUE(up.ok()) << up.status();
     EXPECT_EQ(up->mesh().mesh_id(), id);
     EXPECT_FALSE(up->already_stored());

@@ -160,7 +160,7 @@ TEST_F(IntegrationTest, ErrorsHaveTheRightCodeAndSayWhy) {
   CommandResult range = Cli({"distances", sphere, "--from", "0,99999", "--out",
                              MakeTempDir("o") + "/d.csv"});
   EXPECT_EQ(range.exit_code, 2);
-  EXPECT_THAT(range.err, HasSubstr("sources[1] = 99999 is out of range"));
+  EXPECT_THAT(range.err, HasSubstr("source_vertex_ids[1] = 99999 is out of range"));
   // Points on different connected components.
   Mesh far = MakeIcosphere(1);
   far.vertices.col(0).array() += 5;
@@ -247,7 +247,7 @@ TEST_F(IntegrationTest, IcRankBeamAndFeaturesEndToEnd) {
   ASSERT_EQ(features.exit_code, 0) << features.err;
   // The 8 most persistent HKS maxima are the arm tips.
   for (const std::string& tip : std::vector<std::string>(absl::StrSplit(s.a_tips, ','))) {
-    EXPECT_THAT(features.out, ::testing::ContainsRegex("\"vertices\":\\[[0-9,]*\\b" + tip + "\\b"))
+    EXPECT_THAT(features.out, HasSubstr("\"vertex\":" + tip + ","))
         << tip;
   }
   const std::string dir = MakeTempDir("out");
@@ -322,7 +322,7 @@ TEST_F(IntegrationTest, SearchLimitsAndDeadlines) {
   EXPECT_THAT(big.err, HasSubstr("exceeds the server's limit of 11 (--max-exhaustive-points)"));
   CommandResult sizes = Cli({"rank", path, path, "--src-points", "0,1,2", "--dst-points", "0,1"});
   EXPECT_EQ(sizes.exit_code, 2);
-  EXPECT_THAT(sizes.err, HasSubstr("target.points has 2 points but source.points has 3"));
+  EXPECT_THAT(sizes.err, HasSubstr("target.vertex_ids has 2 points but source.vertex_ids has 3"));
   CommandResult range = Cli({"rank", path, path, "--src-points", "0,1,99999", "--dst-points",
                              "0,1,2"});
   EXPECT_EQ(range.exit_code, 2);

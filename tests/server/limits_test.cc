@@ -13,7 +13,9 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/mesh/generators.h"
+#include "core/io/field_io.h"
 #include "core/mesh/mesh_io.h"
+#include "core/util/file_util.h"
 #include "fuzzygeo/v1/service.grpc.pb.h"
 #include "tests/server/server_process.h"
 
@@ -92,7 +94,7 @@ TEST_F(LimitsTest, PointsPerSearchMethod) {
                 "m = 8 exceeds the server's limit of 7 (--max-ic-points)");
   // ICD needs the target's tensor too; GDD does not.
   ExpectRefused(Cli({"beam", s, s, "--src-points", ids(3), "--dst-points", ids(8), "--top", "1"}),
-                "RESOURCE_EXHAUSTED", "target.points with scorer = ICD: m = 8");
+                "RESOURCE_EXHAUSTED", "target.vertex_ids with scorer = ICD: m = 8");
   ExpectRefused(Cli({"beam", s, s, "--scorer", "gdd", "--src-points", ids(3), "--dst-points",
                      ids(10), "--top", "1"}),
                 "RESOURCE_EXHAUSTED", "m' = 10 exceeds the server's limit of 9 "
@@ -127,18 +129,37 @@ TEST_F(LimitsTest, SourcesFeaturesAndEigenpairs) {
   ExpectRefused(Cli({"features", s, "--count", "-1"}), "INVALID_ARGUMENT", "count = -1 must be >= 1");
 }
 
-TEST_F(LimitsTest, ResponsesLargerThanAMessage) {
+// Per-vertex arrays larger than a message arrive in chunks that fit the server's message limit:
+// with --max-message-bytes 300000, a 40962-vertex mesh's distance field (328 kB), fuzzy geodesic
+// and geometry (1.5 MB) all come through (the upload goes in chunks too).
+TEST_F(LimitsTest, ArraysLargerThanAMessageArriveInChunks) {
   Start({"--max-message-bytes", "300000"});
-  // 40962 vertices: a distance field is 328 kB, over the limit; the upload goes in chunks.
-  const std::string s = WriteMesh(MakeIcosphere(6), "s.off");
+  const Mesh mesh = MakeIcosphere(6);
+  const std::string s = WriteMesh(mesh, "s.off");
   const std::string out = MakeTempDir("o");
-  ExpectRefused(Cli({"distances", s, "--from", "0", "--out", out + "/d.csv"}),
-                "RESOURCE_EXHAUSTED", "bytes per message (--max-message-bytes)");
-  ExpectRefused(Cli({"fuzzy", s, "--pair", "0,7", "--out", out + "/f.csv"}),
-                "RESOURCE_EXHAUSTED", "the fuzzy geodesic (a value per vertex) would take about");
-  // A small mesh is fine.
-  const std::string small = WriteMesh(MakeIcosphere(2), "small.off");
-  EXPECT_EQ(Cli({"distances", small, "--from", "0", "--out", out + "/d.csv"}).exit_code, 0);
+  ASSERT_EQ(Cli({"distances", s, "--from", "0,5", "--out", out + "/d.npy"}).exit_code, 0);
+  absl::StatusOr<std::string> npy = ReadFileBytes(out + "/d.npy");
+  ASSERT_TRUE(npy.ok());
+  const Eigen::MatrixXd d = *DecodeFieldsNpy(*npy);
+  EXPECT_EQ(d.rows(), mesh.num_vertices());
+  EXPECT_EQ(d.cols(), 2);
+  EXPECT_EQ(d(0, 0), 0.0);
+  EXPECT_EQ(d(5, 1), 0.0);
+  EXPECT_GT(d(5, 0), 0.0);
+  ASSERT_EQ(Cli({"fuzzy", s, "--pair", "0,7", "--out", out + "/f.npy"}).exit_code, 0);
+  const Eigen::MatrixXd f = *DecodeFieldsNpy(*ReadFileBytes(out + "/f.npy"));
+  EXPECT_EQ(f.rows(), mesh.num_vertices());
+  EXPECT_GT(f(0, 0), 0.999);  // an endpoint lies on its own geodesic
+  EXPECT_LE(f.maxCoeff(), 1.0);
+  // The geometry, downloaded for a picture of the mesh by id, equals the file's.
+  CommandResult up = Cli({"upload", s});
+  ASSERT_EQ(up.exit_code, 0);
+  const std::string id = up.out.substr(0, 64);
+  ASSERT_EQ(Cli({"distances", id, "--from", "3", "--out", out + "/d.ply"}).exit_code, 0);
+  absl::StatusOr<Mesh> back = ReadMeshFromFile(out + "/d.ply");
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(back->num_vertices(), mesh.num_vertices());
+  EXPECT_EQ(back->faces, mesh.faces);
 }
 
 TEST_F(LimitsTest, RequestsWithoutADeadlineStopAtTheServersTimeLimit) {
@@ -169,7 +190,7 @@ TEST_F(LimitsTest, AnUploadThatStopsSendingIsCancelledAtTheTimeLimit) {
   v1::UploadMeshResponse response;
   auto writer = stub->UploadMesh(&ctx, &response);
   v1::UploadMeshRequest header;
-  header.mutable_header()->set_format("off");
+  header.mutable_header()->set_format(v1::MESH_FORMAT_OFF);
   ASSERT_TRUE(writer->Write(header));
   v1::UploadMeshRequest chunk;
   chunk.set_chunk("OFF\n3 1 0\n");
