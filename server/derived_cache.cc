@@ -12,6 +12,15 @@ struct DerivedCache::Pending {
   absl::StatusOr<Erased> result = absl::UnknownError("not computed");
 };
 
+namespace {
+
+std::string MeshOfKey(const std::string& key) {
+  const size_t bar = key.find('|');
+  return bar == std::string::npos ? std::string() : key.substr(0, bar);
+}
+
+}  // namespace
+
 absl::StatusOr<DerivedCache::Erased> DerivedCache::GetOrComputeErased(
     const std::string& kind, const std::string& key,
     const std::function<absl::StatusOr<std::pair<Erased, int64_t>>()>& compute,
@@ -22,18 +31,24 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::GetOrComputeErased(
     std::lock_guard<std::mutex> lock(mu_);
     CacheKindStats& ks = stats_[kind];
     ks.kind = kind;
+    const std::string mesh = MeshOfKey(key);
+    MeshCacheStats* ms = mesh.empty() ? nullptr : &mesh_stats_[mesh];
+    if (ms != nullptr) ms->mesh_id = mesh;
     auto it = entries_.find(key);
     if (it != entries_.end()) {
       ++ks.hits;
+      if (ms != nullptr) ++ms->hits;
       lru_.splice(lru_.begin(), lru_, it->second.lru);
       return it->second.value;
     }
     auto p = pending_.find(key);
     if (p != pending_.end()) {
       ++ks.waits;
+      if (ms != nullptr) ++ms->hits;
       pending = p->second;
     } else {
       ++ks.misses;
+      if (ms != nullptr) ++(kind == "mesh" ? ms->loads : ms->computations);
       pending = std::make_shared<Pending>();
       pending_.emplace(key, pending);
       owner = true;
@@ -60,6 +75,7 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::GetOrComputeErased(
     if (computed.ok() && computed->second <= budget_bytes_) {
       Entry e;
       e.kind = kind;
+      e.mesh = MeshOfKey(key);
       e.value = computed->first;
       e.bytes = std::max<int64_t>(computed->second, 1);
       lru_.push_front(key);
@@ -68,6 +84,11 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::GetOrComputeErased(
       CacheKindStats& ks = stats_[kind];
       ++ks.entries;
       ks.bytes += e.bytes;
+      if (!e.mesh.empty()) {
+        MeshCacheStats& ms = mesh_stats_[e.mesh];
+        ++ms.entries;
+        ms.bytes += e.bytes;
+      }
       entries_.emplace(key, std::move(e));
       EvictLocked();
     }
@@ -91,6 +112,7 @@ void DerivedCache::EvictLocked() {
     --ks.entries;
     ks.bytes -= it->second.bytes;
     ++ks.evictions;
+    ForgetEntryLocked(it->second);
     total_bytes_ -= it->second.bytes;
     entries_.erase(it);
   }
@@ -105,6 +127,7 @@ void DerivedCache::EraseKeysWithPrefix(const std::string& prefix) {
         CacheKindStats& ks = stats_[e->second.kind];
         --ks.entries;
         ks.bytes -= e->second.bytes;
+        ForgetEntryLocked(e->second);
         total_bytes_ -= e->second.bytes;
         entries_.erase(e);
       }
@@ -119,6 +142,21 @@ std::vector<CacheKindStats> DerivedCache::Stats() const {
   std::lock_guard<std::mutex> lock(mu_);
   std::vector<CacheKindStats> out;
   for (const auto& [kind, s] : stats_) out.push_back(s);
+  return out;
+}
+
+void DerivedCache::ForgetEntryLocked(const Entry& e) {
+  if (e.mesh.empty()) return;
+  auto it = mesh_stats_.find(e.mesh);
+  if (it == mesh_stats_.end()) return;
+  --it->second.entries;
+  it->second.bytes -= e.bytes;
+}
+
+std::vector<MeshCacheStats> DerivedCache::MeshStats() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<MeshCacheStats> out;
+  for (const auto& [mesh, s] : mesh_stats_) out.push_back(s);
   return out;
 }
 

@@ -6,7 +6,9 @@
 //   its caller but not kept.
 // - Single-flight: concurrent requests for one key compute it once; the others wait for that
 //   computation (and see its error, which is not cached).
-// - Counters per kind: entries, bytes, hits, misses (computations), waits, evictions.
+// - Counters per kind: entries, bytes, hits, misses (computations), waits, evictions; and per
+//   mesh (the key's prefix before its first '|', a mesh id by convention), which show where a
+//   cluster's router sent each mesh's work.
 // Values are shared as std::shared_ptr<const T>, so an evicted value stays alive for the
 // requests still using it. Behind a small interface so that a shared backend can follow.
 #ifndef FUZZYGEO_SERVER_DERIVED_CACHE_H_
@@ -35,6 +37,15 @@ struct CacheKindStats {
   int64_t misses = 0;
   int64_t waits = 0;
   int64_t evictions = 0;
+};
+
+struct MeshCacheStats {
+  std::string mesh_id;
+  int64_t entries = 0;
+  int64_t bytes = 0;
+  int64_t hits = 0;          // lookups of any kind answered from the cache (waits included)
+  int64_t computations = 0;  // derived data computed here: misses of every kind but "mesh"
+  int64_t loads = 0;         // "mesh" misses: the mesh read from the store or seeded by upload
 };
 
 class DerivedCache {
@@ -68,6 +79,7 @@ class DerivedCache {
   void EraseKeysWithPrefix(const std::string& prefix);
 
   std::vector<CacheKindStats> Stats() const;  // sorted by kind
+  std::vector<MeshCacheStats> MeshStats() const;  // sorted by mesh id
   int64_t total_bytes() const;
   int64_t budget_bytes() const { return budget_bytes_; }
 
@@ -76,6 +88,7 @@ class DerivedCache {
   struct Pending;
   struct Entry {
     std::string kind;
+    std::string mesh;  // the key's prefix before '|'
     Erased value;
     int64_t bytes = 0;
     std::list<std::string>::iterator lru;  // position in lru_ (front = most recent)
@@ -85,7 +98,8 @@ class DerivedCache {
       const std::string& kind, const std::string& key,
       const std::function<absl::StatusOr<std::pair<Erased, int64_t>>()>& compute,
       const StopCondition& stop);
-  void EvictLocked();  // requires mu_
+  void EvictLocked();                         // requires mu_
+  void ForgetEntryLocked(const Entry& e);     // per-mesh entries and bytes; requires mu_
 
   const int64_t budget_bytes_;
   mutable std::mutex mu_;
@@ -94,6 +108,7 @@ class DerivedCache {
   std::list<std::string> lru_;                                          // guarded by mu_
   int64_t total_bytes_ = 0;                                             // guarded by mu_
   std::map<std::string, CacheKindStats> stats_;                         // guarded by mu_
+  std::map<std::string, MeshCacheStats> mesh_stats_;                    // guarded by mu_
 };
 
 }  // namespace fuzzygeo::server

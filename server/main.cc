@@ -19,8 +19,9 @@ int main(int argc, char** argv) {
   app.add_option("--listen", o.listen, "HOST:PORT to listen on (port 0 picks a free port)")
       ->capture_default_str();
   app.add_option("--store", o.store,
-                 "mesh store: a folder (the embedded on-disk store, created if missing) or "
-                 "'memory'")
+                 "mesh store: a folder (the embedded on-disk store, created if missing), "
+                 "'memory', or a PostgreSQL URI postgresql://USER@HOST:PORT/DB shared by "
+                 "several replicas")
       ->capture_default_str();
   app.add_option("--cache-bytes", o.cache_bytes, "byte budget of the derived-data cache")
       ->capture_default_str();

@@ -17,6 +17,7 @@
 #include "absl/strings/str_split.h"
 #include "core/mesh/mesh_hash.h"
 #include "core/util/file_util.h"
+#include "server/postgres_mesh_store.h"
 
 namespace fuzzygeo::server {
 namespace {
@@ -42,7 +43,9 @@ absl::Status MakeDir(const std::string& path) {
   return SyncFolder(slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash));
 }
 
-std::string EncodeHeader(const StoredMeshInfo& info) {
+}  // namespace
+
+std::string EncodeStoredHeader(const StoredMeshInfo& info) {
   const MeshStats& s = info.stats;
   std::string h = absl::StrCat("name ", absl::CEscape(info.name), "\ncreated ",
                                info.created_unix_ms, "\n");
@@ -57,7 +60,7 @@ std::string EncodeHeader(const StoredMeshInfo& info) {
   return h;
 }
 
-bool DecodeHeader(absl::string_view header, StoredMeshInfo* info) {
+bool DecodeStoredHeader(absl::string_view header, StoredMeshInfo* info) {
   MeshStats& s = info->stats;
   for (absl::string_view line : absl::StrSplit(header, '\n', absl::SkipEmpty())) {
     const size_t sp = line.find(' ');
@@ -102,6 +105,8 @@ bool DecodeHeader(absl::string_view header, StoredMeshInfo* info) {
   return true;
 }
 
+namespace {
+
 // Reads at most `max_bytes` from the start of a file (the object header).
 absl::StatusOr<std::string> ReadPrefix(const std::string& path, size_t max_bytes) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
@@ -128,7 +133,7 @@ int64_t NowUnixMs() {
 }  // namespace
 
 std::string EncodeStoredObject(const StoredMeshInfo& info, const Mesh& mesh) {
-  const std::string header = EncodeHeader(info);
+  const std::string header = EncodeStoredHeader(info);
   std::string out(kObjectMagic, kObjectMagicSize);
   const uint32_t len = static_cast<uint32_t>(header.size());
   out.append(reinterpret_cast<const char*>(&len), sizeof(len));
@@ -151,7 +156,7 @@ absl::StatusOr<StoredMesh> DecodeStoredObject(absl::string_view bytes, const std
   if (bytes.size() < payload) return corrupt("truncated header");
   StoredMesh out;
   out.info.id = id;
-  if (!DecodeHeader(bytes.substr(kObjectMagicSize + 4, len), &out.info)) {
+  if (!DecodeStoredHeader(bytes.substr(kObjectMagicSize + 4, len), &out.info)) {
     return corrupt("unreadable header");
   }
   if (header_only) return out;
@@ -166,6 +171,11 @@ absl::StatusOr<StoredMesh> DecodeStoredObject(absl::string_view bytes, const std
 
 absl::StatusOr<std::unique_ptr<MeshStore>> OpenMeshStore(const std::string& spec) {
   if (spec == "memory") return std::unique_ptr<MeshStore>(new MemoryMeshStore());
+  if (IsPostgresUri(spec)) {
+    absl::StatusOr<std::unique_ptr<PostgresMeshStore>> store = PostgresMeshStore::Open(spec);
+    if (!store.ok()) return store.status();
+    return std::unique_ptr<MeshStore>(*std::move(store));
+  }
   absl::StatusOr<std::unique_ptr<FileMeshStore>> store = FileMeshStore::Open(spec);
   if (!store.ok()) return store.status();
   return std::unique_ptr<MeshStore>(*std::move(store));
@@ -288,6 +298,11 @@ int64_t FileMeshStore::num_meshes() const {
   return static_cast<int64_t>(index_.size());
 }
 
+absl::StatusOr<bool> FileMeshStore::Contains(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return index_.count(id) > 0;
+}
+
 int64_t FileMeshStore::total_bytes() const {
   std::lock_guard<std::mutex> lock(mu_);
   int64_t total = 0;
@@ -337,6 +352,11 @@ absl::StatusOr<std::vector<StoredMeshInfo>> MemoryMeshStore::List() const {
 int64_t MemoryMeshStore::num_meshes() const {
   std::lock_guard<std::mutex> lock(mu_);
   return static_cast<int64_t>(meshes_.size());
+}
+
+absl::StatusOr<bool> MemoryMeshStore::Contains(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return meshes_.count(id) > 0;
 }
 
 int64_t MemoryMeshStore::total_bytes() const {

@@ -7,10 +7,13 @@
 //                    and verified against its id (SHA-256) on every read. A crash mid-upload
 //                    leaves at most a temporary file, which the next start removes.
 //   MemoryMeshStore  for tests (--store memory).
+//   PostgresMeshStore (postgres_mesh_store.h) shared by several replicas
+//                    (--store postgresql://USER@HOST:PORT/DB).
 #ifndef FUZZYGEO_SERVER_MESH_STORE_H_
 #define FUZZYGEO_SERVER_MESH_STORE_H_
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -50,9 +53,19 @@ class MeshStore {
   virtual absl::StatusOr<std::vector<StoredMeshInfo>> List() const = 0;  // sorted by id
   virtual int64_t num_meshes() const = 0;
   virtual int64_t total_bytes() const = 0;
+
+  // Whether `id` is stored now. A shared store answers for every replica (a mesh deleted
+  // through another replica is gone); the request handler asks before it serves derived data
+  // from its cache. Unavailable when a shared store cannot be reached.
+  virtual absl::StatusOr<bool> Contains(const std::string& id) const = 0;
+  // A shared store calls `on_deleted` (from a thread of its own) with the id of each mesh
+  // deleted through any replica, so that derived data is dropped without waiting for a
+  // request to name it. Stores only this process writes never call it.
+  virtual void SetDeletionListener(std::function<void(const std::string& id)> on_deleted) {}
 };
 
-// "memory" or a folder path (created if missing).
+// "memory", a PostgreSQL connection URI (postgresql://USER@HOST:PORT/DB, see
+// postgres_mesh_store.h) or a folder path (created if missing).
 absl::StatusOr<std::unique_ptr<MeshStore>> OpenMeshStore(const std::string& spec);
 
 class FileMeshStore final : public MeshStore {
@@ -68,6 +81,7 @@ class FileMeshStore final : public MeshStore {
   absl::StatusOr<std::vector<StoredMeshInfo>> List() const override;
   int64_t num_meshes() const override;
   int64_t total_bytes() const override;
+  absl::StatusOr<bool> Contains(const std::string& id) const override;
 
   std::string ObjectPath(const std::string& id) const;
   int removed_temporary_files() const { return removed_temporary_files_; }
@@ -90,6 +104,7 @@ class MemoryMeshStore final : public MeshStore {
   absl::StatusOr<std::vector<StoredMeshInfo>> List() const override;
   int64_t num_meshes() const override;
   int64_t total_bytes() const override;
+  absl::StatusOr<bool> Contains(const std::string& id) const override;
 
  private:
   mutable std::mutex mu_;
@@ -99,6 +114,10 @@ class MemoryMeshStore final : public MeshStore {
 // The on-disk object format (exposed for tests): "FGSTORE1\n", a uint32 header length, a
 // header of "key value" lines (name, created, stats), then EncodeCanonicalMesh bytes, whose
 // SHA-256 is the id.
+// The header's "key value" lines alone (name, created, stats), also the PostgreSQL store's
+// stats column; unknown keys are ignored when decoding (written by a newer version).
+std::string EncodeStoredHeader(const StoredMeshInfo& info);
+bool DecodeStoredHeader(absl::string_view header, StoredMeshInfo* info);
 std::string EncodeStoredObject(const StoredMeshInfo& info, const Mesh& mesh);
 absl::StatusOr<StoredMesh> DecodeStoredObject(absl::string_view bytes, const std::string& id,
                                               bool header_only);

@@ -283,6 +283,13 @@ absl::StatusOr<v1::UploadMeshResponse> RequestHandler::UploadMesh(const v1::Uplo
 absl::StatusOr<std::shared_ptr<const MeshData>> RequestHandler::LoadMesh(const std::string& id,
                                                                          const StopCondition& stop) {
   if (absl::Status s = CheckMeshId(id, "mesh_id"); !s.ok()) return s;
+  // Coherence across replicas: with a shared store the mesh may have been deleted through
+  // another replica; then its derived data must not answer. While the store is unreachable
+  // (no delete can commit then), cached meshes are served as they are.
+  if (absl::StatusOr<bool> stored = store_->Contains(id); stored.ok() && !*stored) {
+    cache_->EraseKeysWithPrefix(id + "|");
+    return absl::NotFoundError(absl::StrCat("no mesh with id ", id));
+  }
   return cache_->GetOrCompute<MeshData>(
       "mesh", id + "|mesh",
       [&]() -> DerivedCache::Computed<MeshData> {
@@ -847,7 +854,7 @@ absl::StatusOr<v1::DetectFeaturesResponse> RequestHandler::DetectFeatures(
 // ------------------------------------------------------------------------------ stats
 
 absl::StatusOr<v1::GetServerStatsResponse> RequestHandler::GetServerStats(
-    const v1::GetServerStatsRequest&) {
+    const v1::GetServerStatsRequest& request) {
   v1::GetServerStatsResponse response;
   for (const CacheKindStats& k : cache_->Stats()) {
     v1::CacheKindStats* p = response.add_cache();
@@ -867,6 +874,17 @@ absl::StatusOr<v1::GetServerStatsResponse> RequestHandler::GetServerStats(
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count());
   response.set_version(kVersion);
   response.set_requests(requests_.load());
+  if (request.include_meshes()) {
+    for (const MeshCacheStats& m : cache_->MeshStats()) {
+      v1::MeshCacheStats* p = response.add_meshes();
+      p->set_mesh_id(m.mesh_id);
+      p->set_entries(m.entries);
+      p->set_bytes(m.bytes);
+      p->set_hits(m.hits);
+      p->set_computations(m.computations);
+      p->set_loads(m.loads);
+    }
+  }
   return response;
 }
 

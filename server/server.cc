@@ -13,6 +13,7 @@
 #include <cstdio>
 
 #include "absl/strings/str_cat.h"
+#include "server/postgres_mesh_store.h"
 #include "server/service.h"
 
 namespace fuzzygeo::server {
@@ -41,6 +42,13 @@ absl::Status RunServer(const ServerOptions& options) {
   absl::StatusOr<std::unique_ptr<MeshStore>> store = OpenMeshStore(options.store);
   if (!store.ok()) return store.status();
   DerivedCache cache(options.cache_bytes);
+  // A mesh deleted through another replica of a shared store: drop its derived data here too.
+  (*store)->SetDeletionListener(
+      [&cache](const std::string& id) { cache.EraseKeysWithPrefix(id + "|"); });
+  struct ListenerReset {  // destroyed before the cache, on every return path
+    MeshStore* store;
+    ~ListenerReset() { store->SetDeletionListener(nullptr); }
+  } listener_reset{store->get()};
   HandlerLimits limits = options.limits;
   limits.max_response_bytes = options.max_message_bytes;
   RequestHandler handler(store->get(), &cache, options.threads, limits);
@@ -75,7 +83,7 @@ absl::Status RunServer(const ServerOptions& options) {
   std::fflush(stdout);
   spdlog::info("fuzzygeo-server listening on {}:{}, store {} ({} meshes), cache budget {} bytes, "
                "{} compute threads",
-               host, port, options.store, (*store)->num_meshes(), options.cache_bytes,
+               host, port, RedactPostgresUri(options.store), (*store)->num_meshes(), options.cache_bytes,
                options.threads);
 
   std::thread waiter([&] {

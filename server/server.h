@@ -14,7 +14,7 @@ namespace fuzzygeo::server {
 
 struct ServerOptions {
   std::string listen = "127.0.0.1:50051";  // HOST:PORT; port 0 picks a free port
-  std::string store = "memory";            // a folder (embedded on-disk store) or "memory"
+  std::string store = "memory";  // a folder (embedded on-disk store), "memory" or postgresql://...
   int64_t cache_bytes = int64_t{2} << 30;  // derived-data cache budget
   int64_t max_message_bytes = int64_t{64} << 20;  // per gRPC message, both directions
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
