@@ -4,6 +4,7 @@
 #ifndef FUZZYGEO_CLIENT_CLIENT_H_
 #define FUZZYGEO_CLIENT_CLIENT_H_
 
+#include <atomic>
 #include <chrono>
 #include <functional>
 #include <memory>
@@ -18,11 +19,26 @@ namespace fuzzygeo::client {
 
 namespace v1 = ::fuzzygeo::v1;
 
+// The metadata key a cluster's router hashes on (docker/nginx.conf.template): the id of the
+// mesh a call works on (for a pair, the source mesh), so that all work on one mesh goes to one
+// replica and its derived data is cached once. Every call that names a mesh sets it; calls that
+// name none (uploads of files not hashed yet, list, stats) may go to any replica. Other clients
+// (Python, grpcurl) should set it the same way; the server itself ignores it.
+inline constexpr char kRouteMetadataKey[] = "x-fuzzygeo-mesh";
+
 struct ClientOptions {
   int64_t max_message_bytes = int64_t{64} << 20;
-  // Deadline of every call; zero means none (the server then applies its own time limit).
+  // Deadline of every call, retries included; zero means none (the server then applies its
+  // own time limit).
   std::chrono::milliseconds timeout{0};
   size_t upload_chunk_bytes = 256 * 1024;
+  // Attempts per call while it fails with UNAVAILABLE (a replica restarting behind a router,
+  // a store briefly away); 1 = no retry. Every fuzzygeo RPC may be repeated (uploads are
+  // content addressed). Waits between attempts start at retry_backoff and double up to
+  // max_retry_backoff, and never pass the call's deadline.
+  int max_attempts = 1;
+  std::chrono::milliseconds retry_backoff{100};
+  std::chrono::milliseconds max_retry_backoff{2000};
 };
 
 // Progress of a long operation: done and total units (bytes for uploads).
@@ -33,10 +49,13 @@ class FuzzyGeoClient {
   explicit FuzzyGeoClient(const std::string& server, ClientOptions options = {});
 
   // Uploads file bytes in chunks. `format` is the file's format (off, obj, ply, stl).
+  // `mesh_id`, when the caller knows it (it has hashed the mesh), routes the upload to the
+  // replica that will serve that mesh, whose cache the upload seeds.
   absl::StatusOr<v1::UploadMeshResponse> UploadBytes(const std::string& bytes,
                                                      const std::string& format,
                                                      const std::string& name,
-                                                     const ProgressCallback& progress = {});
+                                                     const ProgressCallback& progress = {},
+                                                     const std::string& mesh_id = "");
   absl::StatusOr<v1::UploadMeshResponse> UploadFile(const std::string& path,
                                                     const ProgressCallback& progress = {});
   // A MESH argument: a mesh id is returned as it is; a file path is read and hashed locally,
@@ -57,16 +76,24 @@ class FuzzyGeoClient {
   absl::StatusOr<v1::RankPermutationsResponse> RankPermutations(
       const v1::RankPermutationsRequest& r);
   absl::StatusOr<v1::BeamSearchResponse> BeamSearch(const v1::BeamSearchRequest& r);
-  absl::StatusOr<v1::GetServerStatsResponse> GetServerStats();
+  // With include_meshes, also the per-mesh cache counters (which replica did whose work).
+  absl::StatusOr<v1::GetServerStatsResponse> GetServerStats(bool include_meshes = false);
   // The standard health service (grpc.health.v1), "" = the whole server. True if SERVING.
   absl::StatusOr<bool> CheckHealth();
 
+  // Attempts repeated after UNAVAILABLE so far (all calls of this client).
+  int64_t retries() const { return retries_.load(); }
+
  private:
-  void Prepare(grpc::ClientContext* ctx) const;
+  // Runs `attempt` with a fresh context per attempt (deadline, routing key) and retries it on
+  // UNAVAILABLE as options_ say. `route_mesh` is the mesh id for kRouteMetadataKey, or "".
+  absl::Status Call(const std::string& route_mesh,
+                    const std::function<grpc::Status(grpc::ClientContext*)>& attempt);
 
   ClientOptions options_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::FuzzyGeo::Stub> stub_;
+  std::atomic<int64_t> retries_{0};
 };
 
 // grpc::Status -> absl::Status, code and message unchanged.

@@ -36,6 +36,7 @@ int Fail(const absl::Status& status) {
 FuzzyGeoClient MakeClient(const GlobalArgs& g) {
   ClientOptions o;
   o.timeout = std::chrono::milliseconds(static_cast<int64_t>(g.timeout_seconds * 1000));
+  o.max_attempts = 1 + std::max(0, g.retries);
   return FuzzyGeoClient(g.server, o);
 }
 

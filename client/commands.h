@@ -16,6 +16,7 @@ struct GlobalArgs {
   std::string server;   // HOST:PORT
   bool json = false;
   double timeout_seconds = 0;  // 0: no client deadline
+  int retries = 2;  // calls repeated after UNAVAILABLE (backoff 0.1 s, doubling)
 };
 
 struct DistanceArgs {

@@ -82,6 +82,10 @@ int main(int argc, char** argv) {
   app.add_option("--server", g.server, "server HOST:PORT (default $FUZZYGEO_SERVER or 127.0.0.1:50051)");
   app.add_flag("--json", g.json, "print JSON instead of text");
   app.add_option("--timeout", g.timeout_seconds, "deadline of each call, in seconds (0: none)");
+  app.add_option("--retries", g.retries,
+                 "repeat a call that fails with UNAVAILABLE this many times (a replica "
+                 "restarting behind a router), waiting 0.1 s, 0.2 s, ... up to 2 s")
+      ->capture_default_str();
 
   int code = 0;
 

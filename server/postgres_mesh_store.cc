@@ -221,6 +221,20 @@ bool IsTransient(const char* sqlstate) {
          s == "55P03" || s == "25P03" || s == "40001" || s == "40P01";
 }
 
+// libpq's messages end with a newline and may continue on tab-indented lines: one line.
+std::string OneLine(absl::string_view text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '\n' || c == '\t') {
+      if (!out.empty() && out.back() != ' ') out += ' ';
+    } else {
+      out += c;
+    }
+  }
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
+}
+
 int64_t NowUnixMs() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(
              std::chrono::system_clock::now().time_since_epoch())
@@ -298,10 +312,8 @@ PostgresMeshStore::~PostgresMeshStore() {
 
 absl::Status PostgresMeshStore::Unavailable(absl::string_view what,
                                             absl::string_view detail) const {
-  std::string d(detail);
-  while (!d.empty() && (d.back() == '\n' || d.back() == ' ')) d.pop_back();
   return absl::UnavailableError(
-      absl::StrCat("mesh store ", display_, " is unavailable (", what, "): ", d));
+      absl::StrCat("mesh store ", display_, " is unavailable (", what, "): ", OneLine(detail)));
 }
 
 absl::StatusOr<PGconn*> PostgresMeshStore::Connect() const {
@@ -418,9 +430,9 @@ namespace {
 absl::Status StatementError(const std::string& display, absl::string_view what, PGconn* conn,
                             const PGresult* r) {
   const char* state = r == nullptr ? nullptr : PQresultErrorField(r, PG_DIAG_SQLSTATE);
-  std::string msg = r != nullptr && *PQresultErrorMessage(r) ? PQresultErrorMessage(r)
-                                                             : PQerrorMessage(conn);
-  while (!msg.empty() && (msg.back() == '\n' || msg.back() == ' ')) msg.pop_back();
+  const std::string msg = OneLine(r != nullptr && *PQresultErrorMessage(r)
+                                     ? PQresultErrorMessage(r)
+                                     : PQerrorMessage(conn));
   if (PQstatus(conn) != CONNECTION_OK || IsTransient(state)) {
     return absl::UnavailableError(
         absl::StrCat("mesh store ", display, " is unavailable (", what, "): ", msg));
@@ -471,13 +483,16 @@ absl::Status PostgresMeshStore::Migrate(PGconn* conn) const {
   absl::Status s = exec(lock.c_str());
   int version = 0;
   if (s.ok()) {
-    Result r(PQexec(conn,
-                    "SELECT CASE WHEN to_regclass('fuzzygeo_schema') IS NULL THEN 0 ELSE "
-                    "(SELECT coalesce(max(version), 0) FROM fuzzygeo_schema) END"));
-    if (r.status() != PGRES_TUPLES_OK) {
-      s = StatementError(display_, "schema check", conn, r.r);
-    } else {
-      (void)absl::SimpleAtoi(PQgetvalue(r.r, 0, 0), &version);
+    Result exists(PQexec(conn, "SELECT to_regclass('fuzzygeo_schema') IS NOT NULL"));
+    if (exists.status() != PGRES_TUPLES_OK) {
+      s = StatementError(display_, "schema check", conn, exists.r);
+    } else if (std::string(PQgetvalue(exists.r, 0, 0)) == "t") {
+      Result r(PQexec(conn, "SELECT coalesce(max(version), 0) FROM fuzzygeo_schema"));
+      if (r.status() != PGRES_TUPLES_OK) {
+        s = StatementError(display_, "schema check", conn, r.r);
+      } else {
+        (void)absl::SimpleAtoi(PQgetvalue(r.r, 0, 0), &version);
+      }
     }
   }
   if (s.ok() && version > kSchemaVersion) {
