@@ -1,7 +1,7 @@
 # fuzzygeo_server: the store, the cache, the request handler and the gRPC transport.
 # libpq (Debian libpq-dev) for the PostgreSQL mesh store, used by postgres_mesh_store.cc only.
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET GLOBAL libpq)  # the tests use it too
 
 add_library(fuzzygeo_server STATIC
   derived_cache.cc

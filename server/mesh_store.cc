@@ -315,9 +315,13 @@ int64_t FileMeshStore::total_bytes() const {
 absl::StatusOr<bool> MemoryMeshStore::Put(const StoredMeshInfo& info, const Mesh& mesh) {
   std::lock_guard<std::mutex> lock(mu_);
   if (meshes_.count(info.id)) return false;
-  StoredMesh m{info, mesh};
+  // The canonical copy, as the other stores return it (-0.0 written as +0.0).
+  const std::string canonical = EncodeCanonicalMesh(mesh);
+  absl::StatusOr<Mesh> copy = DecodeCanonicalMesh(canonical);
+  if (!copy.ok()) return copy.status();
+  StoredMesh m{info, *std::move(copy)};
   if (m.info.created_unix_ms == 0) m.info.created_unix_ms = NowUnixMs();
-  m.info.stored_bytes = static_cast<int64_t>(EncodeCanonicalMesh(mesh).size());
+  m.info.stored_bytes = static_cast<int64_t>(canonical.size());
   meshes_.emplace(info.id, std::move(m));
   return true;
 }

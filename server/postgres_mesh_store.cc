@@ -14,6 +14,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 #include "core/mesh/mesh_hash.h"
 
 namespace fuzzygeo::server {
@@ -522,7 +523,21 @@ absl::StatusOr<std::unique_ptr<PostgresMeshStore>> PostgresMeshStore::Open(const
     return absl::InvalidArgumentError(
         absl::StrCat("--store ", RedactPostgresUri(uri), " is not a PostgreSQL URI: ", why));
   }
+  std::string bad_port;
+  for (PQconninfoOption* o = parsed; o->keyword != nullptr; ++o) {
+    if (std::string(o->keyword) != "port" || o->val == nullptr) continue;
+    // A comma-separated list for several hosts; each an integer in [1, 65535].
+    for (absl::string_view p : absl::StrSplit(o->val, ',')) {
+      int port = 0;
+      if (!absl::SimpleAtoi(p, &port) || port < 1 || port > 65535) bad_port = std::string(p);
+    }
+  }
   PQconninfoFree(parsed);
+  if (!bad_port.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat("--store ", RedactPostgresUri(uri),
+                                                   ": port '", bad_port,
+                                                   "' is not a number between 1 and 65535"));
+  }
   if (options.pool_size < 1 || options.chunk_bytes < 1) {
     return absl::InvalidArgumentError("PostgresMeshStore: pool_size and chunk_bytes must be >= 1");
   }
@@ -537,6 +552,11 @@ absl::StatusOr<std::unique_ptr<PostgresMeshStore>> PostgresMeshStore::Open(const
       PQfinish(*conn);
       if (s.ok()) break;
       if (!absl::IsUnavailable(s)) return s;
+    } else if (absl::StrContains(s.message(), "does not exist") ||
+               absl::StrContains(s.message(), "authentication failed") ||
+               absl::StrContains(s.message(), "no password supplied")) {
+      // The server answered and refused: waiting will not change that.
+      return absl::FailedPreconditionError(s.message());
     }
     if (std::chrono::steady_clock::now() + wait > give_up) {
       return absl::UnavailableError(absl::StrCat(s.message(), " (gave up after ",

@@ -43,6 +43,38 @@ if(TARGET fuzzygeo_server)
     FUZZYGEO_CLI_BINARY="$<TARGET_FILE:fuzzygeo>")
   fuzzygeo_test(server_test server/store_cache_test.cc)
   target_link_libraries(server_test PRIVATE fuzzygeo_server fuzzygeo_server_test_support)
+  # scripts/cluster.sh drives PostgreSQL, replicas and nginx on loopback for the store and
+  # cluster tests.
+  add_library(fuzzygeo_cluster_test_support STATIC server/loopback_cluster.cc)
+  target_link_libraries(fuzzygeo_cluster_test_support PUBLIC fuzzygeo_server_test_support
+                        PRIVATE PkgConfig::LIBPQ)
+  target_compile_definitions(fuzzygeo_cluster_test_support PRIVATE
+    FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>"
+    FUZZYGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # One PostgreSQL on loopback for the store tests (ctest fixture "postgres"; initdb and start
+  # take ~3 s, too long to repeat in each test process). Without PostgreSQL installed the
+  # setup only says so and the tests skip (or fail under CI=true).
+  set(FUZZYGEO_TEST_POSTGRES_DIR ${CMAKE_CURRENT_BINARY_DIR}/test-postgres)
+  set(FUZZYGEO_CLUSTER_SH ${PROJECT_SOURCE_DIR}/scripts/cluster.sh)
+  add_test(NAME postgres_start COMMAND bash -c
+    "bash '${FUZZYGEO_CLUSTER_SH}' down '${FUZZYGEO_TEST_POSTGRES_DIR}' >/dev/null 2>&1; \
+     rm -rf '${FUZZYGEO_TEST_POSTGRES_DIR}'; \
+     if ! ls /usr/lib/postgresql/*/bin/initdb >/dev/null 2>&1; then \
+       echo 'PostgreSQL not installed: the store tests that need it will skip'; exit 0; fi; \
+     bash '${FUZZYGEO_CLUSTER_SH}' postgres-up '${FUZZYGEO_TEST_POSTGRES_DIR}'")
+  add_test(NAME postgres_stop COMMAND bash -c
+    "[ ! -d '${FUZZYGEO_TEST_POSTGRES_DIR}' ] || bash '${FUZZYGEO_CLUSTER_SH}' down '${FUZZYGEO_TEST_POSTGRES_DIR}'")
+  set_tests_properties(postgres_start PROPERTIES FIXTURES_SETUP postgres LABELS postgres)
+  set_tests_properties(postgres_stop PROPERTIES FIXTURES_CLEANUP postgres LABELS postgres)
+  add_executable(mesh_store_test server/mesh_store_test.cc)
+  target_compile_options(mesh_store_test PRIVATE ${FUZZYGEO_WARNINGS})
+  target_link_libraries(mesh_store_test PRIVATE fuzzygeo_test_support fuzzygeo_server
+                        fuzzygeo_client fuzzygeo_cluster_test_support GTest::gtest_main GTest::gmock
+                        PkgConfig::LIBPQ)
+  add_dependencies(mesh_store_test fuzzygeo-server)
+  gtest_discover_tests(mesh_store_test DISCOVERY_TIMEOUT ${FUZZYGEO_DISCOVERY_TIMEOUT}
+                       PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT} FIXTURES_REQUIRED postgres
+                       ENVIRONMENT FUZZYGEO_TEST_POSTGRES=${FUZZYGEO_TEST_POSTGRES_DIR})
   fuzzygeo_test(integration_test server/integration_test.cc)
   target_link_libraries(integration_test PRIVATE fuzzygeo_server_test_support fuzzygeo_test_support)
   add_dependencies(integration_test fuzzygeo-server fuzzygeo)
