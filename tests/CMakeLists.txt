@@ -75,6 +75,15 @@ if(TARGET fuzzygeo_server)
   gtest_discover_tests(mesh_store_test DISCOVERY_TIMEOUT ${FUZZYGEO_DISCOVERY_TIMEOUT}
                        PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT} FIXTURES_REQUIRED postgres
                        ENVIRONMENT FUZZYGEO_TEST_POSTGRES=${FUZZYGEO_TEST_POSTGRES_DIR})
+  # The loopback cluster (PostgreSQL, three replicas, nginx): label "cluster",
+  # ctest --test-dir build -L cluster. Each test starts a cluster of its own.
+  add_executable(cluster_test server/cluster_test.cc)
+  target_compile_options(cluster_test PRIVATE ${FUZZYGEO_WARNINGS})
+  target_link_libraries(cluster_test PRIVATE fuzzygeo_test_support fuzzygeo_client
+                        fuzzygeo_cluster_test_support GTest::gtest_main GTest::gmock)
+  add_dependencies(cluster_test fuzzygeo-server)
+  gtest_discover_tests(cluster_test DISCOVERY_TIMEOUT ${FUZZYGEO_DISCOVERY_TIMEOUT}
+                       PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT} LABELS "cluster;server")
   fuzzygeo_test(integration_test server/integration_test.cc)
   target_link_libraries(integration_test PRIVATE fuzzygeo_server_test_support fuzzygeo_test_support)
   add_dependencies(integration_test fuzzygeo-server fuzzygeo)
