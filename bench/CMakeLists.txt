@@ -32,3 +32,14 @@ endif()
 # measured (OpenMesh's decimater makes the remeshed copy).
 add_executable(beyond_bench beyond_bench.cc)
 target_link_libraries(beyond_bench PRIVATE fuzzygeo_bench_support OpenMeshTools OpenMeshCore)
+
+# Issue 14: consistent-hash routing against round robin on a loopback cluster
+# (scripts/cluster.sh: PostgreSQL, three replicas, nginx).
+if(TARGET fuzzygeo_server)
+  add_executable(cluster_bench cluster_bench.cc)
+  target_link_libraries(cluster_bench PRIVATE fuzzygeo_client fuzzygeo_core)
+  target_compile_definitions(cluster_bench PRIVATE
+    FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>"
+    FUZZYGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(cluster_bench fuzzygeo-server)
+endif()

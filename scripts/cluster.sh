@@ -11,6 +11,7 @@
 #   scripts/cluster.sh postgres-up DIR     PostgreSQL only (prints the store URI)
 #   scripts/cluster.sh postgres-stop DIR | postgres-start DIR
 #   scripts/cluster.sh replica-start DIR I | replica-stop DIR I | replica-kill DIR I
+#   scripts/cluster.sh replica-args DIR -- SERVER_ARGS...   arguments of later replica-starts
 #   scripts/cluster.sh router DIR NAME hash|round-robin    another router over the replicas
 #   scripts/cluster.sh env DIR             print DIR/cluster.env
 #
@@ -193,7 +194,7 @@ router_stop_all() {
 
 cmd=${1:-}
 dir=${2:-}
-[ -n "$cmd" ] && [ -n "$dir" ] || { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+[ -n "$cmd" ] && [ -n "$dir" ] || { sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 shift 2
 mkdir -p "$dir"
 dir=$(cd "$dir" && pwd)
@@ -231,6 +232,11 @@ case "$cmd" in
   replica-stop) replica_stop "$1" ;;
   replica-kill) replica_kill "$1" ;;
   router) router_start "$1" "$2" ;;
+  replica-args)
+    [ "${1:-}" != -- ] || shift
+    printf '%s\n' "$@" >"$dir/replica.args"
+    [ $# -gt 0 ] || : >"$dir/replica.args"
+    ;;
   env) cat "$dir/cluster.env" ;;
   *) die "unknown command '$cmd' (up, down, postgres-up, postgres-stop, postgres-start, replica-start, replica-stop, replica-kill, router, env)" ;;
 esac

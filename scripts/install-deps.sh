@@ -15,6 +15,9 @@ pkgs=(
   # Thread-safe OpenBLAS (the pthread build) for CHOLMOD: 2-3x faster multi-source solves
   # than the reference BLAS. (The serial build is not safe for concurrent callers.)
   libopenblas0-pthread
+  # Scale-out (issue 14): libpq for the PostgreSQL mesh store; PostgreSQL and nginx (grpc_pass,
+  # the consistent hash upstream) for the loopback cluster of the tests (scripts/cluster.sh).
+  libpq-dev postgresql nginx-core
 )
 if [ "${1:-}" = "--fuzz" ]; then
   pkgs+=(clang-14 libclang-rt-14-dev llvm-14)
@@ -31,4 +34,11 @@ echo "install-deps: installing ${missing[*]}"
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
 $SUDO apt-get update -qq
+# The postgresql and nginx packages start system services on install (a cluster on port 5432,
+# a web server on port 80); the tests start their own on free ports, so keep those off.
+if [ ! -e /usr/sbin/policy-rc.d ]; then
+  printf '#!/bin/sh\nexit 101\n' | $SUDO tee /usr/sbin/policy-rc.d >/dev/null
+  $SUDO chmod +x /usr/sbin/policy-rc.d
+  trap '$SUDO rm -f /usr/sbin/policy-rc.d' EXIT
+fi
 $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

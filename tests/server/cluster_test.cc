@@ -229,9 +229,9 @@ TEST_F(ClusterTest, EachMeshIsComputedOnOneReplicaAndAKilledReplicaLosesNothing)
     });
   }
   while (completed.load() + failed.load() < 30) std::this_thread::yield();
+  const int at_kill = completed.load();
   const ScriptResult kill = cluster_.KillReplica(2);
   ASSERT_EQ(kill.exit_code, 0) << kill.output;
-  const int at_kill = completed.load();
   for (auto& t : clients) t.join();
   EXPECT_EQ(failed.load(), 0) << (failures.empty() ? "" : failures.front());
   EXPECT_EQ(completed.load(), kClients * kPasses * 30);
