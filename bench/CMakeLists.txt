@@ -37,7 +37,7 @@ target_link_libraries(beyond_bench PRIVATE fuzzygeo_bench_support OpenMeshTools 
 # (scripts/cluster.sh: PostgreSQL, three replicas, nginx).
 if(TARGET fuzzygeo_server)
   add_executable(cluster_bench cluster_bench.cc)
-  target_link_libraries(cluster_bench PRIVATE fuzzygeo_client fuzzygeo_core)
+  target_link_libraries(cluster_bench PRIVATE fuzzygeo_client fuzzygeo_server fuzzygeo_core)
   target_compile_definitions(cluster_bench PRIVATE
     FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>"
     FUZZYGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

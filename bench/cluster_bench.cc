@@ -33,6 +33,7 @@
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_hash.h"
 #include "core/mesh/mesh_io.h"
+#include "server/postgres_mesh_store.h"
 
 namespace fuzzygeo {
 namespace {
@@ -231,6 +232,20 @@ int Main(const Args& a) {
               "replica %.1f MB (working set / 3)\n\n",
               per_mesh / 1e6, working_set / 1e6, budget / 1e6);
 
+  // The per-request coherence lookup (MeshStore::Contains, one indexed SELECT) that each
+  // request makes per mesh it names, timed against this PostgreSQL.
+  double lookup_us = 0;
+  {
+    absl::StatusOr<std::unique_ptr<server::PostgresMeshStore>> store =
+        server::PostgresMeshStore::Open(env["STORE"]);
+    if (store.ok()) {
+      constexpr int kLookups = 2000;
+      const auto t0 = Clock::now();
+      for (int i = 0; i < kLookups; ++i) (void)(*store)->Contains(ids[i % ids.size()]);
+      lookup_us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / kLookups;
+    }
+  }
+
   std::vector<Phase> phases;
   for (const auto& [name, key] : {std::pair<std::string, std::string>{"consistent hash", "ROUTER"},
                                   {"round robin", "ROUTER_RR"}}) {
@@ -252,6 +267,9 @@ int Main(const Args& a) {
               "(goal: lower); computations %.2fx fewer\n",
               rr.hit_rate > 0 ? h.hit_rate / rr.hit_rate : 0, h.p50, rr.p50,
               h.computations > 0 ? static_cast<double>(rr.computations) / h.computations : 0);
+  std::printf("coherence lookup (MeshStore::Contains on PostgreSQL): %.0f us per mesh named, "
+              "sequential\n",
+              lookup_us);
   if (down != 0) std::fprintf(stderr, "cluster_bench: a replica did not exit 0 at the end\n");
   return (down == 0 && h.failed == 0 && rr.failed == 0) ? 0 : 1;
 }

@@ -54,7 +54,11 @@ if(TARGET fuzzygeo_server)
   # One PostgreSQL on loopback for the store tests (ctest fixture "postgres"; initdb and start
   # take ~3 s, too long to repeat in each test process). Without PostgreSQL installed the
   # setup only says so and the tests skip (or fail under CI=true).
-  set(FUZZYGEO_TEST_POSTGRES_DIR ${CMAKE_CURRENT_BINARY_DIR}/test-postgres)
+  # Under /tmp, not the build folder: the postgres user must reach it, and a checkout under
+  # /root is closed to it. One folder per build folder.
+  string(MD5 FUZZYGEO_BUILD_HASH "${CMAKE_BINARY_DIR}")
+  string(SUBSTRING "${FUZZYGEO_BUILD_HASH}" 0 12 FUZZYGEO_BUILD_HASH)
+  set(FUZZYGEO_TEST_POSTGRES_DIR /tmp/fuzzygeo-test-postgres-${FUZZYGEO_BUILD_HASH})
   set(FUZZYGEO_CLUSTER_SH ${PROJECT_SOURCE_DIR}/scripts/cluster.sh)
   add_test(NAME postgres_start COMMAND bash -c
     "bash '${FUZZYGEO_CLUSTER_SH}' down '${FUZZYGEO_TEST_POSTGRES_DIR}' >/dev/null 2>&1; \

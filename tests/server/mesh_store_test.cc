@@ -362,11 +362,9 @@ TEST(PostgresMeshStoreTest, BadUriUnreachableDatabaseAndNewerSchemaAreClearError
   EXPECT_THAT(std::string(bad.status().message()), ::testing::Not(HasSubstr("secret")));
   PostgresMeshStore::Options quick = FastOptions();
   quick.startup_wait = std::chrono::milliseconds(300);
-  // A port nothing listens on (PostgreSQL's own, plus one, is free in this test's cluster).
-  const std::string store = pg->store();
-  const int port = std::atoi(store.substr(store.rfind(':') + 1).c_str());
-  absl::StatusOr<std::unique_ptr<PostgresMeshStore>> away = PostgresMeshStore::Open(
-      absl::StrCat("postgresql://fuzzygeo@127.0.0.1:", port + 1, "/fuzzygeo"), quick);
+  // Port 1: only root could listen there, and nothing does.
+  absl::StatusOr<std::unique_ptr<PostgresMeshStore>> away =
+      PostgresMeshStore::Open("postgresql://fuzzygeo@127.0.0.1:1/fuzzygeo", quick);
   EXPECT_EQ(away.status().code(), absl::StatusCode::kUnavailable);
   EXPECT_THAT(std::string(away.status().message()), HasSubstr("gave up after 300 ms"));
   const std::string uri = FreshDatabase(pg);
