@@ -425,7 +425,9 @@ TEST(PostgresMeshStoreTest, ReplicaKilledMidUploadLeavesNothingPartial) {
     ++kills_inside;
     EXPECT_FALSE(*observer->Contains(id)) << "attempt " << attempt;
     EXPECT_EQ(observer->Get(id).status().code(), absl::StatusCode::kNotFound);
-    for (const StoredMeshInfo& info : *observer->List()) EXPECT_NE(info.id, id);
+    absl::StatusOr<std::vector<StoredMeshInfo>> listed = observer->List();
+    ASSERT_TRUE(listed.ok()) << listed.status();
+    for (const StoredMeshInfo& info : *listed) EXPECT_NE(info.id, id);
     // PostgreSQL rolls the transaction back once it sees the connection closed.
     std::string left = count(open_uploads);
     for (int i = 0; i < 400 && left != "0"; ++i) {
