@@ -28,7 +28,9 @@ bool OnPath(const std::string& command) {
 
 LoopbackCluster::LoopbackCluster() : dir_(MakeTempDir("cluster")) {}
 
-LoopbackCluster::LoopbackCluster(const std::string& dir) : dir_(dir) { ReadEnv(); }
+LoopbackCluster::LoopbackCluster(const std::string& dir) : dir_(dir), owned_(false) {
+  ReadEnv();
+}
 
 LoopbackCluster* LoopbackCluster::SharedPostgres(std::string* why) {
   static LoopbackCluster* cluster = nullptr;
@@ -63,6 +65,9 @@ LoopbackCluster* LoopbackCluster::SharedPostgres(std::string* why) {
 
 LoopbackCluster::~LoopbackCluster() {
   if (started_) Down();
+  if (owned_ && clean_down_ && !dir_.empty()) {
+    (void)std::system(("rm -rf " + ShellQuote(dir_)).c_str());
+  }
 }
 
 bool LoopbackCluster::PostgresInstalled() {
@@ -105,7 +110,9 @@ ScriptResult LoopbackCluster::Up(int replicas, const std::vector<std::string>& s
 
 ScriptResult LoopbackCluster::Down() {
   started_ = false;
-  return Run({"down"});
+  ScriptResult r = Run({"down"});
+  clean_down_ = r.exit_code == 0;
+  return r;
 }
 
 void LoopbackCluster::ReadEnv() {

@@ -22,7 +22,10 @@ class LoopbackCluster {
   LoopbackCluster();
   // The cluster another process started in `dir` (ctest's postgres fixture): not stopped here.
   explicit LoopbackCluster(const std::string& dir);
-  ~LoopbackCluster();  // Down() if Up() or PostgresUp() ran and Down() did not
+  // Down() if Up() or PostgresUp() ran and Down() did not; then removes the folder (about
+  // 40 MB of database) if this object made it and everything stopped cleanly, else keeps it
+  // for the logs.
+  ~LoopbackCluster();
 
   // The PostgreSQL of ctest's "postgres" fixture ($FUZZYGEO_TEST_POSTGRES, see
   // tests/CMakeLists.txt) if there is one, else one started for this process, stopped at exit.
@@ -65,6 +68,8 @@ class LoopbackCluster {
   std::string dir_;
   std::map<std::string, std::string> env_;
   bool started_ = false;
+  bool owned_ = true;       // the folder was made here (not ctest's fixture)
+  bool clean_down_ = false;  // the last Down() exited 0
 };
 
 // A database of its own on the cluster's PostgreSQL (CREATE DATABASE name), as a URI.
