@@ -2,9 +2,11 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <algorithm>
 #include <bit>
 #include <cstring>
 #include <map>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "core/mesh/mesh_hash.h"
@@ -27,8 +29,9 @@ struct Collected {
 // Reads a whole server stream whose messages carry an ArrayChunk `chunk`, checking that each
 // array's chunks arrive in order and add up to its total.
 template <typename Response>
-absl::StatusOr<Collected<Response>> Collect(grpc::ClientReader<Response>* reader) {
-  Collected<Response> out;
+grpc::Status Collect(grpc::ClientReader<Response>* reader, Collected<Response>* collected) {
+  Collected<Response>& out = *collected;
+  out = Collected<Response>();
   Response message;
   bool first = true;
   while (reader->Read(&message)) {
@@ -37,9 +40,11 @@ absl::StatusOr<Collected<Response>> Collect(grpc::ClientReader<Response>* reader
       std::string& bytes = out.arrays[c.array()];
       if (c.offset() != static_cast<int64_t>(bytes.size()) ||
           static_cast<int64_t>(bytes.size() + c.data().size()) > c.total_bytes()) {
-        return absl::DataLossError(absl::StrCat("array '", c.array(), "': a chunk at offset ",
-                                                c.offset(), " arrived after ", bytes.size(),
-                                                " of ", c.total_bytes(), " bytes"));
+        reader->Finish();
+        return grpc::Status(grpc::StatusCode::DATA_LOSS,
+                            absl::StrCat("array '", c.array(), "': a chunk at offset ",
+                                         c.offset(), " arrived after ", bytes.size(), " of ",
+                                         c.total_bytes(), " bytes"));
       }
       if (bytes.empty()) bytes.reserve(c.total_bytes());
       bytes += c.data();
@@ -50,8 +55,7 @@ absl::StatusOr<Collected<Response>> Collect(grpc::ClientReader<Response>* reader
       first = false;
     }
   }
-  if (grpc::Status s = reader->Finish(); !s.ok()) return FromGrpcStatus(s);
-  return out;
+  return reader->Finish();
 }
 
 // The array `name` as `count` values of T (little-endian on the wire, as in memory here).
@@ -94,45 +98,66 @@ FuzzyGeoClient::FuzzyGeoClient(const std::string& server, ClientOptions options)
   stub_ = v1::FuzzyGeo::NewStub(channel_);
 }
 
-void FuzzyGeoClient::Prepare(grpc::ClientContext* ctx) const {
-  if (options_.timeout.count() > 0) {
-    ctx->set_deadline(std::chrono::system_clock::now() + options_.timeout);
+absl::Status FuzzyGeoClient::Call(
+    const std::string& route_mesh,
+    const std::function<grpc::Status(grpc::ClientContext*)>& attempt) {
+  using Clock = std::chrono::system_clock;
+  const bool has_deadline = options_.timeout.count() > 0;
+  const Clock::time_point deadline = Clock::now() + options_.timeout;
+  std::chrono::milliseconds backoff = options_.retry_backoff;
+  for (int n = 1;; ++n) {
+    grpc::ClientContext ctx;
+    if (has_deadline) ctx.set_deadline(deadline);
+    // Only a well-formed id: anything else is not a valid header value, and the server
+    // refuses it anyway (INVALID_ARGUMENT naming the field).
+    if (IsMeshId(route_mesh)) ctx.AddMetadata(kRouteMetadataKey, route_mesh);
+    const grpc::Status status = attempt(&ctx);
+    if (status.error_code() != grpc::StatusCode::UNAVAILABLE || n >= options_.max_attempts) {
+      return FromGrpcStatus(status);
+    }
+    auto wait = std::chrono::duration_cast<Clock::duration>(backoff);
+    if (has_deadline && Clock::now() + wait >= deadline) return FromGrpcStatus(status);
+    std::this_thread::sleep_for(wait);
+    backoff = std::min(options_.max_retry_backoff, backoff * 2);
+    retries_.fetch_add(1, std::memory_order_relaxed);
   }
 }
 
 absl::StatusOr<v1::UploadMeshResponse> FuzzyGeoClient::Upload(const v1::UploadHeader& header,
                                                               const std::string& bytes,
-                                                              const ProgressCallback& progress) {
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
+                                                              const ProgressCallback& progress,
+                                                              const std::string& route_mesh) {
   v1::UploadMeshResponse response;
-  std::unique_ptr<grpc::ClientWriter<v1::UploadMeshRequest>> writer(
-      stub_->UploadMesh(&ctx, &response));
-  v1::UploadMeshRequest part;
-  *part.mutable_header() = header;
-  part.mutable_header()->set_total_bytes(bytes.size());
-  bool ok = writer->Write(part);
-  for (size_t offset = 0; ok && offset < bytes.size(); offset += options_.upload_chunk_bytes) {
-    part.set_chunk(bytes.substr(offset, options_.upload_chunk_bytes));
-    ok = writer->Write(part);
-    if (progress) {
-      progress(static_cast<int64_t>(std::min(bytes.size(), offset + options_.upload_chunk_bytes)),
-               static_cast<int64_t>(bytes.size()));
+  absl::Status status = Call(route_mesh, [&](grpc::ClientContext* ctx) {
+    response.Clear();
+    std::unique_ptr<grpc::ClientWriter<v1::UploadMeshRequest>> writer(
+        stub_->UploadMesh(ctx, &response));
+    v1::UploadMeshRequest part;
+    *part.mutable_header() = header;
+    part.mutable_header()->set_total_bytes(bytes.size());
+    bool ok = writer->Write(part);
+    for (size_t offset = 0; ok && offset < bytes.size(); offset += options_.upload_chunk_bytes) {
+      part.set_chunk(bytes.substr(offset, options_.upload_chunk_bytes));
+      ok = writer->Write(part);
+      if (progress) {
+        progress(static_cast<int64_t>(std::min(bytes.size(), offset + options_.upload_chunk_bytes)),
+                 static_cast<int64_t>(bytes.size()));
+      }
     }
-  }
-  writer->WritesDone();
-  grpc::Status status = writer->Finish();
-  if (!status.ok()) return FromGrpcStatus(status);
+    writer->WritesDone();
+    return writer->Finish();
+  });
+  if (!status.ok()) return status;
   return response;
 }
 
 absl::StatusOr<v1::UploadMeshResponse> FuzzyGeoClient::UploadBytes(
     const std::string& bytes, MeshFormat format, const std::string& name,
-    const ProgressCallback& progress) {
+    const ProgressCallback& progress, const std::string& mesh_id) {
   v1::UploadHeader header;
   header.set_format(ToProto(format));
   header.set_name(name);
-  return Upload(header, bytes, progress);
+  return Upload(header, bytes, progress, mesh_id);
 }
 
 absl::StatusOr<v1::UploadMeshResponse> FuzzyGeoClient::UploadFile(const std::string& path,
@@ -152,7 +177,7 @@ absl::StatusOr<v1::UploadMeshResponse> FuzzyGeoClient::UploadMesh(
   header.set_name(name);
   header.set_num_vertices(mesh.num_vertices());
   header.set_num_faces(mesh.num_faces());
-  return Upload(header, EncodeRawMesh(mesh), progress);
+  return Upload(header, EncodeRawMesh(mesh), progress, MeshContentHash(mesh));
 }
 
 absl::StatusOr<std::string> FuzzyGeoClient::ResolveMesh(const std::string& mesh_or_path,
@@ -178,29 +203,32 @@ absl::StatusOr<std::string> FuzzyGeoClient::ResolveMesh(const std::string& mesh_
   if (known.ok()) return id;
   if (known.status().code() != absl::StatusCode::kNotFound) return known.status();
   const std::string name = mesh_or_path.substr(mesh_or_path.find_last_of('/') + 1);
-  absl::StatusOr<v1::UploadMeshResponse> up = UploadBytes(*bytes, *format, name, progress);
+  absl::StatusOr<v1::UploadMeshResponse> up = UploadBytes(*bytes, *format, name, progress, id);
   if (!up.ok()) return up.status();
   return up->mesh().mesh_id();
 }
 
 absl::StatusOr<v1::GetMeshResponse> FuzzyGeoClient::GetMesh(const std::string& id) {
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
   v1::GetMeshRequest request;
   request.set_mesh_id(id);
   v1::GetMeshResponse response;
-  if (grpc::Status s = stub_->GetMesh(&ctx, request, &response); !s.ok()) return FromGrpcStatus(s);
+  absl::Status s = Call(id, [&](grpc::ClientContext* ctx) {
+    return stub_->GetMesh(ctx, request, &response);
+  });
+  if (!s.ok()) return s;
   return response;
 }
 
 absl::StatusOr<Mesh> FuzzyGeoClient::GetMeshGeometry(const std::string& id) {
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
   v1::GetMeshGeometryRequest request;
   request.set_mesh_id(id);
-  auto reader = stub_->GetMeshGeometry(&ctx, request);
-  absl::StatusOr<Collected<v1::GetMeshGeometryResponse>> c = Collect(reader.get());
-  if (!c.ok()) return c.status();
+  Collected<v1::GetMeshGeometryResponse> collected;
+  absl::Status status = Call(id, [&](grpc::ClientContext* ctx) {
+    auto reader = stub_->GetMeshGeometry(ctx, request);
+    return Collect(reader.get(), &collected);
+  });
+  if (!status.ok()) return status;
+  Collected<v1::GetMeshGeometryResponse>* c = &collected;
   Mesh mesh;
   mesh.vertices.resize(c->first.num_vertices(), 3);
   mesh.faces.resize(c->first.num_faces(), 3);
@@ -217,29 +245,32 @@ absl::StatusOr<Mesh> FuzzyGeoClient::GetMeshGeometry(const std::string& id) {
 }
 
 absl::StatusOr<v1::ListMeshesResponse> FuzzyGeoClient::ListMeshes() {
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
   v1::ListMeshesResponse response;
-  if (grpc::Status s = stub_->ListMeshes(&ctx, {}, &response); !s.ok()) return FromGrpcStatus(s);
+  absl::Status s = Call("", [&](grpc::ClientContext* ctx) {
+    return stub_->ListMeshes(ctx, {}, &response);
+  });
+  if (!s.ok()) return s;
   return response;
 }
 
 absl::Status FuzzyGeoClient::DeleteMesh(const std::string& id) {
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
   v1::DeleteMeshRequest request;
   request.set_mesh_id(id);
   v1::DeleteMeshResponse response;
-  return FromGrpcStatus(stub_->DeleteMesh(&ctx, request, &response));
+  return Call(id, [&](grpc::ClientContext* ctx) {
+    return stub_->DeleteMesh(ctx, request, &response);
+  });
 }
 
 absl::StatusOr<DetectedFeatures> FuzzyGeoClient::DetectFeatures(
     const v1::DetectFeaturesRequest& request) {
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
-  auto reader = stub_->DetectFeatures(&ctx, request);
-  absl::StatusOr<Collected<v1::DetectFeaturesResponse>> c = Collect(reader.get());
-  if (!c.ok()) return c.status();
+  Collected<v1::DetectFeaturesResponse> collected;
+  absl::Status status = Call(request.mesh_id(), [&](grpc::ClientContext* ctx) {
+    auto reader = stub_->DetectFeatures(ctx, request);
+    return Collect(reader.get(), &collected);
+  });
+  if (!status.ok()) return status;
+  Collected<v1::DetectFeaturesResponse>* c = &collected;
   DetectedFeatures out;
   out.response = std::move(c->first);
   if (request.include_hks_field()) {
@@ -254,11 +285,13 @@ absl::StatusOr<DetectedFeatures> FuzzyGeoClient::DetectFeatures(
 
 absl::StatusOr<Eigen::MatrixXd> FuzzyGeoClient::GetDistanceFields(
     const v1::GetDistanceFieldsRequest& request) {
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
-  auto reader = stub_->GetDistanceFields(&ctx, request);
-  absl::StatusOr<Collected<v1::GetDistanceFieldsResponse>> c = Collect(reader.get());
-  if (!c.ok()) return c.status();
+  Collected<v1::GetDistanceFieldsResponse> collected;
+  absl::Status status = Call(request.mesh_id(), [&](grpc::ClientContext* ctx) {
+    auto reader = stub_->GetDistanceFields(ctx, request);
+    return Collect(reader.get(), &collected);
+  });
+  if (!status.ok()) return status;
+  Collected<v1::GetDistanceFieldsResponse>* c = &collected;
   // (num_sources, #V) in C order is #V x num_sources in Eigen's column-major order.
   Eigen::MatrixXd fields(c->first.num_vertices(), c->first.num_sources());
   if (absl::Status s = DecodeArray(c->arrays, "distances", fields.size(), fields.data()); !s.ok()) {
@@ -269,11 +302,13 @@ absl::StatusOr<Eigen::MatrixXd> FuzzyGeoClient::GetDistanceFields(
 
 absl::StatusOr<FuzzyGeodesicField> FuzzyGeoClient::GetFuzzyGeodesic(
     const v1::GetFuzzyGeodesicRequest& request) {
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
-  auto reader = stub_->GetFuzzyGeodesic(&ctx, request);
-  absl::StatusOr<Collected<v1::GetFuzzyGeodesicResponse>> c = Collect(reader.get());
-  if (!c.ok()) return c.status();
+  Collected<v1::GetFuzzyGeodesicResponse> collected;
+  absl::Status status = Call(request.mesh_id(), [&](grpc::ClientContext* ctx) {
+    auto reader = stub_->GetFuzzyGeodesic(ctx, request);
+    return Collect(reader.get(), &collected);
+  });
+  if (!status.ok()) return status;
+  Collected<v1::GetFuzzyGeodesicResponse>* c = &collected;
   FuzzyGeodesicField out;
   out.sigma = c->first.sigma();
   out.values.resize(c->first.num_vertices());
@@ -286,11 +321,13 @@ absl::StatusOr<FuzzyGeodesicField> FuzzyGeoClient::GetFuzzyGeodesic(
 
 absl::StatusOr<IntersectionConfigurationMatrix> FuzzyGeoClient::GetIntersectionConfiguration(
     const v1::GetIntersectionConfigurationRequest& request) {
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
-  auto reader = stub_->GetIntersectionConfiguration(&ctx, request);
-  absl::StatusOr<Collected<v1::GetIntersectionConfigurationResponse>> c = Collect(reader.get());
-  if (!c.ok()) return c.status();
+  Collected<v1::GetIntersectionConfigurationResponse> collected;
+  absl::Status status = Call(request.mesh_id(), [&](grpc::ClientContext* ctx) {
+    auto reader = stub_->GetIntersectionConfiguration(ctx, request);
+    return Collect(reader.get(), &collected);
+  });
+  if (!status.ok()) return status;
+  Collected<v1::GetIntersectionConfigurationResponse>* c = &collected;
   IntersectionConfigurationMatrix out;
   out.m = c->first.m();
   out.sigma = c->first.sigma();
@@ -305,45 +342,43 @@ absl::StatusOr<IntersectionConfigurationMatrix> FuzzyGeoClient::GetIntersectionC
 
 absl::StatusOr<v1::RankPermutationsResponse> FuzzyGeoClient::RankPermutations(
     const v1::RankPermutationsRequest& request) {
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
   v1::RankPermutationsResponse response;
-  if (grpc::Status s = stub_->RankPermutations(&ctx, request, &response); !s.ok()) {
-    return FromGrpcStatus(s);
-  }
+  absl::Status s = Call(request.source().mesh_id(), [&](grpc::ClientContext* ctx) {
+    return stub_->RankPermutations(ctx, request, &response);
+  });
+  if (!s.ok()) return s;
   return response;
 }
 
 absl::StatusOr<v1::BeamSearchResponse> FuzzyGeoClient::BeamSearch(
     const v1::BeamSearchRequest& request) {
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
   v1::BeamSearchResponse response;
-  if (grpc::Status s = stub_->BeamSearch(&ctx, request, &response); !s.ok()) {
-    return FromGrpcStatus(s);
-  }
+  absl::Status s = Call(request.source().mesh_id(), [&](grpc::ClientContext* ctx) {
+    return stub_->BeamSearch(ctx, request, &response);
+  });
+  if (!s.ok()) return s;
   return response;
 }
 
-absl::StatusOr<v1::GetServerStatsResponse> FuzzyGeoClient::GetServerStats() {
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
+absl::StatusOr<v1::GetServerStatsResponse> FuzzyGeoClient::GetServerStats(bool include_meshes) {
+  v1::GetServerStatsRequest request;
+  request.set_include_meshes(include_meshes);
   v1::GetServerStatsResponse response;
-  if (grpc::Status s = stub_->GetServerStats(&ctx, {}, &response); !s.ok()) {
-    return FromGrpcStatus(s);
-  }
+  absl::Status s = Call("", [&](grpc::ClientContext* ctx) {
+    return stub_->GetServerStats(ctx, request, &response);
+  });
+  if (!s.ok()) return s;
   return response;
 }
 
 absl::StatusOr<bool> FuzzyGeoClient::CheckHealth() {
   auto health = grpc::health::v1::Health::NewStub(channel_);
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
   grpc::health::v1::HealthCheckRequest request;
   grpc::health::v1::HealthCheckResponse response;
-  if (grpc::Status s = health->Check(&ctx, request, &response); !s.ok()) {
-    return FromGrpcStatus(s);
-  }
+  absl::Status s = Call("", [&](grpc::ClientContext* ctx) {
+    return health->Check(ctx, request, &response);
+  });
+  if (!s.ok()) return s;
   return response.status() == grpc::health::v1::HealthCheckResponse::SERVING;
 }
 

@@ -16,6 +16,13 @@ absl::Status CheckMeshId(const std::string& id, absl::string_view field) {
 absl::StatusOr<std::shared_ptr<const MeshData>> CachedPipeline::LoadMesh(
     const std::string& id, const StopCondition& stop) {
   if (absl::Status s = CheckMeshId(id, "mesh_id"); !s.ok()) return s;
+  // Coherence across replicas: with a shared store the mesh may have been deleted through
+  // another replica; then its derived data must not answer. While the store is unreachable
+  // (no delete can commit then), cached meshes are served as they are.
+  if (absl::StatusOr<bool> stored = store_->Contains(id); stored.ok() && !*stored) {
+    Forget(id);
+    return absl::NotFoundError(absl::StrCat("no mesh with id ", id));
+  }
   return cache_->GetOrCompute<MeshData>(
       "mesh", id + "|mesh",
       [&]() -> DerivedCache::Computed<MeshData> {

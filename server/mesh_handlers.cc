@@ -139,7 +139,7 @@ absl::StatusOr<v1::DeleteMeshResponse> RequestHandler::DeleteMesh(
 }
 
 absl::StatusOr<v1::GetServerStatsResponse> RequestHandler::GetServerStats(
-    const v1::GetServerStatsRequest&) {
+    const v1::GetServerStatsRequest& request) {
   v1::GetServerStatsResponse response;
   for (const CacheKindStats& k : cache_->Stats()) {
     v1::CacheKindStats* p = response.add_cache();
@@ -159,6 +159,17 @@ absl::StatusOr<v1::GetServerStatsResponse> RequestHandler::GetServerStats(
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count());
   response.set_version(kVersion);
   response.set_requests(requests_.load());
+  if (request.include_meshes()) {
+    for (const MeshCacheStats& m : cache_->MeshStats()) {
+      v1::MeshCacheStats* p = response.add_meshes();
+      p->set_mesh_id(m.mesh_id);
+      p->set_entries(m.entries);
+      p->set_bytes(m.bytes);
+      p->set_hits(m.hits);
+      p->set_computations(m.computations);
+      p->set_loads(m.loads);
+    }
+  }
   return response;
 }
 
