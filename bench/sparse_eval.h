@@ -22,11 +22,11 @@
 
 #include "absl/status/statusor.h"
 #include "core/eval/manifest.h"
-#include "core/features/laplace_beltrami.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/match/sparse_correspondence.h"
 #include "core/match/sparse_features.h"
 #include "core/mesh/mesh_data.h"
+#include "core/spectral/laplace_beltrami.h"
 
 namespace fuzzygeo::bench {
 

@@ -103,6 +103,10 @@ absl::Status ValidateOptions(const SparseMatchOptions& o) {
     return absl::InvalidArgumentError(
         absl::StrCat("outlier_gain = ", o.outlier_gain, " must be in [0, 1)"));
   }
+  if (!(o.alternative_slack >= 0) || !std::isfinite(o.alternative_slack)) {
+    return absl::InvalidArgumentError(absl::StrCat("alternative_slack = ", o.alternative_slack,
+                                                   " must be a finite number >= 0"));
+  }
   if (!(o.confidence_scale > 0) || !std::isfinite(o.confidence_scale)) {
     return absl::InvalidArgumentError(absl::StrCat("confidence_scale = ", o.confidence_scale,
                                                    " must be a positive finite number"));
@@ -224,7 +228,7 @@ std::string SparseMatchOptions::CacheKey() const {
       ":search=", SparseSearchMethodName(search), ",", prune_from_level, ",", beam_width, ",",
       top_k, ":verify=", verify_candidates, ",", verify_margin, ",", residual_weight,
       ":outliers=", max_outliers, ",", outlier_gain, ",", outlier_candidates,
-      ":out=", alternative_margin, ",", max_alternatives, ",", confidence_scale);
+      ":out=", alternative_margin, ",", alternative_slack, ",", max_alternatives, ",", confidence_scale);
 }
 
 std::string SparseShapeOptions::CacheKey() const {
@@ -328,8 +332,12 @@ absl::StatusOr<Solution> Solve(const Problem& p, std::vector<int> subset,
   const int distinct = (m + 1) / 2;
   const int max_heads = std::max(options.verify_candidates, options.max_alternatives + 1);
   std::vector<const ScoredMap*> heads;
+  // The margins are relative plus alternative_slack per term: a best score of 0 (a shape
+  // matched onto itself) must still admit its mirror image, which is 0 only up to the mesh.
+  const double m4 = static_cast<double>(m) * m * m * m;
   const double head_limit =
-      found[0].score * (1.0 + std::max(options.verify_margin, options.alternative_margin));
+      found[0].score * (1.0 + std::max(options.verify_margin, options.alternative_margin)) +
+      options.alternative_slack * m4;
   for (const ScoredMap& f : found) {
     if (static_cast<int>(heads.size()) >= max_heads || f.score > head_limit) break;
     bool is_new = true;
@@ -338,8 +346,8 @@ absl::StatusOr<Solution> Solve(const Problem& p, std::vector<int> subset,
   }
   const bool verify = verify_heads && options.verify_candidates > 0 &&
                       p.source->samples.size() > 0 && p.target->samples.size() > 0;
-  const double m4 = static_cast<double>(m) * m * m * m;
-  const double verify_limit = found[0].score * (1.0 + options.verify_margin);
+  const double verify_limit =
+      found[0].score * (1.0 + options.verify_margin) + options.alternative_slack * m4;
   for (size_t i = 0; i < heads.size(); ++i) {
     const ScoredMap* h = heads[i];
     if (verify && static_cast<int>(i) < options.verify_candidates && h->score <= verify_limit) {
@@ -482,7 +490,8 @@ absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
   for (int i : sol.subset) out.source_points.push_back(fs.vertices[i]);
   out.target_points.assign(ft.vertices.begin(), ft.vertices.begin() + mt);
   std::vector<const Ranked*> kept = {&sol.ranked[0]};
-  const double limit = sol.ranked[0].score * (1.0 + options.alternative_margin);
+  const double limit =
+      sol.ranked[0].score * (1.0 + options.alternative_margin) + options.alternative_slack;
   for (size_t i = 1; i < sol.ranked.size(); ++i) {
     if (static_cast<int>(kept.size()) > options.max_alternatives) break;
     if (sol.ranked[i].score > limit) break;
@@ -501,15 +510,17 @@ absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
 }
 
 absl::Status PrepareSparseShape(const SparseShapeOptions& options, const StopCondition& stop,
-                                SparseShape* shape, SparseTimings* timings) {
+                                SparseShape* shape, SparseTimings* timings, DerivedData* data) {
   if (shape->mesh == nullptr) return absl::InvalidArgumentError("the shape has no mesh");
   SparseTimings local;
   SparseTimings& tm = timings != nullptr ? *timings : local;
+  InMemoryDerivedData own;  // when the caller has no memo: this shape's stages only
+  DerivedData& memo = data != nullptr ? *data : own;
   if (shape->spectrum == nullptr) {
     if (absl::Status s = stop.Check(); !s.ok()) return s;
     const auto t = Clock::now();
     absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
-        LaplaceBeltramiSpectrum::Compute(shape->mesh, options.spectrum);
+        memo.Spectrum(shape->mesh, options.spectrum, stop);
     if (!s.ok()) return s.status();
     shape->spectrum = *std::move(s);
     tm.spectrum += Since(t);
@@ -517,8 +528,9 @@ absl::Status PrepareSparseShape(const SparseShapeOptions& options, const StopCon
   if (shape->solver == nullptr) {
     if (absl::Status s = stop.Check(); !s.ok()) return s;
     const auto t = Clock::now();
+    // The pipeline's solver stage (a spectral metric asks the memo for its own spectrum).
     absl::StatusOr<std::shared_ptr<const DistanceSolver>> s =
-        CreateDistanceSolver(shape->mesh, options.distance, shape->spectrum);
+        memo.Solver(shape->mesh, options.distance, stop);
     if (!s.ok()) return s.status();
     shape->solver = *std::move(s);
     tm.solver += Since(t);
@@ -536,12 +548,13 @@ absl::Status PrepareSparseShape(const SparseShapeOptions& options, const StopCon
 
 absl::StatusOr<SparseCorrespondence> MatchShapesSparse(SparseShape source, SparseShape target,
                                                        const SparseShapeOptions& shape_options,
-                                                       const SparseMatchOptions& options) {
+                                                       const SparseMatchOptions& options,
+                                                       DerivedData* data) {
   const auto start = Clock::now();
   SparseTimings timings;
   for (auto& [shape, side] :
        {std::pair<SparseShape*, const char*>{&source, "source"}, {&target, "target"}}) {
-    if (absl::Status s = PrepareSparseShape(shape_options, options.stop, shape, &timings);
+    if (absl::Status s = PrepareSparseShape(shape_options, options.stop, shape, &timings, data);
         !s.ok()) {
       return absl::Status(s.code(), absl::StrCat(side, ": ", s.message()));
     }

@@ -38,11 +38,12 @@
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
-#include "core/features/laplace_beltrami.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/ic/intersection_configuration.h"
 #include "core/match/sparse_features.h"
 #include "core/mesh/mesh_data.h"
+#include "core/pipeline/derived_data.h"
+#include "core/spectral/laplace_beltrami.h"
 #include "core/util/stop_condition.h"
 
 namespace fuzzygeo {
@@ -128,7 +129,11 @@ struct SparseMatchOptions {
   int outlier_candidates = 3;
 
   // --- 6. output
-  double alternative_margin = 0.1;  // relative: ranking score <= best (1 + margin)
+  // An alternative's ranking score is at most best (1 + alternative_margin) + alternative_slack
+  // (the slack in units of the ranking score: mean ICD term + residual). The slack keeps the
+  // margin meaningful when the best score is ~0 (a shape against itself or a rigid copy).
+  double alternative_margin = 0.1;
+  double alternative_slack = 0.02;
   int max_alternatives = 16;        // at most this many alternatives (0: none)
   double confidence_scale = 0.05;   // see the file comment, relative to the map's score
 
@@ -204,14 +209,20 @@ struct SparseShapeOptions {
 };
 
 // Fills what `shape` lacks (spectrum, solver, features) for shape.mesh; adds the time spent to
-// `timings` (spectrum, solver, features) when given.
+// `timings` (spectrum, solver, features) when given. The spectrum and the solver are the
+// pipeline's stages (core/pipeline/derived_data.h), taken from `data` when given (the
+// server's cache, a bench's InMemoryDerivedData), so they are shared with every other request
+// on the mesh; without it they are computed for this call only.
 absl::Status PrepareSparseShape(const SparseShapeOptions& options, const StopCondition& stop,
-                                SparseShape* shape, SparseTimings* timings = nullptr);
+                                SparseShape* shape, SparseTimings* timings = nullptr,
+                                DerivedData* data = nullptr);
 
-// Both halves: prepares what each shape lacks, then matches. timings covers every stage.
+// Both halves: prepares what each shape lacks (through `data` when given), then matches.
+// timings covers every stage.
 absl::StatusOr<SparseCorrespondence> MatchShapesSparse(SparseShape source, SparseShape target,
                                                        const SparseShapeOptions& shape_options,
-                                                       const SparseMatchOptions& options);
+                                                       const SparseMatchOptions& options,
+                                                       DerivedData* data = nullptr);
 
 }  // namespace fuzzygeo
 

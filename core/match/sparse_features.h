@@ -27,7 +27,7 @@
 #include "absl/types/span.h"
 #include "core/features/heat_kernel_signature.h"
 #include "core/features/hks_descriptor.h"
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/geodesic/fuzzy_geodesic.h"
 #include "core/match/sparse_verification.h"
