@@ -32,3 +32,9 @@ endif()
 # measured (OpenMesh's decimater makes the remeshed copy).
 add_executable(beyond_bench beyond_bench.cc)
 target_link_libraries(beyond_bench PRIVATE fuzzygeo_bench_support OpenMeshTools OpenMeshCore)
+
+# Issue 13b: the dense map on the SHREC'07 manifests, in process.
+add_library(fuzzygeo_dense_eval STATIC dense_eval.cc)
+target_link_libraries(fuzzygeo_dense_eval PUBLIC fuzzygeo_bench_support)
+add_executable(dense_bench dense_bench.cc)
+target_link_libraries(dense_bench PRIVATE fuzzygeo_dense_eval)

@@ -39,6 +39,10 @@ add_library(fuzzygeo_core STATIC
   search/permutation_ranking.cc
   search/beam_search.cc
   eval/landmarks.cc
+  eval/dense_benchmark.cc
+  match/dense_sampling.cc
+  match/dense_nearest.cc
+  match/dense_map.cc
 )
 target_include_directories(fuzzygeo_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_core PRIVATE ${FUZZYGEO_WARNINGS})

@@ -32,7 +32,8 @@ fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_te
 fuzzygeo_test(io_test io/field_io_test.cc)
 fuzzygeo_test(util_test util/sparse_cholesky_test.cc)
 fuzzygeo_test(eval_stats_test eval/manifest_test.cc eval/figure5_test.cc
-              eval/benchmark_error_test.cc)
+              eval/benchmark_error_test.cc eval/dense_benchmark_test.cc)
+target_link_libraries(eval_stats_test PRIVATE nlohmann_json::nlohmann_json)
 
 if(TARGET fuzzygeo_server)
   add_library(fuzzygeo_server_test_support STATIC server/server_process.cc)
@@ -76,6 +77,7 @@ fuzzygeo_test(ic_test ic/intersection_configuration_test.cc ic/scorer_test.cc)
 fuzzygeo_test(search_test search/permutation_ranking_test.cc search/beam_search_test.cc
               search/shrec07_ranking_test.cc)
 fuzzygeo_test(eval_test eval/landmarks_test.cc)
+fuzzygeo_test(match_test match/dense_map_test.cc match/dense_sampling_test.cc)
 if(TARGET fuzzygeo_server)
   add_subdirectory(fuzz)  # fuzz_replay_test and the seed corpus generator
 endif()

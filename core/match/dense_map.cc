@@ -1,0 +1,293 @@
+#include "core/match/dense_map.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <Eigen/Dense>
+
+#include "absl/strings/str_cat.h"
+#include "core/match/dense_nearest.h"
+#include "core/match/dense_sampling.h"
+
+namespace fuzzygeo {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+absl::Status CheckMesh(const DenseMapMesh& mesh, const char* name, int m, int k_end) {
+  if (mesh.data == nullptr) return absl::InvalidArgumentError(absl::StrCat(name, ": no mesh"));
+  const int n = mesh.data->num_vertices();
+  if (mesh.point_distances == nullptr || mesh.point_distances->rows() != n ||
+      mesh.point_distances->cols() != m) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        name, ".point_distances must be #V x m = ", n, " x ", m, " (got ",
+        mesh.point_distances == nullptr ? std::string("none")
+                                        : absl::StrCat(mesh.point_distances->rows(), " x ",
+                                                       mesh.point_distances->cols()),
+        ")"));
+  }
+  if (!mesh.point_distances->allFinite()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        name, ".point_distances has non-finite entries (a matched point on another component?)"));
+  }
+  if (k_end > 0) {
+    if (mesh.basis == nullptr || mesh.basis->rows() != n || mesh.basis->cols() < k_end) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          name, ".basis must be #V x k with #V = ", n, " and k >= k_end = ", k_end, " (got ",
+          mesh.basis == nullptr ? std::string("none")
+                                : absl::StrCat(mesh.basis->rows(), " x ", mesh.basis->cols()),
+          ")"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// Rows `rows` of `m`, columns [0, k).
+Embedding Rows(const Eigen::MatrixXd& m, const std::vector<VertexId>& rows, int k) {
+  Embedding out(static_cast<int>(rows.size()), k);
+  for (size_t i = 0; i < rows.size(); ++i) out.row(static_cast<int>(i)) = m.row(rows[i]).head(k);
+  return out;
+}
+
+// [spectral | w * geodesic] side by side.
+Embedding Concat(const Embedding& spectral, const Embedding& geodesic, double w) {
+  Embedding out(spectral.rows(), spectral.cols() + geodesic.cols());
+  out.leftCols(spectral.cols()) = spectral;
+  out.rightCols(geodesic.cols()) = w * geodesic;
+  return out;
+}
+
+// The first functional map (k x k) from descriptor functions, row by row:
+// min_C ||C b - a||^2 + mu sum_ij (lambda_B,j - lambda_A,i)^2 C_ij^2 (OSBSG12, Eqs. 2-3).
+Eigen::MatrixXd DescriptorFunctionalMap(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
+                                        const Eigen::VectorXd& lambda_a,
+                                        const Eigen::VectorXd& lambda_b, double mu) {
+  const int k = static_cast<int>(a.rows());
+  Eigen::MatrixXd c(k, k);
+  const Eigen::MatrixXd bbt = b * b.transpose();
+  const double scale = std::max(1e-12, std::max(lambda_a[k - 1], lambda_b[k - 1]));
+  for (int i = 0; i < k; ++i) {
+    Eigen::MatrixXd lhs = bbt;
+    for (int j = 0; j < k; ++j) {
+      const double d = (lambda_b[j] - lambda_a[i]) / scale;
+      lhs(j, j) += mu * d * d + 1e-9;
+    }
+    c.row(i) = lhs.ldlt().solve(b * a.row(i).transpose()).transpose();
+  }
+  return c;
+}
+
+}  // namespace
+
+absl::StatusOr<DenseInit> ParseDenseInit(absl::string_view name) {
+  if (name == "geodesic") return DenseInit::kGeodesic;
+  if (name == "fmap") return DenseInit::kFunctionalMap;
+  return absl::InvalidArgumentError(
+      absl::StrCat("dense init '", name, "' is not one of: geodesic, fmap"));
+}
+
+absl::string_view DenseInitName(DenseInit init) {
+  return init == DenseInit::kGeodesic ? "geodesic" : "fmap";
+}
+
+absl::StatusOr<DenseMap> ComputeDenseMap(const DenseMapMesh& source, const DenseMapMesh& target,
+                                         absl::Span<const VertexId> source_points,
+                                         absl::Span<const VertexId> target_points,
+                                         absl::Span<const double> confidence,
+                                         const DenseMapOptions& options) {
+  const int m = static_cast<int>(source_points.size());
+  if (m < 1) return absl::InvalidArgumentError("the dense map needs at least one matched pair");
+  if (target_points.size() != source_points.size()) {
+    return absl::InvalidArgumentError(absl::StrCat("source_points has ", m,
+                                                   " entries, target_points ",
+                                                   target_points.size()));
+  }
+  if (!confidence.empty() && confidence.size() != source_points.size()) {
+    return absl::InvalidArgumentError(absl::StrCat("confidence has ", confidence.size(),
+                                                   " entries for ", m, " matches"));
+  }
+  for (size_t i = 0; i < confidence.size(); ++i) {
+    if (!(confidence[i] >= 0 && confidence[i] <= 1)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("confidence[", i, "] = ", confidence[i], " is not in [0, 1]"));
+    }
+  }
+  const bool zoomout = options.k_end > 0;
+  if (zoomout && (options.k_start < 1 || options.k_start > options.k_end)) {
+    return absl::InvalidArgumentError(absl::StrCat("k_start = ", options.k_start,
+                                                   " must be in 1..k_end = ", options.k_end));
+  }
+  if (zoomout && options.k_step < 1) {
+    return absl::InvalidArgumentError(absl::StrCat("k_step = ", options.k_step, " must be >= 1"));
+  }
+  if (options.k_end < 0) {
+    return absl::InvalidArgumentError(absl::StrCat("k_end = ", options.k_end, " must be >= 0"));
+  }
+  if (!(options.geodesic_weight >= 0) || !std::isfinite(options.geodesic_weight)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "geodesic_weight = ", options.geodesic_weight, " must be finite and >= 0"));
+  }
+  if (options.samples < 1) {
+    return absl::InvalidArgumentError(absl::StrCat("samples = ", options.samples,
+                                                   " must be >= 1"));
+  }
+  if (absl::Status s = CheckMesh(source, "source", m, options.k_end); !s.ok()) return s;
+  if (absl::Status s = CheckMesh(target, "target", m, options.k_end); !s.ok()) return s;
+  if (absl::Status s = ValidateVertexIds(source.data->mesh, source_points, "source_points");
+      !s.ok()) {
+    return s;
+  }
+  if (absl::Status s = ValidateVertexIds(target.data->mesh, target_points, "target_points");
+      !s.ok()) {
+    return s;
+  }
+  const bool fmap_init = zoomout && options.init == DenseInit::kFunctionalMap;
+  if (fmap_init) {
+    for (const DenseMapMesh* mesh : {&source, &target}) {
+      if (mesh->eigenvalues == nullptr || mesh->eigenvalues->size() < options.k_start) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "init = fmap needs at least k_start = ", options.k_start, " eigenvalues per mesh"));
+      }
+    }
+  }
+
+  DenseMap out;
+  const MeshData& a = *source.data;
+  const MeshData& b = *target.data;
+  const int na = a.num_vertices();
+
+  // Geodesic coordinates in unit-area lengths, match i scaled by sqrt(confidence_i).
+  Eigen::RowVectorXd weight = Eigen::RowVectorXd::Ones(m);
+  for (size_t i = 0; i < confidence.size(); ++i) weight[i] = std::sqrt(confidence[i]);
+  const Embedding ga = (*source.point_distances * (1.0 / std::sqrt(a.stats.surface_area)))
+                           .array()
+                           .rowwise() *
+                       weight.array();
+  const Embedding gb = (*target.point_distances * (1.0 / std::sqrt(b.stats.surface_area)))
+                           .array()
+                           .rowwise() *
+                       weight.array();
+
+  auto start = Clock::now();
+  absl::StatusOr<VertexSamples> sa =
+      FarthestPointSamples(a, std::min(options.samples, na), source_points);
+  if (!sa.ok()) return sa.status();
+  absl::StatusOr<VertexSamples> sb =
+      FarthestPointSamples(b, std::min(options.samples, b.num_vertices()), target_points);
+  if (!sb.ok()) return sb.status();
+  out.source_samples = static_cast<int>(sa->vertices.size());
+  out.target_samples = static_cast<int>(sb->vertices.size());
+  out.seconds.sampling = Since(start);
+  if (absl::Status s = options.stop.Check(); !s.ok()) return s;
+
+  // Pinned pairs as sample indices (a seed is the sample of its own cell).
+  std::vector<std::pair<int32_t, int32_t>> pins;
+  if (options.pin_matches) {
+    for (int i = 0; i < m; ++i) pins.push_back({sa->cell[source_points[i]], sb->cell[target_points[i]]});
+  }
+  auto pin = [&](std::vector<int32_t>* t) {
+    for (const auto& [p, q] : pins) (*t)[p] = q;
+  };
+
+  start = Clock::now();
+  const Embedding ga_s = Rows(ga, sa->vertices, m);
+  const Embedding gb_s = Rows(gb, sb->vertices, m);
+  std::vector<int32_t> t;  // sample of A -> sample of B
+  Eigen::MatrixXd c;
+  if (fmap_init) {
+    const int k = options.k_start;
+    // Descriptors: the geodesic coordinates and a bump exp(-g^2 / (2 0.1^2)) around each match,
+    // projected on the first k modes with the full-resolution mass (unit area).
+    auto coefficients = [&](const MeshData& d, const Eigen::MatrixXd& basis, const Embedding& g) {
+      Eigen::MatrixXd f(g.rows(), 2 * m);
+      f.leftCols(m) = g;
+      f.rightCols(m) = (-g.array().square() / (2 * 0.01)).exp().matrix();
+      const Eigen::VectorXd mass = d.vertex_areas / d.stats.surface_area;
+      return Eigen::MatrixXd(basis.leftCols(k).transpose() * mass.asDiagonal() * f);
+    };
+    c = DescriptorFunctionalMap(coefficients(a, *source.basis, ga),
+                                coefficients(b, *target.basis, gb), source.eigenvalues->head(k),
+                                target.eigenvalues->head(k), options.commutativity_weight);
+    const Embedding pa = Rows(*source.basis, sa->vertices, k);
+    const Embedding pb = Rows(*target.basis, sb->vertices, k) * c.transpose();
+    t = NearestRows(pa, pb);
+  } else {
+    t = NearestRows(ga_s, gb_s);
+  }
+  pin(&t);
+  out.seconds.initial = Since(start);
+  if (absl::Status s = options.stop.Check(); !s.ok()) return s;
+
+  start = Clock::now();
+  const double w = options.geodesic_weight;
+  if (zoomout) {
+    const Eigen::VectorXd wa = sa->cell_area / sa->cell_area.sum();
+    int k = fmap_init ? std::min(options.k_start + options.k_step, options.k_end)
+                      : options.k_start;
+    for (;;) {
+      // C = Phi_A^+ Pi_T Phi_B on the samples (cell areas as the mass).
+      const Embedding pa = Rows(*source.basis, sa->vertices, k);
+      std::vector<VertexId> image(t.size());
+      for (size_t i = 0; i < t.size(); ++i) image[i] = sb->vertices[t[i]];
+      const Embedding pbt = Rows(*target.basis, image, k);
+      c = pa.transpose() * wa.asDiagonal() * pbt;
+      const Embedding pb = Rows(*target.basis, sb->vertices, k) * c.transpose();
+      t = w > 0 ? NearestRows(Concat(pa, ga_s, w), Concat(pb, gb_s, w)) : NearestRows(pa, pb);
+      pin(&t);
+      if (absl::Status s = options.stop.Check(); !s.ok()) return s;
+      if (k == options.k_end) break;
+      k = std::min(k + options.k_step, options.k_end);
+    }
+    out.functional_map = c;
+  }
+  out.seconds.zoomout = Since(start);
+
+  // Every source vertex: greedy descent on the target from its sample's image.
+  start = Clock::now();
+  Embedding ea, eb;
+  if (zoomout) {
+    const int k = options.k_end;
+    Embedding pa = source.basis->leftCols(k);
+    Embedding pb = target.basis->leftCols(k) * c.transpose();
+    ea = w > 0 ? Concat(pa, ga, w) : std::move(pa);
+    eb = w > 0 ? Concat(pb, gb, w) : std::move(pb);
+  } else {
+    ea = ga;
+    eb = gb;
+  }
+  out.target.resize(na);
+  std::vector<double> residual(na, 0.0);
+  long steps_total = 0;
+  for (int x = 0; x < na; ++x) {
+    if ((x & 4095) == 0) {
+      if (absl::Status s = options.stop.Check(); !s.ok()) return s;
+    }
+    const int32_t cell = sa->cell[x];
+    const int32_t begin = cell >= 0 ? sb->vertices[t[cell]] : 0;
+    int steps = 0;
+    out.target[x] = DescendToNearest(ea.row(x).data(), eb, b.topology, begin, &residual[x], &steps);
+    steps_total += steps;
+  }
+  for (int i = 0; i < m && options.pin_matches; ++i) {
+    out.target[source_points[i]] = target_points[i];
+    residual[source_points[i]] = (ea.row(source_points[i]) - eb.row(target_points[i])).squaredNorm();
+  }
+  out.mean_descent_steps = static_cast<double>(steps_total) / std::max(1, na);
+  // Confidence from the residual, relative to the median residual of the samples.
+  std::vector<double> sample_residual;
+  for (VertexId v : sa->vertices) sample_residual.push_back(residual[v]);
+  std::nth_element(sample_residual.begin(), sample_residual.begin() + sample_residual.size() / 2,
+                   sample_residual.end());
+  const double r0 = std::max(1e-300, sample_residual[sample_residual.size() / 2]);
+  out.confidence.resize(na);
+  for (int x = 0; x < na; ++x) out.confidence[x] = std::exp(-residual[x] / (2 * r0));
+  out.seconds.full_resolution = Since(start);
+  return out;
+}
+
+}  // namespace fuzzygeo

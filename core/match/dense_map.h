@@ -1,0 +1,115 @@
+// The dense map: a sparse correspondence (m matched vertex pairs, typically 5-20) extended to a
+// map from every source vertex to a target vertex, with a per-vertex confidence, from what the
+// server caches per mesh: the distance fields from the matched points and the Laplace-Beltrami
+// eigenbasis.
+//
+// Two ingredients, combined:
+//
+//   geodesic coordinates  g(x) = (d(x, p_1), ..., d(x, p_m)) / sqrt(area): the distances to the
+//       matched points, in unit-area lengths. A map that preserves geodesic distances preserves
+//       them, so the image of x is the target vertex whose coordinates are nearest. They fix the
+//       global placement (which arm, which side) but are blunt between far-apart points and
+//       cannot tell mirror positions apart when the matched points lie on a plane of symmetry.
+//   functional map + ZoomOut  C (k x k) takes functions on the target to functions on the source
+//       in the two eigenbases (Ovsjanikov et al., "Functional maps", SIGGRAPH 2012); ZoomOut
+//       (Melzi et al., SIGGRAPH Asia 2019) alternates the pointwise map T(x) = nearest row of
+//       Phi_B C^T to Phi_A(x) with C = Phi_A^+ Pi_T Phi_B while k grows, which makes the map
+//       smooth and close to an isometry at ever finer scales.
+//
+// In the combined pointwise step every vertex carries both, [Phi_A(x) | w g_A(x)] against
+// [Phi_B(y) C^T | w g_B(y)], so the geodesic coordinates keep ZoomOut away from a symmetric
+// flip and ZoomOut sharpens what the distances leave blunt. The iterations run on
+// farthest-point samples of both meshes (dense_sampling.h); the final map of every vertex is a
+// greedy descent on the target's edges from the image of the vertex's sample
+// (dense_nearest.h), so the cost at full resolution is linear in #V.
+//
+// Shapes: Phi_X is #V_X x k, orthonormal in the unit-area mass inner product
+// (LaplaceBeltramiSpectrum::eigenvectors()); the same k is used on both meshes.
+#ifndef FUZZYGEO_CORE_MATCH_DENSE_MAP_H_
+#define FUZZYGEO_CORE_MATCH_DENSE_MAP_H_
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "absl/types/span.h"
+#include "core/mesh/mesh_data.h"
+#include "core/util/stop_condition.h"
+
+namespace fuzzygeo {
+
+// How the first pointwise map of the samples is found.
+enum class DenseInit {
+  kGeodesic,       // nearest geodesic coordinates
+  kFunctionalMap,  // a k_start x k_start functional map from the matched points' distance
+                   // functions (descriptor preservation + Laplacian commutativity, OSBSG12)
+};
+
+absl::StatusOr<DenseInit> ParseDenseInit(absl::string_view name);  // "geodesic", "fmap"
+absl::string_view DenseInitName(DenseInit init);
+
+struct DenseMapOptions {
+  DenseInit init = DenseInit::kGeodesic;
+  // ZoomOut: k from k_start to k_end in steps of k_step (k_end = 0: no ZoomOut, the map is the
+  // nearest geodesic coordinates alone). k_end must not exceed either basis's columns.
+  int k_start = 10;
+  int k_end = 100;
+  int k_step = 5;
+  // w, the weight of the geodesic coordinates (unit-area lengths) against the eigenbasis rows
+  // in ZoomOut's pointwise step; 0 = plain ZoomOut.
+  double geodesic_weight = 10.0;
+  // Farthest-point samples per mesh for the iterations (the matched points among them).
+  int samples = 2000;
+  // kFunctionalMap only: the weight of Laplacian commutativity, ||C Lambda_B - Lambda_A C||^2
+  // with unit-area eigenvalues divided by lambda_k_start, against the descriptor residual.
+  double commutativity_weight = 1e-2;
+  // The image of every matched source point is its matched target point.
+  bool pin_matches = true;
+  StopCondition stop;  // checked between iterations and every 4096 vertices
+};
+
+// One mesh as the dense map sees it; pointers to data the caller owns (the server's cache).
+struct DenseMapMesh {
+  const MeshData* data = nullptr;
+  const Eigen::MatrixXd* basis = nullptr;        // #V x k (k >= options.k_end); may be null
+                                                 // when k_end = 0
+  const Eigen::MatrixXd* point_distances = nullptr;  // #V x m: column i = d(., point i), mesh unit
+  const Eigen::VectorXd* eigenvalues = nullptr;  // k, unit area; kFunctionalMap only
+};
+
+struct DenseMapTimings {
+  double sampling = 0;         // farthest-point samples of both meshes
+  double initial = 0;          // the first pointwise map of the samples
+  double zoomout = 0;          // the iterations on the samples
+  double full_resolution = 0;  // every source vertex, and the confidence
+};
+
+struct DenseMap {
+  std::vector<VertexId> target;  // #V_source: the image of every source vertex
+  // #V_source in (0, 1]: exp(-r^2 / (2 r_0^2)) with r the distance from the vertex's embedding
+  // to its image's (a residual) and r_0 the median residual of the samples.
+  Eigen::VectorXd confidence;
+  Eigen::MatrixXd functional_map;  // the final k_end x k_end C (empty without ZoomOut)
+  int source_samples = 0, target_samples = 0;
+  double mean_descent_steps = 0;   // greedy moves per vertex at full resolution
+  DenseMapTimings seconds;
+};
+
+// source_points[i] on the source matches target_points[i] on the target; `confidence` (empty,
+// or one weight in [0, 1] per match) scales match i's geodesic coordinate.
+// InvalidArgument for: fewer than one match, lists of different lengths, out-of-range vertex
+// ids, a point_distances matrix of the wrong shape, a basis with fewer than k_end columns or the
+// wrong number of rows, bad options (each naming the field and value).
+// DeadlineExceeded / Cancelled when options.stop fires.
+absl::StatusOr<DenseMap> ComputeDenseMap(const DenseMapMesh& source, const DenseMapMesh& target,
+                                         absl::Span<const VertexId> source_points,
+                                         absl::Span<const VertexId> target_points,
+                                         absl::Span<const double> confidence,
+                                         const DenseMapOptions& options = {});
+
+}  // namespace fuzzygeo
+
+#endif  // FUZZYGEO_CORE_MATCH_DENSE_MAP_H_

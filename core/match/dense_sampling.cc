@@ -1,0 +1,94 @@
+#include "core/match/dense_sampling.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <queue>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+
+namespace fuzzygeo {
+
+absl::StatusOr<VertexSamples> FarthestPointSamples(const MeshData& data, int count,
+                                                   absl::Span<const VertexId> seeds) {
+  if (count < 1) {
+    return absl::InvalidArgumentError(absl::StrCat("sample count = ", count, " must be >= 1"));
+  }
+  if (absl::Status s = ValidateVertexIds(data.mesh, seeds, "seeds"); !s.ok()) return s;
+  const int n = data.num_vertices();
+  const MeshTopology& t = data.topology;
+  const VertexMatrix& x = data.mesh.vertices;
+  std::vector<double> length(t.neighbors.size());
+  for (int v = 0; v < n; ++v) {
+    for (int k = t.offsets[v]; k < t.offsets[v + 1]; ++k) {
+      length[k] = (x.row(t.neighbors[k]) - x.row(v)).norm();
+    }
+  }
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  VertexSamples out;
+  out.cell.assign(n, -1);
+  std::vector<double> dist(n, kInf);
+  using Item = std::pair<double, int32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
+  // Adds sample v and relaxes only the vertices it is now nearest to.
+  auto add = [&](VertexId v) {
+    const int32_t index = static_cast<int32_t>(out.vertices.size());
+    out.vertices.push_back(v);
+    dist[v] = 0;
+    out.cell[v] = index;
+    heap.push({0.0, v});
+    while (!heap.empty()) {
+      const auto [d, u] = heap.top();
+      heap.pop();
+      if (d > dist[u]) continue;
+      for (int k = t.offsets[u]; k < t.offsets[u + 1]; ++k) {
+        const int32_t w = t.neighbors[k];
+        const double dw = d + length[k];
+        if (dw < dist[w]) {
+          dist[w] = dw;
+          out.cell[w] = index;
+          heap.push({dw, w});
+        }
+      }
+    }
+  };
+  std::vector<uint8_t> chosen(n, 0);
+  for (VertexId s : seeds) {
+    if (chosen[s] || static_cast<int>(out.vertices.size()) >= count) continue;
+    chosen[s] = 1;
+    add(s);
+  }
+  if (out.vertices.empty()) {
+    // No seed: start from the vertex farthest from vertex 0 (a stable, extremal start).
+    add(0);
+    int far = 0;
+    for (int v = 0; v < n; ++v) {
+      if (std::isfinite(dist[v]) && dist[v] > dist[far]) far = v;
+    }
+    std::fill(dist.begin(), dist.end(), kInf);
+    std::fill(out.cell.begin(), out.cell.end(), -1);
+    out.vertices.clear();
+    chosen[far] = 1;
+    add(far);
+  }
+  while (static_cast<int>(out.vertices.size()) < count) {
+    int far = -1;
+    for (int v = 0; v < n; ++v) {
+      if (std::isfinite(dist[v]) && !chosen[v] && (far < 0 || dist[v] > dist[far])) far = v;
+    }
+    if (far < 0 || dist[far] == 0) break;  // every reachable vertex is a sample (or coincides)
+    chosen[far] = 1;
+    add(far);
+  }
+  out.cell_area = Eigen::VectorXd::Zero(static_cast<int>(out.vertices.size()));
+  for (int v = 0; v < n; ++v) {
+    if (out.cell[v] < 0) continue;
+    out.cell_area[out.cell[v]] += data.vertex_areas[v];
+    out.radius = std::max(out.radius, dist[v]);
+  }
+  return out;
+}
+
+}  // namespace fuzzygeo

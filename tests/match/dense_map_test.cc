@@ -1,0 +1,230 @@
+#include "core/match/dense_map.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numeric>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "core/features/laplace_beltrami.h"
+#include "core/geodesic/distance_solver.h"
+#include "core/mesh/generators.h"
+#include "core/mesh/mesh_data.h"
+
+namespace fuzzygeo {
+namespace {
+
+// A mesh with everything the dense map reads: eigenbasis and distance fields from its points.
+struct Prepared {
+  std::shared_ptr<const MeshData> data;
+  std::shared_ptr<const LaplaceBeltramiSpectrum> spectrum;
+  Eigen::MatrixXd distances;
+  DenseMapMesh view() const {
+    return {data.get(), &spectrum->eigenvectors(), &distances, &spectrum->eigenvalues()};
+  }
+};
+
+Prepared Prepare(Mesh mesh, const std::vector<VertexId>& points, int k = 30) {
+  Prepared p;
+  absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(std::move(mesh));
+  EXPECT_TRUE(data.ok()) << data.status();
+  p.data = *data;
+  SpectrumOptions o;
+  o.num_eigenpairs = k;
+  absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
+      LaplaceBeltramiSpectrum::Compute(p.data, o);
+  EXPECT_TRUE(s.ok()) << s.status();
+  p.spectrum = *s;
+  // The arms stretch the icosphere's triangles several times over, where the heat method at
+  // its default t = h^2 loses the maximum principle and returns d = 0 over whole regions (on
+  // this star: a seventh of the vertices at distance 0 from two tips at once). t = 10 h^2 is
+  // smooth enough; the SHREC'07 meshes do not show the problem at t = h^2.
+  DistanceOptions distance;
+  distance.heat_time_factor = 10;
+  absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver =
+      CreateDistanceSolver(p.data, distance);
+  EXPECT_TRUE(solver.ok()) << solver.status();
+  absl::StatusOr<Eigen::MatrixXd> d = (*solver)->Distances(points);
+  EXPECT_TRUE(d.ok()) << d.status();
+  p.distances = *d;
+  return p;
+}
+
+// Six arms of different lengths in directions with no symmetry between them.
+std::vector<Eigen::Vector3d> ArmDirections() {
+  return {{1, 0.1, 0}, {-0.2, 1, 0.1}, {0, -0.1, 1}, {-1, -0.3, 0.2}, {0.3, -1, -0.4},
+          {0.1, 0.5, -1}};
+}
+const std::vector<double> kArmLengths = {1.4, 0.9, 1.2, 0.7, 1.0, 1.6};
+
+// new_index[v] is vertex v's index in the copy.
+Mesh Permuted(const Mesh& mesh, const std::vector<int>& new_index) {
+  Mesh out;
+  out.vertices.resize(mesh.num_vertices(), 3);
+  out.faces = mesh.faces;
+  for (int v = 0; v < mesh.num_vertices(); ++v) out.vertices.row(new_index[v]) = mesh.vertices.row(v);
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    for (int c = 0; c < 3; ++c) out.faces(f, c) = new_index[mesh.faces(f, c)];
+  }
+  return out;
+}
+
+std::vector<int> RandomPermutation(int n, unsigned seed) {
+  std::vector<int> p(n);
+  std::iota(p.begin(), p.end(), 0);
+  std::mt19937 rng(seed);
+  std::shuffle(p.begin(), p.end(), rng);
+  return p;
+}
+
+class PermutedCopyTest : public ::testing::TestWithParam<DenseMapOptions> {};
+
+TEST_P(PermutedCopyTest, TheMapIsThePermutation) {
+  const StarShape star = MakeStar(ArmDirections(), kArmLengths, 0.5, 4);
+  const std::vector<int> perm = RandomPermutation(star.mesh.num_vertices(), 7);
+  std::vector<VertexId> tips_b;
+  for (VertexId t : star.tips) tips_b.push_back(perm[t]);
+  const Prepared a = Prepare(star.mesh, star.tips);
+  const Prepared b = Prepare(Permuted(star.mesh, perm), tips_b);
+  absl::StatusOr<DenseMap> map =
+      ComputeDenseMap(a.view(), b.view(), star.tips, tips_b, {}, GetParam());
+  ASSERT_TRUE(map.ok()) << map.status();
+  ASSERT_EQ(map->target.size(), perm.size());
+  int wrong = 0;
+  for (size_t v = 0; v < perm.size(); ++v) wrong += map->target[v] != perm[v];
+  EXPECT_EQ(wrong, 0) << "of " << perm.size() << " vertices";
+  EXPECT_GT(map->confidence.minCoeff(), 0.0);
+  EXPECT_LE(map->confidence.maxCoeff(), 1.0);
+}
+
+DenseMapOptions Geodesic() {
+  DenseMapOptions o;
+  o.k_end = 0;
+  return o;
+}
+DenseMapOptions ZoomOut(DenseInit init, double w) {
+  DenseMapOptions o;
+  o.init = init;
+  o.k_start = 6;
+  o.k_end = 30;
+  o.k_step = 4;
+  o.geodesic_weight = w;
+  o.samples = 400;
+  return o;
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, PermutedCopyTest,
+                         ::testing::Values(Geodesic(), ZoomOut(DenseInit::kGeodesic, 10),
+                                           ZoomOut(DenseInit::kGeodesic, 0),
+                                           ZoomOut(DenseInit::kFunctionalMap, 10)),
+                         [](const ::testing::TestParamInfo<DenseMapOptions>& info) {
+                           const DenseMapOptions& o = info.param;
+                           if (o.k_end == 0) return std::string("GeodesicCoordinates");
+                           return std::string(o.init == DenseInit::kGeodesic ? "Geodesic" : "Fmap") +
+                                  "ZoomOutWeight" + std::to_string(static_cast<int>(o.geodesic_weight));
+                         });
+
+// The true image of a source vertex on the re-meshed copy: the copy's vertex in the same
+// direction from the centre (both are the same radial graph over the unit sphere).
+TEST(DenseMapTest, RecoversARigidlyMovedReindexedRemeshedStar) {
+  const StarShape star = MakeStar(ArmDirections(), kArmLengths, 0.5, 4);
+  // The same shape on another mesh: the star built around rotated arm directions, rotated back,
+  // so that its vertices sit elsewhere on the surface.
+  const Eigen::Matrix3d lattice =
+      Eigen::AngleAxisd(0.37, Eigen::Vector3d(0.2, 0.9, 0.4).normalized()).toRotationMatrix();
+  std::vector<Eigen::Vector3d> rotated;
+  for (const auto& d : ArmDirections()) rotated.push_back(lattice * d);
+  StarShape copy = MakeStar(rotated, kArmLengths, 0.5, 4);
+  for (int v = 0; v < copy.mesh.num_vertices(); ++v) {
+    copy.mesh.vertices.row(v) = (lattice.transpose() * copy.mesh.vertices.row(v).transpose()).transpose();
+  }
+  const Mesh unmoved = copy.mesh;  // same frame as the source, for the ground truth
+  // Rigid motion and re-indexing.
+  const Eigen::Matrix3d motion =
+      Eigen::AngleAxisd(2.1, Eigen::Vector3d(-0.5, 0.3, 0.8).normalized()).toRotationMatrix();
+  for (int v = 0; v < copy.mesh.num_vertices(); ++v) {
+    copy.mesh.vertices.row(v) =
+        (motion * copy.mesh.vertices.row(v).transpose() + Eigen::Vector3d(5, -2, 3)).transpose();
+  }
+  const std::vector<int> perm = RandomPermutation(copy.mesh.num_vertices(), 11);
+  std::vector<VertexId> tips_b;
+  for (VertexId t : copy.tips) tips_b.push_back(perm[t]);
+  const Prepared a = Prepare(star.mesh, star.tips);
+  const Prepared b = Prepare(Permuted(copy.mesh, perm), tips_b);
+  for (const DenseMapOptions& options : {Geodesic(), ZoomOut(DenseInit::kGeodesic, 10)}) {
+    absl::StatusOr<DenseMap> map =
+        ComputeDenseMap(a.view(), b.view(), star.tips, tips_b, {}, options);
+    ASSERT_TRUE(map.ok()) << map.status();
+    // Error: Euclidean distance (in the source frame) between the image and the copy's vertex in
+    // the source vertex's direction, in units of sqrt(area).
+    std::vector<int> inverse(perm.size());
+    for (size_t v = 0; v < perm.size(); ++v) inverse[perm[v]] = static_cast<int>(v);
+    const double unit = std::sqrt(a.data->stats.surface_area);
+    const Eigen::MatrixXd directions = unmoved.vertices.rowwise().normalized();
+    std::vector<double> errors;
+    for (int x = 0; x < star.mesh.num_vertices(); ++x) {
+      const Eigen::RowVector3d u = star.mesh.vertices.row(x).normalized();
+      Eigen::Index truth;
+      (directions * u.transpose()).maxCoeff(&truth);
+      const Eigen::RowVector3d image = unmoved.vertices.row(inverse[map->target[x]]);
+      errors.push_back((image - unmoved.vertices.row(truth)).norm() / unit);
+    }
+    std::sort(errors.begin(), errors.end());
+    const double mean = std::accumulate(errors.begin(), errors.end(), 0.0) / errors.size();
+    const double mean_edge = a.data->stats.mean_edge_length / unit;
+    SCOPED_TRACE(options.k_end == 0 ? "geodesic coordinates" : "ZoomOut");
+    // Measured: mean 0.35 edges, 99th percentile 2.3-2.4 edges (on the stretched arms), the
+    // largest 3.4-3.8 edges; arm tips are 0.3 or more apart.
+    EXPECT_LT(mean, 0.5 * mean_edge);
+    EXPECT_LT(errors[errors.size() * 99 / 100], 3 * mean_edge);
+    EXPECT_LT(errors.back(), 0.15) << "no vertex on the wrong arm";
+  }
+}
+
+TEST(DenseMapTest, RejectsBadInputNamingIt) {
+  const StarShape star = MakeStar(ArmDirections(), kArmLengths, 0.5, 3);
+  const Prepared a = Prepare(star.mesh, star.tips, 12);
+  std::vector<VertexId> tips = star.tips;
+  auto message = [&](std::vector<VertexId> src, std::vector<VertexId> dst,
+                     std::vector<double> conf, DenseMapOptions o) {
+    absl::StatusOr<DenseMap> r = ComputeDenseMap(a.view(), a.view(), src, dst, conf, o);
+    EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+    return std::string(r.status().message());
+  };
+  DenseMapOptions o = ZoomOut(DenseInit::kGeodesic, 1);
+  o.k_end = 12;
+  EXPECT_THAT(message({}, {}, {}, o), ::testing::HasSubstr("at least one matched pair"));
+  EXPECT_THAT(message(tips, {tips[0]}, {}, o), ::testing::HasSubstr("target_points 1"));
+  std::vector<VertexId> bad = tips;
+  bad[2] = 1 << 20;
+  EXPECT_THAT(message(tips, bad, {}, o), ::testing::HasSubstr("target_points[2]"));
+  EXPECT_THAT(message(tips, tips, {1, 1, 1, 1, 1, 2}, o), ::testing::HasSubstr("confidence[5] = 2"));
+  DenseMapOptions big = o;
+  big.k_end = 40;
+  EXPECT_THAT(message(tips, tips, {}, big), ::testing::HasSubstr("k >= k_end = 40"));
+  DenseMapOptions step = o;
+  step.k_step = 0;
+  EXPECT_THAT(message(tips, tips, {}, step), ::testing::HasSubstr("k_step = 0"));
+  EXPECT_THAT(message({tips[0]}, {tips[0]}, {}, o), ::testing::HasSubstr("#V x m"));
+}
+
+TEST(DenseMapTest, StopsAtTheDeadline) {
+  const StarShape star = MakeStar(ArmDirections(), kArmLengths, 0.5, 3);
+  const Prepared a = Prepare(star.mesh, star.tips, 12);
+  DenseMapOptions o = ZoomOut(DenseInit::kGeodesic, 1);
+  o.k_end = 12;
+  o.stop.set_deadline(StopCondition::Clock::now() - std::chrono::seconds(1));
+  absl::StatusOr<DenseMap> r = ComputeDenseMap(a.view(), a.view(), star.tips, star.tips, {}, o);
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kDeadlineExceeded);
+}
+
+}  // namespace
+}  // namespace fuzzygeo
