@@ -4,9 +4,10 @@
 //   dense_bench [--manifests=human-extremities,...] [--cache=DIR] [--truth=heat|dijkstra]
 //               [--sparse=gt] [--init=geodesic|fmap] [--k_start=10] [--k_end=100]
 //               [--k_step=5] [--weight=10] [--samples=2000] [--commutativity=0.01] [--pin=1]
-//               [--pair_stride=1] [--json=FILE] [--svg=FILE] [--per_pair]
+//               [--proxy=0] [--pair_stride=1] [--json=FILE] [--svg=FILE] [--per_pair]
 //
-// --cache keeps each mesh's eigenbasis and landmark distance fields as .npy files (derived from
+// --proxy=N runs everything on decimated proxies of about N vertices (core/match/dense_proxy.h)
+// and scores the lifted map at full resolution. --cache keeps each mesh's eigenbasis and landmark distance fields as .npy files (derived from
 // the licensed meshes: keep the folder outside the repository). --pair_stride=N scores every
 // N-th pair of each manifest (for quick sweeps; the figures are then on a subset).
 // Prints one Markdown table row per manifest; --json writes {"manifests": [...]} in the format of
@@ -81,6 +82,8 @@ int ParseArgs(int argc, char** argv, Args* a) {
       absl::StatusOr<DistanceMethod> m = ParseDistanceMethod(v);
       ok = m.ok();
       if (ok) a->config.truth_method = *m;
+    } else if (Flag(argv[i], "--proxy", &v)) {
+      ok = absl::SimpleAtoi(v, &a->config.proxy_vertices);
     } else if (Flag(argv[i], "--sparse", &v)) {
       a->sparse = v;
     } else if (Flag(argv[i], "--init", &v)) {
@@ -125,7 +128,8 @@ int ParseArgs(int argc, char** argv, Args* a) {
   return 0;
 }
 
-absl::Status RunManifest(const Args& args, const std::string& name, DenseManifestSummary* out) {
+absl::Status RunManifest(const Args& args, const std::string& name, DenseManifestSummary* out,
+                         std::string* stage_text) {
   const std::string shrec = args.config.shrec07_dir;
   absl::StatusOr<Manifest> manifest = LoadManifest(shrec + "/manifests/" + name + ".json");
   if (!manifest.ok()) return manifest.status();
@@ -136,7 +140,8 @@ absl::Status RunManifest(const Args& args, const std::string& name, DenseManifes
         LoadDenseEvalMesh(args.config, *manifest, id);
     if (!mesh.ok()) return absl::Status(mesh.status().code(),
                                         absl::StrCat("mesh ", id, ": ", mesh.status().message()));
-    prepare_seconds += (*mesh)->spectrum_seconds + (*mesh)->landmark_seconds;
+    prepare_seconds +=
+        (*mesh)->proxy_seconds + (*mesh)->spectrum_seconds + (*mesh)->landmark_seconds;
     meshes[id] = *std::move(mesh);
   }
   if (prepare_seconds > 0) {
@@ -152,6 +157,7 @@ absl::Status RunManifest(const Args& args, const std::string& name, DenseManifes
   out->mode = args.sparse == "gt" ? "landmarks" : "automatic";
   const std::vector<std::pair<int, int>> all_pairs = manifest->Pairs();
   double dense_seconds = 0;
+  DenseMapTimings stages;
   for (size_t p = 0; p < all_pairs.size(); p += args.pair_stride) {
     const auto [ia, ib] = all_pairs[p];
     DenseEvalMesh& a = *meshes[ia];
@@ -169,12 +175,25 @@ absl::Status RunManifest(const Args& args, const std::string& name, DenseManifes
     const auto start = Clock::now();
     absl::StatusOr<DenseMap> dense = ComputeDenseMap(ma, mb, src, dst, {}, args.dense);
     dense_seconds += std::chrono::duration<double>(Clock::now() - start).count();
+    if (dense.ok()) {
+      stages.sampling += dense->seconds.sampling;
+      stages.initial += dense->seconds.initial;
+      stages.zoomout += dense->seconds.zoomout;
+      stages.full_resolution += dense->seconds.full_resolution;
+    }
     PairScore score;
-    if (!dense.ok()) {
-      out->failed_pairs.push_back(absl::StrCat(ia, "-", ib, ": ", dense.status().message()));
+    absl::StatusOr<std::vector<VertexId>> lifted =
+        dense.ok() ? LiftDenseMap(a.proxy, b.proxy, dense->target)
+                   : absl::StatusOr<std::vector<VertexId>>(dense.status());
+    if (!lifted.ok()) {
+      out->failed_pairs.push_back(absl::StrCat(ia, "-", ib, ": ", lifted.status().message()));
       score = FailedPairScore(*manifest, num_landmarks);
     } else {
-      PairCorrespondence corr{dense->target, src, dst};
+      // The sparse matches at full resolution.
+      std::vector<VertexId> src_full, dst_full;
+      for (VertexId v : src) src_full.push_back(a.proxy.to_full[v]);
+      for (VertexId v : dst) dst_full.push_back(b.proxy.to_full[v]);
+      PairCorrespondence corr{*std::move(lifted), src_full, dst_full};
       absl::StatusOr<PairScore> s = ScorePair(*manifest, *flip, a.truth, b.truth, corr);
       if (!s.ok()) return s.status();
       score = *std::move(s);
@@ -191,6 +210,10 @@ absl::Status RunManifest(const Args& args, const std::string& name, DenseManifes
     out->Add(score);
   }
   out->seconds_per_pair = dense_seconds / std::max(1, out->pairs);
+  const double n = std::max(1, out->pairs);
+  *stage_text = absl::StrFormat("%.3f / %.3f / %.3f / %.3f", stages.sampling / n,
+                                stages.initial / n, stages.zoomout / n,
+                                stages.full_resolution / n);
   return absl::OkStatus();
 }
 
@@ -211,18 +234,21 @@ int Main(int argc, char** argv) {
               args.dense.pin_matches,
               std::string(DistanceMethodName(args.config.truth_method)).c_str());
   Table table({"manifest", "pairs", "failed", "dense plain", "dense group",
-               "landmarks plain", "landmarks flip", "sparse group", "s / pair"});
+               "landmarks plain", "landmarks flip", "sparse group", "s / pair",
+               "samples / init / zoomout / full (s)"});
   std::vector<DenseManifestSummary> summaries;
   for (const std::string& name : args.manifests) {
     DenseManifestSummary s;
-    if (absl::Status st = RunManifest(args, name, &s); !st.ok()) {
+    std::string stage_text;
+    if (absl::Status st = RunManifest(args, name, &s, &stage_text); !st.ok()) {
       std::fprintf(stderr, "%s: %s\n", name.c_str(), st.ToString().c_str());
       return 1;
     }
     table.AddRow({name, absl::StrCat(s.pairs), absl::StrCat(s.failed_pairs.size()),
                   Fractions(s.dense.plain), Fractions(s.dense.symmetric),
                   Fractions(s.dense_landmarks.plain), Fractions(s.dense_landmarks.symmetric),
-                  Fractions(s.sparse.symmetric), absl::StrFormat("%.3f", s.seconds_per_pair)});
+                  Fractions(s.sparse.symmetric), absl::StrFormat("%.3f", s.seconds_per_pair),
+                  stage_text});
     for (const std::string& f : s.failed_pairs) std::printf("failed: %s %s\n", name.c_str(), f.c_str());
     summaries.push_back(std::move(s));
   }

@@ -50,28 +50,76 @@ absl::StatusOr<std::unique_ptr<DenseEvalMesh>> LoadDenseEvalMesh(const DenseEval
   mesh->id = id;
   absl::StatusOr<Mesh> raw = ReadMeshFromFile(manifest.MeshPath(config.shrec07_dir, id));
   if (!raw.ok()) return raw.status();
-  absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(*std::move(raw));
-  if (!data.ok()) return data.status();
-  mesh->data = *data;
+  absl::StatusOr<std::shared_ptr<const MeshData>> full = PrepareMesh(*std::move(raw));
+  if (!full.ok()) return full.status();
+  mesh->full = *full;
   absl::StatusOr<std::vector<VertexId>> landmarks =
       ReadLandmarkVertexIds(manifest.LandmarksPath(config.shrec07_dir, id));
   if (!landmarks.ok()) return landmarks.status();
   mesh->truth.landmarks = *landmarks;
-  mesh->truth.surface_area = mesh->data->stats.surface_area;
-  const std::string key = absl::StrCat(id, "-", mesh->data->id.substr(0, 12));
+  mesh->truth.surface_area = mesh->full->stats.surface_area;
+  const std::string full_key = absl::StrCat(id, "-", mesh->full->id.substr(0, 12));
+  bool computed = false;
+
+  // Ground truth on the full mesh.
+  auto start = std::chrono::steady_clock::now();
+  auto landmark_fields = [&](const std::shared_ptr<const MeshData>& data, const std::string& key,
+                             const std::vector<VertexId>& points, DistanceMethod method) {
+    return Cached(
+        config, absl::StrCat(key, "-landmarks-", DistanceMethodName(method), ".npy"),
+        [&]() -> absl::StatusOr<Eigen::MatrixXd> {
+          DistanceOptions dopt;
+          dopt.method = method;
+          absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver =
+              CreateDistanceSolver(data, dopt);
+          if (!solver.ok()) return solver.status();
+          return (*solver)->Distances(points);
+        },
+        &computed);
+  };
+  absl::StatusOr<Eigen::MatrixXd> truth =
+      landmark_fields(mesh->full, full_key, mesh->truth.landmarks, config.truth_method);
+  if (!truth.ok()) return truth.status();
+  mesh->truth.landmark_distances = *std::move(truth);
+  if (computed) mesh->landmark_seconds += Since(start);
+
+  // The mesh the dense map runs on.
+  start = std::chrono::steady_clock::now();
+  ProxyOptions popt;
+  popt.target_vertices = config.proxy_vertices > 0 ? config.proxy_vertices
+                                                   : mesh->full->num_vertices();
+  absl::StatusOr<MeshProxy> proxy = MakeMeshProxy(*mesh->full, popt);
+  if (!proxy.ok()) return proxy.status();
+  mesh->proxy = *std::move(proxy);
+  if (mesh->proxy.identity) {
+    mesh->data = mesh->full;
+  } else {
+    absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(mesh->proxy.mesh);
+    if (!data.ok()) return data.status();
+    mesh->data = *data;
+    mesh->proxy_seconds = Since(start);
+  }
+  for (VertexId v : mesh->truth.landmarks) mesh->landmarks.push_back(mesh->proxy.from_full[v]);
+  const std::string key = mesh->proxy.identity
+                              ? full_key
+                              : absl::StrCat(id, "-", mesh->data->id.substr(0, 12), "-proxy");
 
   std::shared_ptr<const LaplaceBeltramiSpectrum> spectrum;
-  auto start = std::chrono::steady_clock::now();
-  bool computed = false;
+  auto compute_spectrum = [&]() -> absl::Status {
+    if (spectrum != nullptr) return absl::OkStatus();
+    SpectrumOptions o;
+    o.num_eigenpairs = config.eigenpairs;
+    absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
+        LaplaceBeltramiSpectrum::Compute(mesh->data, o);
+    if (!s.ok()) return s.status();
+    spectrum = *s;
+    return absl::OkStatus();
+  };
+  start = std::chrono::steady_clock::now();
   absl::StatusOr<Eigen::MatrixXd> basis = Cached(
       config, absl::StrCat(key, "-lb", config.eigenpairs, ".npy"),
       [&]() -> absl::StatusOr<Eigen::MatrixXd> {
-        SpectrumOptions o;
-        o.num_eigenpairs = config.eigenpairs;
-        absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
-            LaplaceBeltramiSpectrum::Compute(mesh->data, o);
-        if (!s.ok()) return s.status();
-        spectrum = *s;
+        if (absl::Status s = compute_spectrum(); !s.ok()) return s;
         return spectrum->eigenvectors();
       },
       &computed);
@@ -80,47 +128,20 @@ absl::StatusOr<std::unique_ptr<DenseEvalMesh>> LoadDenseEvalMesh(const DenseEval
   absl::StatusOr<Eigen::MatrixXd> values = Cached(
       config, absl::StrCat(key, "-lb", config.eigenpairs, "-values.npy"),
       [&]() -> absl::StatusOr<Eigen::MatrixXd> {
-        if (spectrum == nullptr) {
-          SpectrumOptions o;
-          o.num_eigenpairs = config.eigenpairs;
-          absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
-              LaplaceBeltramiSpectrum::Compute(mesh->data, o);
-          if (!s.ok()) return s.status();
-          spectrum = *s;
-        }
+        if (absl::Status s = compute_spectrum(); !s.ok()) return s;
         return Eigen::MatrixXd(spectrum->eigenvalues());
       },
       &computed);
   if (!values.ok()) return values.status();
   mesh->eigenvalues = values->col(0);
-  if (computed || spectrum != nullptr) mesh->spectrum_seconds = Since(start);
+  if (spectrum != nullptr) mesh->spectrum_seconds = Since(start);
 
   start = std::chrono::steady_clock::now();
-  auto landmark_fields = [&](DistanceMethod method) {
-    return Cached(
-        config, absl::StrCat(key, "-landmarks-", DistanceMethodName(method), ".npy"),
-        [&]() -> absl::StatusOr<Eigen::MatrixXd> {
-          DistanceOptions dopt;
-          dopt.method = method;
-          absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver =
-              CreateDistanceSolver(mesh->data, dopt);
-          if (!solver.ok()) return solver.status();
-          if (method == DistanceMethod::kHeat) mesh->heat = *solver;
-          return (*solver)->Distances(mesh->truth.landmarks);
-        },
-        &computed);
-  };
-  absl::StatusOr<Eigen::MatrixXd> heat = landmark_fields(DistanceMethod::kHeat);
+  absl::StatusOr<Eigen::MatrixXd> heat =
+      landmark_fields(mesh->data, key, mesh->landmarks, DistanceMethod::kHeat);
   if (!heat.ok()) return heat.status();
   mesh->landmark_heat = *std::move(heat);
-  if (config.truth_method == DistanceMethod::kHeat) {
-    mesh->truth.landmark_distances = mesh->landmark_heat;
-  } else {
-    absl::StatusOr<Eigen::MatrixXd> fields = landmark_fields(config.truth_method);
-    if (!fields.ok()) return fields.status();
-    mesh->truth.landmark_distances = *std::move(fields);
-  }
-  if (computed) mesh->landmark_seconds = Since(start);
+  if (computed) mesh->landmark_seconds += Since(start);
   return mesh;
 }
 
@@ -140,8 +161,8 @@ void GroundTruthSparse(const Manifest& manifest, const DenseEvalMesh& a, const D
   source->clear();
   target->clear();
   for (int r : manifest.points) {
-    source->push_back(a.truth.landmarks[r]);
-    target->push_back(b.truth.landmarks[r]);
+    source->push_back(a.landmarks[r]);
+    target->push_back(b.landmarks[r]);
   }
 }
 

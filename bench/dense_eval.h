@@ -17,27 +17,33 @@
 #include "core/eval/manifest.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/match/dense_map.h"
+#include "core/match/dense_proxy.h"
 #include "core/mesh/mesh_data.h"
 
 namespace fuzzygeo::bench {
 
 struct DenseEvalMesh {
   int id = 0;
-  std::shared_ptr<const MeshData> data;
-  Eigen::VectorXd eigenvalues;  // k, unit area
-  Eigen::MatrixXd basis;        // #V x k
-  BenchmarkMesh truth;          // landmarks and their distance fields (the chosen solver)
-  // Heat-method distance fields from every landmark (#V x L): the matched points' fields
-  // when the sparse correspondence is the ground truth (what the server would compute).
+  std::shared_ptr<const MeshData> full;  // the mesh as read
+  BenchmarkMesh truth;  // landmarks and their distance fields on `full` (the chosen solver)
+  // Where the dense map runs: `full` itself, or a decimated proxy of it (--proxy).
+  MeshProxy proxy;                       // identity when there is no proxy
+  std::shared_ptr<const MeshData> data;  // the mesh the dense map runs on
+  Eigen::VectorXd eigenvalues;           // k, unit area, of `data`
+  Eigen::MatrixXd basis;                 // #V(data) x k
+  std::vector<VertexId> landmarks;       // every landmark moved onto `data` (from_full)
+  // Heat-method distance fields on `data` from `landmarks` (#V(data) x L): the matched points'
+  // fields when the sparse correspondence is the ground truth (what the server computes).
   Eigen::MatrixXd landmark_heat;
-  std::shared_ptr<const DistanceSolver> heat;  // built on first use
-  double spectrum_seconds = 0, landmark_seconds = 0;  // 0 when read from the cache
+  std::shared_ptr<const DistanceSolver> heat;  // on `data`, built on first use
+  double proxy_seconds = 0, spectrum_seconds = 0, landmark_seconds = 0;  // 0 from the cache
 };
 
 struct DenseEvalConfig {
   std::string shrec07_dir;
   std::string cache_dir;             // "" = no disk cache
   int eigenpairs = 100;
+  int proxy_vertices = 0;            // > 0: run on a decimated proxy of this many vertices
   DistanceMethod truth_method = DistanceMethod::kHeat;  // the benchmark's geodesic distances
 };
 
@@ -46,12 +52,12 @@ absl::StatusOr<std::unique_ptr<DenseEvalMesh>> LoadDenseEvalMesh(const DenseEval
                                                                   const Manifest& manifest,
                                                                   int id);
 
-// Distance fields (#V x points) from `points` with the mesh's heat solver.
+// Distance fields (#V(data) x points) from `points` (vertices of `data`), heat method.
 absl::StatusOr<Eigen::MatrixXd> PointDistances(DenseEvalMesh& mesh,
                                                const std::vector<VertexId>& points);
 
-// The ground-truth sparse correspondence of a pair: the manifest's points on A and, on B, the
-// rows the identity map sends them to.
+// The ground-truth sparse correspondence of a pair, on the meshes the dense map runs on: the
+// manifest's points on A and, on B, the rows the identity map sends them to.
 void GroundTruthSparse(const Manifest& manifest, const DenseEvalMesh& a, const DenseEvalMesh& b,
                        std::vector<VertexId>* source, std::vector<VertexId>* target);
 

@@ -43,12 +43,14 @@ add_library(fuzzygeo_core STATIC
   match/dense_sampling.cc
   match/dense_nearest.cc
   match/dense_map.cc
+  match/dense_proxy.cc
+  match/dense_picture.cc
 )
 target_include_directories(fuzzygeo_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_core PRIVATE ${FUZZYGEO_WARNINGS})
 target_link_libraries(fuzzygeo_core
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::span
-  PRIVATE OpenMeshCore OpenSSL::Crypto fuzzygeo_cholmod absl::str_format absl::flat_hash_map
+  PRIVATE OpenMeshCore OpenMeshTools OpenSSL::Crypto fuzzygeo_cholmod absl::str_format absl::flat_hash_map
           nlohmann_json::nlohmann_json
           ${CMAKE_DL_LIBS})
 target_link_libraries(fuzzygeo_core PRIVATE Spectra::Spectra)

@@ -77,7 +77,8 @@ fuzzygeo_test(ic_test ic/intersection_configuration_test.cc ic/scorer_test.cc)
 fuzzygeo_test(search_test search/permutation_ranking_test.cc search/beam_search_test.cc
               search/shrec07_ranking_test.cc)
 fuzzygeo_test(eval_test eval/landmarks_test.cc)
-fuzzygeo_test(match_test match/dense_map_test.cc match/dense_sampling_test.cc)
+fuzzygeo_test(match_test match/dense_map_test.cc match/dense_sampling_test.cc
+              match/dense_proxy_test.cc)
 if(TARGET fuzzygeo_server)
   add_subdirectory(fuzz)  # fuzz_replay_test and the seed corpus generator
 endif()

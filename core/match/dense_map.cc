@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numeric>
 
 #include <Eigen/Dense>
 
@@ -260,15 +261,25 @@ absl::StatusOr<DenseMap> ComputeDenseMap(const DenseMapMesh& source, const Dense
     ea = ga;
     eb = gb;
   }
-  out.target.resize(na);
+  out.target.assign(na, -1);
   std::vector<double> residual(na, 0.0);
   long steps_total = 0;
-  for (int x = 0; x < na; ++x) {
-    if ((x & 4095) == 0) {
+  // By increasing distance from the samples: a vertex starts from its parent's image (mapped
+  // before it, one edge away), a sample from its sample image. Continuity keeps the descent to
+  // a step or two.
+  std::vector<int32_t> order(na);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int32_t u, int32_t v) {
+    return sa->distance[u] < sa->distance[v] || (sa->distance[u] == sa->distance[v] && u < v);
+  });
+  for (int i = 0; i < na; ++i) {
+    if ((i & 4095) == 0) {
       if (absl::Status s = options.stop.Check(); !s.ok()) return s;
     }
+    const int32_t x = order[i];
     const int32_t cell = sa->cell[x];
-    const int32_t begin = cell >= 0 ? sb->vertices[t[cell]] : 0;
+    const int32_t parent = sa->parent[x];
+    const int32_t begin = parent >= 0 ? out.target[parent] : cell >= 0 ? sb->vertices[t[cell]] : 0;
     int steps = 0;
     out.target[x] = DescendToNearest(ea.row(x).data(), eb, b.topology, begin, &residual[x], &steps);
     steps_total += steps;

@@ -29,7 +29,9 @@ absl::StatusOr<VertexSamples> FarthestPointSamples(const MeshData& data, int cou
   constexpr double kInf = std::numeric_limits<double>::infinity();
   VertexSamples out;
   out.cell.assign(n, -1);
-  std::vector<double> dist(n, kInf);
+  out.parent.assign(n, -1);
+  std::vector<double>& dist = out.distance;
+  dist.assign(n, kInf);
   using Item = std::pair<double, int32_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
   // Adds sample v and relaxes only the vertices it is now nearest to.
@@ -38,6 +40,7 @@ absl::StatusOr<VertexSamples> FarthestPointSamples(const MeshData& data, int cou
     out.vertices.push_back(v);
     dist[v] = 0;
     out.cell[v] = index;
+    out.parent[v] = -1;
     heap.push({0.0, v});
     while (!heap.empty()) {
       const auto [d, u] = heap.top();
@@ -49,6 +52,7 @@ absl::StatusOr<VertexSamples> FarthestPointSamples(const MeshData& data, int cou
         if (dw < dist[w]) {
           dist[w] = dw;
           out.cell[w] = index;
+          out.parent[w] = u;
           heap.push({dw, w});
         }
       }
@@ -69,6 +73,7 @@ absl::StatusOr<VertexSamples> FarthestPointSamples(const MeshData& data, int cou
     }
     std::fill(dist.begin(), dist.end(), kInf);
     std::fill(out.cell.begin(), out.cell.end(), -1);
+    std::fill(out.parent.begin(), out.parent.end(), -1);
     out.vertices.clear();
     chosen[far] = 1;
     add(far);

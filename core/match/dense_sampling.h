@@ -18,6 +18,11 @@ struct VertexSamples {
   std::vector<VertexId> vertices;  // s samples, the seeds first, then in farthest-point order
   std::vector<int32_t> cell;       // #V: index into `vertices` of the sample nearest along edges
   Eigen::VectorXd cell_area;       // s: the summed vertex areas of each cell (mesh unit^2)
+  // #V: distance along edges to the vertex's sample (mesh unit), and the neighbour it was
+  // reached from on its shortest path (-1 for samples and unreached vertices): every vertex's
+  // parent is nearer its sample, so visiting by increasing distance meets parents first.
+  std::vector<double> distance;
+  std::vector<int32_t> parent;
   // Largest edge-graph distance from a vertex to its sample (mesh unit): the sampling radius.
   double radius = 0;
 };
