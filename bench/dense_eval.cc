@@ -6,7 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "bench/bench_util.h"
 #include "core/eval/landmarks.h"
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 #include "core/io/field_io.h"
 #include "core/mesh/mesh_io.h"
 #include "core/util/file_util.h"

@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "core/eval/correspondence_picture.h"
 #include "core/io/field_io.h"
+#include "core/io/vertex_painting.h"
 #include "core/mesh/generators.h"
 
 namespace fuzzygeo {

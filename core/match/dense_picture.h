@@ -12,7 +12,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
-#include "core/features/feature_points.h"
+#include "core/io/vertex_painting.h"
 #include "core/mesh/mesh_data.h"
 
 namespace fuzzygeo {

@@ -14,7 +14,7 @@
 
 #include <Eigen/Geometry>
 
-#include "core/features/laplace_beltrami.h"
+#include "core/spectral/laplace_beltrami.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
