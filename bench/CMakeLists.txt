@@ -38,3 +38,6 @@ add_library(fuzzygeo_dense_eval STATIC dense_eval.cc)
 target_link_libraries(fuzzygeo_dense_eval PUBLIC fuzzygeo_bench_support fuzzygeo_eval fuzzygeo_match)
 add_executable(dense_bench dense_bench.cc)
 target_link_libraries(dense_bench PRIVATE fuzzygeo_dense_eval)
+add_executable(dense_size_bench dense_size_bench.cc)
+target_link_libraries(dense_size_bench PRIVATE fuzzygeo_bench_support fuzzygeo_eval fuzzygeo_match
+                      absl::flat_hash_map)

@@ -121,8 +121,8 @@ int ParseArgs(int argc, char** argv, Args* a) {
       return 2;
     }
   }
-  if (a->sparse != "gt") {
-    std::fprintf(stderr, "--sparse=%s: only gt is available so far\n", a->sparse.c_str());
+  if (a->sparse != "gt" && a->sparse != "standin") {
+    std::fprintf(stderr, "--sparse=%s: expected gt or standin\n", a->sparse.c_str());
     return 2;
   }
   return 0;
@@ -156,6 +156,7 @@ absl::Status RunManifest(const Args& args, const std::string& name, DenseManifes
   out->name = name;
   out->mode = args.sparse == "gt" ? "landmarks" : "automatic";
   const std::vector<std::pair<int, int>> all_pairs = manifest->Pairs();
+  InMemoryDerivedData derived;
   double dense_seconds = 0;
   DenseMapTimings stages;
   for (size_t p = 0; p < all_pairs.size(); p += args.pair_stride) {
@@ -163,12 +164,29 @@ absl::Status RunManifest(const Args& args, const std::string& name, DenseManifes
     DenseEvalMesh& a = *meshes[ia];
     DenseEvalMesh& b = *meshes[ib];
     std::vector<VertexId> src, dst;
-    GroundTruthSparse(*manifest, a, b, &src, &dst);
-    Eigen::MatrixXd da(a.data->num_vertices(), manifest->m());
-    Eigen::MatrixXd db(b.data->num_vertices(), manifest->m());
-    for (int i = 0; i < manifest->m(); ++i) {
-      da.col(i) = a.landmark_heat.col(manifest->points[i]);
-      db.col(i) = b.landmark_heat.col(manifest->points[i]);
+    Eigen::MatrixXd da, db;
+    if (args.sparse == "gt") {
+      GroundTruthSparse(*manifest, a, b, &src, &dst);
+      da.resize(a.data->num_vertices(), manifest->m());
+      db.resize(b.data->num_vertices(), manifest->m());
+      for (int i = 0; i < manifest->m(); ++i) {
+        da.col(i) = a.landmark_heat.col(manifest->points[i]);
+        db.col(i) = b.landmark_heat.col(manifest->points[i]);
+      }
+    } else {
+      const absl::Status st = StandinSparse(args.config, derived, *manifest, a, b, &src, &dst);
+      if (absl::IsFailedPrecondition(st)) {
+        out->failed_pairs.push_back(absl::StrCat(ia, "-", ib, ": ", st.message()));
+        out->Add(FailedPairScore(*manifest, num_landmarks));
+        continue;
+      }
+      if (!st.ok()) return st;
+      absl::StatusOr<Eigen::MatrixXd> fa = PointDistances(a, src);
+      if (!fa.ok()) return fa.status();
+      absl::StatusOr<Eigen::MatrixXd> fb = PointDistances(b, dst);
+      if (!fb.ok()) return fb.status();
+      da = *std::move(fa);
+      db = *std::move(fb);
     }
     DenseMapMesh ma{a.data.get(), &a.basis, &da, &a.eigenvalues};
     DenseMapMesh mb{b.data.get(), &b.basis, &db, &b.eigenvalues};

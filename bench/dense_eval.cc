@@ -3,11 +3,16 @@
 #include <chrono>
 #include <functional>
 
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 #include "bench/bench_util.h"
 #include "core/eval/landmarks.h"
 #include "core/spectral/laplace_beltrami.h"
+#include "core/features/feature_points.h"
 #include "core/io/field_io.h"
+#include "core/pipeline/scorer_factory.h"
+#include "core/search/beam_search.h"
 #include "core/mesh/mesh_io.h"
 #include "core/util/file_util.h"
 
@@ -164,6 +169,81 @@ void GroundTruthSparse(const Manifest& manifest, const DenseEvalMesh& a, const D
     source->push_back(a.landmarks[r]);
     target->push_back(b.landmarks[r]);
   }
+}
+
+absl::Status StandinSparse(const DenseEvalConfig& config, DerivedData& derived,
+                           const Manifest& manifest, const DenseEvalMesh& a,
+                           const DenseEvalMesh& b, std::vector<VertexId>* source,
+                           std::vector<VertexId>* target) {
+  source->clear();
+  target->clear();
+  const std::string path =
+      config.cache_dir.empty()
+          ? ""
+          : absl::StrCat(config.cache_dir, "/standin-", manifest.name, "-", a.id, "-",
+                         a.data->id.substr(0, 8), "-", b.id, "-", b.data->id.substr(0, 8), ".txt");
+  if (!path.empty() && FileExists(path)) {
+    absl::StatusOr<std::string> text = ReadFileBytes(path);
+    if (!text.ok()) return text.status();
+    for (absl::string_view line : absl::StrSplit(*text, '\n', absl::SkipEmpty())) {
+      std::vector<absl::string_view> f = absl::StrSplit(line, ' ');
+      int s = 0, t = 0;
+      if (f.size() == 2 && absl::SimpleAtoi(f[0], &s) && absl::SimpleAtoi(f[1], &t)) {
+        source->push_back(s);
+        target->push_back(t);
+      }
+    }
+    if (source->empty()) return absl::FailedPreconditionError(absl::StrCat("cached: ", *text));
+    return absl::OkStatus();
+  }
+  const int m = manifest.m();
+  const int mt = manifest.task == ManifestTask::kBeam ? static_cast<int>(manifest.target_points.size())
+                                                      : m + 2;
+  auto features = [&](const DenseEvalMesh& mesh, int count) -> absl::StatusOr<std::vector<VertexId>> {
+    absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> spectrum =
+        derived.Spectrum(mesh.data, SpectrumOptions{}, {});
+    if (!spectrum.ok()) return spectrum.status();
+    FeatureOptions fo;
+    fo.count = count;
+    absl::StatusOr<FeaturePoints> f = DetectFeaturePoints(**spectrum, fo);
+    if (!f.ok()) return f.status();
+    return f->vertices;
+  };
+  absl::StatusOr<std::vector<VertexId>> fa = features(a, m);
+  if (!fa.ok()) return fa.status();
+  absl::StatusOr<std::vector<VertexId>> fb = features(b, mt);
+  if (!fb.ok()) return fb.status();
+  absl::Status result = absl::OkStatus();
+  if (fa->size() < 2 || fb->size() < fa->size()) {
+    result = absl::FailedPreconditionError(absl::StrCat(
+        "too few HKS maxima: ", fa->size(), " on ", a.id, " (asked ", m, "), ", fb->size(),
+        " on ", b.id, " (asked ", mt, ")"));
+  } else {
+    ScoringOptions scoring;
+    scoring.ic.p = 4;
+    scoring.ic.sigma = Sigma::FractionOfDiameter(0.05);
+    scoring.ic.normalization = IcNormalization::kCosine;
+    scoring.hks_weight = 0.1;
+    absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> scorer =
+        MakeScorer(derived, MeshPoints{a.data, *fa}, MeshPoints{b.data, *fb}, scoring);
+    if (!scorer.ok()) return scorer.status();
+    BeamOptions bo;
+    bo.prune_from_level = std::min<int>(5, static_cast<int>(fa->size()));
+    bo.top_k = 1;
+    absl::StatusOr<BeamResult> beam = BeamSearch(**scorer, bo);
+    if (!beam.ok()) return beam.status();
+    for (size_t i = 0; i < fa->size(); ++i) {
+      source->push_back((*fa)[i]);
+      target->push_back((*fb)[beam->top.front().map[i]]);
+    }
+  }
+  if (!path.empty()) {
+    std::string text;
+    for (size_t i = 0; i < source->size(); ++i) absl::StrAppend(&text, (*source)[i], " ", (*target)[i], "\n");
+    if (!result.ok()) text = std::string(result.message());
+    if (absl::Status s = WriteFileAtomically(path, text); !s.ok()) return s;
+  }
+  return result;
 }
 
 }  // namespace fuzzygeo::bench

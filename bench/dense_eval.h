@@ -19,6 +19,7 @@
 #include "core/match/dense_map.h"
 #include "core/match/dense_proxy.h"
 #include "core/mesh/mesh_data.h"
+#include "core/pipeline/derived_data.h"
 
 namespace fuzzygeo::bench {
 
@@ -60,6 +61,17 @@ absl::StatusOr<Eigen::MatrixXd> PointDistances(DenseEvalMesh& mesh,
 // manifest's points on A and, on B, the rows the identity map sends them to.
 void GroundTruthSparse(const Manifest& manifest, const DenseEvalMesh& a, const DenseEvalMesh& b,
                        std::vector<VertexId>* source, std::vector<VertexId>* target);
+
+// A stand-in for the automatic sparse correspondence (13a's stage) until it lands: today's
+// `eval --auto` pipeline on the meshes the dense map runs on — the m most persistent HKS
+// maxima on A (m = the manifest's point count) into m' on B (the beam manifest's target count,
+// else m + 2) by beam search (prune from level 5, the paper's width) under ICD with the `tuned`
+// preset (heat, sigma 5%, p = 4, cosine) + 0.1 HKS. Cached per pair in cache_dir (a text file of
+// "source target" lines). FailedPrecondition when a mesh has fewer than 2 maxima.
+absl::Status StandinSparse(const DenseEvalConfig& config, DerivedData& derived,
+                           const Manifest& manifest, const DenseEvalMesh& a,
+                           const DenseEvalMesh& b, std::vector<VertexId>* source,
+                           std::vector<VertexId>* target);
 
 }  // namespace fuzzygeo::bench
 

@@ -95,7 +95,7 @@ fuzzygeo_floor(match
     match/dense_proxy.cc
     match/dense_picture.cc
   PUBLIC fuzzygeo_pipeline
-  PRIVATE OpenMeshTools OpenMeshCore absl::str_format)
+  PRIVATE OpenMeshTools OpenMeshCore absl::str_format absl::flat_hash_map absl::flat_hash_set)
 
 # Everything below the service, for code that uses the whole library (server, client, tests).
 add_library(fuzzygeo_core INTERFACE)

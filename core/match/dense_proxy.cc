@@ -1,5 +1,7 @@
 #include "core/match/dense_proxy.h"
 
+#include <algorithm>
+#include <array>
 #include <functional>
 #include <limits>
 #include <numeric>
@@ -12,7 +14,10 @@
 #include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
 
+#include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
+#include "core/match/dense_sampling.h"
 
 namespace fuzzygeo {
 namespace {
@@ -23,6 +28,134 @@ struct DoubleTraits : public OpenMesh::DefaultTraits {
   using Normal = OpenMesh::Vec3d;
 };
 using OmMesh = OpenMesh::TriMesh_ArrayKernelT<DoubleTraits>;
+
+// from_full by a multi-source Dijkstra on the full mesh's edges from the proxy's vertices.
+void AssignNearest(const MeshData& full, MeshProxy* proxy) {
+  const int n = full.num_vertices();
+  std::vector<double> dist(n, std::numeric_limits<double>::infinity());
+  proxy->from_full.assign(n, -1);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
+  for (size_t p = 0; p < proxy->to_full.size(); ++p) {
+    const int v = proxy->to_full[p];
+    dist[v] = 0;
+    proxy->from_full[v] = static_cast<VertexId>(p);
+    heap.push({0.0, v});
+  }
+  const MeshTopology& t = full.topology;
+  const VertexMatrix& x = full.mesh.vertices;
+  while (!heap.empty()) {
+    const auto [d, v] = heap.top();
+    heap.pop();
+    if (d > dist[v]) continue;
+    for (int k = t.offsets[v]; k < t.offsets[v + 1]; ++k) {
+      const int u = t.neighbors[k];
+      const double du = d + (x.row(u) - x.row(v)).norm();
+      if (du < dist[u]) {
+        dist[u] = du;
+        proxy->from_full[u] = proxy->from_full[v];
+        heap.push({du, u});
+      }
+    }
+  }
+  // A vertex on a component the proxy lost (tiny, fully collapsed) takes proxy vertex 0: it
+  // has no better image, and every entry stays a valid id.
+  for (int v = 0; v < n; ++v) {
+    if (proxy->from_full[v] < 0) proxy->from_full[v] = 0;
+  }
+}
+
+// Where four or more cells meet (or a cell is not a disk), the dual can overlap itself (an
+// edge with three or more triangles) and leave small holes. Overlaps lose their extra
+// triangles (later ones first), then boundary loops of up to kMaxHole edges are filled by a fan
+// with the orientation of their neighbours. What is left is rare (a few edges per mesh).
+constexpr size_t kMaxHole = 12;
+
+void RepairDual(std::vector<std::array<int32_t, 3>>* faces) {
+  auto key = [](int32_t a, int32_t b) {
+    return (static_cast<int64_t>(std::min(a, b)) << 32) | static_cast<uint32_t>(std::max(a, b));
+  };
+  absl::flat_hash_map<int64_t, int> uses;
+  std::vector<std::array<int32_t, 3>> kept;
+  for (const auto& f : *faces) {
+    bool ok = true;
+    for (int c = 0; c < 3; ++c) ok &= uses[key(f[c], f[(c + 1) % 3])] < 2;
+    if (!ok) continue;
+    for (int c = 0; c < 3; ++c) ++uses[key(f[c], f[(c + 1) % 3])];
+    kept.push_back(f);
+  }
+  // Hole edges b -> a for each triangle edge a -> b used once, walked into loops (at a vertex
+  // with several, any unused one continues the loop).
+  absl::flat_hash_map<int32_t, std::vector<int32_t>> next;
+  for (const auto& f : kept) {
+    for (int c = 0; c < 3; ++c) {
+      const int32_t a = f[c], b = f[(c + 1) % 3];
+      if (uses[key(a, b)] == 1) next[b].push_back(a);
+    }
+  }
+  std::vector<int32_t> starts;
+  for (const auto& [v, outs] : next) starts.push_back(v);
+  std::sort(starts.begin(), starts.end());  // deterministic
+  for (int32_t start : starts) {
+    while (!next[start].empty()) {
+      std::vector<int32_t> loop = {start};
+      int32_t at = next[start].back();
+      next[start].pop_back();
+      while (at != start && loop.size() <= 4 * kMaxHole) {
+        std::vector<int32_t>& outs = next[at];
+        if (outs.empty()) break;
+        loop.push_back(at);
+        at = outs.back();
+        outs.pop_back();
+      }
+      if (at != start || loop.size() < 3 || loop.size() > kMaxHole) continue;
+      for (size_t i = 1; i + 1 < loop.size(); ++i) kept.push_back({loop[0], loop[i], loop[i + 1]});
+    }
+  }
+  *faces = std::move(kept);
+}
+
+absl::StatusOr<MeshProxy> VoronoiDual(const MeshData& full, const ProxyOptions& options) {
+  absl::StatusOr<VertexSamples> samples = FarthestPointSamples(full, options.target_vertices);
+  if (!samples.ok()) return samples.status();
+  const Mesh& in = full.mesh;
+  // Proxy triangles over sample indices, oriented as the first full triangle that makes them.
+  absl::flat_hash_set<std::array<int32_t, 3>> seen;
+  std::vector<std::array<int32_t, 3>> faces;
+  for (int f = 0; f < in.num_faces(); ++f) {
+    if (full.topology.face_degenerate[f]) continue;
+    const int32_t c0 = samples->cell[in.faces(f, 0)];
+    const int32_t c1 = samples->cell[in.faces(f, 1)];
+    const int32_t c2 = samples->cell[in.faces(f, 2)];
+    if (c0 < 0 || c1 < 0 || c2 < 0 || c0 == c1 || c1 == c2 || c0 == c2) continue;
+    std::array<int32_t, 3> key = {c0, c1, c2};
+    std::sort(key.begin(), key.end());
+    if (seen.insert(key).second) faces.push_back({c0, c1, c2});
+  }
+  RepairDual(&faces);
+  if (faces.empty()) return absl::InternalError("the Voronoi dual has no faces");
+  // Samples no triangle uses (a cell with fewer than three neighbours) are left out.
+  std::vector<int32_t> index(samples->vertices.size(), -1);
+  MeshProxy proxy;
+  for (const auto& face : faces) {
+    for (int32_t c : face) {
+      if (index[c] < 0) {
+        index[c] = static_cast<int32_t>(proxy.to_full.size());
+        proxy.to_full.push_back(samples->vertices[c]);
+      }
+    }
+  }
+  proxy.mesh.vertices.resize(static_cast<int>(proxy.to_full.size()), 3);
+  for (size_t p = 0; p < proxy.to_full.size(); ++p) {
+    proxy.mesh.vertices.row(static_cast<int>(p)) = in.vertices.row(proxy.to_full[p]);
+  }
+  proxy.mesh.faces.resize(static_cast<int>(faces.size()), 3);
+  for (size_t f = 0; f < faces.size(); ++f) {
+    for (int c = 0; c < 3; ++c) proxy.mesh.faces(static_cast<int>(f), c) = index[faces[f][c]];
+  }
+  AssignNearest(full, &proxy);
+  return proxy;
+}
 
 }  // namespace
 
@@ -52,6 +185,7 @@ absl::StatusOr<MeshProxy> MakeMeshProxy(const MeshData& full, const ProxyOptions
     proxy.identity = true;
     return proxy;
   }
+  if (options.method == ProxyMethod::kVoronoiDual) return VoronoiDual(full, options);
   OmMesh om;
   om.request_vertex_status();
   om.request_edge_status();
@@ -106,37 +240,7 @@ absl::StatusOr<MeshProxy> MakeMeshProxy(const MeshData& full, const ProxyOptions
     int c = 0;
     for (const auto& v : om.fv_range(f)) proxy.mesh.faces(f.idx(), c++) = index[v.idx()];
   }
-  // from_full: multi-source Dijkstra on the full mesh's edges from the survivors.
-  std::vector<double> dist(n, std::numeric_limits<double>::infinity());
-  proxy.from_full.assign(n, -1);
-  using Item = std::pair<double, int>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
-  for (int p = 0; p < kept; ++p) {
-    const int v = proxy.to_full[p];
-    dist[v] = 0;
-    proxy.from_full[v] = p;
-    heap.push({0.0, v});
-  }
-  const MeshTopology& t = full.topology;
-  while (!heap.empty()) {
-    const auto [d, v] = heap.top();
-    heap.pop();
-    if (d > dist[v]) continue;
-    for (int k = t.offsets[v]; k < t.offsets[v + 1]; ++k) {
-      const int u = t.neighbors[k];
-      const double du = d + (in.vertices.row(u) - in.vertices.row(v)).norm();
-      if (du < dist[u]) {
-        dist[u] = du;
-        proxy.from_full[u] = proxy.from_full[v];
-        heap.push({du, u});
-      }
-    }
-  }
-  // A vertex on a component the proxy lost (tiny, fully collapsed) takes proxy vertex 0: it
-  // has no better image, and every entry stays a valid id.
-  for (int v = 0; v < n; ++v) {
-    if (proxy.from_full[v] < 0) proxy.from_full[v] = 0;
-  }
+  AssignNearest(full, &proxy);
   return proxy;
 }
 

@@ -1,13 +1,20 @@
-// The large-mesh path of the dense map: a coarse proxy of each mesh (quadric decimation), on
-// which every per-mesh computation runs (spectrum, distance fields, features, the dense map),
-// and the lifting of a proxy map back to full resolution.
+// The large-mesh path of the dense map: a coarse proxy of each mesh, on which every per-mesh
+// computation runs (spectrum, distance fields, features, the dense map), and the lifting of a
+// proxy map back to full resolution. Two constructions:
 //
-// Halfedge collapses keep the surviving vertices where they were, so every proxy vertex is a
-// vertex of the full mesh (to_full); a full-resolution vertex goes to the proxy vertex nearest
-// to it along the full mesh's edges (from_full: a geodesic analogue of the collapses that
-// removed it; nearest in R^3 would jump between touching parts). A proxy map T lifts to
+//   Voronoi dual (the default)  farthest-point samples along the edges (dense_sampling.h) are
+//       the proxy's vertices; a full-resolution triangle whose three vertices lie in three
+//       different cells becomes the proxy triangle of those cells' samples (the dual of the
+//       geodesic Voronoi diagram, near-Delaunay and isotropic; duplicates dropped). Linear-ish
+//       in #V: O(#V log #V) for the samples, one pass over the faces.
+//   quadric decimation  OpenMesh's decimater (quadric error, with normal-flip and aspect-ratio
+//       limits): closer to the shape at a given size, but 5-10x slower (2.2 s for 25k -> 3k).
+//
+// Either way every proxy vertex is a vertex of the full mesh (to_full), and a full-resolution
+// vertex goes to the proxy vertex nearest to it along the full mesh's edges (from_full;
+// nearest in R^3 would jump between touching parts). A proxy map T lifts to
 //   T_full(x) = to_full_B[T(from_full_A[x])],
-// so the lifted map is accurate to about one proxy edge (bench/dense_bench --proxy measures it).
+// accurate to about one proxy edge (bench/dense_bench --proxy measures it).
 #ifndef FUZZYGEO_CORE_MATCH_DENSE_PROXY_H_
 #define FUZZYGEO_CORE_MATCH_DENSE_PROXY_H_
 
@@ -19,17 +26,22 @@
 
 namespace fuzzygeo {
 
+enum class ProxyMethod { kVoronoiDual, kQuadricDecimation };
+
 struct ProxyOptions {
-  // Vertices of the proxy (the decimater stops there); a mesh with no more vertices than this
-  // is its own proxy.
+  ProxyMethod method = ProxyMethod::kVoronoiDual;
+  // Vertices of the proxy (samples, or where the decimater stops; the dual may drop a few
+  // samples that no triangle uses); a mesh with no more vertices than this is its own proxy.
   int target_vertices = 8000;
-  // A collapse is refused when it turns a face normal by more than this (degrees): keeps the
-  // proxy from folding over thin parts.
+  // Decimation only. A collapse is refused when it turns a face normal by more than this
+  // (degrees): keeps the proxy from folding over thin parts.
   double max_normal_deviation = 60;
-  // A collapse is refused when it leaves a triangle with aspect ratio (longest edge over its
-  // height) above this; 0 = no limit. Slivers hurt the cotangent Laplacian (heat method,
-  // spectrum).
-  double max_aspect_ratio = 10;
+  // Decimation only. A collapse is refused when it leaves a triangle with aspect ratio (OpenMesh's
+  // ModAspectRatio: longest edge over height) above this; 0 = no limit. The heat method needs it:
+  // on quadric-decimated SHREC'07 meshes without the limit (or with 10) it returns d = 0 on up
+  // to 40% of the vertices (the cotangent Laplacian loses the maximum principle); with 3 there
+  // are none and the distances stay within 0.3-1.2% of the full mesh's (bench/dense_bench).
+  double max_aspect_ratio = 3;
 };
 
 struct MeshProxy {

@@ -10,6 +10,19 @@
 #include "absl/strings/str_cat.h"
 
 namespace fuzzygeo {
+namespace {
+
+using Item = std::pair<double, int32_t>;
+
+// Max-heap order on (distance, vertex): farther first, ties to the lower vertex id, so the
+// samples do not depend on the heap's history.
+struct Farther {
+  bool operator()(const Item& x, const Item& y) const {
+    return x.first < y.first || (x.first == y.first && x.second > y.second);
+  }
+};
+
+}  // namespace
 
 absl::StatusOr<VertexSamples> FarthestPointSamples(const MeshData& data, int count,
                                                    absl::Span<const VertexId> seeds) {
@@ -32,8 +45,10 @@ absl::StatusOr<VertexSamples> FarthestPointSamples(const MeshData& data, int cou
   out.parent.assign(n, -1);
   std::vector<double>& dist = out.distance;
   dist.assign(n, kInf);
-  using Item = std::pair<double, int32_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
+  // The farthest vertex, lazily: every distance decrease pushes an entry; entries whose
+  // distance is stale, or whose vertex was chosen, are skipped when they surface.
+  std::priority_queue<Item, std::vector<Item>, Farther> farthest;
   // Adds sample v and relaxes only the vertices it is now nearest to.
   auto add = [&](VertexId v) {
     const int32_t index = static_cast<int32_t>(out.vertices.size());
@@ -54,6 +69,7 @@ absl::StatusOr<VertexSamples> FarthestPointSamples(const MeshData& data, int cou
           out.cell[w] = index;
           out.parent[w] = u;
           heap.push({dw, w});
+          farthest.push({dw, w});
         }
       }
     }
@@ -75,15 +91,18 @@ absl::StatusOr<VertexSamples> FarthestPointSamples(const MeshData& data, int cou
     std::fill(out.cell.begin(), out.cell.end(), -1);
     std::fill(out.parent.begin(), out.parent.end(), -1);
     out.vertices.clear();
+    farthest = {};
     chosen[far] = 1;
     add(far);
   }
   while (static_cast<int>(out.vertices.size()) < count) {
-    int far = -1;
-    for (int v = 0; v < n; ++v) {
-      if (std::isfinite(dist[v]) && !chosen[v] && (far < 0 || dist[v] > dist[far])) far = v;
+    while (!farthest.empty() &&
+           (chosen[farthest.top().second] || farthest.top().first != dist[farthest.top().second])) {
+      farthest.pop();
     }
-    if (far < 0 || dist[far] == 0) break;  // every reachable vertex is a sample (or coincides)
+    if (farthest.empty()) break;  // every reachable vertex is a sample
+    const int32_t far = farthest.top().second;
+    farthest.pop();
     chosen[far] = 1;
     add(far);
   }
