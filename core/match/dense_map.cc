@@ -83,6 +83,57 @@ Eigen::MatrixXd DescriptorFunctionalMap(const Eigen::MatrixXd& a, const Eigen::M
   return c;
 }
 
+absl::StatusOr<DenseMap> MapKeptMatches(const DenseMapMesh& source, const DenseMapMesh& target,
+                                        const Eigen::MatrixXd& source_distances,
+                                        const Eigen::MatrixXd& target_distances,
+                                        absl::Span<const VertexId> source_points,
+                                        absl::Span<const VertexId> target_points,
+                                        absl::Span<const double> confidence,
+                                        const DenseMapOptions& options, DenseMap out);
+
+// Matches to drop (indices into the m matches): repeatedly the one whose distances to the
+// others disagree most between the meshes, while that exceeds max_distortion (unit-area
+// lengths) and more than min_matches remain.
+std::vector<int> RejectOutliers(const Eigen::MatrixXd& da, const Eigen::MatrixXd& db,
+                                absl::Span<const VertexId> sp, absl::Span<const VertexId> tp,
+                                double scale_a, double scale_b, double max_distortion,
+                                int min_matches) {
+  const int m = static_cast<int>(sp.size());
+  Eigen::MatrixXd diff(m, m);
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < m; ++j) {
+      const double a = 0.5 * (da(sp[j], i) + da(sp[i], j)) * scale_a;
+      const double b = 0.5 * (db(tp[j], i) + db(tp[i], j)) * scale_b;
+      diff(i, j) = std::abs(a - b);
+    }
+  }
+  std::vector<int> rejected;
+  std::vector<uint8_t> alive(m, 1);
+  int remaining = m;
+  while (max_distortion > 0 && remaining > min_matches) {
+    int worst = -1;
+    double worst_value = 0;
+    for (int i = 0; i < m; ++i) {
+      if (!alive[i]) continue;
+      std::vector<double> d;
+      for (int j = 0; j < m; ++j) {
+        if (j != i && alive[j]) d.push_back(diff(i, j));
+      }
+      std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+      const double median = d[d.size() / 2];
+      if (median > worst_value) {
+        worst_value = median;
+        worst = i;
+      }
+    }
+    if (worst < 0 || worst_value <= max_distortion) break;
+    alive[worst] = 0;
+    rejected.push_back(worst);
+    --remaining;
+  }
+  return rejected;
+}
+
 }  // namespace
 
 absl::StatusOr<DenseInit> ParseDenseInit(absl::string_view name) {
@@ -157,22 +208,68 @@ absl::StatusOr<DenseMap> ComputeDenseMap(const DenseMapMesh& source, const Dense
     }
   }
 
+  if (!(options.max_distortion >= 0) || !std::isfinite(options.max_distortion)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_distortion = ", options.max_distortion, " must be finite and >= 0"));
+  }
+  if (options.min_matches < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("min_matches = ", options.min_matches, " must be >= 1"));
+  }
+
   DenseMap out;
   const MeshData& a = *source.data;
   const MeshData& b = *target.data;
+  out.rejected =
+      RejectOutliers(*source.point_distances, *target.point_distances, source_points, target_points,
+                     1.0 / std::sqrt(a.stats.surface_area), 1.0 / std::sqrt(b.stats.surface_area),
+                     options.max_distortion, options.min_matches);
+  // The kept matches and their distance columns.
+  std::vector<VertexId> kept_source, kept_target;
+  std::vector<double> kept_confidence;
+  std::vector<int> kept_columns;
+  {
+    std::vector<uint8_t> drop(m, 0);
+    for (int i : out.rejected) drop[i] = 1;
+    for (int i = 0; i < m; ++i) {
+      if (drop[i]) continue;
+      kept_source.push_back(source_points[i]);
+      kept_target.push_back(target_points[i]);
+      kept_confidence.push_back(confidence.empty() ? 1.0 : confidence[i]);
+      kept_columns.push_back(i);
+    }
+  }
+  const Eigen::MatrixXd kept_da = source.point_distances->operator()(Eigen::all, kept_columns);
+  const Eigen::MatrixXd kept_db = target.point_distances->operator()(Eigen::all, kept_columns);
+  return MapKeptMatches(source, target, kept_da, kept_db, kept_source, kept_target, kept_confidence,
+                        options, std::move(out));
+}
+
+namespace {
+
+absl::StatusOr<DenseMap> MapKeptMatches(const DenseMapMesh& source, const DenseMapMesh& target,
+                                        const Eigen::MatrixXd& source_distances,
+                                        const Eigen::MatrixXd& target_distances,
+                                        absl::Span<const VertexId> source_points,
+                                        absl::Span<const VertexId> target_points,
+                                        absl::Span<const double> confidence,
+                                        const DenseMapOptions& options, DenseMap out) {
+  const int m = static_cast<int>(source_points.size());
+  const MeshData& a = *source.data;
+  const MeshData& b = *target.data;
   const int na = a.num_vertices();
+  const bool zoomout = options.k_end > 0;
+  const bool fmap_init = zoomout && options.init == DenseInit::kFunctionalMap;
 
   // Geodesic coordinates in unit-area lengths, match i scaled by sqrt(confidence_i).
   Eigen::RowVectorXd weight = Eigen::RowVectorXd::Ones(m);
   for (size_t i = 0; i < confidence.size(); ++i) weight[i] = std::sqrt(confidence[i]);
-  const Embedding ga = (*source.point_distances * (1.0 / std::sqrt(a.stats.surface_area)))
-                           .array()
-                           .rowwise() *
-                       weight.array();
-  const Embedding gb = (*target.point_distances * (1.0 / std::sqrt(b.stats.surface_area)))
-                           .array()
-                           .rowwise() *
-                       weight.array();
+  const Embedding ga =
+      (source_distances * (1.0 / std::sqrt(a.stats.surface_area))).array().rowwise() *
+      weight.array();
+  const Embedding gb =
+      (target_distances * (1.0 / std::sqrt(b.stats.surface_area))).array().rowwise() *
+      weight.array();
 
   auto start = Clock::now();
   absl::StatusOr<VertexSamples> sa =
@@ -300,5 +397,7 @@ absl::StatusOr<DenseMap> ComputeDenseMap(const DenseMapMesh& source, const Dense
   out.seconds.full_resolution = Since(start);
   return out;
 }
+
+}  // namespace
 
 }  // namespace fuzzygeo

@@ -66,8 +66,15 @@ struct DenseMapOptions {
   // kFunctionalMap only: the weight of Laplacian commutativity, ||C Lambda_B - Lambda_A C||^2
   // with unit-area eigenvalues divided by lambda_k_start, against the descriptor residual.
   double commutativity_weight = 1e-2;
-  // The image of every matched source point is its matched target point.
+  // The image of every (kept) matched source point is its matched target point.
   bool pin_matches = true;
+  // Outlier rejection: a match whose geodesic distances to the other matches disagree between
+  // the meshes by more than this (median over the others of |d_A(s_i, s_j) - d_B(t_i, t_j)|,
+  // unit-area lengths) is dropped, worst first, re-measuring after each drop, while more than
+  // min_matches remain. 0 = keep every match. An isometry has 0; the SHREC'07 poses of one
+  // category differ by a few hundredths.
+  double max_distortion = 0;
+  int min_matches = 3;
   StopCondition stop;  // checked between iterations and every 4096 vertices
 };
 
@@ -93,6 +100,7 @@ struct DenseMap {
   // to its image's (a residual) and r_0 the median residual of the samples.
   Eigen::VectorXd confidence;
   Eigen::MatrixXd functional_map;  // the final k_end x k_end C (empty without ZoomOut)
+  std::vector<int> rejected;       // indices of the matches outlier rejection dropped
   int source_samples = 0, target_samples = 0;
   double mean_descent_steps = 0;   // greedy moves per vertex at full resolution
   DenseMapTimings seconds;

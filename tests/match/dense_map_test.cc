@@ -189,6 +189,30 @@ TEST(DenseMapTest, RecoversARigidlyMovedReindexedRemeshedStar) {
   }
 }
 
+TEST(DenseMapTest, DropsAMatchThatBreaksTheDistances) {
+  const StarShape star = MakeStar(ArmDirections(), kArmLengths, 0.5, 4);
+  const std::vector<int> perm = RandomPermutation(star.mesh.num_vertices(), 5);
+  std::vector<VertexId> tips_b;
+  for (VertexId t : star.tips) tips_b.push_back(perm[t]);
+  tips_b[2] = perm[star.tips[4]];  // match 2 now points at the tip of arm 4: wrong
+  const Prepared a = Prepare(star.mesh, star.tips);
+  const Prepared b = Prepare(Permuted(star.mesh, perm), tips_b);
+  DenseMapOptions o = ZoomOut(DenseInit::kGeodesic, 10);
+  o.max_distortion = 0.05;
+  absl::StatusOr<DenseMap> map = ComputeDenseMap(a.view(), b.view(), star.tips, tips_b, {}, o);
+  ASSERT_TRUE(map.ok()) << map.status();
+  EXPECT_EQ(map->rejected, std::vector<int>{2});
+  int wrong = 0;
+  for (size_t v = 0; v < perm.size(); ++v) wrong += map->target[v] != perm[v];
+  EXPECT_EQ(wrong, 0);
+  // Without rejection the wrong match drags arm 2 onto arm 4.
+  o.max_distortion = 0;
+  map = ComputeDenseMap(a.view(), b.view(), star.tips, tips_b, {}, o);
+  ASSERT_TRUE(map.ok());
+  EXPECT_TRUE(map->rejected.empty());
+  EXPECT_NE(map->target[star.tips[2]], perm[star.tips[2]]);
+}
+
 TEST(DenseMapTest, RejectsBadInputNamingIt) {
   const StarShape star = MakeStar(ArmDirections(), kArmLengths, 0.5, 3);
   const Prepared a = Prepare(star.mesh, star.tips, 12);
@@ -214,6 +238,9 @@ TEST(DenseMapTest, RejectsBadInputNamingIt) {
   step.k_step = 0;
   EXPECT_THAT(message(tips, tips, {}, step), ::testing::HasSubstr("k_step = 0"));
   EXPECT_THAT(message({tips[0]}, {tips[0]}, {}, o), ::testing::HasSubstr("#V x m"));
+  DenseMapOptions negative = o;
+  negative.max_distortion = -1;
+  EXPECT_THAT(message(tips, tips, {}, negative), ::testing::HasSubstr("max_distortion = -1"));
 }
 
 TEST(DenseMapTest, StopsAtTheDeadline) {
