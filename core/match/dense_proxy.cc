@@ -115,6 +115,30 @@ void RepairDual(std::vector<std::array<int32_t, 3>>* faces) {
   *faces = std::move(kept);
 }
 
+// The repair can cut off a few triangles (a fold's far side); keep the largest connected
+// component (by faces, through shared vertices), whose vertices then absorb the rest.
+void KeepLargestComponent(std::vector<std::array<int32_t, 3>>* faces, int num_vertices) {
+  std::vector<int32_t> parent(num_vertices);
+  std::iota(parent.begin(), parent.end(), 0);
+  std::function<int32_t(int32_t)> find = [&](int32_t v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  for (const auto& f : *faces) {
+    parent[find(f[1])] = find(f[0]);
+    parent[find(f[2])] = find(f[0]);
+  }
+  std::vector<int> count(num_vertices, 0);
+  for (const auto& f : *faces) ++count[find(f[0])];
+  const int32_t largest =
+      static_cast<int32_t>(std::max_element(count.begin(), count.end()) - count.begin());
+  std::vector<std::array<int32_t, 3>> kept;
+  for (const auto& f : *faces) {
+    if (find(f[0]) == largest) kept.push_back(f);
+  }
+  *faces = std::move(kept);
+}
+
 absl::StatusOr<MeshProxy> VoronoiDual(const MeshData& full, const ProxyOptions& options) {
   absl::StatusOr<VertexSamples> samples = FarthestPointSamples(full, options.target_vertices);
   if (!samples.ok()) return samples.status();
@@ -133,6 +157,7 @@ absl::StatusOr<MeshProxy> VoronoiDual(const MeshData& full, const ProxyOptions& 
     if (seen.insert(key).second) faces.push_back({c0, c1, c2});
   }
   RepairDual(&faces);
+  KeepLargestComponent(&faces, static_cast<int>(samples->vertices.size()));
   if (faces.empty()) return absl::InternalError("the Voronoi dual has no faces");
   // Samples no triangle uses (a cell with fewer than three neighbours) are left out.
   std::vector<int32_t> index(samples->vertices.size(), -1);
