@@ -41,3 +41,14 @@ target_link_libraries(dense_bench PRIVATE fuzzygeo_dense_eval)
 add_executable(dense_size_bench dense_size_bench.cc)
 target_link_libraries(dense_size_bench PRIVATE fuzzygeo_bench_support fuzzygeo_eval fuzzygeo_match
                       absl::flat_hash_map)
+
+# Issue 14: consistent-hash routing against round robin on a loopback cluster
+# (scripts/cluster.sh: PostgreSQL, three replicas, nginx).
+if(TARGET fuzzygeo_server)
+  add_executable(cluster_bench cluster_bench.cc)
+  target_link_libraries(cluster_bench PRIVATE fuzzygeo_client fuzzygeo_server fuzzygeo_core)
+  target_compile_definitions(cluster_bench PRIVATE
+    FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>"
+    FUZZYGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(cluster_bench fuzzygeo-server)
+endif()

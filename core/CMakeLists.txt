@@ -15,6 +15,7 @@
 # fuzzygeo_eval (eval/: benchmark manifests, landmarks, statistics, reports) sits beside the
 # service, above the pipeline: the server does not link it. None links gRPC or protobuf.
 set(FUZZYGEO_CORE_FLOORS util mesh io spectral geodesic features ic search pipeline match)
+set(FUZZYGEO_CORE_FLOORS ${FUZZYGEO_CORE_FLOORS} PARENT_SCOPE)  # for tests/layering
 
 function(fuzzygeo_floor name)
   cmake_parse_arguments(F "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
@@ -25,7 +26,7 @@ function(fuzzygeo_floor name)
 endfunction()
 
 fuzzygeo_floor(util
-  SOURCES util/file_util.cc util/sparse_cholesky.cc
+  SOURCES util/file_util.cc util/parallel_for.cc util/sparse_cholesky.cc
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::span
   PRIVATE fuzzygeo_cholmod absl::str_format)
 fuzzygeo_floor(mesh
@@ -36,6 +37,7 @@ fuzzygeo_floor(mesh
     mesh/mesh_io.cc
     mesh/mesh_scan.cc
     mesh/mesh_topology.cc
+    mesh/raw_mesh.cc
     mesh/operators.cc
     mesh/generators.cc
   PUBLIC fuzzygeo_util
@@ -111,6 +113,8 @@ add_library(fuzzygeo_eval STATIC
   eval/landmarks.cc
   eval/feature_detection.cc
   eval/dense_benchmark.cc
+  eval/manifest_eval.cc
+  eval/in_process_backend.cc
 )
 target_include_directories(fuzzygeo_eval PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_eval PRIVATE ${FUZZYGEO_WARNINGS})
