@@ -96,6 +96,7 @@ fuzzygeo_floor(match
     match/dense_map.cc
     match/dense_proxy.cc
     match/dense_picture.cc
+    match/dense_match.cc
   PUBLIC fuzzygeo_pipeline
   PRIVATE OpenMeshTools OpenMeshCore absl::str_format absl::flat_hash_map absl::flat_hash_set)
 

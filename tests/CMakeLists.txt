@@ -127,7 +127,7 @@ add_subdirectory(layering)
 fuzzygeo_test(eval_test eval/landmarks_test.cc)
 target_link_libraries(eval_test PRIVATE fuzzygeo_eval)
 fuzzygeo_test(match_test match/dense_map_test.cc match/dense_sampling_test.cc
-              match/dense_proxy_test.cc)
+              match/dense_proxy_test.cc match/dense_match_test.cc)
 target_link_libraries(match_test PRIVATE fuzzygeo_match)
 if(TARGET fuzzygeo_server)
   add_subdirectory(fuzz)  # fuzz_replay_test and the seed corpus generator

@@ -56,13 +56,13 @@ struct DenseMapOptions {
   // ZoomOut: k from k_start to k_end in steps of k_step (k_end = 0: no ZoomOut, the map is the
   // nearest geodesic coordinates alone). k_end must not exceed either basis's columns.
   int k_start = 10;
-  int k_end = 100;
+  int k_end = 30;
   int k_step = 5;
   // w, the weight of the geodesic coordinates (unit-area lengths) against the eigenbasis rows
   // in ZoomOut's pointwise step; 0 = plain ZoomOut.
-  double geodesic_weight = 10.0;
+  double geodesic_weight = 3.0;
   // Farthest-point samples per mesh for the iterations (the matched points among them).
-  int samples = 2000;
+  int samples = 500;
   // kFunctionalMap only: the weight of Laplacian commutativity, ||C Lambda_B - Lambda_A C||^2
   // with unit-area eigenvalues divided by lambda_k_start, against the descriptor residual.
   double commutativity_weight = 1e-2;
@@ -92,6 +92,8 @@ struct DenseMapTimings {
   double initial = 0;          // the first pointwise map of the samples
   double zoomout = 0;          // the iterations on the samples
   double full_resolution = 0;  // every source vertex, and the confidence
+  double distances = 0;        // MatchDense only: the proxies' fields from the matched points
+  double lift = 0;             // MatchDense only: the map lifted to full resolution
 };
 
 struct DenseMap {

@@ -272,9 +272,10 @@ absl::StatusOr<MeshProxy> MakeMeshProxy(const MeshData& full, const ProxyOptions
 absl::StatusOr<std::vector<VertexId>> LiftDenseMap(const MeshProxy& source,
                                                    const MeshProxy& target,
                                                    absl::Span<const VertexId> proxy_map) {
-  if (static_cast<int>(proxy_map.size()) != source.mesh.num_vertices()) {
+  // to_full, not mesh: a holder may drop an identity proxy's copy of the mesh (dense_match.cc).
+  if (proxy_map.size() != source.to_full.size()) {
     return absl::InvalidArgumentError(absl::StrCat("the proxy map has ", proxy_map.size(),
-                                                   " entries for ", source.mesh.num_vertices(),
+                                                   " entries for ", source.to_full.size(),
                                                    " proxy vertices"));
   }
   const int nt = static_cast<int>(target.to_full.size());

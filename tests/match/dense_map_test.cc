@@ -122,7 +122,8 @@ DenseMapOptions ZoomOut(DenseInit init, double w) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, PermutedCopyTest,
-                         ::testing::Values(Geodesic(), ZoomOut(DenseInit::kGeodesic, 10),
+                         ::testing::Values(DenseMapOptions(),  // the defaults
+                                           Geodesic(), ZoomOut(DenseInit::kGeodesic, 10),
                                            ZoomOut(DenseInit::kGeodesic, 0),
                                            ZoomOut(DenseInit::kFunctionalMap, 10)),
                          [](const ::testing::TestParamInfo<DenseMapOptions>& info) {

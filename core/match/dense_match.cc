@@ -1,0 +1,144 @@
+#include "core/match/dense_match.h"
+
+#include <algorithm>
+#include <chrono>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+
+namespace fuzzygeo {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// Full-resolution ids -> proxy ids, checking each against the full mesh.
+absl::StatusOr<std::vector<VertexId>> ToProxy(const DenseMatchMesh& mesh,
+                                              absl::Span<const VertexId> points,
+                                              const char* list) {
+  std::vector<VertexId> out;
+  out.reserve(points.size());
+  const int n = mesh.full->num_vertices();
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (points[i] < 0 || points[i] >= n) {
+      return absl::InvalidArgumentError(absl::StrCat(list, "[", i, "] = ", points[i],
+                                                     " is not a vertex of the mesh (", n,
+                                                     " vertices)"));
+    }
+    out.push_back(mesh.proxy.from_full[points[i]]);
+  }
+  return out;
+}
+
+}  // namespace
+
+size_t DenseMatchMesh::MemoryBytes() const {
+  size_t bytes = sizeof(*this) + (proxy.to_full.size() + proxy.from_full.size()) * sizeof(VertexId);
+  if (!proxy.identity) {
+    bytes += proxy.mesh.vertices.size() * sizeof(double) +
+             proxy.mesh.faces.size() * sizeof(int32_t);
+    if (data != nullptr && data != full) bytes += data->MemoryBytes();
+  }
+  if (spectrum != nullptr) bytes += spectrum->MemoryBytes();
+  if (solver != nullptr) bytes += solver->MemoryBytes();
+  return bytes;
+}
+
+absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> PrepareDenseMatchMesh(
+    std::shared_ptr<const MeshData> full, const DenseMatchMeshOptions& options) {
+  if (full == nullptr) return absl::InvalidArgumentError("PrepareDenseMatchMesh: no mesh");
+  if (options.eigenpairs < 2) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("dense eigenpairs = ", options.eigenpairs, " must be >= 2"));
+  }
+  const auto start = Clock::now();
+  auto out = std::make_shared<DenseMatchMesh>();
+  out->full = full;
+  absl::StatusOr<MeshProxy> proxy = MakeMeshProxy(*full, options.proxy);
+  if (!proxy.ok()) return proxy.status();
+  out->proxy = *std::move(proxy);
+  if (out->proxy.identity) {
+    out->proxy.mesh = Mesh();  // the full mesh is `full`; no second copy
+    out->data = full;
+  } else {
+    absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(out->proxy.mesh);
+    if (!data.ok()) {
+      return absl::Status(data.status().code(),
+                          absl::StrCat("the dense map's proxy mesh: ", data.status().message()));
+    }
+    out->data = *std::move(data);
+  }
+  SpectrumOptions spectrum;
+  spectrum.num_eigenpairs = std::min(options.eigenpairs, out->data->num_vertices());
+  absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
+      LaplaceBeltramiSpectrum::Compute(out->data, spectrum);
+  if (!s.ok()) return s.status();
+  out->spectrum = *std::move(s);
+  absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver =
+      CreateDistanceSolver(out->data, options.distances);
+  if (!solver.ok()) return solver.status();
+  out->solver = *std::move(solver);
+  out->seconds = SecondsSince(start);
+  return std::shared_ptr<const DenseMatchMesh>(std::move(out));
+}
+
+absl::StatusOr<DenseMap> MatchDense(const DenseMatchMesh& source, const DenseMatchMesh& target,
+                                    absl::Span<const VertexId> source_points,
+                                    absl::Span<const VertexId> target_points,
+                                    absl::Span<const double> confidence,
+                                    const DenseMapOptions& options) {
+  if (source.full == nullptr || target.full == nullptr || source.solver == nullptr ||
+      target.solver == nullptr || source.spectrum == nullptr || target.spectrum == nullptr) {
+    return absl::InvalidArgumentError("MatchDense: a mesh was not prepared (PrepareDenseMatchMesh)");
+  }
+  if (source_points.size() != target_points.size()) {
+    return absl::InvalidArgumentError(absl::StrCat("source_points has ", source_points.size(),
+                                                   " entries but target_points has ",
+                                                   target_points.size()));
+  }
+  absl::StatusOr<std::vector<VertexId>> ps = ToProxy(source, source_points, "source_points");
+  if (!ps.ok()) return ps.status();
+  absl::StatusOr<std::vector<VertexId>> pt = ToProxy(target, target_points, "target_points");
+  if (!pt.ok()) return pt.status();
+  if (absl::Status st = options.stop.Check(); !st.ok()) return st;
+
+  const auto start = Clock::now();
+  absl::StatusOr<Eigen::MatrixXd> da = source.solver->Distances(*ps);
+  if (!da.ok()) return da.status();
+  if (absl::Status st = options.stop.Check(); !st.ok()) return st;
+  absl::StatusOr<Eigen::MatrixXd> db = target.solver->Distances(*pt);
+  if (!db.ok()) return db.status();
+  const double distance_seconds = SecondsSince(start);
+
+  const DenseMapMesh ma{source.data.get(), &source.spectrum->eigenvectors(), &*da,
+                        &source.spectrum->eigenvalues()};
+  const DenseMapMesh mb{target.data.get(), &target.spectrum->eigenvectors(), &*db,
+                        &target.spectrum->eigenvalues()};
+  absl::StatusOr<DenseMap> map = ComputeDenseMap(ma, mb, *ps, *pt, confidence, options);
+  if (!map.ok()) return map.status();
+  map->seconds.distances = distance_seconds;
+  if (source.proxy.identity && target.proxy.identity) return map;
+
+  const auto lift_start = Clock::now();
+  absl::StatusOr<std::vector<VertexId>> lifted =
+      LiftDenseMap(source.proxy, target.proxy, map->target);
+  if (!lifted.ok()) return lifted.status();
+  map->target = *std::move(lifted);
+  // A full-resolution vertex carries its proxy vertex's confidence.
+  const std::vector<VertexId>& from_full = source.proxy.from_full;
+  Eigen::VectorXd confidence_full(static_cast<Eigen::Index>(from_full.size()));
+  for (size_t x = 0; x < from_full.size(); ++x) {
+    confidence_full[static_cast<Eigen::Index>(x)] = map->confidence[from_full[x]];
+  }
+  map->confidence = std::move(confidence_full);
+  map->seconds.lift = SecondsSince(lift_start);
+  return map;
+}
+
+}  // namespace fuzzygeo
