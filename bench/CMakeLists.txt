@@ -38,6 +38,15 @@ add_executable(beyond_bench beyond_bench.cc)
 target_link_libraries(beyond_bench PRIVATE fuzzygeo_bench_support fuzzygeo_eval OpenMeshTools
                       OpenMeshCore)
 
+# Issue 13b: the dense map on the SHREC'07 manifests, in process.
+add_library(fuzzygeo_dense_eval STATIC dense_eval.cc)
+target_link_libraries(fuzzygeo_dense_eval PUBLIC fuzzygeo_bench_support fuzzygeo_eval fuzzygeo_match)
+add_executable(dense_bench dense_bench.cc)
+target_link_libraries(dense_bench PRIVATE fuzzygeo_dense_eval)
+add_executable(dense_size_bench dense_size_bench.cc)
+target_link_libraries(dense_size_bench PRIVATE fuzzygeo_bench_support fuzzygeo_eval fuzzygeo_match
+                      absl::flat_hash_map)
+
 # Issue 14: consistent-hash routing against round robin on a loopback cluster
 # (scripts/cluster.sh: PostgreSQL, three replicas, nginx).
 if(TARGET fuzzygeo_server)

@@ -1,8 +1,8 @@
 # The geometry library, one static target per floor. A floor may use only the floors below it;
 # the link checks in tests/layering (and tests/layering/check_includes.sh) enforce it:
 #
-#   fuzzygeo_match      match/     automatic sparse correspondence (issue 13): features, search,
-#                                  verification, alternatives, on the pipeline's stages
+#   fuzzygeo_match      match/     matching two shapes (issue 13): the automatic sparse
+#                                  correspondence and the dense map, its proxy path
 #   fuzzygeo_pipeline   pipeline/  the scoring pipeline: options, derived data, scorer factory
 #   fuzzygeo_search     search/    permutation ranking, beam search             (Section 5)
 #   fuzzygeo_ic         ic/        intersection configuration, ICD, GDD         (Section 4)
@@ -91,9 +91,18 @@ fuzzygeo_floor(pipeline
   PRIVATE absl::str_format)
 
 fuzzygeo_floor(match
-  SOURCES match/sparse_features.cc match/sparse_correspondence.cc match/sparse_verification.cc
+  SOURCES
+    match/sparse_features.cc
+    match/sparse_correspondence.cc
+    match/sparse_verification.cc
+    match/dense_sampling.cc
+    match/dense_nearest.cc
+    match/dense_map.cc
+    match/dense_proxy.cc
+    match/dense_picture.cc
+    match/dense_match.cc
   PUBLIC fuzzygeo_pipeline
-  PRIVATE absl::str_format)
+  PRIVATE OpenMeshTools OpenMeshCore absl::str_format absl::flat_hash_map absl::flat_hash_set)
 
 # Everything below the service, for code that uses the whole library (server, client, tests).
 add_library(fuzzygeo_core INTERFACE)
@@ -108,6 +117,7 @@ add_library(fuzzygeo_eval STATIC
   eval/benchmark_error.cc
   eval/landmarks.cc
   eval/feature_detection.cc
+  eval/dense_benchmark.cc
   eval/manifest_eval.cc
   eval/in_process_backend.cc
 )

@@ -32,8 +32,8 @@ fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_te
 fuzzygeo_test(io_test io/field_io_test.cc)
 fuzzygeo_test(util_test util/sparse_cholesky_test.cc)
 fuzzygeo_test(eval_stats_test eval/manifest_test.cc eval/figure5_test.cc
-              eval/benchmark_error_test.cc)
-target_link_libraries(eval_stats_test PRIVATE fuzzygeo_eval)
+              eval/benchmark_error_test.cc eval/dense_benchmark_test.cc)
+target_link_libraries(eval_stats_test PRIVATE fuzzygeo_eval nlohmann_json::nlohmann_json)
 
 if(TARGET fuzzygeo_server)
   add_library(fuzzygeo_server_test_support STATIC server/server_process.cc)
@@ -126,7 +126,10 @@ target_link_libraries(search_test PRIVATE fuzzygeo_eval)
 add_subdirectory(layering)
 fuzzygeo_test(eval_test eval/landmarks_test.cc)
 target_link_libraries(eval_test PRIVATE fuzzygeo_eval)
-fuzzygeo_test(sparse_match_test match/sparse_correspondence_test.cc)
+fuzzygeo_test(match_test match/dense_map_test.cc match/dense_sampling_test.cc
+              match/dense_proxy_test.cc match/dense_match_test.cc
+              match/sparse_correspondence_test.cc)
+target_link_libraries(match_test PRIVATE fuzzygeo_match)
 if(TARGET fuzzygeo_server)
   add_subdirectory(fuzz)  # fuzz_replay_test and the seed corpus generator
 endif()
