@@ -2,12 +2,12 @@
 // backend — every ranking, beam search, feature detection and distance field is an RPC.
 #include "client/eval.h"
 
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <mutex>
 
@@ -196,9 +196,12 @@ int Eval(const GlobalArgs& g, const EvalArgs& a) {
     scorings[s] = *std::move(scoring);
   }
   if (!a.report_dir.empty()) {
-    if (::access(a.report_dir.c_str(), F_OK) != 0 && ::mkdir(a.report_dir.c_str(), 0755) != 0) {
-      return Fail(absl::InvalidArgumentError(
-          absl::StrCat("--report: cannot create folder '", a.report_dir, "'")));
+    // Parents too: the README's `--report out/tuned` works in a fresh checkout.
+    std::error_code error;
+    std::filesystem::create_directories(a.report_dir, error);
+    if (error) {
+      return Fail(absl::InvalidArgumentError(absl::StrCat(
+          "--report: cannot create folder '", a.report_dir, "': ", error.message())));
     }
   }
   options.jobs = a.jobs;
