@@ -1,5 +1,7 @@
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -89,6 +91,58 @@ TEST_F(FuzzyGeodesicSphereTest, HeatFuzzyGeodesicMatchesTheAnalyticOne) {
   EXPECT_LE(g.maxCoeff(), 1.0);
 }
 
+// The point set's geodesic diameter (the unit of sigma_fraction) is the largest geodesic
+// distance between two of its points, against great circles on the unit sphere: four points
+// within 0.6 rad of vertex 0, whose farthest pair (a, b) does not include vertex 0. Their
+// distance fields reach about pi on the far side, so "the largest distance" over all vertices
+// would be far off; the heat method is within about 1% of the great circles here.
+TEST_F(FuzzyGeodesicSphereTest, DiameterIsTheLargestGeodesicDistanceWithinThePointSet) {
+  auto data = Data();
+  const Mesh& m = data->mesh;
+  auto arc = [&](int u, int v) {
+    const Eigen::Vector3d x = m.vertices.row(u), y = m.vertices.row(v);
+    return std::atan2(x.cross(y).norm(), x.dot(y));
+  };
+  // The first vertex at an arc from vertex 0 in [lo, hi], farthest from `away` (if >= 0).
+  auto pick = [&](double lo, double hi, int away) {
+    int best = -1;
+    for (int v = 0; v < m.num_vertices(); ++v) {
+      if (arc(0, v) < lo || arc(0, v) > hi) continue;
+      if (best < 0 || (away >= 0 && arc(away, v) > arc(away, best))) best = v;
+    }
+    return best;
+  };
+  const int a = pick(0.55, 0.60, -1);
+  const int b = pick(0.35, 0.40, a);
+  const int c = pick(0.20, 0.25, -1);
+  ASSERT_GE(std::min({a, b, c}), 0);
+  const std::vector<VertexId> points = {0, a, b, c};
+  Eigen::MatrixXd exact(4, 4);
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) exact(i, j) = arc(points[i], points[j]);
+  }
+  // The farthest pair is (a, b), clear of the others by more than the tolerance below.
+  std::vector<double> pair_arcs;
+  for (int i = 0; i < 4; ++i) {
+    for (int j = i + 1; j < 4; ++j) pair_arcs.push_back(exact(i, j));
+  }
+  std::sort(pair_arcs.rbegin(), pair_arcs.rend());
+  ASSERT_EQ(pair_arcs[0], exact(1, 2));
+  ASSERT_LT(pair_arcs[1], 0.9 * pair_arcs[0]);
+
+  auto solver = *CreateDistanceSolver(data, DistanceOptions{});
+  const PointSetDistances d = *ComputePointSetDistances(*solver, points);
+  ASSERT_GT(d.fields.maxCoeff(), 2.5 * pair_arcs[0]) << "the fields reach the far side";
+  EXPECT_NEAR(d.Diameter(), exact(1, 2), 0.03 * exact(1, 2));
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      EXPECT_NEAR(d.pairwise(i, j), exact(i, j), 0.03 * exact(1, 2)) << i << ", " << j;
+    }
+  }
+  EXPECT_NEAR(*ResolveSigma(Sigma::FractionOfDiameter(0.1), d), 0.1 * exact(1, 2),
+              0.003 * exact(1, 2));
+}
+
 TEST(FuzzyGeodesicTest, SigmaLargerMakesItFuzzierAndSumAddsPairs) {
   auto data = *PrepareMesh(MakeIcosphere(3));
   auto solver = *CreateDistanceSolver(data, DistanceOptions{});
@@ -105,7 +159,6 @@ TEST(FuzzyGeodesicTest, SigmaLargerMakesItFuzzierAndSumAddsPairs) {
     for (int j = i + 1; j < 4; ++j) sum += FuzzyGeodesic(d, i, j, 0.3);
   }
   EXPECT_LT((FuzzyGeodesicSum(d, 0.3) - sum).cwiseAbs().maxCoeff(), 1e-12);
-  EXPECT_NEAR(d.Diameter(), d.pairwise.maxCoeff(), 0);
 }
 
 TEST(FuzzyGeodesicTest, SigmaErrorsNameTheField) {
