@@ -5,7 +5,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -51,6 +50,16 @@ std::string MakeTempDir(const std::string& prefix) {
   return dir == nullptr ? std::string() : std::string(dir);
 }
 
+std::string DescribeExitStatus(int status) {
+  if (status < 0) return "no exit status (not running, or killed after the shutdown timeout)";
+  if (WIFEXITED(status)) return "exit code " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) {
+    return "killed by signal " + std::to_string(WTERMSIG(status)) + " (" +
+           ::strsignal(WTERMSIG(status)) + ")";
+  }
+  return "wait status " + std::to_string(status);
+}
+
 ServerProcess::ServerProcess(std::vector<std::string> args) {
   const std::string dir = MakeTempDir("server");
   const std::string out = dir + "/stdout";
@@ -58,7 +67,9 @@ ServerProcess::ServerProcess(std::vector<std::string> args) {
   args.push_back("--listen");
   args.push_back("127.0.0.1:0");
   pid_ = Spawn(FUZZYGEO_SERVER_BINARY, args, out, log_path_);
-  for (int i = 0; i < 400 && port_ == 0; ++i) {
+  // Up to 60 s: a bound on a hang only (the server listens within a second, slower under
+  // sanitizers).
+  for (int i = 0; i < 2400 && port_ == 0; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
     const std::string text = ReadAll(out);
     const size_t at = text.find("listening on ");
@@ -70,9 +81,47 @@ ServerProcess::ServerProcess(std::vector<std::string> args) {
     int status;
     if (::waitpid(pid_, &status, WNOHANG) == pid_) {
       pid_ = -1;
+      early_exit_status_ = status;
       break;
     }
   }
+}
+
+std::string ServerProcess::Log() const { return ReadAll(log_path_); }
+
+std::string ServerProcess::LogTail(int lines) const {
+  const std::string log = Log();
+  size_t start = log.size();
+  if (start > 0 && log[start - 1] == '\n') --start;  // the last line's newline
+  for (int n = 0; n < lines && start > 0; ++n) {
+    const size_t nl = log.rfind('\n', start - 1);
+    start = nl == std::string::npos ? 0 : nl;
+  }
+  return log.substr(start == 0 ? 0 : start + 1);
+}
+
+bool ServerProcess::WaitForLog(const std::string& text, std::chrono::milliseconds limit) {
+  const auto until = std::chrono::steady_clock::now() + limit;
+  while (Log().find(text) == std::string::npos) {
+    int status;
+    if (pid_ <= 0) return false;
+    if (::waitpid(pid_, &status, WNOHANG) == pid_) {  // exited by itself: checked at the end
+      pid_ = -1;
+      early_exit_status_ = status;
+      return Log().find(text) != std::string::npos;
+    }
+    if (std::chrono::steady_clock::now() >= until) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return true;
+}
+
+void ServerProcess::CheckExit(int status, const char* when) {
+  if (status >= 0 && WIFEXITED(status) && WEXITSTATUS(status) == expected_exit_code_) return;
+  ADD_FAILURE() << "fuzzygeo-server (" << when << "): " << DescribeExitStatus(status)
+                << ", expected exit code " << expected_exit_code_ << "; the last lines of its log "
+                << log_path_ << ":\n"
+                << LogTail();
 }
 
 int ServerProcess::Stop() {
@@ -82,6 +131,7 @@ int ServerProcess::Stop() {
   for (int i = 0; i < 800; ++i) {
     if (::waitpid(pid_, &status, WNOHANG) == pid_) {
       pid_ = -1;
+      CheckExit(status, "after SIGTERM");
       return status;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
@@ -89,6 +139,7 @@ int ServerProcess::Stop() {
   ::kill(pid_, SIGKILL);
   ::waitpid(pid_, &status, 0);
   pid_ = -1;
+  CheckExit(-1, "did not exit within 20 s of SIGTERM, killed");
   return -1;
 }
 
@@ -100,7 +151,10 @@ void ServerProcess::Kill() {
   pid_ = -1;
 }
 
-ServerProcess::~ServerProcess() { Stop(); }
+ServerProcess::~ServerProcess() {
+  if (early_exit_status_ >= 0) CheckExit(early_exit_status_, "exited before it was stopped");
+  Stop();
+}
 
 CommandResult RunCli(const std::vector<std::string>& args) {
   const std::string dir = MakeTempDir("cli");
