@@ -3,11 +3,6 @@
 // deadline stop at --request-time-limit. The real fuzzygeo-server, started with small limits.
 #include <grpcpp/grpcpp.h>
 
-#include <chrono>
-#include <fstream>
-#include <iterator>
-#include <thread>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -174,16 +169,23 @@ TEST_F(LimitsTest, AnUploadThatStopsSendingIsCancelledAtTheTimeLimit) {
   chunk.set_chunk("OFF\n3 1 0\n");
   ASSERT_TRUE(writer->Write(chunk));
   // ... and nothing more. Without the watchdog the server thread would wait for ever; it
-  // cancels the call a second after the limit.
-  // (Finish would otherwise end the stream and get INVALID_ARGUMENT for the partial mesh.)
-  std::this_thread::sleep_for(std::chrono::seconds(4));
+  // cancels the call a second after the limit, and logs it. Finish only after that line (it
+  // would otherwise end the stream and get INVALID_ARGUMENT for the partial mesh).
+  const bool cancelled = server_->WaitForLog("cancelled a call still running past its time limit");
+  EXPECT_TRUE(cancelled) << "the watchdog did not cancel the call; log:\n" << server_->LogTail();
+  if (!cancelled) ctx.TryCancel();  // rather than wait for ever in Finish
   const grpc::Status status = writer->Finish();
   EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED) << status.error_message();
   EXPECT_EQ(Cli({"health"}).exit_code, 0);
-  std::ifstream log(server_->log_path());
-  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
-  EXPECT_THAT(text, HasSubstr("cancelled a call still running past its time limit"));
-  EXPECT_THAT(text, HasSubstr("(--request-time-limit)"));
+  EXPECT_THAT(server_->Log(), HasSubstr("(--request-time-limit)"));
+}
+
+// A limit below its minimum stops the server at startup with exit code 2, naming the flag.
+TEST(LimitFlagsTest, AnInvalidLimitStopsTheServerAtStartup) {
+  ServerProcess server({"--store", "memory", "--max-top-k", "0"});
+  server.ExpectExitCode(2);  // checked when `server` goes out of scope
+  EXPECT_FALSE(server.ok());
+  EXPECT_THAT(server.Log(), HasSubstr("invalid option: --max-top-k = 0 must be >= 1"));
 }
 
 }  // namespace
