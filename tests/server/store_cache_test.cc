@@ -1,8 +1,11 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <future>
+#include <latch>
 #include <thread>
 
 #include <gmock/gmock.h>
@@ -102,28 +105,52 @@ DerivedCache::Computed<Value> Make(int v, int64_t bytes) {
   return std::make_pair(std::make_shared<const Value>(1, v), bytes);
 }
 
+// The waits counter of `kind` (how many callers are waiting for a computation in flight).
+int64_t Waits(const DerivedCache& cache, const std::string& kind) {
+  for (const CacheKindStats& k : cache.Stats()) {
+    if (k.kind == kind) return k.waits;
+  }
+  return 0;
+}
+
+// Spins until `cache` counts `n` waiters on `kind`; false after a minute (a hang, not a
+// timing: the waiters arrive within milliseconds).
+bool AwaitWaiters(const DerivedCache& cache, const std::string& kind, int64_t n) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (Waits(cache, kind) < n) {
+    if (std::chrono::steady_clock::now() > until) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
+// All 16 requests arrive while the first one computes: the computation holds until the other
+// 15 are counted as waiting, so they are concurrent by construction, not by a sleep.
 TEST(DerivedCacheTest, ConcurrentRequestsComputeOnce) {
   DerivedCache cache(1 << 20);
   std::atomic<int> computations{0};
+  std::atomic<bool> all_waiting{false};
   std::vector<std::thread> threads;
   std::vector<int> seen(16, -1);
   for (int t = 0; t < 16; ++t) {
     threads.emplace_back([&, t] {
       auto v = cache.GetOrCompute<Value>("ic", "k", [&] {
         ++computations;
-        std::this_thread::sleep_for(std::chrono::milliseconds(200));
+        all_waiting = AwaitWaiters(cache, "ic", 15);
         return Make(42, 100);
       });
       seen[t] = v.ok() ? (**v)[0] : -2;
     });
   }
   for (auto& t : threads) t.join();
+  EXPECT_TRUE(all_waiting) << "the other 15 requests did not wait for the computation";
   EXPECT_EQ(computations.load(), 1);
   for (int v : seen) EXPECT_EQ(v, 42);
   const auto stats = cache.Stats();
   ASSERT_EQ(stats.size(), 1u);
   EXPECT_EQ(stats[0].misses, 1);
-  EXPECT_EQ(stats[0].hits + stats[0].waits, 15);
+  EXPECT_EQ(stats[0].waits, 15);
+  EXPECT_EQ(stats[0].hits, 0);
   EXPECT_EQ(stats[0].entries, 1);
 }
 
@@ -168,20 +195,41 @@ TEST(DerivedCacheTest, ErrorsAreReturnedNotCachedAndPrefixEraseWorks) {
   EXPECT_EQ(cache.total_bytes(), 10);
 }
 
+// A caller waiting for another's computation gives up at its own deadline. The owner's
+// computation starts (a latch) and then holds until the waiter has given up, so the waiter
+// always finds it in flight, whatever the scheduling. (The hold is bounded by a minute, so a
+// waiter that ignored its deadline fails the test instead of hanging it.)
 TEST(DerivedCacheTest, WaiterGivesUpAtItsDeadline) {
   DerivedCache cache(1000);
+  std::latch computing(1);
+  std::promise<void> waiter_returned;
+  bool owner_released = false;
   std::thread owner([&] {
-    (void)cache.GetOrCompute<Value>("x", "slow", [] {
-      std::this_thread::sleep_for(std::chrono::milliseconds(800));
+    (void)cache.GetOrCompute<Value>("x", "slow", [&] {
+      computing.count_down();
+      owner_released = waiter_returned.get_future().wait_for(std::chrono::seconds(60)) ==
+                       std::future_status::ready;
       return Make(1, 10);
     });
   });
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  computing.wait();
   StopCondition stop;
   stop.set_timeout(std::chrono::milliseconds(100));
-  auto r = cache.GetOrCompute<Value>("x", "slow", [] { return Make(2, 10); }, stop);
-  EXPECT_EQ(r.status().code(), absl::StatusCode::kDeadlineExceeded);
+  int computed_by_waiter = 0;
+  auto r = cache.GetOrCompute<Value>("x", "slow", [&] {
+    ++computed_by_waiter;
+    return Make(2, 10);
+  }, stop);
+  waiter_returned.set_value();
   owner.join();
+  EXPECT_TRUE(owner_released) << "the waiter returned only after the computation finished";
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kDeadlineExceeded) << r.status();
+  EXPECT_EQ(computed_by_waiter, 0);
+  EXPECT_EQ(Waits(cache, "x"), 1);
+  // The owner's value is cached once it finishes.
+  auto after = cache.GetOrCompute<Value>("x", "slow", [] { return Make(3, 10); });
+  ASSERT_TRUE(after.ok());
+  EXPECT_EQ((**after)[0], 1);
 }
 
 }  // namespace
