@@ -1,7 +1,12 @@
 // End-to-end tests: the real fuzzygeo-server on 127.0.0.1 port 0 and the real fuzzygeo CLI.
+#include <cstdio>
 #include <fstream>
+#include <limits>
+#include <map>
+#include <regex>
 #include <thread>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
@@ -32,6 +37,15 @@ std::string WriteText(const std::string& text, const std::string& name) {
   const std::string path = MakeTempDir("mesh") + "/" + name;
   std::ofstream(path) << text;
   return path;
+}
+
+// The lines of a server log that contain `text`.
+std::vector<std::string> LogLinesWith(const std::string& log, const std::string& text) {
+  std::vector<std::string> out;
+  for (absl::string_view line : absl::StrSplit(log, '\n')) {
+    if (absl::StrContains(line, text)) out.emplace_back(line);
+  }
+  return out;
 }
 
 class IntegrationTest : public ::testing::Test {
@@ -204,6 +218,23 @@ StarPair MakeStarPair() {
           join(b.tips)};
 }
 
+// {"results": [{"map": [..], "score": x}, ...]} of `rank --json`: score by map ("0,1,2").
+std::map<std::string, double> ScoresByMap(const std::string& json) {
+  std::map<std::string, double> out;
+  static const std::regex kResult("\\{\"map\":\\[([0-9,]*)\\],\"score\":([-+0-9.eE]+)\\}");
+  for (auto it = std::sregex_iterator(json.begin(), json.end(), kResult);
+       it != std::sregex_iterator(); ++it) {
+    out[(*it)[1]] = std::stod((*it)[2]);
+  }
+  return out;
+}
+
+double BestScore(const std::string& json) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& [map, score] : ScoresByMap(json)) best = std::min(best, score);
+  return best;
+}
+
 TEST_F(IntegrationTest, IcRankBeamAndFeaturesEndToEnd) {
   const StarPair s = MakeStarPair();
   CommandResult ic = Cli({"--json", "ic", s.a, "--points", s.a_tips});
@@ -294,11 +325,23 @@ TEST_F(IntegrationTest, SpectralDistancesAndTheHksTermEndToEnd) {
   ASSERT_EQ(exhaustive.exit_code, 0) << exhaustive.err;
   EXPECT_EQ(exact.out.substr(0, exact.out.find("\"nodes\"")),
             exhaustive.out.substr(0, exhaustive.out.find("\"nodes\"")));
-  // The HKS term adds to ICD: the best score is above plain ICD's.
+  // The HKS term adds lambda m^3 sum_i d_HKS(s_i, h(s_i)) >= 0 to each map's ICD, and is
+  // positive between two different meshes: every map scores above its plain ICD, so the best
+  // score is above plain ICD's best, and the identity (the right map) stays first.
   CommandResult plain = Cli(rank);
   ASSERT_EQ(plain.exit_code, 0) << plain.err;
-  EXPECT_NE(plain.out.substr(0, plain.out.find("\"nodes\"")),
-            exact.out.substr(0, exact.out.find("\"nodes\"")));
+  const std::map<std::string, double> plain_scores = ScoresByMap(plain.out);
+  const std::map<std::string, double> hks_scores = ScoresByMap(exact.out);
+  ASSERT_EQ(plain_scores.size(), 3u) << plain.out;
+  ASSERT_EQ(hks_scores.size(), 3u) << exact.out;
+  EXPECT_THAT(plain.out, HasSubstr("{\"results\":[{\"map\":[0,1,2,3,4,5,6,7],"));
+  EXPECT_THAT(exact.out, HasSubstr("{\"results\":[{\"map\":[0,1,2,3,4,5,6,7],"));
+  EXPECT_GT(BestScore(exact.out), BestScore(plain.out));
+  for (const auto& [map, score] : hks_scores) {
+    if (plain_scores.count(map)) {
+      EXPECT_GT(score, plain_scores.at(map)) << map;
+    }
+  }
   std::vector<std::string> gdd = rank;
   for (const char* a : {"--scorer", "gdd", "--hks-weight", "0.1"}) gdd.push_back(a);
   CommandResult refused = Cli(gdd);
@@ -325,16 +368,22 @@ TEST_F(IntegrationTest, SearchLimitsAndDeadlines) {
                              "0,1,2"});
   EXPECT_EQ(range.exit_code, 2);
   EXPECT_THAT(range.err, HasSubstr("99999 is out of range"));
-  // 11! = 39.9 million permutations take far longer than half a second.
+  // 11! = 39.9 million permutations take far longer than the 1.5 s deadline. The client gives
+  // up at its deadline whatever the server does; what matters is that the server's search
+  // stops too, which its request log line says when the call returns (CANCELLED: gRPC cancels
+  // the call when the client's deadline passes).
   const std::string eleven = "0,1,2,3,4,5,6,7,8,9,10";
-  const auto start = std::chrono::steady_clock::now();
   CommandResult slow = Cli({"--timeout", "1.5", "rank", path, path, "--src-points", eleven,
                             "--dst-points", eleven, "--search", "exhaustive", "--top", "3"});
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(slow.exit_code, 1);
   EXPECT_THAT(slow.err, HasSubstr("DEADLINE_EXCEEDED"));
-  EXPECT_LT(seconds, 10.0);
+  EXPECT_TRUE(server_->WaitForLog("exhaustive search stopped after"))
+      << "the server's search did not stop at the deadline; log:\n" << server_->LogTail();
+  EXPECT_THAT(LogLinesWith(server_->Log(), "exhaustive search stopped after"),
+              ::testing::ElementsAre(::testing::AllOf(
+                  HasSubstr("RankPermutations mesh="),
+                  ::testing::AnyOf(HasSubstr(" ms CANCELLED: "),
+                                   HasSubstr(" ms DEADLINE_EXCEEDED: ")))));
   // The server is still responsive after the stopped search.
   EXPECT_EQ(Cli({"health"}).exit_code, 0);
 }
@@ -380,6 +429,25 @@ TEST_F(IntegrationTest, EvalRunsAManifestThroughTheServer) {
   EXPECT_THAT(missing.err, HasSubstr("no-such-manifest.json"));
 }
 
+// The time of a server log line ("2024-05-01T12:00:00.123 info ..."), in seconds of the day.
+double LogLineSeconds(const std::string& line) {
+  int h = 0, m = 0;
+  double sec = 0;
+  EXPECT_EQ(std::sscanf(line.c_str(), "%*d-%*d-%*dT%d:%d:%lf", &h, &m, &sec), 3) << line;
+  return h * 3600.0 + m * 60.0 + sec;
+}
+
+// Seconds from log line `a` to log line `b` (across midnight too).
+double LogSecondsBetween(const std::string& a, const std::string& b) {
+  const double d = LogLineSeconds(b) - LogLineSeconds(a);
+  return d < 0 ? d + 86400 : d;
+}
+
+// SIGTERM while an exhaustive search runs: the server lets the call run for the grace period,
+// then cancels it; the search notices and the server exits cleanly (ServerProcess::Stop checks
+// the exit code). Ordered by events, not by sleeps: the search is running once its IC is in
+// the cache (it starts right after), and the server's log must show the call cancelled at least
+// the grace period after the shutdown began, and before the server stopped.
 TEST(IntegrationShutdownTest, SigtermCancelsInFlightSearchesAfterTheGracePeriod) {
   ServerProcess server({"--store", "memory", "--grace-seconds", "1"});
   ASSERT_TRUE(server.ok());
@@ -390,16 +458,31 @@ TEST(IntegrationShutdownTest, SigtermCancelsInFlightSearchesAfterTheGracePeriod)
     slow = RunCli({"--server", server.address(), "rank", path, path, "--src-points", eleven,
                    "--dst-points", eleven, "--search", "exhaustive"});
   });
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // the search is running
-  const auto start = std::chrono::steady_clock::now();
+  bool searching = false;
+  for (const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+       !searching && std::chrono::steady_clock::now() < until;) {
+    const CommandResult stats = RunCli({"--server", server.address(), "--json", "stats"});
+    searching = absl::StrContains(stats.out, "{\"kind\":\"ic\",\"entries\":1,");
+    if (!searching) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_TRUE(searching) << "the search never got past its IC; log:\n" << server.LogTail();
   const int status = server.Stop();
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   client.join();
   EXPECT_EQ(status, 0) << "a clean exit after SIGTERM";
-  EXPECT_LT(seconds, 6.0) << "the grace period is 1 s; the search must notice the cancellation";
   EXPECT_NE(slow.exit_code, 0);
   EXPECT_THAT(slow.err, ::testing::AnyOf(HasSubstr("CANCELLED"), HasSubstr("UNAVAILABLE")));
+  const std::string log = server.Log();
+  const std::vector<std::string> shutdown = LogLinesWith(log, "shutting down (grace 1 s)");
+  const std::vector<std::string> search = LogLinesWith(log, "RankPermutations mesh=");
+  const std::vector<std::string> stopped = LogLinesWith(log, "fuzzygeo-server stopped");
+  ASSERT_EQ(shutdown.size(), 1u) << log;
+  ASSERT_EQ(search.size(), 1u) << log;
+  ASSERT_EQ(stopped.size(), 1u) << log;
+  EXPECT_THAT(search[0], HasSubstr(" ms CANCELLED")) << "the search was cancelled, not finished";
+  EXPECT_LT(log.find(shutdown[0]), log.find(search[0]));
+  EXPECT_LT(log.find(search[0]), log.find(stopped[0]));
+  // A lower bound, which no slowness can break: the call ran for the whole grace period.
+  EXPECT_GE(LogSecondsBetween(shutdown[0], search[0]), 1.0 - 1e-3) << log;
 }
 
 TEST(IntegrationCacheTest, CacheStaysWithinItsBudgetAcrossManyMeshes) {
