@@ -3,7 +3,7 @@
 //   ICD(h) = sum_{i,j,k,l} | IC_S(s_i, s_j, s_k, s_l) - IC_h(S)(h(s_i), h(s_j), h(s_k), h(s_l)) |
 //
 // By default the sum runs over all ordered (i, j, k, l), the definition read literally (and what
-// /work/shared/BASELINES.md measured): over the P x P matrix of unordered pairs that is a weight
+// ../shared/BASELINES.md measured): over the P x P matrix of unordered pairs that is a weight
 // of 2 for each off-diagonal pair, 4 for a term between two off-diagonal pairs.
 #ifndef FUZZYGEO_CORE_IC_ICD_SCORER_H_
 #define FUZZYGEO_CORE_IC_ICD_SCORER_H_
