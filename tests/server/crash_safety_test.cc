@@ -8,8 +8,13 @@
 // thread and kill the server, either after a random delay or just after a temporary object file
 // of an in-flight upload shows up in the store (so that many kills land inside a write).
 //
-// FUZZYGEO_CRASH_SEED=N reproduces a run (the seed is printed); FUZZYGEO_CRASH_ROUNDS=N
-// changes the number of rounds (default 50).
+// A kill "with a write in flight" is one after which a temporary object file is left in the
+// store (what startup recovery must clean up). Where the kill lands is up to the scheduler, so
+// the test does not count on chance: it runs at least FUZZYGEO_CRASH_ROUNDS rounds (default 50)
+// and goes on until FUZZYGEO_CRASH_WRITE_KILLS kills (default 20) had a write in flight, and
+// fails, saying so, if that takes more than 4 times as many rounds as the larger of the two.
+//
+// FUZZYGEO_CRASH_SEED=N repeats a run's random choices (the seed is printed).
 #include <dirent.h>
 #include <signal.h>
 #include <sys/stat.h>
@@ -149,9 +154,9 @@ uint64_t SeedFromEnvironment() {
   return std::random_device{}();
 }
 
-int RoundsFromEnvironment() {
-  if (const char* s = std::getenv("FUZZYGEO_CRASH_ROUNDS")) return std::max(1, std::atoi(s));
-  return 50;
+int PositiveFromEnvironment(const char* name, int fallback) {
+  if (const char* s = std::getenv(name)) return std::max(1, std::atoi(s));
+  return fallback;
 }
 
 class CrashSafetyTest : public ::testing::Test {
@@ -242,17 +247,27 @@ class CrashSafetyTest : public ::testing::Test {
 
 TEST_F(CrashSafetyTest, AcknowledgedUploadsSurviveSigkillAndNothingPartialAppears) {
   const uint64_t seed = SeedFromEnvironment();
-  const int rounds = RoundsFromEnvironment();
-  std::printf("crash safety: seed %llu (FUZZYGEO_CRASH_SEED=%llu to repeat), %d rounds\n",
+  const int min_rounds = PositiveFromEnvironment("FUZZYGEO_CRASH_ROUNDS", 50);
+  const int write_kills = PositiveFromEnvironment("FUZZYGEO_CRASH_WRITE_KILLS", 20);
+  const int max_rounds = 4 * std::max(min_rounds, write_kills);
+  std::printf("crash safety: seed %llu (FUZZYGEO_CRASH_SEED=%llu to repeat), at least %d rounds "
+              "and %d kills with a write in flight, at most %d rounds\n",
               static_cast<unsigned long long>(seed), static_cast<unsigned long long>(seed),
-              rounds);
+              min_rounds, write_kills, max_rounds);
   std::mt19937_64 rng(seed);
   ASSERT_FALSE(store_.empty());
 
   int kills_during_write = 0, kills_waiting_for_write = 0, in_flight_at_kill = 0;
   int64_t computations_ok = 0;
   const auto t0 = Clock::now();
-  for (int round = 0; round < rounds; ++round) {
+  int rounds = 0;
+  for (; rounds < min_rounds || kills_during_write < write_kills; ++rounds) {
+    const int round = rounds;
+    if (round == max_rounds) {
+      FAIL() << "only " << kills_during_write << " of " << round << " kills had a write in "
+             << "flight (" << kills_waiting_for_write << " rounds waited for one); "
+             << write_kills << " are needed (seed " << seed << ")";
+    }
     SCOPED_TRACE(absl::StrCat("round ", round, ", seed ", seed));
     std::unique_ptr<ServerProcess> server = Start();
     ASSERT_TRUE(server->ok()) << "server did not restart on the store; log: "
@@ -371,7 +386,7 @@ TEST_F(CrashSafetyTest, AcknowledgedUploadsSurviveSigkillAndNothingPartialAppear
           std::chrono::microseconds(std::uniform_int_distribution<int>(0, 3000)(rng)));
     }
     killed = true;
-    server->Kill();
+    server->Kill();  // SIGKILL on purpose: the exit status is not checked
     stop = true;
     for (std::thread& t : threads) t.join();
     ASSERT_EQ(unexpected_errors.load(), 0);
@@ -396,7 +411,7 @@ TEST_F(CrashSafetyTest, AcknowledgedUploadsSurviveSigkillAndNothingPartialAppear
     EXPECT_EQ(up->mesh().mesh_id(), id);
     EXPECT_FALSE(up->already_stored());
   }
-  EXPECT_EQ(server->Stop(), 0);
+  EXPECT_EQ(server->Stop(), 0);  // a clean exit after SIGTERM (Stop checks it too)
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   std::printf(
       "crash safety: %d rounds in %.1f s; %d kills with a write in progress (temporary file "
@@ -406,8 +421,9 @@ TEST_F(CrashSafetyTest, AcknowledgedUploadsSurviveSigkillAndNothingPartialAppear
       rounds, seconds, kills_during_write, kills_waiting_for_write,
       acked_.size(), in_flight_at_kill, unacknowledged_but_stored_,
       static_cast<long long>(computations_ok));
-  // The kills exercised what they are meant to: interrupted writes that recovery cleaned up.
-  EXPECT_GT(kills_during_write, 0);
+  // The loop ran until this held; it is what the kills are meant to exercise: interrupted
+  // writes that recovery cleaned up.
+  EXPECT_GE(kills_during_write, write_kills);
 }
 
 }  // namespace
