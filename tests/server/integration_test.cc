@@ -378,12 +378,13 @@ TEST_F(IntegrationTest, SearchLimitsAndDeadlines) {
   EXPECT_EQ(slow.exit_code, 1);
   EXPECT_THAT(slow.err, HasSubstr("DEADLINE_EXCEEDED"));
   EXPECT_TRUE(server_->WaitForLog("exhaustive search stopped after"))
-      << "the server's search did not stop at the deadline; log:\n" << server_->LogTail();
-  EXPECT_THAT(LogLinesWith(server_->Log(), "exhaustive search stopped after"),
-              ::testing::ElementsAre(::testing::AllOf(
-                  HasSubstr("RankPermutations mesh="),
-                  ::testing::AnyOf(HasSubstr(" ms CANCELLED: "),
-                                   HasSubstr(" ms DEADLINE_EXCEEDED: ")))));
+      << "the server's search did not stop at the deadline; log:\n"
+      << server_->LogTail();
+  EXPECT_THAT(
+      LogLinesWith(server_->Log(), "exhaustive search stopped after"),
+      ::testing::ElementsAre(::testing::AllOf(
+          HasSubstr("RankPermutations mesh="),
+          ::testing::AnyOf(HasSubstr(" ms CANCELLED: "), HasSubstr(" ms DEADLINE_EXCEEDED: ")))));
   // The server is still responsive after the stopped search.
   EXPECT_EQ(Cli({"health"}).exit_code, 0);
 }

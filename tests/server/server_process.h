@@ -6,7 +6,8 @@
 // server exited with the expected code (0 by default: a clean shutdown after SIGTERM). A
 // sanitizer or leak report ends the server with a non-zero code, so it fails the test that
 // started the server. A server that exits by itself before it is stopped (e.g. during startup)
-// is checked the same way when the object is destroyed. The only unchecked exit is Kill(): the test asked for SIGKILL.
+// is checked the same way when the object is destroyed. The only unchecked exit is Kill(): the
+// test asked for SIGKILL.
 #ifndef FUZZYGEO_TESTS_SERVER_SERVER_PROCESS_H_
 #define FUZZYGEO_TESTS_SERVER_SERVER_PROCESS_H_
 

@@ -216,10 +216,13 @@ TEST(DerivedCacheTest, WaiterGivesUpAtItsDeadline) {
   StopCondition stop;
   stop.set_timeout(std::chrono::milliseconds(100));
   int computed_by_waiter = 0;
-  auto r = cache.GetOrCompute<Value>("x", "slow", [&] {
-    ++computed_by_waiter;
-    return Make(2, 10);
-  }, stop);
+  auto r = cache.GetOrCompute<Value>(
+      "x", "slow",
+      [&] {
+        ++computed_by_waiter;
+        return Make(2, 10);
+      },
+      stop);
   waiter_returned.set_value();
   owner.join();
   EXPECT_TRUE(owner_released) << "the waiter returned only after the computation finished";

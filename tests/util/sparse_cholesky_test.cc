@@ -108,7 +108,8 @@ TEST_P(SparseCholeskySolveTest, ConcurrentSolvesShareOneFactor) {
     threads.emplace_back([&, t] {
       Eigen::MatrixXd x;
       for (int r = 0; r < 20; ++r) {
-        const Eigen::MatrixXd x_true = KnownSolution(static_cast<int>(a.rows()), 1 + t, 1000 * t + r);
+        const Eigen::MatrixXd x_true =
+            KnownSolution(static_cast<int>(a.rows()), 1 + t, 1000 * t + r);
         (*factor)->Solve(a * x_true, &x);
         worst[t] = std::max(worst[t], (x - x_true).norm() / x_true.norm());
       }
