@@ -27,7 +27,7 @@ if(FUZZYGEO_FUZZ)
 else()
   add_executable(fuzz_replay_test fuzz_replay_test.cc)
   target_compile_options(fuzz_replay_test PRIVATE ${FUZZYGEO_WARNINGS})
-  target_link_libraries(fuzz_replay_test PRIVATE fuzzygeo_fuzz_targets GTest::gtest_main)
+  target_link_libraries(fuzz_replay_test PRIVATE fuzzygeo_fuzz_targets GTest::gtest_main GTest::gmock)
   target_compile_definitions(fuzz_replay_test PRIVATE
     FUZZYGEO_FUZZ_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   gtest_discover_tests(fuzz_replay_test DISCOVERY_TIMEOUT ${FUZZYGEO_DISCOVERY_TIMEOUT}

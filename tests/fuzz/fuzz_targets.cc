@@ -31,6 +31,7 @@ using server::RequestHandler;
 // beam search over 12 points without pruning); DEADLINE_EXCEEDED is an accepted outcome.
 constexpr auto kRequestTime = std::chrono::milliseconds(500);
 constexpr int kMaxRecords = 8;  // requests per input
+constexpr int kSeedEigenpairs = 20;  // what the upload harness asks for, within FuzzLimits
 
 // Smaller than the server's defaults so that one input runs in milliseconds; every check is
 // the same code as in production, only the numbers differ.
@@ -150,6 +151,17 @@ struct Harness {
   }
   static StopCondition Stop() { return StopCondition().set_timeout(kRequestTime); }
 
+  // CheckRefusal of the RPC `kind`, counting the outcome in the trace.
+  absl::Status Check(const absl::Status& s, RequestKind kind) {
+    if (trace != nullptr) ++(s.ok() ? trace->ok : trace->refused)[static_cast<int>(kind)];
+    return CheckRefusal(s, RequestKindName(kind));
+  }
+  // `parsed`, counting a payload that did not parse.
+  bool Parsed(bool parsed) {
+    if (!parsed && trace != nullptr) ++trace->unparsed;
+    return parsed;
+  }
+
   absl::Status Run(RequestKind kind, absl::string_view payload);
   // Uploads, and checks an accepted mesh reads back; `id` (if given) gets its id, or stays
   // empty when the upload is refused.
@@ -163,6 +175,7 @@ struct Harness {
   RequestHandler handler;
   std::vector<std::string> ids;
   std::map<std::string, int> vertices;  // #V of every mesh stored (deleted ones stay: harmless)
+  FuzzTrace* trace = nullptr;           // if set, counts what the calls reached
 };
 
 template <typename Message>
@@ -173,7 +186,7 @@ bool Parse(absl::string_view payload, Message* m) {
 absl::Status Harness::Upload(const v1::UploadHeader& header, absl::string_view bytes,
                              std::string* id) {
   absl::StatusOr<v1::UploadMeshResponse> r = handler.UploadMesh(header, bytes);
-  if (absl::Status c = CheckRefusal(r.status(), "UploadMesh"); !c.ok() || !r.ok()) return c;
+  if (absl::Status c = Check(r.status(), RequestKind::kUploadMesh); !c.ok() || !r.ok()) return c;
   const v1::MeshInfo& info = r->mesh();
   if (id != nullptr) *id = info.mesh_id();
   FUZZ_CHECK(IsMeshId(info.mesh_id()), info.mesh_id());
@@ -195,10 +208,10 @@ absl::Status Harness::Run(RequestKind kind, absl::string_view payload) {
   switch (kind) {
     case RequestKind::kGetMesh: {
       v1::GetMeshRequest r;
-      if (!Parse(payload, &r)) return absl::OkStatus();
+      if (!Parsed(Parse(payload, &r))) return absl::OkStatus();
       Alias(r.mutable_mesh_id());
       absl::StatusOr<v1::GetMeshResponse> out = handler.GetMesh(r);
-      if (absl::Status c = CheckRefusal(out.status(), "GetMesh"); !c.ok() || !out.ok()) return c;
+      if (absl::Status c = Check(out.status(), RequestKind::kGetMesh); !c.ok() || !out.ok()) return c;
       const int nv = out->mesh().stats().num_vertices();
       if (r.include_geometry()) {
         FUZZ_CHECK(out->geometry().vertices_size() == 3 * nv, "geometry size");
@@ -209,27 +222,27 @@ absl::Status Harness::Run(RequestKind kind, absl::string_view payload) {
     }
     case RequestKind::kListMeshes: {
       v1::ListMeshesRequest r;
-      if (!Parse(payload, &r)) return absl::OkStatus();
+      if (!Parsed(Parse(payload, &r))) return absl::OkStatus();
       absl::StatusOr<v1::ListMeshesResponse> out = handler.ListMeshes(r);
-      if (absl::Status c = CheckRefusal(out.status(), "ListMeshes"); !c.ok() || !out.ok()) return c;
+      if (absl::Status c = Check(out.status(), RequestKind::kListMeshes); !c.ok() || !out.ok()) return c;
       FUZZ_CHECK(out->meshes_size() == store.num_meshes(), "list and store disagree");
       return absl::OkStatus();
     }
     case RequestKind::kDeleteMesh: {
       v1::DeleteMeshRequest r;
-      if (!Parse(payload, &r)) return absl::OkStatus();
+      if (!Parsed(Parse(payload, &r))) return absl::OkStatus();
       Alias(r.mutable_mesh_id());
       absl::StatusOr<v1::DeleteMeshResponse> out = handler.DeleteMesh(r);
-      if (absl::Status c = CheckRefusal(out.status(), "DeleteMesh"); !c.ok() || !out.ok()) return c;
+      if (absl::Status c = Check(out.status(), RequestKind::kDeleteMesh); !c.ok() || !out.ok()) return c;
       FUZZ_CHECK(!store.GetInfo(r.mesh_id()).ok(), "a deleted mesh is still stored");
       return absl::OkStatus();
     }
     case RequestKind::kDetectFeatures: {
       v1::DetectFeaturesRequest r;
-      if (!Parse(payload, &r)) return absl::OkStatus();
+      if (!Parsed(Parse(payload, &r))) return absl::OkStatus();
       Alias(r.mutable_mesh_id());
       absl::StatusOr<v1::DetectFeaturesResponse> out = handler.DetectFeatures(r, Stop());
-      if (absl::Status c = CheckRefusal(out.status(), "DetectFeatures"); !c.ok() || !out.ok()) return c;
+      if (absl::Status c = Check(out.status(), RequestKind::kDetectFeatures); !c.ok() || !out.ok()) return c;
       const int nv = VerticesOf(r.mesh_id());
       FUZZ_CHECK(out->vertices_size() <= r.count(), "more features than asked for");
       FUZZ_CHECK(out->hks_size() == out->vertices_size(), "hks size");
@@ -242,7 +255,7 @@ absl::Status Harness::Run(RequestKind kind, absl::string_view payload) {
     }
     case RequestKind::kGetDistanceFields: {
       v1::GetDistanceFieldsRequest r;
-      if (!Parse(payload, &r)) return absl::OkStatus();
+      if (!Parsed(Parse(payload, &r))) return absl::OkStatus();
       Alias(r.mutable_mesh_id());
       const int nv = VerticesOf(r.mesh_id());
       int emitted = 0;
@@ -257,16 +270,16 @@ absl::Status Harness::Run(RequestKind kind, absl::string_view payload) {
         return absl::OkStatus();
       });
       if (!property.ok()) return property;
-      if (absl::Status c = CheckRefusal(s, "GetDistanceFields"); !c.ok() || !s.ok()) return c;
+      if (absl::Status c = Check(s, RequestKind::kGetDistanceFields); !c.ok() || !s.ok()) return c;
       FUZZ_CHECK(emitted == r.sources_size(), "a field per source");
       return absl::OkStatus();
     }
     case RequestKind::kGetFuzzyGeodesic: {
       v1::GetFuzzyGeodesicRequest r;
-      if (!Parse(payload, &r)) return absl::OkStatus();
+      if (!Parsed(Parse(payload, &r))) return absl::OkStatus();
       Alias(r.mutable_mesh_id());
       absl::StatusOr<v1::GetFuzzyGeodesicResponse> out = handler.GetFuzzyGeodesic(r, Stop());
-      if (absl::Status c = CheckRefusal(out.status(), "GetFuzzyGeodesic"); !c.ok() || !out.ok()) return c;
+      if (absl::Status c = Check(out.status(), RequestKind::kGetFuzzyGeodesic); !c.ok() || !out.ok()) return c;
       FUZZ_CHECK(out->values_size() == VerticesOf(r.mesh_id()), "values size");
       FUZZ_CHECK(out->sigma() > 0 && std::isfinite(out->sigma()), "sigma");
       const double m = r.points_size();
@@ -278,11 +291,11 @@ absl::Status Harness::Run(RequestKind kind, absl::string_view payload) {
     }
     case RequestKind::kGetIntersectionConfiguration: {
       v1::GetIntersectionConfigurationRequest r;
-      if (!Parse(payload, &r)) return absl::OkStatus();
+      if (!Parsed(Parse(payload, &r))) return absl::OkStatus();
       Alias(r.mutable_mesh_id());
       absl::StatusOr<v1::GetIntersectionConfigurationResponse> out =
           handler.GetIntersectionConfiguration(r, Stop());
-      if (absl::Status c = CheckRefusal(out.status(), "GetIntersectionConfiguration"); !c.ok() || !out.ok()) return c;
+      if (absl::Status c = Check(out.status(), RequestKind::kGetIntersectionConfiguration); !c.ok() || !out.ok()) return c;
       const int m = r.points_size(), p = m * (m + 1) / 2;
       FUZZ_CHECK(out->m() == m && out->num_pairs() == p, "shape");
       FUZZ_CHECK(out->matrix_size() == p * p, "matrix size");
@@ -291,11 +304,11 @@ absl::Status Harness::Run(RequestKind kind, absl::string_view payload) {
     }
     case RequestKind::kRankPermutations: {
       v1::RankPermutationsRequest r;
-      if (!Parse(payload, &r)) return absl::OkStatus();
+      if (!Parsed(Parse(payload, &r))) return absl::OkStatus();
       Alias(r.mutable_source()->mutable_mesh_id());
       Alias(r.mutable_target()->mutable_mesh_id());
       absl::StatusOr<v1::RankPermutationsResponse> out = handler.RankPermutations(r, Stop());
-      if (absl::Status c = CheckRefusal(out.status(), "RankPermutations"); !c.ok() || !out.ok()) return c;
+      if (absl::Status c = Check(out.status(), RequestKind::kRankPermutations); !c.ok() || !out.ok()) return c;
       const int m = r.source().points_size();
       if (absl::Status s = CheckScoredMaps(out->results(), m, m, r.top_k() == 0 ? 16 : r.top_k());
           !s.ok()) {
@@ -310,19 +323,19 @@ absl::Status Harness::Run(RequestKind kind, absl::string_view payload) {
     }
     case RequestKind::kBeamSearch: {
       v1::BeamSearchRequest r;
-      if (!Parse(payload, &r)) return absl::OkStatus();
+      if (!Parsed(Parse(payload, &r))) return absl::OkStatus();
       Alias(r.mutable_source()->mutable_mesh_id());
       Alias(r.mutable_target()->mutable_mesh_id());
       absl::StatusOr<v1::BeamSearchResponse> out = handler.BeamSearch(r, Stop());
-      if (absl::Status c = CheckRefusal(out.status(), "BeamSearch"); !c.ok() || !out.ok()) return c;
+      if (absl::Status c = Check(out.status(), RequestKind::kBeamSearch); !c.ok() || !out.ok()) return c;
       return CheckScoredMaps(out->results(), r.source().points_size(), r.target().points_size(),
                              r.top_k() == 0 ? 16 : r.top_k());
     }
     case RequestKind::kGetServerStats: {
       v1::GetServerStatsRequest r;
-      if (!Parse(payload, &r)) return absl::OkStatus();
+      if (!Parsed(Parse(payload, &r))) return absl::OkStatus();
       absl::StatusOr<v1::GetServerStatsResponse> out = handler.GetServerStats(r);
-      if (absl::Status c = CheckRefusal(out.status(), "GetServerStats"); !c.ok() || !out.ok()) return c;
+      if (absl::Status c = Check(out.status(), RequestKind::kGetServerStats); !c.ok() || !out.ok()) return c;
       FUZZ_CHECK(out->cache_bytes() <= out->cache_budget_bytes(), "cache over budget");
       return absl::OkStatus();
     }
@@ -331,7 +344,7 @@ absl::Status Harness::Run(RequestKind kind, absl::string_view payload) {
       const size_t header_bytes = std::min<size_t>(static_cast<uint8_t>(payload[0]),
                                                    payload.size() - 1);
       v1::UploadHeader header;
-      if (!Parse(payload.substr(1, header_bytes), &header)) return absl::OkStatus();
+      if (!Parsed(Parse(payload.substr(1, header_bytes), &header))) return absl::OkStatus();
       return Upload(header, payload.substr(1 + header_bytes));
     }
   }
@@ -355,6 +368,20 @@ const std::vector<Mesh>& SeedMeshes() {
 
 }  // namespace
 
+absl::string_view RequestKindName(RequestKind kind) {
+  static constexpr absl::string_view kNames[kNumRequestKinds] = {  // in RequestKind order
+      "GetMesh", "ListMeshes", "DeleteMesh", "DetectFeatures", "GetDistanceFields",
+      "GetFuzzyGeodesic", "GetIntersectionConfiguration", "RankPermutations", "BeamSearch",
+      "GetServerStats", "UploadMesh"};
+  return kNames[static_cast<int>(kind)];
+}
+
+int FuzzTrace::calls() const {
+  int n = meshes_accepted + meshes_refused;
+  for (int k = 0; k < kNumRequestKinds; ++k) n += ok[k] + refused[k];
+  return n;
+}
+
 std::string RequestRecord(RequestKind kind, const std::string& payload) {
   std::string out(3, '\0');
   out[0] = static_cast<char>(kind);
@@ -363,8 +390,9 @@ std::string RequestRecord(RequestKind kind, const std::string& payload) {
   return out + payload;
 }
 
-absl::Status FuzzMeshBytes(MeshFormat format, absl::string_view bytes) {
+absl::Status FuzzMeshBytes(MeshFormat format, absl::string_view bytes, FuzzTrace* trace) {
   absl::StatusOr<Mesh> mesh = ReadMeshFromBytes(bytes, format);
+  if (trace != nullptr) ++(mesh.ok() ? trace->meshes_accepted : trace->meshes_refused);
   if (!mesh.ok()) {
     FUZZ_CHECK(mesh.status().code() == absl::StatusCode::kInvalidArgument,
                mesh.status().ToString());
@@ -397,19 +425,21 @@ absl::Status Harness::RunRecords(absl::string_view bytes) {
   return absl::OkStatus();
 }
 
-absl::Status FuzzRequests(absl::string_view bytes) {
+absl::Status FuzzRequests(absl::string_view bytes, FuzzTrace* trace) {
   Harness h;
   if (absl::Status s = h.Seed(SeedMeshes()); !s.ok()) return Violation(s.ToString());
+  h.trace = trace;  // after the seeding, which is not the input's doing
   return h.RunRecords(bytes);
 }
 
-absl::Status FuzzUpload(absl::string_view bytes) {
+absl::Status FuzzUpload(absl::string_view bytes, FuzzTrace* trace) {
   if (bytes.empty()) return absl::OkStatus();
   static constexpr const char* kFormats[] = {"off", "obj", "ply", "stl"};
   v1::UploadHeader header;
   header.set_format(kFormats[static_cast<uint8_t>(bytes[0]) % 4]);
   header.set_name("fuzz");
   Harness h;
+  h.trace = trace;
   std::string id;
   if (absl::Status s = h.Upload(header, bytes.substr(1), &id); !s.ok() || id.empty()) return s;
   absl::StatusOr<v1::UploadMeshResponse> again = h.handler.UploadMesh(header, bytes.substr(1));
@@ -440,11 +470,15 @@ absl::Status FuzzUpload(absl::string_view bytes) {
   rank.mutable_source()->set_mesh_id(id);
   points(rank.mutable_source()->mutable_points(), three);
   *rank.mutable_target() = rank.source();
+  // The HKS term is off, but the handler checks its eigenpair count (default 100) against
+  // --max-eigenpairs all the same (reported): within the limit, the ranking runs.
+  rank.mutable_scoring()->mutable_hks()->set_num_eigenpairs(kSeedEigenpairs);
   requests += RequestRecord(RequestKind::kRankPermutations, rank.SerializeAsString());
   v1::DetectFeaturesRequest features;
   features.set_mesh_id(id);
   features.set_count(3);
-  features.set_num_eigenpairs(std::min(20, std::max(2, nv - 1)));
+  // k eigenpairs need k + 2 vertices with area (a tetrahedron: 2).
+  features.set_num_eigenpairs(std::min(kSeedEigenpairs, std::max(2, nv - 2)));
   requests += RequestRecord(RequestKind::kDetectFeatures, features.SerializeAsString());
   return h.RunRecords(requests);
 }

@@ -74,6 +74,7 @@ std::string Record(RequestKind kind, const google::protobuf::Message& m) {
 
 // The star ("b") has its 8 tips among its first 12 vertices (icosahedron directions).
 void PointSet(v1::PointSet* p, const std::string& mesh, std::vector<int> points) {
+  p->Clear();
   p->set_mesh_id(mesh);
   for (int v : points) p->add_points(v);
 }
@@ -133,6 +134,9 @@ void WriteRequests(const std::string& dir) {
   PointSet(rank.mutable_target(), "b", {0, 1, 2, 3, 4, 5});
   rank.set_top_k(4);
   rank.set_search(v1::SEARCH_METHOD_EXACT);
+  // Within the harness's --max-eigenpairs (24): the handler checks the HKS term's eigenpairs
+  // (default 100) even when the term is off, and would refuse every ranking (reported).
+  rank.mutable_scoring()->mutable_hks()->set_num_eigenpairs(20);
   v1::Map* identity = rank.add_rank_of();
   for (int i = 0; i < 6; ++i) identity->add_map(i);
   Write(dir, "rank_exact_icd", Record(RequestKind::kRankPermutations, rank));
@@ -149,6 +153,7 @@ void WriteRequests(const std::string& dir) {
   beam.set_prune_from_level(3);
   beam.set_beam_width(50);
   beam.mutable_scoring()->mutable_distance()->set_method(v1::DISTANCE_METHOD_DIJKSTRA);
+  beam.mutable_scoring()->mutable_hks()->set_num_eigenpairs(20);  // as for rank, above
   Write(dir, "beam_search", Record(RequestKind::kBeamSearch, beam));
 
   // An upload followed by a question about what it stored.
