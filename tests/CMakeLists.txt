@@ -52,7 +52,8 @@ if(TARGET fuzzygeo_server)
   fuzzygeo_test(concurrency_test server/concurrency_test.cc)
   target_link_libraries(concurrency_test PRIVATE fuzzygeo_server_test_support fuzzygeo_client)
   add_dependencies(concurrency_test fuzzygeo-server)
-  # SIGKILLs the real server 50 times mid-upload: 16-28 s on 2 cores (sanitized: allow 5x+).
+  # SIGKILLs the real server at least 50 times mid-upload, until 20 kills landed inside a
+  # write: 16-35 s on 2 cores (sanitized: allow 5x+).
   # Label "crash": ctest -L crash.
   if(FUZZYGEO_SANITIZE)
     set(FUZZYGEO_CRASH_TEST_TIMEOUT 900)
