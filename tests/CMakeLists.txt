@@ -67,6 +67,20 @@ if(TARGET fuzzygeo_server)
   add_dependencies(crash_safety_test fuzzygeo-server)
   gtest_discover_tests(crash_safety_test DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT ${FUZZYGEO_CRASH_TEST_TIMEOUT} LABELS "crash;server")
+  # Runs README.md's console sessions against the real server and CLI (label "readme"). The
+  # README is a dependency of the test's object, so the build after an edit of README.md
+  # rebuilds the test and lists its sessions again: a new block is a new test case.
+  add_executable(readme_sessions_test readme/readme_sessions_test.cc)
+  set_property(SOURCE readme/readme_sessions_test.cc APPEND PROPERTY OBJECT_DEPENDS
+               ${PROJECT_SOURCE_DIR}/README.md)
+  target_compile_options(readme_sessions_test PRIVATE ${FUZZYGEO_WARNINGS})
+  target_link_libraries(readme_sessions_test PRIVATE fuzzygeo_server_test_support absl::strings
+                        GTest::gtest_main GTest::gmock)
+  target_compile_definitions(readme_sessions_test PRIVATE
+    FUZZYGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" FUZZYGEO_CLI_BINARY="$<TARGET_FILE:fuzzygeo>")
+  add_dependencies(readme_sessions_test fuzzygeo-server fuzzygeo)
+  gtest_discover_tests(readme_sessions_test DISCOVERY_TIMEOUT ${FUZZYGEO_DISCOVERY_TIMEOUT}
+                       PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT} LABELS "readme;server")
 endif()
 fuzzygeo_test(features_test features/laplace_beltrami_test.cc features/heat_kernel_signature_test.cc
               features/persistence_test.cc features/feature_points_test.cc
