@@ -76,13 +76,12 @@ std::string Record(RequestKind kind, const google::protobuf::Message& m) {
 void PointSet(v1::PointSet* p, const std::string& mesh, std::vector<int> points) {
   p->Clear();
   p->set_mesh_id(mesh);
-  for (int v : points) p->add_points(v);
+  for (int v : points) p->add_vertex_ids(v);
 }
 
 void WriteRequests(const std::string& dir) {
   v1::GetMeshRequest get;
   get.set_mesh_id("a");
-  get.set_include_geometry(true);
   Write(dir, "get_mesh", Record(RequestKind::kGetMesh, get));
   Write(dir, "list_and_stats", Record(RequestKind::kListMeshes, v1::ListMeshesRequest()) +
                                    Record(RequestKind::kGetServerStats, v1::GetServerStatsRequest()));
@@ -101,8 +100,8 @@ void WriteRequests(const std::string& dir) {
 
   v1::GetDistanceFieldsRequest distances;
   distances.set_mesh_id("a");
-  distances.add_sources(0);
-  distances.add_sources(17);
+  distances.add_source_vertex_ids(0);
+  distances.add_source_vertex_ids(17);
   distances.mutable_distance()->set_method(v1::DISTANCE_METHOD_DIJKSTRA);
   Write(dir, "distances_dijkstra", Record(RequestKind::kGetDistanceFields, distances));
   distances.set_mesh_id("c");
@@ -112,18 +111,18 @@ void WriteRequests(const std::string& dir) {
 
   v1::GetFuzzyGeodesicRequest fuzzy;
   fuzzy.set_mesh_id("a");
-  fuzzy.add_points(0);
-  fuzzy.add_points(11);
+  fuzzy.add_vertex_ids(0);
+  fuzzy.add_vertex_ids(11);
   fuzzy.mutable_sigma()->set_fraction_of_diameter(0.1);
   Write(dir, "fuzzy_pair", Record(RequestKind::kGetFuzzyGeodesic, fuzzy));
-  fuzzy.add_points(5);
+  fuzzy.add_vertex_ids(5);
   fuzzy.set_sum_all_pairs(true);
   fuzzy.mutable_sigma()->set_absolute(0.2);
   Write(dir, "fuzzy_sum", Record(RequestKind::kGetFuzzyGeodesic, fuzzy));
 
   v1::GetIntersectionConfigurationRequest ic;
   ic.set_mesh_id("b");
-  for (int v : {0, 1, 2, 3, 4}) ic.add_points(v);
+  for (int v : {0, 1, 2, 3, 4}) ic.add_vertex_ids(v);
   ic.mutable_ic()->set_p_norm(4);
   ic.mutable_ic()->set_normalization(v1::IC_NORMALIZATION_COSINE);
   ic.mutable_ic()->mutable_sigma()->set_fraction_of_diameter(0.05);
@@ -137,8 +136,8 @@ void WriteRequests(const std::string& dir) {
   // Within the harness's --max-eigenpairs (24): the handler checks the HKS term's eigenpairs
   // (default 100) even when the term is off, and would refuse every ranking (reported).
   rank.mutable_scoring()->mutable_hks()->set_num_eigenpairs(20);
-  v1::Map* identity = rank.add_rank_of();
-  for (int i = 0; i < 6; ++i) identity->add_map(i);
+  v1::PointMap* identity = rank.add_rank_of();
+  for (int i = 0; i < 6; ++i) identity->add_target_positions(i);
   Write(dir, "rank_exact_icd", Record(RequestKind::kRankPermutations, rank));
   rank.set_search(v1::SEARCH_METHOD_EXHAUSTIVE);
   rank.mutable_scoring()->set_scorer(v1::SCORER_GDD);
@@ -158,7 +157,7 @@ void WriteRequests(const std::string& dir) {
 
   // An upload followed by a question about what it stored.
   v1::UploadHeader header;
-  header.set_format("off");
+  header.set_format(v1::MESH_FORMAT_OFF);
   header.set_name("tetrahedron");
   const std::string h = header.SerializeAsString();
   const std::string tetra = "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n";
