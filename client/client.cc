@@ -283,6 +283,32 @@ absl::StatusOr<DetectedFeatures> FuzzyGeoClient::DetectFeatures(
   return out;
 }
 
+absl::StatusOr<ShapeMatch> FuzzyGeoClient::MatchShapes(const v1::MatchShapesRequest& request) {
+  Collected<v1::MatchShapesResponse> collected;
+  absl::Status status = Call(request.source_mesh_id(), [&](grpc::ClientContext* ctx) {
+    auto reader = stub_->MatchShapes(ctx, request);
+    return Collect(reader.get(), &collected);
+  });
+  if (!status.ok()) return status;
+  ShapeMatch out;
+  out.response = std::move(collected.first);
+  if (request.dense()) {
+    const int64_t nv = out.response.source_num_vertices();
+    out.dense_map.resize(nv);
+    out.dense_confidence.resize(nv);
+    if (absl::Status s = DecodeArray(collected.arrays, "dense_map", nv, out.dense_map.data());
+        !s.ok()) {
+      return s;
+    }
+    if (absl::Status s =
+            DecodeArray(collected.arrays, "dense_confidence", nv, out.dense_confidence.data());
+        !s.ok()) {
+      return s;
+    }
+  }
+  return out;
+}
+
 absl::StatusOr<Eigen::MatrixXd> FuzzyGeoClient::GetDistanceFields(
     const v1::GetDistanceFieldsRequest& request) {
   Collected<v1::GetDistanceFieldsResponse> collected;

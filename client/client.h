@@ -57,6 +57,13 @@ struct DetectedFeatures {
   Eigen::VectorXd hks_field;            // #V, empty unless include_hks_field
 };
 
+// MatchShapes: the sparse correspondence and its alternatives, and with `dense` the map.
+struct ShapeMatch {
+  v1::MatchShapesResponse response;  // best, alternatives, counts, seconds (no chunk)
+  std::vector<int32_t> dense_map;    // #V_source target vertex ids; empty unless dense
+  Eigen::VectorXd dense_confidence;  // #V_source in (0, 1]; empty unless dense
+};
+
 // GetFuzzyGeodesic: one value per vertex and the absolute sigma used.
 struct FuzzyGeodesicField {
   Eigen::VectorXd values;  // #V
@@ -96,6 +103,7 @@ class FuzzyGeoClient {
   absl::StatusOr<v1::ListMeshesResponse> ListMeshes();
   absl::Status DeleteMesh(const std::string& id);
   absl::StatusOr<DetectedFeatures> DetectFeatures(const v1::DetectFeaturesRequest& r);
+  absl::StatusOr<ShapeMatch> MatchShapes(const v1::MatchShapesRequest& r);
   // #V x k: column j = the distances to r.source_vertex_ids(j).
   absl::StatusOr<Eigen::MatrixXd> GetDistanceFields(const v1::GetDistanceFieldsRequest& r);
   absl::StatusOr<FuzzyGeodesicField> GetFuzzyGeodesic(const v1::GetFuzzyGeodesicRequest& r);

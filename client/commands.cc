@@ -655,4 +655,109 @@ int Beam(const GlobalArgs& g, const BeamArgs& a) {
   });
 }
 
+namespace {
+
+void MatchesJson(const v1::SparseCorrespondence& c, JsonWriter& j) {
+  j.Key("matches").BeginArray();
+  for (const v1::VertexMatch& m : c.matches()) {
+    j.BeginObject().Key("source").Int(m.source_vertex_id()).Key("target").Int(m.target_vertex_id());
+    j.Key("confidence").Double(m.confidence()).EndObject();
+  }
+  j.EndArray().Key("score").Double(c.score());
+}
+
+std::string MatchesText(const v1::SparseCorrespondence& c) {
+  std::string t;
+  for (const v1::VertexMatch& m : c.matches()) {
+    absl::StrAppend(&t, t.empty() ? "" : " ", m.source_vertex_id(), "->", m.target_vertex_id());
+  }
+  return t;
+}
+
+}  // namespace
+
+int Match(const GlobalArgs& g, const MatchArgs& a) {
+  return RunVerb(g, [&](FuzzyGeoClient& client, Output& out) -> absl::Status {
+    if (!a.dense.empty()) {
+      absl::StatusOr<FieldFormat> f = FieldFormatFromPath(a.dense);
+      if (!f.ok()) return f.status();
+      if (*f == FieldFormat::kPly) {
+        return absl::InvalidArgumentError("--dense: write the map as .npy or .csv");
+      }
+    }
+    absl::StatusOr<std::string> source = Resolve(client, a.source);
+    if (!source.ok()) return source.status();
+    absl::StatusOr<std::string> target = Resolve(client, a.target);
+    if (!target.ok()) return target.status();
+    v1::MatchShapesRequest request;
+    request.set_source_mesh_id(*source);
+    request.set_target_mesh_id(*target);
+    request.set_min_features(a.min_features);
+    request.set_max_features(a.max_features);
+    request.set_min_relative_persistence(a.min_relative_persistence);
+    if (a.extra_target_features >= 0) request.set_extra_target_features(a.extra_target_features);
+    request.set_alternative_margin(a.alternative_margin);
+    if (a.max_alternatives >= 0) request.set_max_alternatives(a.max_alternatives);
+    request.set_dense(!a.dense.empty());
+    absl::StatusOr<ShapeMatch> match = client.MatchShapes(request);
+    if (!match.ok()) return match.status();
+    const v1::MatchShapesResponse& r = match->response;
+    if (!a.dense.empty()) {
+      Eigen::MatrixXd columns(match->dense_map.size(), 2);
+      for (size_t v = 0; v < match->dense_map.size(); ++v) {
+        columns(v, 0) = match->dense_map[v];
+        columns(v, 1) = match->dense_confidence[v];
+      }
+      if (absl::Status s =
+              WriteFieldFile(client, a.source, *source, a.dense, columns, {"target", "confidence"});
+          !s.ok()) {
+        return s;
+      }
+    }
+    const v1::MatchStageSeconds& sec = r.seconds();
+    JsonWriter& j = out.json;
+    j.BeginObject();
+    MatchesJson(r.best(), j);
+    j.Key("alternatives").BeginArray();
+    for (const v1::SparseCorrespondence& alt : r.alternatives()) {
+      j.BeginObject();
+      MatchesJson(alt, j);
+      j.EndObject();
+    }
+    j.EndArray();
+    j.Key("source_features").Int(r.source_features()).Key("target_features").Int(
+        r.target_features());
+    j.Key("timings").BeginObject().Key("spectrum").Double(sec.spectrum());
+    j.Key("solver").Double(sec.solver()).Key("features").Double(sec.features());
+    j.Key("search").Double(sec.search()).Key("dense").Double(sec.dense());
+    j.Key("total").Double(sec.total()).EndObject();
+    j.Key("cache").BeginObject().Key("hits").Int(r.cache_hits()).Key("misses").Int(
+        r.cache_misses()).EndObject();
+    if (!a.dense.empty()) j.Key("dense").String(a.dense);
+    j.EndObject();
+
+    std::string& t = out.text;
+    absl::StrAppendFormat(&t, "%d source features -> %d target features; score %.6g\n",
+                          r.source_features(), r.target_features(), r.best().score());
+    absl::StrAppendFormat(&t, "%-8s %-8s %s\n", "source", "target", "confidence");
+    for (const v1::VertexMatch& m : r.best().matches()) {
+      absl::StrAppendFormat(&t, "%-8d %-8d %.3f\n", m.source_vertex_id(), m.target_vertex_id(),
+                            m.confidence());
+    }
+    if (r.alternatives_size() > 0) {
+      absl::StrAppendFormat(&t, "alternatives (the score cannot tell them apart):\n");
+      for (const v1::SparseCorrespondence& alt : r.alternatives()) {
+        absl::StrAppendFormat(&t, "  score %.6g: %s\n", alt.score(), MatchesText(alt));
+      }
+    }
+    absl::StrAppendFormat(&t,
+                          "seconds: spectrum %.3f, solver %.3f, features %.3f, search %.3f, "
+                          "dense %.3f, total %.3f; cache hits %d, misses %d\n",
+                          sec.spectrum(), sec.solver(), sec.features(), sec.search(), sec.dense(),
+                          sec.total(), r.cache_hits(), r.cache_misses());
+    if (!a.dense.empty()) absl::StrAppend(&t, "wrote ", a.dense, "\n");
+    return absl::OkStatus();
+  });
+}
+
 }  // namespace fuzzygeo::client

@@ -54,6 +54,17 @@ struct FeaturesArgs {
 };
 int Features(const GlobalArgs& g, const FeaturesArgs& a);
 
+struct MatchArgs {
+  std::string source, target;  // mesh files or ids
+  int min_features = 0, max_features = 0;  // 0: core's defaults
+  double min_relative_persistence = 0;     // 0: core's default
+  int extra_target_features = -1;          // -1: unset (core's default)
+  double alternative_margin = 0;           // 0: core's default
+  int max_alternatives = -1;               // -1: unset
+  std::string dense;  // optional: the dense map as .npy / .csv (columns target, confidence)
+};
+int Match(const GlobalArgs& g, const MatchArgs& a);
+
 struct DistancesArgs {
   std::string mesh;
   std::string from;  // comma-separated vertex ids

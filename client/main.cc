@@ -171,6 +171,24 @@ int main(int argc, char** argv) {
   features->add_option("--out", fa.out, "also write the HKS field (.ply, .csv, .npy)");
   features->callback([&] { code = Features(g, fa); });
 
+  MatchArgs ma;
+  auto* match = app.add_subcommand(
+      "match", "match two shapes without landmarks: sparse correspondence, alternatives, dense map");
+  match->add_option("source", ma.source, "source mesh file or id")->required();
+  match->add_option("target", ma.target, "target mesh file or id")->required();
+  match->add_option("--min-features", ma.min_features, "fewest feature points m (0: default)");
+  match->add_option("--max-features", ma.max_features, "most feature points m (0: default)");
+  match->add_option("--min-persistence", ma.min_relative_persistence,
+                    "relative persistence a feature point needs, in (0, 1] (0: default)");
+  match->add_option("--extra-target", ma.extra_target_features,
+                    "m' minus the target's own count (default: core's)");
+  match->add_option("--alternative-margin", ma.alternative_margin,
+                    "relative score margin of the alternatives (0: default)");
+  match->add_option("--max-alternatives", ma.max_alternatives, "at most this many (default: core's)");
+  match->add_option("--dense", ma.dense,
+                    "also the dense map, written as .npy or .csv (columns target, confidence)");
+  match->callback([&] { code = Match(g, ma); });
+
   DistancesArgs da;
   auto* distances = app.add_subcommand("distances", "geodesic distance fields");
   distances->add_option("mesh", da.mesh, "mesh file or id")->required();

@@ -22,6 +22,7 @@ add_library(fuzzygeo_server STATIC
   postgres_connection.cc
   postgres_mesh_store.cc
   search_handlers.cc
+  match_handlers.cc
   server.cc
   service.cc
 )

@@ -36,6 +36,15 @@ class CachedPipeline final : public DerivedData {
 
   ComputeGate& gate() { return gate_; }
 
+  // A value of a kind beyond the pipeline's stages (core/match's feature sets and dense-map
+  // proxies), memoised and computed in a slot like them. Keys start with "<mesh id>|".
+  absl::StatusOr<std::shared_ptr<const void>> Memoised(absl::string_view kind,
+                                                       const std::string& key,
+                                                       absl::FunctionRef<Computed()> compute,
+                                                       const StopCondition& stop) {
+    return GetOrCompute(kind, key, compute, stop);
+  }
+
  protected:
   absl::StatusOr<std::shared_ptr<const void>> GetOrCompute(
       absl::string_view kind, const std::string& key, absl::FunctionRef<Computed()> compute,

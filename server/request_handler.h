@@ -4,7 +4,7 @@
 // driven by the gRPC service (service.h), by tests and by fuzzers. The methods are defined by
 // RPC group: mesh_handlers.cc (upload, get, list, delete, stats), field_handlers.cc (feature
 // points, distance fields, fuzzy geodesics, intersection configurations) and
-// search_handlers.cc (permutation ranking, beam search).
+// search_handlers.cc (permutation ranking, beam search), match_handlers.cc (MatchShapes).
 #ifndef FUZZYGEO_SERVER_REQUEST_HANDLER_H_
 #define FUZZYGEO_SERVER_REQUEST_HANDLER_H_
 
@@ -69,6 +69,10 @@ class RequestHandler {
                                                     const StopCondition& stop);
   absl::Status DetectFeatures(const v1::DetectFeaturesRequest& request, const StopCondition& stop,
                               const Emit<v1::DetectFeaturesResponse>& emit);
+  // MatchShapes (match_handlers.cc): the sparse correspondence, alternatives, optionally the
+  // dense map in chunks.
+  absl::Status MatchShapes(const v1::MatchShapesRequest& request, const StopCondition& stop,
+                           const Emit<v1::MatchShapesResponse>& emit);
   absl::StatusOr<v1::GetServerStatsResponse> GetServerStats(
       const v1::GetServerStatsRequest& request);
 

@@ -223,6 +223,16 @@ grpc::Status FuzzyGeoService::DetectFeatures(grpc::ServerContext* ctx,
   return log.Finish(handler_->DetectFeatures(*request, StopFor(ctx), WriteTo(writer)));
 }
 
+grpc::Status FuzzyGeoService::MatchShapes(grpc::ServerContext* ctx,
+                                          const v1::MatchShapesRequest* request,
+                                          grpc::ServerWriter<v1::MatchShapesResponse>* writer) {
+  RequestLog log(handler_, "MatchShapes",
+                 absl::StrCat(Short(request->source_mesh_id()), " -> ",
+                              Short(request->target_mesh_id())));
+  const CallWatchdog::Watch watch = Watch(ctx);
+  return log.Finish(handler_->MatchShapes(*request, StopFor(ctx), WriteTo(writer)));
+}
+
 grpc::Status FuzzyGeoService::GetDistanceFields(
     grpc::ServerContext* ctx, const v1::GetDistanceFieldsRequest* request,
     grpc::ServerWriter<v1::GetDistanceFieldsResponse>* writer) {

@@ -70,6 +70,8 @@ class FuzzyGeoService final : public v1::FuzzyGeo::Service {
                           v1::DeleteMeshResponse* response) override;
   grpc::Status DetectFeatures(grpc::ServerContext* ctx, const v1::DetectFeaturesRequest* request,
                               grpc::ServerWriter<v1::DetectFeaturesResponse>* writer) override;
+  grpc::Status MatchShapes(grpc::ServerContext* ctx, const v1::MatchShapesRequest* request,
+                           grpc::ServerWriter<v1::MatchShapesResponse>* writer) override;
   grpc::Status GetDistanceFields(grpc::ServerContext* ctx,
                                  const v1::GetDistanceFieldsRequest* request,
                                  grpc::ServerWriter<v1::GetDistanceFieldsResponse>* writer) override;

@@ -82,6 +82,15 @@ int ChooseFeatureCount(absl::Span<const double> relative_persistence,
                        const FeatureCountOptions& options);
 
 struct SparseMatchOptions {
+  // The defaults of hks_weight and distance_weight are cross-validated: of the 24
+  // configurations of a grid over hks_weight, distance_weight, max_outliers and residual_weight
+  // with SparseFeatureOptions::min_separation = 0, the one with the best mean fraction of sparse
+  // matches within 0.10 (with the symmetry group) over the six SHREC'07 development manifests,
+  // also the choice of 5 of the 6 leave-one-category-out folds (bench/sparse_tuner --grid;
+  // /work/notes figures in the branch's report). min_separation = 0.2 measured better on
+  // SHREC'07 (82.2% vs 78.7%) but leaves one feature point on generated stars, where the heat
+  // method returns d = 0 over much of the mesh; it is left off until that is fixed.
+
   // --- 1. feature counts
   FeatureCountOptions count;
   // m = the source's own count + extra_source_features (capped by its candidates): points the
@@ -99,10 +108,10 @@ struct SparseMatchOptions {
                   .sigma = Sigma::FractionOfDiameter(0.05),
                   .normalization = IcNormalization::kCosine};
   // lambda of ICD + lambda HKS, per ICD term (UnaryWeightPerIcdTerm); 0 = ICD alone.
-  double hks_weight = 0.1;
+  double hks_weight = 0.3;
   // mu of a second unary term, mu times the RMS difference of the two points' distance-
   // distribution descriptors (SparseFeatures::distance_quantiles), per ICD term; 0 = off.
-  double distance_weight = 0.0;
+  double distance_weight = 0.1;
 
   // --- 3. search
   SparseSearchMethod search = SparseSearchMethod::kBeam;

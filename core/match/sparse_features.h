@@ -46,7 +46,7 @@ struct SparseFeatureOptions {
   // Smallest geodesic distance between two candidates, in units of sqrt(surface area): a
   // maximum closer than that to a more persistent candidate is skipped (FeatureOptions::
   // min_separation), so that one extremity (a hand and its fingers) gives one candidate.
-  // 0 = no constraint.
+  // 0 = no constraint (see SparseMatchOptions on 0.2).
   double min_separation = 0;
   // The per-candidate descriptor of the HKS unary term (ICD + lambda HKS).
   HksDescriptorOptions descriptor;

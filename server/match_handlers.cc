@@ -1,0 +1,266 @@
+// RequestHandler: MatchShapes (issue 13), two meshes in, the automatic sparse correspondence,
+// its alternatives and optionally the dense map out. Every per-mesh stage is memoised in the
+// server's cache through the cached pipeline: the spectrum and distance solver (the
+// pipeline's own stages, shared with every other RPC on the mesh), the feature set
+// ("sparse_features") and the dense map's proxy ("dense_mesh"); only the per-pair search and
+// the dense map itself run on every call.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "core/match/dense_match.h"
+#include "core/match/sparse_correspondence.h"
+#include "core/match/sparse_features.h"
+#include "server/array_chunks.h"
+#include "server/request_handler.h"
+
+namespace fuzzygeo::server {
+namespace {
+
+// Forwards to the cached pipeline and counts, per lookup, whether it was answered from the
+// cache (a hit) or computed (a miss), for the response's cache_hits / cache_misses.
+class CountingData final : public DerivedData {
+ public:
+  explicit CountingData(CachedPipeline* inner) : inner_(inner) {}
+  int hits = 0, misses = 0;
+
+  // A value of a kind beyond the pipeline's stages, memoised the same way.
+  template <typename T>
+  absl::StatusOr<std::shared_ptr<const T>> Memo(absl::string_view kind, const std::string& key,
+                                                absl::FunctionRef<Computed()> compute,
+                                                const StopCondition& stop) {
+    absl::StatusOr<std::shared_ptr<const void>> v = GetOrCompute(kind, key, compute, stop);
+    if (!v.ok()) return v.status();
+    return std::static_pointer_cast<const T>(*std::move(v));
+  }
+
+ protected:
+  absl::StatusOr<std::shared_ptr<const void>> GetOrCompute(
+      absl::string_view kind, const std::string& key, absl::FunctionRef<Computed()> compute,
+      const StopCondition& stop) override {
+    bool computed = false;
+    absl::StatusOr<std::shared_ptr<const void>> v = inner_->Memoised(
+        kind, key,
+        [&]() -> Computed {
+          computed = true;
+          return compute();
+        },
+        stop);
+    ++(computed ? misses : hits);
+    return v;
+  }
+
+ private:
+  CachedPipeline* inner_;
+};
+
+void ToProto(const SparseMap& map, v1::SparseCorrespondence* out) {
+  for (const SparseMatch& m : map.matches) {
+    v1::VertexMatch* vm = out->add_matches();
+    vm->set_source_vertex_id(m.source);
+    vm->set_target_vertex_id(m.target);
+    vm->set_confidence(m.confidence);
+  }
+  out->set_score(map.score);
+  out->set_score_icd(map.score_icd);
+  out->set_residual(map.residual);
+}
+
+// The request's options over core's defaults (SparseMatchOptions{}), checked against the
+// server's limits; core validates the rest (naming the field).
+absl::StatusOr<SparseMatchOptions> MatchOptions(const v1::MatchShapesRequest& r,
+                                                const HandlerLimits& limits) {
+  SparseMatchOptions o;
+  if (r.min_features() < 0 || r.max_features() < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        r.min_features() < 0 ? "min_features = " : "max_features = ",
+        r.min_features() < 0 ? r.min_features() : r.max_features(), " must be >= 3 (0 = default)"));
+  }
+  if (r.min_features() != 0) o.count.min_count = r.min_features();
+  if (r.max_features() != 0) o.count.max_count = r.max_features();
+  if (o.count.max_count < o.count.min_count) {
+    return absl::InvalidArgumentError(absl::StrCat("max_features = ", o.count.max_count,
+                                                   " is below min_features = ",
+                                                   o.count.min_count));
+  }
+  if (r.min_relative_persistence() != 0) {
+    o.count.min_relative_persistence = r.min_relative_persistence();
+  }
+  if (r.has_extra_target_features()) o.extra_target_features = r.extra_target_features();
+  if (o.count.max_count + std::max(o.extra_target_features, o.min_extra_target_features) >
+      limits.max_beam_target_points) {
+    return OverLimit("max_features + extra_target_features",
+                     o.count.max_count + o.extra_target_features, limits.max_beam_target_points,
+                     "--max-beam-target-points");
+  }
+  if (r.alternative_margin() != 0) o.alternative_margin = r.alternative_margin();
+  if (r.has_max_alternatives()) o.max_alternatives = r.max_alternatives();
+  if (o.max_alternatives > limits.max_top_k) {
+    return OverLimit("max_alternatives", o.max_alternatives, limits.max_top_k, "--max-top-k");
+  }
+  return o;
+}
+
+}  // namespace
+
+absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
+                                         const StopCondition& stop,
+                                         const Emit<v1::MatchShapesResponse>& emit) {
+  const auto start = std::chrono::steady_clock::now();
+  auto since = [](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  };
+  if (absl::Status s = CheckMeshId(request.source_mesh_id(), "source_mesh_id"); !s.ok()) return s;
+  if (absl::Status s = CheckMeshId(request.target_mesh_id(), "target_mesh_id"); !s.ok()) return s;
+  absl::StatusOr<SparseMatchOptions> options = MatchOptions(request, limits_);
+  if (!options.ok()) return options.status();
+  options->stop = stop;
+  const SparseShapeOptions shape_options;  // core's defaults (the cross-validated ones)
+
+  CountingData data(&pipeline_);
+  SparseTimings timings;
+  SparseShape shapes[2];
+  const std::string* ids[2] = {&request.source_mesh_id(), &request.target_mesh_id()};
+  const char* sides[2] = {"source", "target"};
+  for (int side = 0; side < 2; ++side) {
+    absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(*ids[side], stop);
+    if (!mesh.ok()) return mesh.status();
+    SparseShape& shape = shapes[side];
+    shape.mesh = *mesh;
+    // The spectrum and solver from the pipeline (cached), then the feature set (cached).
+    SparseShape stages = shape;
+    {
+      SparseTimings t;
+      // PrepareSparseShape fills only what a shape lacks: a placeholder feature set makes it
+      // stop at the stages, and the features come from the cache below.
+      stages.features = std::make_shared<const SparseFeatures>();
+      if (absl::Status s = PrepareSparseShape(shape_options, stop, &stages, &t, &data); !s.ok()) {
+        return absl::Status(s.code(), absl::StrCat(sides[side], ": ", s.message()));
+      }
+      timings.spectrum += t.spectrum;
+      timings.solver += t.solver;
+    }
+    shape.spectrum = stages.spectrum;
+    shape.solver = stages.solver;
+    const auto t = std::chrono::steady_clock::now();
+    absl::StatusOr<std::shared_ptr<const SparseFeatures>> features = data.Memo<SparseFeatures>(
+        "sparse_features",
+        absl::StrCat(shape.mesh->id, "|sparse_features|", shape_options.CacheKey()),
+        [&]() -> DerivedData::Computed {
+          absl::StatusOr<SparseFeatures> f = ComputeSparseFeatures(
+              *shape.spectrum, *shape.solver, shape_options.features, stop);
+          if (!f.ok()) return f.status();
+          auto p = std::make_shared<const SparseFeatures>(*std::move(f));
+          const int64_t bytes = static_cast<int64_t>(p->MemoryBytes());
+          return std::make_pair(std::shared_ptr<const void>(p), bytes);
+        },
+        stop);
+    if (!features.ok()) {
+      return absl::Status(features.status().code(),
+                          absl::StrCat(sides[side], ": ", features.status().message()));
+    }
+    shape.features = *features;
+    timings.features += since(t);
+  }
+
+  absl::StatusOr<SparseCorrespondence> c;
+  const auto search_start = std::chrono::steady_clock::now();
+  {  // a compute slot for the search
+    absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(stop);
+    if (!slot.ok()) return slot.status();
+    c = MatchSparseFeatures(*shapes[0].mesh, *shapes[0].features, *shapes[1].mesh,
+                            *shapes[1].features, *options);
+  }
+  if (!c.ok()) return c.status();
+  const double search_seconds = since(search_start);
+
+  DenseMap dense;
+  double dense_seconds = 0;
+  if (request.dense()) {
+    const auto t = std::chrono::steady_clock::now();
+    const DenseMatchMeshOptions dense_mesh_options;
+    std::shared_ptr<const DenseMatchMesh> prepared[2];
+    for (int side = 0; side < 2; ++side) {
+      const std::shared_ptr<const MeshData>& full = shapes[side].mesh;
+      absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> p = data.Memo<DenseMatchMesh>(
+          "dense_mesh",
+          absl::StrCat(full->id, "|dense_mesh|", dense_mesh_options.proxy.target_vertices, ",",
+                       dense_mesh_options.eigenpairs, ",", dense_mesh_options.distances.CacheKey()),
+          [&]() -> DerivedData::Computed {
+            absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> m =
+                PrepareDenseMatchMesh(full, dense_mesh_options);
+            if (!m.ok()) return m.status();
+            const int64_t bytes = static_cast<int64_t>((*m)->MemoryBytes());
+            return std::make_pair(std::shared_ptr<const void>(*m), bytes);
+          },
+          stop);
+      if (!p.ok()) return p.status();
+      prepared[side] = *p;
+    }
+    std::vector<VertexId> sp, tp;
+    std::vector<double> confidence;
+    for (const SparseMatch& m : c->best.matches) {
+      sp.push_back(m.source);
+      tp.push_back(m.target);
+      confidence.push_back(m.confidence);
+    }
+    DenseMapOptions dense_options;
+    dense_options.stop = stop;
+    absl::StatusOr<DenseMap> d;
+    {
+      absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(stop);
+      if (!slot.ok()) return slot.status();
+      d = MatchDense(*prepared[0], *prepared[1], sp, tp, confidence, dense_options);
+    }
+    if (!d.ok()) return d.status();
+    dense = *std::move(d);
+    dense_seconds = since(t);
+  }
+
+  v1::MatchShapesResponse response;
+  ToProto(c->best, response.mutable_best());
+  for (const SparseMap& alt : c->alternatives) ToProto(alt, response.add_alternatives());
+  response.set_source_features(c->source_count);
+  response.set_target_features(c->target_count);
+  v1::MatchStageSeconds* s = response.mutable_seconds();
+  s->set_spectrum(timings.spectrum);
+  s->set_solver(timings.solver);
+  s->set_features(timings.features);
+  s->set_search(search_seconds);
+  s->set_dense(dense_seconds);
+  s->set_total(since(start));
+  response.set_cache_hits(data.hits);
+  response.set_cache_misses(data.misses);
+  const int nv = shapes[0].mesh->num_vertices();
+  response.set_source_num_vertices(nv);
+  if (!request.dense()) return emit(response);
+
+  std::vector<int32_t> map(dense.target.begin(), dense.target.end());
+  if (static_cast<int>(map.size()) != nv || dense.confidence.size() != nv) {
+    return absl::InternalError("the dense map does not cover the source mesh");
+  }
+  bool first = true;
+  auto send = [&](const v1::ArrayChunk& chunk) {
+    *response.mutable_chunk() = chunk;
+    absl::Status st = emit(response);
+    if (first) {  // the correspondence travels in the first message only
+      response.clear_best();
+      response.clear_alternatives();
+      response.clear_seconds();
+      first = false;
+    }
+    return st;
+  };
+  if (absl::Status st = ForEachArrayChunk("dense_map", map.data(), 4 * int64_t{nv}, ChunkBytes(),
+                                          send);
+      !st.ok()) {
+    return st;
+  }
+  return ForEachArrayChunk("dense_confidence", dense.confidence.data(), 8 * int64_t{nv},
+                           ChunkBytes(), send);
+}
+
+}  // namespace fuzzygeo::server

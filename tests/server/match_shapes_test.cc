@@ -1,0 +1,120 @@
+// MatchShapes through a real server process and the real CLI (`fuzzygeo match`): a six-arm
+// star against a rigidly moved, re-indexed copy of itself, whose correspondence is known
+// exactly (vertex v is vertex perm[v] of the copy). Every server's exit status is checked by
+// ServerProcess.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/io/field_io.h"
+#include "core/mesh/generators.h"
+#include "core/mesh/mesh_io.h"
+#include "core/util/file_util.h"
+#include "tests/server/server_process.h"
+
+namespace fuzzygeo::testing {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string WriteMesh(const Mesh& m, const std::string& name) {
+  const std::string path = MakeTempDir("mesh") + "/" + name;
+  EXPECT_TRUE(WriteMeshFile(m, path).ok());
+  return path;
+}
+
+// `mesh` rotated, translated and re-indexed: vertex v becomes vertex perm[v].
+Mesh MovedAndReindexed(const Mesh& mesh, std::vector<VertexId>* perm) {
+  const int n = mesh.num_vertices();
+  perm->resize(n);
+  std::iota(perm->begin(), perm->end(), 0);
+  std::mt19937 rng(11);
+  std::shuffle(perm->begin(), perm->end(), rng);
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, -1, 2).normalized()).toRotationMatrix();
+  Mesh out;
+  out.vertices.resize(n, 3);
+  for (int v = 0; v < n; ++v) {
+    out.vertices.row((*perm)[v]) =
+        (r * mesh.vertices.row(v).transpose() + Eigen::Vector3d(-2, 5, 1)).transpose();
+  }
+  out.faces.resize(mesh.num_faces(), 3);
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    for (int c = 0; c < 3; ++c) out.faces(f, c) = (*perm)[mesh.faces(f, c)];
+  }
+  return out;
+}
+
+TEST(MatchShapesServerTest, TheCliRecoversARigidlyMovedReindexedStar) {
+  const std::vector<Eigen::Vector3d> ico = IcosahedronDirections();
+  const StarShape star = MakeStar({ico[0], ico[3], ico[4], ico[7], ico[8], ico[11]},
+                                  {0.8, 1.0, 1.2, 1.4, 1.6, 1.8}, 0.45, 4);
+  std::vector<VertexId> perm;
+  const std::string a = WriteMesh(star.mesh, "star.off");
+  const std::string b = WriteMesh(MovedAndReindexed(star.mesh, &perm), "moved.off");
+  const std::string out = MakeTempDir("out") + "/dense.npy";
+
+  ServerProcess server({"--store", MakeTempDir("store")});
+  ASSERT_TRUE(server.ok()) << "server did not start; log: " << server.log_path();
+  const CommandResult r =
+      RunCli({"--server", server.address(), "--json", "match", a, b, "--dense", out});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  // The six tips are the features and each goes to its own image.
+  ASSERT_EQ(j["matches"].size(), 6u) << r.out;
+  std::vector<VertexId> sources;
+  for (const auto& m : j["matches"]) {
+    const int s = m["source"], t = m["target"];
+    sources.push_back(s);
+    EXPECT_EQ(t, perm[s]) << "source " << s;
+    EXPECT_GE(m["confidence"].get<double>(), 0.0);
+    EXPECT_LE(m["confidence"].get<double>(), 1.0);  // 1 when the score is 0 (a rigid copy)
+  }
+  EXPECT_THAT(sources, ::testing::UnorderedElementsAreArray(star.tips));
+  EXPECT_GT(j["timings"]["total"].get<double>(), 0.0);
+  EXPECT_GT(j["cache"]["misses"].get<int>(), 0);  // nothing was cached before
+
+  // The dense map is the permutation.
+  absl::StatusOr<std::string> bytes = ReadFileBytes(out);
+  ASSERT_TRUE(bytes.ok()) << bytes.status();
+  absl::StatusOr<Eigen::MatrixXd> dense = DecodeFieldsNpy(*bytes);
+  ASSERT_TRUE(dense.ok()) << dense.status();
+  ASSERT_EQ(dense->rows(), star.mesh.num_vertices());
+  ASSERT_EQ(dense->cols(), 2);
+  int exact = 0;
+  for (int v = 0; v < star.mesh.num_vertices(); ++v) exact += (*dense)(v, 0) == perm[v];
+  EXPECT_GE(exact, 0.99 * star.mesh.num_vertices());
+
+  // Again: every per-mesh stage now comes from the server's cache, with the same answer.
+  const CommandResult again = RunCli({"--server", server.address(), "--json", "match", a, b});
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  const nlohmann::json k = nlohmann::json::parse(again.out);
+  EXPECT_EQ(k["cache"]["misses"].get<int>(), 0) << again.out;
+  EXPECT_EQ(k["matches"], j["matches"]);
+  // The text form names the stages.
+  const CommandResult text = RunCli({"--server", server.address(), "match", a, b});
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_THAT(text.out, HasSubstr("6 source features"));
+  EXPECT_THAT(text.out, HasSubstr("seconds: spectrum"));
+}
+
+TEST(MatchShapesServerTest, TooFewFeaturesIsAFailedPreconditionWithTheCount) {
+  const std::string a = WriteMesh(MakeEllipsoid(3, 3.0, 1.0, 0.8), "ellipsoid.off");
+  ServerProcess server({"--store", MakeTempDir("store")});
+  ASSERT_TRUE(server.ok());
+  const CommandResult r = RunCli({"--server", server.address(), "match", a, a});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.err, HasSubstr("FAILED_PRECONDITION"));
+  EXPECT_THAT(r.err, HasSubstr("2 feature points"));
+}
+
+}  // namespace
+}  // namespace fuzzygeo::testing
