@@ -4,7 +4,11 @@ add_library(fuzzygeo_core STATIC
   mesh/mesh_data.cc
   mesh/mesh_hash.cc
   mesh/mesh_io.cc
-  mesh/mesh_scan.cc
+  mesh/mesh_reader_util.cc
+  mesh/read_obj.cc
+  mesh/read_off.cc
+  mesh/read_ply.cc
+  mesh/read_stl.cc
   mesh/mesh_topology.cc
   mesh/operators.cc
   mesh/generators.cc

@@ -1,4 +1,6 @@
-// Reading meshes (OFF, OBJ, PLY, STL through OpenMesh) and writing them (OFF, PLY).
+// Reading meshes (OFF, OBJ, PLY, STL) and writing them (OFF, PLY). The readers are our own
+// (read_off.h, read_obj.h, read_ply.h, read_stl.h, one per format): each parses the bytes
+// once, strictly, and builds the Mesh directly; ReadMeshFromBytes dispatches to them.
 #ifndef FUZZYGEO_CORE_MESH_MESH_IO_H_
 #define FUZZYGEO_CORE_MESH_MESH_IO_H_
 
@@ -20,22 +22,25 @@ absl::StatusOr<MeshFormat> ParseMeshFormat(absl::string_view name);
 absl::StatusOr<MeshFormat> MeshFormatFromPath(absl::string_view path);
 absl::string_view MeshFormatName(MeshFormat format);  // "off", "obj", "ply", "stl"
 
-// Bounds on what ReadMeshFromBytes builds, checked against what the data declares before the
-// mesh reader allocates anything (and again on the result).
+// Bounds on what ReadMeshFromBytes builds, checked against what the data declares (or, for
+// formats without counts, what it has listed so far) before the reader allocates for it, and
+// again on the totals.
 struct MeshReadLimits {
   long max_vertices = std::numeric_limits<int32_t>::max();  // after STL's merging
   long max_faces = std::numeric_limits<int32_t>::max();     // triangles after triangulation
 };
 
-// Parses a mesh from bytes in a declared format. Polygons are fan-triangulated; vertex order is
-// kept exactly (STL, which has no shared vertices, gets its vertices merged by position in
-// order of first appearance). Every face the file declares ends up in the mesh, including faces
-// on non-manifold edges that OpenMesh's own mesh kernel would drop.
-// Errors (InvalidArgument), each naming the defect and where it is: empty data, data the
-// reader cannot parse, fewer faces read than the header declares, a face index out of range,
-// a face with fewer than 3 vertices, non-finite coordinates. ResourceExhausted when the mesh
-// has more vertices or triangles than `limits` allow (the message names the count and limit).
-// Thread-safe (OpenMesh's readers are not, so reads are serialised internally).
+// Parses a mesh from bytes in a declared format. Coordinates of the text formats (and binary
+// PLY doubles) are kept in double precision as written, STL's in its single precision.
+// Polygons are fan-triangulated; vertex order is kept exactly (STL, which has no shared
+// vertices, gets its vertices merged by position in order of first appearance). Every face the
+// file declares ends up in the mesh, including faces on non-manifold edges.
+// Errors (InvalidArgument), each naming the defect and where it is (line, or byte / facet for
+// binary data): empty data, malformed data, fewer records than the header declares, a face
+// index out of range, a face with fewer than 3 vertices, non-finite coordinates, and the
+// variants each reader's header lists as unsupported. ResourceExhausted when the mesh has more
+// vertices or triangles than `limits` allow (the message names the count and the limit).
+// Thread-safe: the readers share no state.
 absl::StatusOr<Mesh> ReadMeshFromBytes(absl::string_view bytes, MeshFormat format,
                                        const MeshReadLimits& limits = {});
 
