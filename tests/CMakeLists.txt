@@ -25,7 +25,7 @@ function(fuzzygeo_test name)
                        PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT})
 endfunction()
 
-fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc)
+fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc mesh/mesh_readers_test.cc)
 target_compile_definitions(mesh_test PRIVATE FUZZYGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_test.cc
               geodesic/spectral_distance_test.cc)
