@@ -153,9 +153,14 @@ absl::Status CheckFaceLine(absl::string_view line, long line_number, long face, 
 }
 
 // "vt u [v [w]]": OpenMesh's reader failed the whole file on a "vt" line whose first two
-// numbers (comments included) it could not read as floats.
+// numbers (comments included) it could not read as floats. (A line "vt#..." was no "vt" line
+// to it.)
 absl::Status CheckTexCoordLine(absl::string_view line, long line_number) {
-  absl::string_view rest = line.substr(line.find("vt") + 2);
+  const size_t start = line.find("vt") + 2;
+  if (start < line.size() && !absl::ascii_isspace(static_cast<unsigned char>(line[start]))) {
+    return absl::OkStatus();
+  }
+  absl::string_view rest = line.substr(start);
   if (IostreamFloat(&rest) && IostreamFloat(&rest)) return absl::OkStatus();
   return Bad(line_number,
              "texture coordinate line 'vt' needs two numbers (u v) in single precision");
@@ -168,7 +173,8 @@ absl::Status ParseObj(absl::string_view bytes, const MeshReadLimits& limits, Pol
   struct PendingCheck {
     long line, face, index;  // index is OBJ's 1-based one
   };
-  // Positive indices may refer to vertices defined later: checked against the final count.
+  // Positive indices beyond the vertices so far refer to vertices defined later (or to none):
+  // checked against the final count.
   std::vector<PendingCheck> forward;
   while (lines.Next()) {
     const absl::Span<const absl::string_view> t = lines.tokens();
@@ -211,7 +217,7 @@ absl::Status ParseObj(absl::string_view bytes, const MeshReadLimits& limits, Pol
                                                   ", which is out of range: only ", vertices,
                                                   " vertices precede it"));
         }
-        if (idx > 0) {
+        if (idx > vertices) {
           forward.push_back({lines.number(), faces, idx});
           idx = std::min<long>(idx, std::numeric_limits<int32_t>::max());  // else out of range
         }
