@@ -48,7 +48,7 @@ target_include_directories(fuzzygeo_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_core PRIVATE ${FUZZYGEO_WARNINGS})
 target_link_libraries(fuzzygeo_core
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::span
-  PRIVATE OpenMeshCore OpenSSL::Crypto fuzzygeo_cholmod absl::str_format absl::flat_hash_map
+  PRIVATE OpenSSL::Crypto fuzzygeo_cholmod absl::str_format absl::flat_hash_map
           nlohmann_json::nlohmann_json
           ${CMAKE_DL_LIBS})
 target_link_libraries(fuzzygeo_core PRIVATE Spectra::Spectra)
