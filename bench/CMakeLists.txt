@@ -15,6 +15,9 @@ add_executable(features_bench features_bench.cc)
 target_link_libraries(features_bench PRIVATE fuzzygeo_bench_support)
 add_executable(ic_bench ic_bench.cc)
 target_link_libraries(ic_bench PRIVATE fuzzygeo_bench_support)
+# Our mesh readers against strtod tokenising and OpenMesh's reader of the same bytes.
+add_executable(mesh_read_bench mesh_read_bench.cc)
+target_link_libraries(mesh_read_bench PRIVATE fuzzygeo_bench_support OpenMeshCore)
 
 if(TARGET fuzzygeo_server)
   add_executable(service_bench service_bench.cc)
