@@ -59,6 +59,27 @@ bool IsDecimal(absl::string_view t) {
   return i == n;
 }
 
+bool ParseInteger(absl::string_view t, long* value) {
+  const bool negative = !t.empty() && t[0] == '-';
+  size_t i = !t.empty() && (t[0] == '+' || t[0] == '-') ? 1 : 0;
+  if (i == t.size()) return false;
+  // Accumulated negatively, so that the most negative long fits.
+  long v = 0;
+  constexpr long kMin = std::numeric_limits<long>::min();
+  for (; i < t.size(); ++i) {
+    const int d = static_cast<unsigned char>(t[i]) - '0';
+    if (d < 0 || d > 9) return false;
+    if (v < (kMin + d) / 10) return false;  // v * 10 - d would pass kMin
+    v = v * 10 - d;
+  }
+  if (!negative) {
+    if (v == kMin) return false;
+    v = -v;
+  }
+  *value = v;
+  return true;
+}
+
 bool IsInt32(absl::string_view t) {
   int32_t v;
   return IsInteger(t) && absl::SimpleAtoi(t, &v);

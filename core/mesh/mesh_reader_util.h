@@ -40,6 +40,9 @@ bool IsInteger(absl::string_view token);
 bool IsDecimal(absl::string_view token);
 // IsInteger and within int32 (what an iostream reads into an int completely).
 bool IsInt32(absl::string_view token);
+// IsInteger and within long: the value (what IsInteger + absl::SimpleAtoi give, faster: face
+// lines are most of a mesh file's tokens).
+bool ParseInteger(absl::string_view token, long* value);
 
 // Text split into lines (1-based numbers) and each line into tokens separated by " \t\r\f\v";
 // with `strip_comments`, everything from a '#' to the end of its line is dropped first.

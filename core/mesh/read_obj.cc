@@ -18,6 +18,7 @@ using mesh_reader_internal::CheckFaceLimit;
 using mesh_reader_internal::CheckVertexLimit;
 using mesh_reader_internal::IsInteger;
 using mesh_reader_internal::LineTokens;
+using mesh_reader_internal::ParseInteger;
 using mesh_reader_internal::ParseCoordinate;
 using mesh_reader_internal::PolygonSoup;
 using mesh_reader_internal::Quote;
@@ -207,7 +208,7 @@ absl::Status ParseObj(absl::string_view bytes, const MeshReadLimits& limits, Pol
       for (size_t j = 1; j < t.size(); ++j) {
         const absl::string_view ref = t[j].substr(0, t[j].find('/'));
         long idx;
-        if (!IsInteger(ref) || !absl::SimpleAtoi(ref, &idx) || idx == 0) {
+        if (!ParseInteger(ref, &idx) || idx == 0) {
           return Bad(lines.number(), absl::StrCat("face ", faces, ": vertex reference ",
                                                   Quote(t[j]), " is not a valid OBJ index"));
         }

@@ -16,6 +16,7 @@ using mesh_reader_internal::CheckFaceLimit;
 using mesh_reader_internal::CheckVertexLimit;
 using mesh_reader_internal::IsInteger;
 using mesh_reader_internal::LineTokens;
+using mesh_reader_internal::ParseInteger;
 using mesh_reader_internal::ParseCoordinate;
 using mesh_reader_internal::PolygonSoup;
 using mesh_reader_internal::Quote;
@@ -81,7 +82,7 @@ absl::Status ParseOff(absl::string_view bytes, const MeshReadLimits& limits, Pol
     }
     const absl::Span<const absl::string_view> t = lines.tokens();
     long n;
-    if (!IsInteger(t[0]) || !absl::SimpleAtoi(t[0], &n)) {
+    if (!ParseInteger(t[0], &n)) {
       return Bad(lines.number(),
                  absl::StrCat("face ", f, ": vertex count ", Quote(t[0]), " is not an integer"));
     }
@@ -96,7 +97,7 @@ absl::Status ParseOff(absl::string_view bytes, const MeshReadLimits& limits, Pol
     // What follows the indices (a colour) is not needed.
     for (long j = 1; j <= n; ++j) {
       long idx;
-      if (!IsInteger(t[j]) || !absl::SimpleAtoi(t[j], &idx)) {
+      if (!ParseInteger(t[j], &idx)) {
         return Bad(lines.number(),
                    absl::StrCat("face ", f, ": vertex index ", Quote(t[j]), " is not an integer"));
       }

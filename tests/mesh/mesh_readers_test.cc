@@ -97,6 +97,8 @@ std::string ErrorOf(absl::string_view bytes, MeshFormat format) {
   return std::string(m.status().message());
 }
 
+constexpr char kFourVertices[] = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n";
+
 // The old global mutex is gone: eight threads reading the same inputs at once, each in its own
 // order, get exactly the meshes one thread gets.
 TEST(MeshReadersTest, ConcurrentReadsGiveTheSameMeshes) {
@@ -169,6 +171,22 @@ TEST(MeshReadersTest, StlIsSinglePrecisionAndTextFormatsDouble) {
   EXPECT_EQ(off->vertices(0, 2), 0.3);
 }
 
+TEST(MeshReadersTest, IntegersBeyond64BitsAreNoIntegers) {
+  const std::string head = "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 ";
+  EXPECT_THAT(ErrorOf(head + "9223372036854775807\n", MeshFormat::kOff),
+              HasSubstr("line 6: face 0 refers to vertex 9223372036854775807, which is out of "
+                        "range"));
+  EXPECT_THAT(ErrorOf(head + "9223372036854775808\n", MeshFormat::kOff),
+              HasSubstr("line 6: face 0: vertex index '9223372036854775808' is not an integer"));
+  EXPECT_THAT(ErrorOf(head + "-9223372036854775808\n", MeshFormat::kOff),
+              HasSubstr("refers to vertex -9223372036854775808"));
+  EXPECT_THAT(ErrorOf(head + "-9223372036854775809\n", MeshFormat::kOff),
+              HasSubstr("is not an integer"));
+  EXPECT_THAT(ErrorOf(std::string(kFourVertices) + "f 1 2 +-3\n", MeshFormat::kObj),
+              HasSubstr("line 5: face 0: vertex reference '+-3' is not a valid OBJ index"));
+  EXPECT_TRUE(ReadOff(head + "+2\n").ok());
+}
+
 TEST(MeshReadersTest, StlMergesCornersAtOnePositionAndWithinFltMinOfZero) {
   // -0 and +0, and values within FLT_MIN of 0, are one position; the vertex keeps the first
   // corner's coordinates.
@@ -212,8 +230,6 @@ TEST(MeshReadersTest, StlRefusesDegenerateAndAmbiguousFacets) {
   ASSERT_TRUE(small.ok()) << small.status();
   EXPECT_EQ(small->num_vertices(), 4);
 }
-
-constexpr char kFourVertices[] = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n";
 
 TEST(MeshReadersTest, ObjRefusesWhatOpenMeshMisread) {
   const std::string v = kFourVertices;
