@@ -16,10 +16,9 @@ namespace {
 using mesh_reader_internal::Bad;
 using mesh_reader_internal::CheckFaceLimit;
 using mesh_reader_internal::CheckVertexLimit;
-using mesh_reader_internal::IsInteger;
 using mesh_reader_internal::LineTokens;
-using mesh_reader_internal::ParseInteger;
 using mesh_reader_internal::ParseCoordinate;
+using mesh_reader_internal::ParseInteger;
 using mesh_reader_internal::PolygonSoup;
 using mesh_reader_internal::Quote;
 
@@ -241,7 +240,7 @@ absl::Status ParseObj(absl::string_view bytes, const MeshReadLimits& limits, Pol
         soup->Defer(CheckTexCoordLine(lines.line(), lines.number()));
       }
     }
-    // Anything else (vn, vt, g, o, s, usemtl, mtllib, l, p, ...) is not part of the mesh.
+    // Anything else (vn, g, o, s, usemtl, mtllib, l, p, ...) is not part of the mesh.
   }
   for (const PendingCheck& p : forward) {
     if (p.index > vertices) {

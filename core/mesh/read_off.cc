@@ -16,8 +16,8 @@ using mesh_reader_internal::CheckFaceLimit;
 using mesh_reader_internal::CheckVertexLimit;
 using mesh_reader_internal::IsInteger;
 using mesh_reader_internal::LineTokens;
-using mesh_reader_internal::ParseInteger;
 using mesh_reader_internal::ParseCoordinate;
+using mesh_reader_internal::ParseInteger;
 using mesh_reader_internal::PolygonSoup;
 using mesh_reader_internal::Quote;
 

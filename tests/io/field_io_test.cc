@@ -45,7 +45,7 @@ TEST(FieldIoTest, PlyCarriesValuesAndColours) {
   const std::string ply = EncodeFieldPly(m, f);
   EXPECT_NE(ply.find("property double value"), std::string::npos);
   EXPECT_NE(ply.find("property uchar red"), std::string::npos);
-  // The mesh part reads back through OpenMesh with the same faces.
+  // The mesh part reads back through our PLY reader with the same faces.
   absl::StatusOr<Mesh> back = ReadMeshFromBytes(ply, MeshFormat::kPly);
   ASSERT_TRUE(back.ok()) << back.status();
   EXPECT_EQ(back->faces, m.faces);
