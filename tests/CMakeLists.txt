@@ -33,6 +33,7 @@ fuzzygeo_test(io_test io/field_io_test.cc)
 fuzzygeo_test(util_test util/sparse_cholesky_test.cc)
 fuzzygeo_test(eval_stats_test eval/manifest_test.cc eval/figure5_test.cc
               eval/benchmark_error_test.cc)
+target_link_libraries(eval_stats_test PRIVATE fuzzygeo_eval)
 
 if(TARGET fuzzygeo_server)
   add_library(fuzzygeo_server_test_support STATIC server/server_process.cc)
@@ -43,6 +44,51 @@ if(TARGET fuzzygeo_server)
     FUZZYGEO_CLI_BINARY="$<TARGET_FILE:fuzzygeo>")
   fuzzygeo_test(server_test server/store_cache_test.cc)
   target_link_libraries(server_test PRIVATE fuzzygeo_server fuzzygeo_server_test_support)
+  # scripts/cluster.sh drives PostgreSQL, replicas and nginx on loopback for the store and
+  # cluster tests.
+  add_library(fuzzygeo_cluster_test_support STATIC server/loopback_cluster.cc)
+  target_link_libraries(fuzzygeo_cluster_test_support PUBLIC fuzzygeo_server_test_support
+                        PRIVATE PkgConfig::LIBPQ)
+  target_compile_definitions(fuzzygeo_cluster_test_support PRIVATE
+    FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>"
+    FUZZYGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # One PostgreSQL on loopback for the store tests (ctest fixture "postgres"; initdb and start
+  # take ~3 s, too long to repeat in each test process). Without PostgreSQL installed the
+  # setup only says so and the tests skip (or fail under CI=true).
+  # Under /tmp, not the build folder: the postgres user must reach it, and a checkout under
+  # /root is closed to it. One folder per build folder.
+  string(MD5 FUZZYGEO_BUILD_HASH "${CMAKE_BINARY_DIR}")
+  string(SUBSTRING "${FUZZYGEO_BUILD_HASH}" 0 12 FUZZYGEO_BUILD_HASH)
+  set(FUZZYGEO_TEST_POSTGRES_DIR /tmp/fuzzygeo-test-postgres-${FUZZYGEO_BUILD_HASH})
+  set(FUZZYGEO_CLUSTER_SH ${PROJECT_SOURCE_DIR}/scripts/cluster.sh)
+  add_test(NAME postgres_start COMMAND bash -c
+    "bash '${FUZZYGEO_CLUSTER_SH}' down '${FUZZYGEO_TEST_POSTGRES_DIR}' >/dev/null 2>&1; \
+     rm -rf '${FUZZYGEO_TEST_POSTGRES_DIR}'; \
+     if ! ls /usr/lib/postgresql/*/bin/initdb >/dev/null 2>&1; then \
+       echo 'PostgreSQL not installed: the store tests that need it will skip'; exit 0; fi; \
+     bash '${FUZZYGEO_CLUSTER_SH}' postgres-up '${FUZZYGEO_TEST_POSTGRES_DIR}'")
+  add_test(NAME postgres_stop COMMAND bash -c
+    "[ ! -d '${FUZZYGEO_TEST_POSTGRES_DIR}' ] || bash '${FUZZYGEO_CLUSTER_SH}' down '${FUZZYGEO_TEST_POSTGRES_DIR}'")
+  set_tests_properties(postgres_start PROPERTIES FIXTURES_SETUP postgres LABELS postgres)
+  set_tests_properties(postgres_stop PROPERTIES FIXTURES_CLEANUP postgres LABELS postgres)
+  add_executable(mesh_store_test server/mesh_store_test.cc)
+  target_compile_options(mesh_store_test PRIVATE ${FUZZYGEO_WARNINGS})
+  target_link_libraries(mesh_store_test PRIVATE fuzzygeo_test_support fuzzygeo_server
+                        fuzzygeo_client fuzzygeo_cluster_test_support GTest::gtest_main GTest::gmock
+                        PkgConfig::LIBPQ)
+  add_dependencies(mesh_store_test fuzzygeo-server)
+  gtest_discover_tests(mesh_store_test DISCOVERY_TIMEOUT ${FUZZYGEO_DISCOVERY_TIMEOUT}
+                       PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT} FIXTURES_REQUIRED postgres
+                       ENVIRONMENT FUZZYGEO_TEST_POSTGRES=${FUZZYGEO_TEST_POSTGRES_DIR})
+  # The loopback cluster (PostgreSQL, three replicas, nginx): label "cluster",
+  # ctest --test-dir build -L cluster. Each test starts a cluster of its own.
+  add_executable(cluster_test server/cluster_test.cc)
+  target_compile_options(cluster_test PRIVATE ${FUZZYGEO_WARNINGS})
+  target_link_libraries(cluster_test PRIVATE fuzzygeo_test_support fuzzygeo_client
+                        fuzzygeo_cluster_test_support GTest::gtest_main GTest::gmock)
+  add_dependencies(cluster_test fuzzygeo-server)
+  gtest_discover_tests(cluster_test DISCOVERY_TIMEOUT ${FUZZYGEO_DISCOVERY_TIMEOUT}
+                       PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT} LABELS "cluster;server")
   fuzzygeo_test(integration_test server/integration_test.cc)
   target_link_libraries(integration_test PRIVATE fuzzygeo_server_test_support fuzzygeo_test_support)
   add_dependencies(integration_test fuzzygeo-server fuzzygeo)
@@ -67,15 +113,19 @@ if(TARGET fuzzygeo_server)
   gtest_discover_tests(crash_safety_test DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT ${FUZZYGEO_CRASH_TEST_TIMEOUT} LABELS "crash;server")
 endif()
-fuzzygeo_test(features_test features/laplace_beltrami_test.cc features/heat_kernel_signature_test.cc
+fuzzygeo_test(spectral_test spectral/laplace_beltrami_test.cc)
+fuzzygeo_test(features_test features/heat_kernel_signature_test.cc
               features/persistence_test.cc features/feature_points_test.cc
               features/hks_descriptor_test.cc)
 fuzzygeo_test(features_shrec07_test features/features_shrec07_test.cc)
-target_link_libraries(features_shrec07_test PRIVATE fuzzygeo_feature_eval)
+target_link_libraries(features_shrec07_test PRIVATE fuzzygeo_eval)
 fuzzygeo_test(ic_test ic/intersection_configuration_test.cc ic/scorer_test.cc)
 fuzzygeo_test(search_test search/permutation_ranking_test.cc search/beam_search_test.cc
               search/shrec07_ranking_test.cc)
+target_link_libraries(search_test PRIVATE fuzzygeo_eval)
+add_subdirectory(layering)
 fuzzygeo_test(eval_test eval/landmarks_test.cc)
+target_link_libraries(eval_test PRIVATE fuzzygeo_eval)
 if(TARGET fuzzygeo_server)
   add_subdirectory(fuzz)  # fuzz_replay_test and the seed corpus generator
 endif()
