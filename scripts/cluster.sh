@@ -37,11 +37,15 @@ as_postgres() {
   if [ "$(id -u)" = 0 ]; then runuser -u postgres -- "$@"; else "$@"; fi
 }
 
-# A TCP port on 127.0.0.1 nothing listens on (a connection to it is refused).
+# A TCP port on 127.0.0.1 nothing listens on (a connection to it is refused), below the
+# kernel's ephemeral range: a port some connection uses as its local end refuses connections
+# too, but cannot be bound (nginx then fails with "Address already in use").
 free_port() {
-  local p
+  local p low=32768
+  read -r low _ </proc/sys/net/ipv4/ip_local_port_range 2>/dev/null || true
+  ((low > 11000)) || low=32768
   for _ in $(seq 1 200); do
-    p=$((20000 + RANDOM % 40000))
+    p=$((10000 + RANDOM % (low - 10000)))
     if ! (exec 3<>"/dev/tcp/127.0.0.1/$p") 2>/dev/null; then echo "$p"; return; fi
   done
   die "no free port found"
@@ -172,12 +176,19 @@ router_start() {  # NAME BALANCE
   n=$(get_env REPLICAS)
   for i in $(seq 1 "$n"); do servers+=("$(get_env "REPLICA_$i")"); done
   mkdir -p "$prefix"
-  port=$(free_port)
-  "$root/docker/render-router-conf.sh" --listen "127.0.0.1:$port" --prefix "$prefix" \
-    --balance "$balance" "${servers[@]}" >"$prefix/nginx.conf"
-  # nginx keeps its stderr open after it daemonizes: send it to a file, not to the caller.
-  nginx -c "$prefix/nginx.conf" -p "$prefix" </dev/null >>"$prefix/stderr" 2>&1 ||
-    { cat "$prefix/stderr" "$prefix/error.log" >&2 2>/dev/null; die "nginx did not start"; }
+  # Another process may take the port between free_port and nginx's bind: try a new one.
+  local attempt
+  for attempt in 1 2 3 4 5; do
+    port=$(free_port)
+    "$root/docker/render-router-conf.sh" --listen "127.0.0.1:$port" --prefix "$prefix" \
+      --balance "$balance" "${servers[@]}" >"$prefix/nginx.conf"
+    # nginx keeps its stderr open after it daemonizes: send it to a file, not to the caller.
+    : >"$prefix/stderr"
+    if nginx -c "$prefix/nginx.conf" -p "$prefix" </dev/null >>"$prefix/stderr" 2>&1; then break; fi
+    if ((attempt < 5)) && grep -q 'Address already in use' "$prefix/stderr"; then continue; fi
+    cat "$prefix/stderr" "$prefix/error.log" >&2 2>/dev/null
+    die "nginx did not start"
+  done
   local key=ROUTER_$(echo "$name" | tr 'a-z-' 'A-Z_')
   set_env "$key" "127.0.0.1:$port"
   if [ "$name" = main ]; then set_env ROUTER "127.0.0.1:$port"; fi
