@@ -46,6 +46,7 @@ find_package(Spectra CONFIG REQUIRED)
 find_package(GTest CONFIG REQUIRED)
 find_package(benchmark CONFIG REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
+find_package(PNG REQUIRED)  # tests: reading browser screenshots
 
 # CHOLMOD ships neither a CMake config nor a .pc file in Debian 12.
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)

@@ -42,6 +42,7 @@ fuzzygeo_floor(mesh
   PRIVATE OpenMeshCore OpenSSL::Crypto absl::str_format absl::flat_hash_map ${CMAKE_DL_LIBS})
 fuzzygeo_floor(io
   SOURCES io/field_io.cc io/vertex_painting.cc io/correspondence_picture.cc
+    io/correspondence_page.cc
   PUBLIC fuzzygeo_mesh
   PRIVATE absl::str_format)
 fuzzygeo_floor(spectral
@@ -102,6 +103,7 @@ add_library(fuzzygeo_eval STATIC
   eval/feature_detection.cc
   eval/manifest_eval.cc
   eval/in_process_backend.cc
+  eval/report_viewer.cc
 )
 target_include_directories(fuzzygeo_eval PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_eval PRIVATE ${FUZZYGEO_WARNINGS})

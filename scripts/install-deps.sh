@@ -15,6 +15,9 @@ pkgs=(
   # Thread-safe OpenBLAS (the pthread build) for CHOLMOD: 2-3x faster multi-source solves
   # than the reference BLAS. (The serial build is not safe for concurrent callers.)
   libopenblas0-pthread
+  # The viewer page (core/io/correspondence_page.h) inlines three.js from libjs-three; its test
+  # renders the page in headless Chromium and reads the PNG screenshot with libpng.
+  libjs-three chromium libpng-dev
 )
 if [ "${1:-}" = "--fuzz" ]; then
   pkgs+=(clang-14 libclang-rt-14-dev llvm-14)
