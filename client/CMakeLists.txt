@@ -1,5 +1,5 @@
 # fuzzygeo_client: a client library over the service, and the `fuzzygeo` CLI.
-add_library(fuzzygeo_client STATIC client.cc commands.cc eval.cc)
+add_library(fuzzygeo_client STATIC client.cc commands.cc eval.cc mesh_id_cache.cc)
 target_include_directories(fuzzygeo_client PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_client PRIVATE ${FUZZYGEO_WARNINGS})
 target_link_libraries(fuzzygeo_client PUBLIC fuzzygeo_core fuzzygeo_eval fuzzygeo_proto fuzzygeo_proto_options gRPC::grpc++

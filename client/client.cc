@@ -2,7 +2,10 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <ctime>
+
 #include "absl/strings/str_cat.h"
+#include "client/mesh_id_cache.h"
 #include "core/mesh/mesh_hash.h"
 #include "core/mesh/mesh_io.h"
 #include "core/util/file_util.h"
@@ -76,8 +79,23 @@ absl::StatusOr<std::string> FuzzyGeoClient::ResolveMesh(const std::string& mesh_
         "'", mesh_or_path, "' is neither a mesh id (64 hex digits) nor a mesh file: ",
         format.status().message()));
   }
+  // A file hashed before with the same stamp: only ask the server whether it has the id.
+  const MeshIdCache cache(options_.mesh_id_cache_path);
+  const std::optional<FileStamp> stamp = StampOf(mesh_or_path);
+  if (stamp.has_value()) {
+    if (std::optional<std::string> id = cache.Lookup(*stamp)) {
+      absl::StatusOr<v1::GetMeshResponse> known = GetMesh(*id, false);
+      if (known.ok()) return *id;
+      if (known.status().code() != absl::StatusCode::kNotFound) return known.status();
+    }
+  }
+  const std::time_t read_time = std::time(nullptr);
   absl::StatusOr<std::string> bytes = ReadFileBytes(mesh_or_path);
   if (!bytes.ok()) return bytes.status();
+  // Remembered only if the file did not change while it was read.
+  const std::optional<FileStamp> after = StampOf(mesh_or_path);
+  const bool unchanged = stamp.has_value() && after.has_value() && stamp->size == after->size &&
+                         stamp->mtime_ns == after->mtime_ns && stamp->inode == after->inode;
   // Hash locally: the server's id is the hash of the canonical arrays, so an upload is only
   // needed when the server lacks it.
   absl::StatusOr<Mesh> mesh = ReadMeshFromBytes(*bytes, *format);
@@ -86,6 +104,7 @@ absl::StatusOr<std::string> FuzzyGeoClient::ResolveMesh(const std::string& mesh_
                         absl::StrCat(mesh_or_path, ": ", mesh.status().message()));
   }
   const std::string id = MeshContentHash(*mesh);
+  if (unchanged) cache.Remember(*stamp, id, read_time);
   absl::StatusOr<v1::GetMeshResponse> known = GetMesh(id, false);
   if (known.ok()) return id;
   if (known.status().code() != absl::StatusCode::kNotFound) return known.status();

@@ -23,6 +23,9 @@ struct ClientOptions {
   // Deadline of every call; zero means none (the server then applies its own time limit).
   std::chrono::milliseconds timeout{0};
   size_t upload_chunk_bytes = 256 * 1024;
+  // File of the path -> mesh id cache (client/mesh_id_cache.h) ResolveMesh consults; "" = none.
+  // The CLI uses MeshIdCache::DefaultPath().
+  std::string mesh_id_cache_path;
 };
 
 // Progress of a long operation: done and total units (bytes for uploads).
@@ -39,8 +42,9 @@ class FuzzyGeoClient {
                                                      const ProgressCallback& progress = {});
   absl::StatusOr<v1::UploadMeshResponse> UploadFile(const std::string& path,
                                                     const ProgressCallback& progress = {});
-  // A MESH argument: a mesh id is returned as it is; a file path is read and hashed locally,
-  // and uploaded only if the server does not have that id yet.
+  // A MESH argument: a mesh id is returned as it is; a file path is read and hashed locally
+  // (unless options.mesh_id_cache_path remembers its id for the file's current size, mtime and
+  // inode), and uploaded only if the server does not have that id yet.
   absl::StatusOr<std::string> ResolveMesh(const std::string& mesh_or_path,
                                           const ProgressCallback& progress = {});
 

@@ -16,8 +16,10 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "client/client.h"
+#include "client/mesh_id_cache.h"
 #include "core/util/json_writer.h"
 #include "server/proto_options.h"
+#include "core/io/correspondence_page.h"
 #include "core/io/correspondence_picture.h"
 #include "core/io/field_io.h"
 #include "core/features/feature_points.h"
@@ -38,6 +40,7 @@ int Fail(const absl::Status& status) {
 FuzzyGeoClient MakeClient(const GlobalArgs& g) {
   ClientOptions o;
   o.timeout = std::chrono::milliseconds(static_cast<int64_t>(g.timeout_seconds * 1000));
+  o.mesh_id_cache_path = MeshIdCache::DefaultPath();
   return FuzzyGeoClient(g.server, o);
 }
 
@@ -226,13 +229,22 @@ void JsonMeshInfo(JsonWriter& j, const v1::MeshInfo& m) {
   j.Key("stored_bytes").Int(m.stored_bytes()).EndObject();
 }
 
-// Writes both meshes side by side with result `which` (1-based) drawn in matching colours.
-absl::Status WritePicture(FuzzyGeoClient& client, const std::string& source_arg,
-                          const std::string& source_id, const std::string& target_arg,
-                          const std::string& target_id, const std::vector<int32_t>& source_points,
-                          const std::vector<int32_t>& target_points,
-                          const google::protobuf::RepeatedPtrField<v1::ScoredMap>& results,
-                          int which, const std::string& path) {
+// A mesh's name on the viewer page: the file's name, or the start of its id.
+std::string DisplayName(const std::string& arg) {
+  if (IsMeshId(arg)) return arg.substr(0, 12);
+  return arg.substr(arg.find_last_of('/') + 1);
+}
+
+// Draws result `which` (1-based) of a ranking or beam search: both meshes side by side with the
+// matched points in matching colours, as a coloured PLY (`ply_path`) and/or as the viewer page
+// (`html_path`); either path may be empty.
+absl::Status WriteDrawings(FuzzyGeoClient& client, const std::string& source_arg,
+                           const std::string& source_id, const std::string& target_arg,
+                           const std::string& target_id, const std::vector<int32_t>& source_points,
+                           const std::vector<int32_t>& target_points,
+                           const google::protobuf::RepeatedPtrField<v1::ScoredMap>& results,
+                           int which, const std::string& ply_path, const std::string& html_path) {
+  if (ply_path.empty() && html_path.empty()) return absl::OkStatus();
   if (which < 1 || which > results.size()) {
     return absl::InvalidArgumentError(absl::StrCat("--picture-result = ", which, ": there are ",
                                                    results.size(), " results"));
@@ -241,15 +253,33 @@ absl::Status WritePicture(FuzzyGeoClient& client, const std::string& source_arg,
   if (!a.ok()) return a.status();
   absl::StatusOr<Mesh> b = GeometryOf(client, target_arg, target_id);
   if (!b.ok()) return b.status();
+  const auto& map = results[which - 1].map();
+  if (!html_path.empty()) {
+    std::vector<VertexId> images;
+    for (int position : map) {
+      if (position < 0 || position >= static_cast<int>(target_points.size())) {
+        return absl::InternalError(absl::StrCat("the server's map names target position ",
+                                                position, " of ", target_points.size()));
+      }
+      images.push_back(target_points[position]);
+    }
+    const std::string caption = absl::StrFormat("result %d of %d, score %.8g", which,
+                                                results.size(), results[which - 1].score());
+    absl::StatusOr<std::string> page =
+        EncodeCorrespondencePage(*a, DisplayName(source_arg), *b, DisplayName(target_arg), {},
+                                 NumberedMatches(source_points, images), caption);
+    if (!page.ok()) return page.status();
+    if (absl::Status s = WriteFileAtomically(html_path, *page); !s.ok()) return s;
+  }
+  if (ply_path.empty()) return absl::OkStatus();
   absl::StatusOr<std::shared_ptr<const MeshData>> da = PrepareMesh(*std::move(a));
   if (!da.ok()) return da.status();
   absl::StatusOr<std::shared_ptr<const MeshData>> db = PrepareMesh(*std::move(b));
   if (!db.ok()) return db.status();
-  const auto& map = results[which - 1].map();
   absl::StatusOr<std::string> ply = EncodeCorrespondencePly(
       **da, **db, source_points, target_points, std::vector<int>(map.begin(), map.end()));
   if (!ply.ok()) return ply.status();
-  return WriteFileAtomically(path, *ply);
+  return WriteFileAtomically(ply_path, *ply);
 }
 
 // What a verb prints: `json` with --json, else `text`; `exit_code` on success (0 unless the
@@ -615,12 +645,10 @@ int Rank(const GlobalArgs& g, const RankArgs& a) {
     request.set_top_k(a.top);
     absl::StatusOr<v1::RankPermutationsResponse> r = client.RankPermutations(request);
     if (!r.ok()) return r.status();
-    if (!a.picture.empty()) {
-      if (absl::Status s = WritePicture(client, a.source, *src, a.target, *dst, *sp, tp,
-                                        r->results(), a.picture_result, a.picture);
-          !s.ok()) {
-        return s;
-      }
+    if (absl::Status s = WriteDrawings(client, a.source, *src, a.target, *dst, *sp, tp,
+                                       r->results(), a.picture_result, a.picture, a.html);
+        !s.ok()) {
+      return s;
     }
     ScoredMapsOutput(r->results(), r->nodes(), &*r, out);
     return absl::OkStatus();
@@ -649,12 +677,10 @@ int Beam(const GlobalArgs& g, const BeamArgs& a) {
     request.set_beam_width(a.width);
     absl::StatusOr<v1::BeamSearchResponse> r = client.BeamSearch(request);
     if (!r.ok()) return r.status();
-    if (!a.picture.empty()) {
-      if (absl::Status s = WritePicture(client, a.source, *src, a.target, *dst, *sp, tp,
-                                        r->results(), a.picture_result, a.picture);
-          !s.ok()) {
-        return s;
-      }
+    if (absl::Status s = WriteDrawings(client, a.source, *src, a.target, *dst, *sp, tp,
+                                       r->results(), a.picture_result, a.picture, a.html);
+        !s.ok()) {
+      return s;
     }
     ScoredMapsOutput(r->results(), r->nodes(), nullptr, out);
     return absl::OkStatus();

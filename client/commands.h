@@ -107,7 +107,8 @@ struct RankArgs {
   std::string search;  // exhaustive | exact; "": default
   std::vector<std::string> rank_of;  // maps "a,b,c"
   std::string picture;  // optional: both meshes with the matched points coloured (.ply)
-  int picture_result = 1;  // which result to draw (1 = the best)
+  std::string html;     // optional: the viewer page (core/io/correspondence_page.h)
+  int picture_result = 1;  // which result --picture and --html draw (1 = the best)
 };
 int Rank(const GlobalArgs& g, const RankArgs& a);
 
@@ -119,6 +120,7 @@ struct BeamArgs {
   int prune_from = 0;
   long width = 0;
   std::string picture;
+  std::string html;
   int picture_result = 1;
 };
 int Beam(const GlobalArgs& g, const BeamArgs& a);

@@ -15,8 +15,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "client/client.h"
+#include "client/mesh_id_cache.h"
 #include "core/eval/manifest.h"
 #include "core/eval/manifest_eval.h"
+#include "core/eval/report_viewer.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/ic/intersection_configuration.h"
 
@@ -208,6 +210,7 @@ int Eval(const GlobalArgs& g, const EvalArgs& a) {
   FuzzyGeoClient client(g.server, [&] {
     ClientOptions o;
     o.timeout = std::chrono::milliseconds(static_cast<int64_t>(g.timeout_seconds * 1000));
+    o.mesh_id_cache_path = MeshIdCache::DefaultPath();
     return o;
   }());
   RpcEvalBackend backend(&client, std::move(scorings));
@@ -230,13 +233,15 @@ int Eval(const GlobalArgs& g, const EvalArgs& a) {
     if (absl::Status s = WriteManifestReport(a.report_dir, results, total, settings); !s.ok()) {
       return Fail(s);
     }
+    if (absl::Status s = WriteReportViewer(a.report_dir, results, shrec); !s.ok()) return Fail(s);
   }
   if (g.json) {
     std::printf("%s\n", ManifestResultsJson(results, settings, total).c_str());
     return 0;
   }
   std::printf("%s", ManifestResultsTable(results, settings, total).c_str());
-  if (!a.report_dir.empty()) std::printf("report written to %s/summary.md\n", a.report_dir.c_str());
+  if (!a.report_dir.empty()) std::printf("report written to %s/summary.md and %s/index.html\n",
+                                           a.report_dir.c_str(), a.report_dir.c_str());
   return 0;
 }
 

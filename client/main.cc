@@ -2,6 +2,7 @@
 //
 //   fuzzygeo [--server HOST:PORT] [--json] [--timeout S] VERB ...
 //
+// The global flags may also follow the verb (`fuzzygeo rank A B ... --json`).
 // The default server is $FUZZYGEO_SERVER or 127.0.0.1:50051. A MESH argument is a file path
 // (uploaded first, by content hash, if the server lacks it) or a mesh id. Point lists are
 // comma-separated vertex ids (0-based).
@@ -124,6 +125,9 @@ int main(int argc, char** argv) {
 
   CLI::App app{"fuzzygeo: fuzzy geodesics and consistent sparse correspondences (client)"};
   app.require_subcommand(1);
+  // Global flags after the verb too: a verb passes the flags it does not know to the app (set
+  // before the subcommands are added: they inherit it).
+  app.fallthrough();
   app.add_option("--server", g.server, "server HOST:PORT (default $FUZZYGEO_SERVER or 127.0.0.1:50051)");
   app.add_flag("--json", g.json, "print JSON instead of text");
   app.add_option("--timeout", g.timeout_seconds, "deadline of each call, in seconds (0: none)");
@@ -209,7 +213,10 @@ int main(int argc, char** argv) {
                    WithDefault("exhaustive or exact", fuzzygeo::RankMethodName(RankOptions().method)));
   rank->add_option("--rank-of", ra.rank_of, "report the rank of this map (repeatable)");
   rank->add_option("--picture", ra.picture, "write both meshes with matched points coloured (.ply)");
-  rank->add_option("--picture-result", ra.picture_result, "which result to draw (1 = best)");
+  rank->add_option("--html", ra.html,
+                   "write a viewer page: both meshes side by side, the matched points numbered");
+  rank->add_option("--picture-result", ra.picture_result,
+                   "which result --picture and --html draw (1 = best)");
   rank->callback([&] { code = Rank(g, ra); });
 
   BeamArgs ba;
@@ -224,7 +231,10 @@ int main(int argc, char** argv) {
                    WithDefault("first level that is pruned", BeamOptions().prune_from_level));
   beam->add_option("--width", ba.width, "nodes kept per level (0: the paper's rule)");
   beam->add_option("--picture", ba.picture, "write both meshes with matched points coloured (.ply)");
-  beam->add_option("--picture-result", ba.picture_result, "which result to draw (1 = best)");
+  beam->add_option("--html", ba.html,
+                   "write a viewer page: both meshes side by side, the matched points numbered");
+  beam->add_option("--picture-result", ba.picture_result,
+                   "which result --picture and --html draw (1 = best)");
   beam->callback([&] { code = Beam(g, ba); });
 
   EvalArgs ea;
