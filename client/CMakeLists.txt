@@ -7,3 +7,4 @@ target_link_libraries(fuzzygeo_client PUBLIC fuzzygeo_core fuzzygeo_eval fuzzyge
 
 add_executable(fuzzygeo main.cc)
 target_link_libraries(fuzzygeo PRIVATE fuzzygeo_client CLI11::CLI11)
+add_subdirectory(python)

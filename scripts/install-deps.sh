@@ -18,7 +18,13 @@ pkgs=(
   # The viewer page (core/io/correspondence_page.h) inlines three.js from libjs-three; its test
   # renders the page in headless Chromium and reads the PNG screenshot with libpng.
   libjs-three chromium libpng-dev
+  # The Python client (client/python) and its tests; the stubs come from protobuf-compiler-grpc.
+  python3 python3-grpcio python3-protobuf python3-numpy python3-pytest
 )
+# Node for the test-only second-language client (tests/node); a node already on the PATH (e.g.
+# from another repository) is used as it is rather than replaced.
+command -v node >/dev/null || pkgs+=(nodejs)
+command -v npm >/dev/null || pkgs+=(npm)
 if [ "${1:-}" = "--fuzz" ]; then
   pkgs+=(clang-14 libclang-rt-14-dev llvm-14)
 fi
@@ -28,10 +34,16 @@ for p in "${pkgs[@]}"; do
 done
 if ((${#missing[@]} == 0)); then
   echo "install-deps: all ${#pkgs[@]} packages present"
-  exit 0
+else
+  echo "install-deps: installing ${missing[*]}"
+  SUDO=""
+  if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
-echo "install-deps: installing ${missing[*]}"
-SUDO=""
-if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# The Node test's two npm packages, at the versions of its package-lock.json (test only).
+node_test="$(dirname "$0")/../tests/node"
+if [ ! -d "$node_test/node_modules/@grpc/grpc-js" ]; then
+  echo "install-deps: npm ci in tests/node"
+  npm ci --prefix "$node_test" --no-audit --no-fund --loglevel=error
+fi

@@ -58,6 +58,12 @@ if(TARGET fuzzygeo_server)
   fuzzygeo_test(client_test client/mesh_id_cache_test.cc)
   target_link_libraries(client_test PRIVATE fuzzygeo_server_test_support fuzzygeo_client)
   add_dependencies(client_test fuzzygeo-server fuzzygeo)
+  # The Python client (client/python, built into build/python) against the real server, with
+  # Debian's interpreter and pytest; the server's exit status is checked (tests/python/conftest.py).
+  add_test(NAME PythonClient
+           COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(PythonClient PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT} ENVIRONMENT
+    "PYTHONPATH=${FUZZYGEO_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1;FUZZYGEO_SERVER_BINARY=$<TARGET_FILE:fuzzygeo-server>")
   fuzzygeo_test(concurrency_test server/concurrency_test.cc)
   target_link_libraries(concurrency_test PRIVATE fuzzygeo_server_test_support fuzzygeo_client)
   add_dependencies(concurrency_test fuzzygeo-server)
