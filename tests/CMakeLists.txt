@@ -64,6 +64,23 @@ if(TARGET fuzzygeo_server)
            COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(PythonClient PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT} ENVIRONMENT
     "PYTHONPATH=${FUZZYGEO_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1;FUZZYGEO_SERVER_BINARY=$<TARGET_FILE:fuzzygeo-server>")
+  # A second language: Node's @grpc/grpc-js (tests/node, installed by scripts/install-deps.sh
+  # with npm ci) calls the server through the descriptor set generated here.
+  set(FUZZYGEO_DESCRIPTORS ${CMAKE_CURRENT_BINARY_DIR}/fuzzygeo_v1.desc)
+  add_custom_command(OUTPUT ${FUZZYGEO_DESCRIPTORS}
+    COMMAND protobuf::protoc -I ${PROJECT_SOURCE_DIR}/proto --include_imports
+            --descriptor_set_out=${FUZZYGEO_DESCRIPTORS} fuzzygeo/v1/service.proto
+    DEPENDS ${PROJECT_SOURCE_DIR}/proto/fuzzygeo/v1/service.proto VERBATIM)
+  add_custom_target(fuzzygeo_descriptors ALL DEPENDS ${FUZZYGEO_DESCRIPTORS})
+  find_program(FUZZYGEO_NODE node)
+  if(FUZZYGEO_NODE)
+    add_test(NAME NodeClient COMMAND ${FUZZYGEO_NODE} upload_and_geometry_test.js
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/node)
+    set_tests_properties(NodeClient PROPERTIES TIMEOUT 120 ENVIRONMENT
+      "FUZZYGEO_DESCRIPTORS=${FUZZYGEO_DESCRIPTORS};FUZZYGEO_SERVER_BINARY=$<TARGET_FILE:fuzzygeo-server>")
+  else()
+    message(WARNING "node not found: NodeClient test skipped (scripts/install-deps.sh installs it)")
+  endif()
   fuzzygeo_test(concurrency_test server/concurrency_test.cc)
   target_link_libraries(concurrency_test PRIVATE fuzzygeo_server_test_support fuzzygeo_client)
   add_dependencies(concurrency_test fuzzygeo-server)
