@@ -14,6 +14,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <thread>
 
 #include <gmock/gmock.h>
@@ -234,6 +235,7 @@ class ViewerBrowserTest : public ::testing::Test {
   Image Render(const std::string& html) {
     const std::string dir = MakeTempDir("viewer");
     const std::string page = dir + "/page.html", png = dir + "/shot.png";
+    last_png_ = png;
     EXPECT_TRUE(WriteFileAtomically(page, html).ok());
     ProxyTrap proxy;
     EXPECT_GT(proxy.port(), 0);
@@ -250,6 +252,7 @@ class ViewerBrowserTest : public ::testing::Test {
     }
     return image;
   }
+  std::string last_png_;  // the last screenshot's file
 };
 
 TEST_F(ViewerBrowserTest, DrawsBothMeshesWithTheDenseMapsColoursAndTheMarkers) {
@@ -263,6 +266,10 @@ TEST_F(ViewerBrowserTest, DrawsBothMeshesWithTheDenseMapsColoursAndTheMarkers) {
   ASSERT_TRUE(html.ok()) << html.status();
   const Image image = Render(*html);
   ASSERT_GT(image.width, 0);
+  // The README's picture of the viewer is this screenshot.
+  if (const char* keep = std::getenv("FUZZYGEO_VIEWER_SCREENSHOT"); keep != nullptr) {
+    ASSERT_TRUE(WriteFileAtomically(keep, *ReadFileBytes(last_png_)).ok()) << keep;
+  }
   for (int side = 0; side < 2; ++side) {
     const Half h = Measure(image, side);
     SCOPED_TRACE(side == 0 ? "left half (source)" : "right half (target)");
