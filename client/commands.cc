@@ -41,6 +41,7 @@ FuzzyGeoClient MakeClient(const GlobalArgs& g) {
   ClientOptions o;
   o.timeout = std::chrono::milliseconds(static_cast<int64_t>(g.timeout_seconds * 1000));
   o.mesh_id_cache_path = MeshIdCache::DefaultPath();
+  o.max_attempts = 1 + std::max(0, g.retries);
   return FuzzyGeoClient(g.server, o);
 }
 

@@ -20,6 +20,9 @@ pkgs=(
   libjs-three chromium libpng-dev
   # The Python client (client/python) and its tests; the stubs come from protobuf-compiler-grpc.
   python3 python3-grpcio python3-protobuf python3-numpy python3-pytest
+  # Scale-out (issue 14): libpq for the PostgreSQL mesh store; PostgreSQL and nginx (grpc_pass,
+  # the consistent hash upstream) for the loopback cluster of the tests (scripts/cluster.sh).
+  libpq-dev postgresql nginx-core
 )
 # Node for the test-only second-language client (tests/node); a node already on the PATH (e.g.
 # from another repository) is used as it is rather than replaced.
@@ -39,6 +42,13 @@ else
   SUDO=""
   if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
   $SUDO apt-get update -qq
+  # The postgresql and nginx packages start system services on install (a cluster on port
+  # 5432, a web server on port 80); the tests start their own on free ports, so keep those off.
+  if [ ! -e /usr/sbin/policy-rc.d ]; then
+    printf '#!/bin/sh\nexit 101\n' | $SUDO tee /usr/sbin/policy-rc.d >/dev/null
+    $SUDO chmod +x /usr/sbin/policy-rc.d
+    trap '$SUDO rm -f /usr/sbin/policy-rc.d' EXIT
+  fi
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 # The Node test's two npm packages, at the versions of its package-lock.json (test only).
