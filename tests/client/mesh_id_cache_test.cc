@@ -132,7 +132,9 @@ class CliTest : public ::testing::Test {
     ASSERT_TRUE(server_->ok()) << "server did not start; log: " << server_->log_path();
   }
   void TearDown() override {
-    if (server_) EXPECT_EQ(server_->Stop(), 0);
+    if (server_) {
+      EXPECT_EQ(server_->Stop(), 0);
+    }
     ::unsetenv("FUZZYGEO_CACHE_DIR");
   }
   std::string cache_dir_;
