@@ -11,8 +11,11 @@ subclass carrying the gRPC code and the server's message.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import itertools
 import os
 import re
+import time
 from typing import Iterable, Iterator, Optional, Sequence, Union
 
 import grpc
@@ -31,6 +34,7 @@ _FORMATS = {".off": pb.MESH_FORMAT_OFF, ".obj": pb.MESH_FORMAT_OBJ, ".ply": pb.M
             ".stl": pb.MESH_FORMAT_STL}
 _CHUNK_BYTES = 1 << 20  # upload chunks; the proto asks for 64 KiB - 1 MiB
 _ROUTING_KEY = "x-fuzzygeo-mesh"  # the source mesh id, for consistent-hash routers
+_RETRY_BACKOFF, _MAX_RETRY_BACKOFF = 0.1, 2.0  # seconds between attempts after UNAVAILABLE
 
 _METHODS = {"dijkstra": pb.DISTANCE_METHOD_DIJKSTRA, "heat": pb.DISTANCE_METHOD_HEAT,
             "diffusion": pb.DISTANCE_METHOD_DIFFUSION, "biharmonic": pb.DISTANCE_METHOD_BIHARMONIC}
@@ -141,6 +145,19 @@ def _ids(values, field: str) -> list:
     return [int(v) for v in a]
 
 
+def _canonical_mesh_id(positions: bytes, corners: bytes, num_vertices: int,
+                       num_faces: int) -> str:
+    """The mesh id of core/mesh/mesh_hash.h: SHA-256 of "fuzzygeo.mesh.v1\\n", the counts as
+    two little-endian uint64, the positions as little-endian float64 with -0.0 written as
+    +0.0, and the faces as little-endian int32."""
+    p = np.frombuffer(positions, dtype="<f8")
+    sha = hashlib.sha256(b"fuzzygeo.mesh.v1\n")
+    sha.update(np.array([num_vertices, num_faces], dtype="<u8").tobytes())
+    sha.update((p + 0.0).tobytes() if np.any((p == 0) & np.signbit(p)) else positions)
+    sha.update(corners)
+    return sha.hexdigest()
+
+
 class _Arrays:
     """The arrays of a server stream, reassembled from their ArrayChunks (checked in order)."""
 
@@ -178,14 +195,21 @@ class Client:
     ``address``: HOST:PORT (default ``$FUZZYGEO_SERVER`` or 127.0.0.1:50051); ``timeout``:
     seconds per call (None: no deadline, the server's --request-time-limit applies);
     ``tls_ca``: a PEM file of the certificate authority to trust (TLS; None: plaintext);
-    ``token``: a bearer token sent with every call. The client keeps gRPC's default 4 MiB
-    receive limit: large arrays arrive in chunks. Use as a context manager or call ``close()``.
+    ``token``: a bearer token sent with every call; ``retries``: how many times a call that
+    failed with UNAVAILABLE (a replica restarting behind a router) is repeated, waiting 0.1 s,
+    0.2 s, ... up to 2 s, within ``timeout`` (every fuzzygeo RPC may be repeated: uploads are
+    content addressed), as the CLI's --retries. The client keeps gRPC's default 4 MiB receive
+    limit: large arrays arrive in chunks. Use as a context manager or call ``close()``.
     """
 
     def __init__(self, address: Optional[str] = None, *, timeout: Optional[float] = None,
-                 tls_ca: Optional[MeshArg] = None, token: Optional[str] = None):
+                 tls_ca: Optional[MeshArg] = None, token: Optional[str] = None,
+                 retries: int = 2):
         self.address = address or os.environ.get("FUZZYGEO_SERVER") or "127.0.0.1:50051"
         self.timeout = timeout
+        if int(retries) < 0:
+            raise errors.InvalidArgument(f"retries = {retries}: must be >= 0")
+        self.retries = int(retries)
         if tls_ca is not None:
             with open(tls_ca, "rb") as f:
                 credentials = grpc.ssl_channel_credentials(root_certificates=f.read())
@@ -210,38 +234,53 @@ class Client:
     def _metadata(self, mesh_id: Optional[str]) -> tuple:
         return self._auth + (((_ROUTING_KEY, mesh_id),) if mesh_id else ())
 
+    def _call(self, attempt, mesh_id: Optional[str]):
+        """Runs ``attempt(timeout, metadata)`` and repeats it while it fails with UNAVAILABLE,
+        ``self.retries`` times at most, with backoff 0.1 s doubling to 2 s, all within
+        ``self.timeout`` (seconds; None: no deadline)."""
+        deadline = None if self.timeout is None else time.monotonic() + self.timeout
+        metadata, backoff = self._metadata(mesh_id), _RETRY_BACKOFF
+        for n in itertools.count():
+            remaining = None if deadline is None else max(0.0, deadline - time.monotonic())
+            try:
+                return attempt(remaining, metadata)
+            except grpc.RpcError as e:
+                if (e.code() != grpc.StatusCode.UNAVAILABLE or n >= self.retries or
+                        (deadline is not None and time.monotonic() + backoff >= deadline)):
+                    raise errors.from_rpc_error(e) from None
+            time.sleep(backoff)
+            backoff = min(2 * backoff, _MAX_RETRY_BACKOFF)
+
     def _unary(self, method, request, mesh_id: Optional[str] = None):
-        try:
-            return method(request, timeout=self.timeout, metadata=self._metadata(mesh_id))
-        except grpc.RpcError as e:
-            raise errors.from_rpc_error(e) from None
+        return self._call(lambda timeout, metadata: method(request, timeout=timeout,
+                                                            metadata=metadata), mesh_id)
 
     def _stream(self, method, request, mesh_id: Optional[str] = None):
-        """The first response message and the reassembled arrays of a server stream."""
-        arrays, first = _Arrays(), None
-        try:
-            for message in method(request, timeout=self.timeout,
-                                  metadata=self._metadata(mesh_id)):
+        """The first response message and the reassembled arrays of a server stream (a
+        repeated attempt starts the stream again)."""
+        def attempt(timeout, metadata):
+            arrays, first = _Arrays(), None
+            for message in method(request, timeout=timeout, metadata=metadata):
                 if first is None:
                     first = message
                 arrays.add(message.chunk)
-        except grpc.RpcError as e:
-            raise errors.from_rpc_error(e) from None
+            return first, arrays
+
+        first, arrays = self._call(attempt, mesh_id)
         if first is None:
             raise errors.DataLoss("the server's stream ended without a message")
         return first, arrays
 
-    def _upload(self, header: "pb.UploadHeader", parts: Iterable[bytes]) -> "pb.UploadMeshResponse":
+    def _upload(self, header: "pb.UploadHeader", parts: Sequence[bytes],
+                mesh_id: Optional[str] = None) -> "pb.UploadMeshResponse":
         def requests():
             yield pb.UploadMeshRequest(header=header)
             for part in parts:
                 for i in range(0, len(part), _CHUNK_BYTES):
                     yield pb.UploadMeshRequest(chunk=bytes(part[i:i + _CHUNK_BYTES]))
-        try:
-            return self._stub.UploadMesh(requests(), timeout=self.timeout,
-                                         metadata=self._metadata(None))
-        except grpc.RpcError as e:
-            raise errors.from_rpc_error(e) from None
+        # A fresh request stream per attempt.
+        return self._call(lambda timeout, metadata: self._stub.UploadMesh(
+            requests(), timeout=timeout, metadata=metadata), mesh_id)
 
     # ------------------------------------------------------------------ meshes
 
@@ -274,7 +313,10 @@ class Client:
         positions = np.ascontiguousarray(v, dtype="<f8").tobytes()
         corners = np.ascontiguousarray(f, dtype="<i4").tobytes()
         header.total_bytes = len(positions) + len(corners)
-        return self._upload(header, (positions, corners)).mesh.mesh_id
+        # The id the server will give it, for the routing key: a router sends the upload to
+        # the replica that will serve the mesh. (A wrong key would only route it elsewhere.)
+        routing_id = _canonical_mesh_id(positions, corners, v.shape[0], f.shape[0])
+        return self._upload(header, (positions, corners), routing_id).mesh.mesh_id
 
     def _upload_file(self, path: str, name: Optional[str]) -> str:
         fmt = _FORMATS.get(os.path.splitext(path)[1].lower())
