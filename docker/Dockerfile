@@ -23,7 +23,7 @@ ENV DEBIAN_FRONTEND=noninteractive
 RUN printf '#!/bin/sh\nexit 101\n' > /usr/sbin/policy-rc.d && chmod +x /usr/sbin/policy-rc.d \
  && apt-get update \
  && apt-get install -y --no-install-recommends \
-      libabsl20220623 libcholmod3 libgrpc++1.51 libgrpc29 libopenmesh1 libprotobuf32 \
+      libabsl20220623 libcholmod3 libgrpc++1.51 libgrpc29 libprotobuf32 \
       libspdlog1.10 libfmt9 libssl3 libopenblas0-pthread libpq5 nginx-core \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --home-dir /var/lib/fuzzygeo --shell /usr/sbin/nologin fuzzygeo \
