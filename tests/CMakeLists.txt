@@ -29,7 +29,8 @@ fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc mesh/mesh_readers
 target_compile_definitions(mesh_test PRIVATE FUZZYGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_test.cc
               geodesic/spectral_distance_test.cc)
-fuzzygeo_test(io_test io/field_io_test.cc)
+fuzzygeo_test(io_test io/field_io_test.cc io/correspondence_page_test.cc)
+target_link_libraries(io_test PRIVATE nlohmann_json::nlohmann_json)
 fuzzygeo_test(util_test util/sparse_cholesky_test.cc)
 fuzzygeo_test(eval_stats_test eval/manifest_test.cc eval/figure5_test.cc
               eval/benchmark_error_test.cc)
@@ -95,6 +96,36 @@ if(TARGET fuzzygeo_server)
   fuzzygeo_test(limits_test server/limits_test.cc)
   target_link_libraries(limits_test PRIVATE fuzzygeo_server_test_support fuzzygeo_proto)
   add_dependencies(limits_test fuzzygeo-server fuzzygeo)
+  # The viewer page in headless Chromium (about 5 s per screenshot).
+  fuzzygeo_test(viewer_browser_test io/viewer_browser_test.cc)
+  target_link_libraries(viewer_browser_test PRIVATE fuzzygeo_server_test_support PNG::PNG)
+  add_dependencies(viewer_browser_test fuzzygeo-server fuzzygeo)
+  fuzzygeo_test(client_test client/mesh_id_cache_test.cc)
+  target_link_libraries(client_test PRIVATE fuzzygeo_server_test_support fuzzygeo_client)
+  add_dependencies(client_test fuzzygeo-server fuzzygeo)
+  # The Python client (client/python, built into build/python) against the real server, with
+  # Debian's interpreter and pytest; the server's exit status is checked (tests/python/conftest.py).
+  add_test(NAME PythonClient
+           COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(PythonClient PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT} ENVIRONMENT
+    "PYTHONPATH=${FUZZYGEO_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1;FUZZYGEO_SERVER_BINARY=$<TARGET_FILE:fuzzygeo-server>")
+  # A second language: Node's @grpc/grpc-js (tests/node, installed by scripts/install-deps.sh
+  # with npm ci) calls the server through the descriptor set generated here.
+  set(FUZZYGEO_DESCRIPTORS ${CMAKE_CURRENT_BINARY_DIR}/fuzzygeo_v1.desc)
+  add_custom_command(OUTPUT ${FUZZYGEO_DESCRIPTORS}
+    COMMAND protobuf::protoc -I ${PROJECT_SOURCE_DIR}/proto --include_imports
+            --descriptor_set_out=${FUZZYGEO_DESCRIPTORS} fuzzygeo/v1/service.proto
+    DEPENDS ${PROJECT_SOURCE_DIR}/proto/fuzzygeo/v1/service.proto VERBATIM)
+  add_custom_target(fuzzygeo_descriptors ALL DEPENDS ${FUZZYGEO_DESCRIPTORS})
+  find_program(FUZZYGEO_NODE node)
+  if(FUZZYGEO_NODE)
+    add_test(NAME NodeClient COMMAND ${FUZZYGEO_NODE} upload_and_geometry_test.js
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/node)
+    set_tests_properties(NodeClient PROPERTIES TIMEOUT 120 ENVIRONMENT
+      "FUZZYGEO_DESCRIPTORS=${FUZZYGEO_DESCRIPTORS};FUZZYGEO_SERVER_BINARY=$<TARGET_FILE:fuzzygeo-server>")
+  else()
+    message(WARNING "node not found: NodeClient test skipped (scripts/install-deps.sh installs it)")
+  endif()
   fuzzygeo_test(concurrency_test server/concurrency_test.cc)
   target_link_libraries(concurrency_test PRIVATE fuzzygeo_server_test_support fuzzygeo_client)
   add_dependencies(concurrency_test fuzzygeo-server)
@@ -139,8 +170,8 @@ fuzzygeo_test(search_test search/permutation_ranking_test.cc search/beam_search_
               search/shrec07_ranking_test.cc)
 target_link_libraries(search_test PRIVATE fuzzygeo_eval)
 add_subdirectory(layering)
-fuzzygeo_test(eval_test eval/landmarks_test.cc)
-target_link_libraries(eval_test PRIVATE fuzzygeo_eval)
+fuzzygeo_test(eval_test eval/landmarks_test.cc eval/report_viewer_test.cc)
+target_link_libraries(eval_test PRIVATE fuzzygeo_eval nlohmann_json::nlohmann_json)
 if(TARGET fuzzygeo_server)
   add_subdirectory(fuzz)  # fuzz_replay_test and the seed corpus generator
 endif()
