@@ -18,6 +18,9 @@ add_executable(sparse_tuner sparse_tuner.cc)
 target_link_libraries(sparse_tuner PRIVATE fuzzygeo_sparse_eval)
 add_executable(ic_bench ic_bench.cc)
 target_link_libraries(ic_bench PRIVATE fuzzygeo_bench_support fuzzygeo_eval)
+# Our mesh readers against strtod tokenising and OpenMesh's reader of the same bytes.
+add_executable(mesh_read_bench mesh_read_bench.cc)
+target_link_libraries(mesh_read_bench PRIVATE fuzzygeo_bench_support OpenMeshCore)
 
 if(TARGET fuzzygeo_server)
   add_executable(service_bench service_bench.cc)

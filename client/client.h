@@ -39,6 +39,9 @@ struct ClientOptions {
   // own time limit).
   std::chrono::milliseconds timeout{0};
   size_t upload_chunk_bytes = 256 * 1024;
+  // File of the path -> mesh id cache (client/mesh_id_cache.h) ResolveMesh consults; "" = none.
+  // The CLI uses MeshIdCache::DefaultPath().
+  std::string mesh_id_cache_path;
   // Attempts per call while it fails with UNAVAILABLE (a replica restarting behind a router,
   // a store briefly away); 1 = no retry. Every fuzzygeo RPC may be repeated (uploads are
   // content addressed). Waits between attempts start at retry_backoff and double up to
@@ -93,8 +96,9 @@ class FuzzyGeoClient {
   // Uploads the arrays themselves (MESH_FORMAT_RAW).
   absl::StatusOr<v1::UploadMeshResponse> UploadMesh(const Mesh& mesh, const std::string& name,
                                                     const ProgressCallback& progress = {});
-  // A MESH argument: a mesh id is returned as it is; a file path is read and hashed locally,
-  // and uploaded only if the server does not have that id yet.
+  // A MESH argument: a mesh id is returned as it is; a file path is read and hashed locally
+  // (unless options.mesh_id_cache_path remembers its id for the file's current size, mtime and
+  // inode), and uploaded only if the server does not have that id yet.
   absl::StatusOr<std::string> ResolveMesh(const std::string& mesh_or_path,
                                           const ProgressCallback& progress = {});
 

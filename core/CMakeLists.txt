@@ -36,15 +36,20 @@ fuzzygeo_floor(mesh
     mesh/mesh_data.cc
     mesh/mesh_hash.cc
     mesh/mesh_io.cc
-    mesh/mesh_scan.cc
+    mesh/mesh_reader_util.cc
+    mesh/read_obj.cc
+    mesh/read_off.cc
+    mesh/read_ply.cc
+    mesh/read_stl.cc
     mesh/mesh_topology.cc
     mesh/raw_mesh.cc
     mesh/operators.cc
     mesh/generators.cc
   PUBLIC fuzzygeo_util
-  PRIVATE OpenMeshCore OpenSSL::Crypto absl::str_format absl::flat_hash_map ${CMAKE_DL_LIBS})
+  PRIVATE OpenSSL::Crypto absl::str_format absl::flat_hash_map ${CMAKE_DL_LIBS})
 fuzzygeo_floor(io
   SOURCES io/field_io.cc io/vertex_painting.cc io/correspondence_picture.cc
+    io/correspondence_page.cc
   PUBLIC fuzzygeo_mesh
   PRIVATE absl::str_format)
 fuzzygeo_floor(spectral
@@ -120,6 +125,7 @@ add_library(fuzzygeo_eval STATIC
   eval/dense_benchmark.cc
   eval/manifest_eval.cc
   eval/in_process_backend.cc
+  eval/report_viewer.cc
 )
 target_include_directories(fuzzygeo_eval PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_eval PRIVATE ${FUZZYGEO_WARNINGS})
