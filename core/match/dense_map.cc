@@ -1,11 +1,11 @@
 #include "core/match/dense_map.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
-
-#include <Eigen/Dense>
 
 #include "absl/strings/str_cat.h"
 #include "core/match/dense_nearest.h"
@@ -381,6 +381,33 @@ absl::StatusOr<DenseMap> MapKeptMatches(const DenseMapMesh& source, const DenseM
     out.target[x] = DescendToNearest(ea.row(x).data(), eb, b.topology, begin, &residual[x], &steps);
     steps_total += steps;
   }
+  // Propagation (as in PatchMatch): the distance coordinates have ridges (cut loci), where a
+  // descent can stop at a local minimum away from the true image; a vertex then takes the
+  // better image found by descending from its neighbours' images. Measured: on a vertex-
+  // permuted copy with 500 samples, one vertex in 2562 was left on such a minimum without it.
+  for (int pass = 0; pass < 2; ++pass) {
+    int improved = 0;
+    for (int i = 0; i < na; ++i) {
+      if ((i & 4095) == 0) {
+        if (absl::Status s = options.stop.Check(); !s.ok()) return s;
+      }
+      const int32_t x = order[i];
+      for (int k = a.topology.offsets[x]; k < a.topology.offsets[x + 1]; ++k) {
+        const int32_t begin = out.target[a.topology.neighbors[k]];
+        if (begin == out.target[x]) continue;
+        double r = 0;
+        int steps = 0;
+        const int32_t v = DescendToNearest(ea.row(x).data(), eb, b.topology, begin, &r, &steps);
+        steps_total += steps;
+        if (r < residual[x]) {
+          out.target[x] = v;
+          residual[x] = r;
+          ++improved;
+        }
+      }
+    }
+    if (improved == 0) break;
+  }
   for (int i = 0; i < m && options.pin_matches; ++i) {
     out.target[source_points[i]] = target_points[i];
     residual[source_points[i]] = (ea.row(source_points[i]) - eb.row(target_points[i])).squaredNorm();
@@ -391,9 +418,16 @@ absl::StatusOr<DenseMap> MapKeptMatches(const DenseMapMesh& source, const DenseM
   for (VertexId v : sa->vertices) sample_residual.push_back(residual[v]);
   std::nth_element(sample_residual.begin(), sample_residual.begin() + sample_residual.size() / 2,
                    sample_residual.end());
-  const double r0 = std::max(1e-300, sample_residual[sample_residual.size() / 2]);
+  // r_0 is floored at 1e-6 of the embedding's mean squared norm: on an exact copy the median
+  // residual is 0 and a residual of round-off size must not read as no confidence at all.
+  const double scale = ea.rowwise().squaredNorm().mean();
+  const double r0 = std::max({1e-300, 1e-6 * scale, sample_residual[sample_residual.size() / 2]});
   out.confidence.resize(na);
-  for (int x = 0; x < na; ++x) out.confidence[x] = std::exp(-residual[x] / (2 * r0));
+  for (int x = 0; x < na; ++x) {
+    // In (0, 1]: clamped above 0 where exp underflows.
+    out.confidence[x] =
+        std::max(std::exp(-residual[x] / (2 * r0)), std::numeric_limits<double>::min());
+  }
   out.seconds.full_resolution = Since(start);
   return out;
 }
