@@ -4,6 +4,7 @@
 //   dense_bench [--manifests=human-extremities,...] [--cache=DIR] [--truth=heat|dijkstra]
 //               [--sparse=gt|standin|dir:PATH] [--proxy=0] [--pair_stride=1] [--json=FILE]
 //               [--svg=FILE] [--per_pair] [--grid="weight:1,3;max_distortion:0,0.1"]
+//               [--tune_on=human-extremities,ant-extremities,hand-tips]
 //               [dense-map options: --init=geodesic|fmap --k_start= --k_end= --k_step=
 //                --weight= --samples= --commutativity= --pin= --max_distortion= --min_matches=]
 //
@@ -11,7 +12,8 @@
 // eval --auto pipeline (dense_eval.h); dir:PATH = 13a's dump, PATH/<manifest>/<a>-<b>.txt with
 // "source target confidence" lines (full-resolution ids) or "# failed: reason".
 // --grid runs every combination of the listed option values on the same sparse inputs and
-// prints, besides each table, a leave-one-manifest-out cross-validation of the settings.
+// prints, besides each table, a leave-one-manifest-out cross-validation of the settings;
+// --tune_on=NAMES adds a fixed split (tuned on those manifests, the others held out).
 //
 // --proxy=N runs everything on decimated proxies of about N vertices (core/match/dense_proxy.h)
 // and scores the lifted map at full resolution. --cache keeps each mesh's eigenbasis and landmark
@@ -24,6 +26,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -75,6 +78,7 @@ struct Args {
   DenseMapOptions dense;
   int pair_stride = 1;
   std::string json, svg, grid;
+  std::vector<std::string> tune_on;  // --grid: a fixed tuning split besides leave-one-out
   bool per_pair = false;
 };
 
@@ -126,6 +130,8 @@ int ParseArgs(int argc, char** argv, Args* a) {
       a->svg = v;
     } else if (Flag(argv[i], "--grid", &v)) {
       a->grid = v;
+    } else if (Flag(argv[i], "--tune_on", &v)) {
+      a->tune_on = absl::StrSplit(v, ',');
     } else if (std::strcmp(argv[i], "--per_pair") == 0) {
       a->per_pair = true;
     } else if (!name.empty() && SetOption(name, arg.substr(eq + 1), &a->dense)) {
@@ -452,22 +458,26 @@ int Main(int argc, char** argv) {
     // Leave one category out: the setting best on the other categories (mean objective),
     // scored on the held-out one; in-sample = the setting best on all of them.
     const size_t nm = args.manifests.size();
-    auto mean_over = [&](size_t g, int skip) {
+    // The mean objective of setting g over the manifests `use` accepts, and the best setting.
+    auto mean_over = [&](size_t g, const std::function<bool(size_t)>& use) {
       double sum = 0;
       int n = 0;
       for (size_t i = 0; i < nm; ++i) {
-        if (static_cast<int>(i) == skip) continue;
+        if (!use(i)) continue;
         sum += Objective(results[g][i]);
         ++n;
       }
       return sum / std::max(1, n);
     };
-    auto best = [&](int skip) {
+    auto best_on = [&](const std::function<bool(size_t)>& use) {
       size_t b = 0;
       for (size_t g = 1; g < settings->size(); ++g) {
-        if (mean_over(g, skip) > mean_over(b, skip)) b = g;
+        if (mean_over(g, use) > mean_over(b, use)) b = g;
       }
       return b;
+    };
+    auto best = [&](int skip) {
+      return best_on([skip](size_t i) { return static_cast<int>(i) != skip; });
     };
     const size_t in_sample = best(-1);
     std::printf(
@@ -492,6 +502,29 @@ int Main(int argc, char** argv) {
                  absl::StrCat(fig(own), " (", (*settings)[own].label, ")")});
     }
     cv.Print();
+    if (!args.tune_on.empty()) {
+      // A fixed split: tuned on the --tune_on manifests, reported on all; the others are
+      // out-of-sample.
+      auto tuning = [&](size_t i) {
+        return std::find(args.tune_on.begin(), args.tune_on.end(), args.manifests[i]) !=
+               args.tune_on.end();
+      };
+      const size_t g = best_on(tuning);
+      std::printf("\nFixed split: tuned on %s -> %s\n\n", absl::StrJoin(args.tune_on, ", ").c_str(),
+                  (*settings)[g].label.c_str());
+      Table split({"manifest", "role", "points 0.10 / landmarks 0.25, tuned on the split",
+                   "same, tuned on all (in-sample)"});
+      for (size_t i = 0; i < nm; ++i) {
+        auto fig = [&](size_t h) {
+          const DenseManifestSummary& s = results[h][i];
+          return absl::StrFormat("%.3f / %.3f", Within(s.dense.symmetric, 0.10),
+                                 Within(s.dense_landmarks.symmetric, 0.25));
+        };
+        split.AddRow({args.manifests[i], tuning(i) ? "tuning (in-sample)" : "held out", fig(g),
+                      fig(in_sample)});
+      }
+      split.Print();
+    }
   }
   const std::vector<DenseManifestSummary>& summaries = results.front();
   if (!args.json.empty()) {

@@ -4,14 +4,16 @@
 // each stage through /proc/self/clear_refs), and the accuracy of the result at full resolution
 // (BIM protocol on every landmark, with the flip; heat-method ground truth on the full mesh).
 //
-// Two routes: `direct` (spectrum, distances and dense map on the full meshes; only up to
-// --direct_max vertices) and `proxy` (everything on a decimated proxy of --proxy vertices, the
-// map lifted back, core/match/dense_proxy.h). The sparse input is the armadillo-beam manifest's
-// ten ground-truth points, so the table isolates the dense stage (features and search are the
-// sparse stage's). The baseline for ratios is one Dijkstra pass from one source on the same
-// full mesh, in the same process.
+// Three routes: `direct` (spectrum, distances and dense map on the full meshes; only up to
+// --direct_max vertices), `proxy` (everything on a decimated proxy of --proxy vertices, the
+// map lifted back, core/match/dense_proxy.h), and `MatchDense` (the same proxy route through
+// core/match/dense_match.h, the API the MatchShapes RPC calls). The sparse input is the
+// armadillo-beam manifest's ten ground-truth points, so the table isolates the dense stage
+// (features and search are the sparse stage's). The baseline for ratios is one Dijkstra pass from
+// one source on the same full mesh, in the same process.
 //
-//   dense_size_bench [--pair=281,282] [--levels=0,1,2] [--proxy=3000] [--k=30] [--direct_max=110000]
+//   dense_size_bench [--pair=281,282] [--levels=0,1,2] [--proxy=3000] [--k=30]
+//   [--direct_max=110000]
 //
 // Timing matters: run it under the build lock.
 #include <unistd.h>
@@ -40,6 +42,7 @@
 #include "core/geodesic/dijkstra.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/match/dense_map.h"
+#include "core/match/dense_match.h"
 #include "core/match/dense_proxy.h"
 #include "core/mesh/mesh_data.h"
 #include "core/mesh/mesh_io.h"
@@ -275,6 +278,37 @@ int Main(int argc, char** argv) {
       const PairScore score = Check(ScorePair(manifest, flip, truth_a, truth_b, corr), "score");
       const std::vector<double> f = FractionWithin(score.landmarks_symmetric, kDenseThresholds);
       accuracy.AddRow({size, route, absl::StrFormat("%.3f / %.3f / %.3f", f[0], f[1], f[2]),
+                       absl::StrFormat("%.3f", total), absl::StrFormat("%.1f", total / baseline)});
+    }
+    {
+      // The API the MatchShapes RPC calls (core/match/dense_match.h): the same proxy route in
+      // two calls per mesh and one per pair.
+      std::vector<Stage> stages;
+      DenseMatchMeshOptions po;
+      po.proxy.target_vertices = args.proxy;
+      po.eigenpairs = args.k;
+      std::shared_ptr<const DenseMatchMesh> prepared[2];
+      for (int s = 0; s < 2; ++s) {
+        prepared[s] =
+            Run(&stages, (s == 0 ? "A: " : "B: ") + std::string("PrepareDenseMatchMesh"),
+                [&] { return Check(PrepareDenseMatchMesh(side[s].full, po), "prepare"); });
+      }
+      DenseMap map = Run(&stages, "MatchDense", [&] {
+        return Check(
+            MatchDense(*prepared[0], *prepared[1], side[0].points, side[1].points, {}, dense),
+            "MatchDense");
+      });
+      double total = 0;
+      for (const Stage& st : stages) {
+        total += st.seconds;
+        table.AddRow({size, "MatchDense", st.name, absl::StrFormat("%.3f", st.seconds),
+                      absl::StrFormat("%.0f", st.peak_mb),
+                      absl::StrFormat("%.1f", st.seconds / baseline)});
+      }
+      PairCorrespondence corr{map.target, side[0].points, side[1].points};
+      const PairScore score = Check(ScorePair(manifest, flip, truth_a, truth_b, corr), "score");
+      const std::vector<double> f = FractionWithin(score.landmarks_symmetric, kDenseThresholds);
+      accuracy.AddRow({size, "MatchDense", absl::StrFormat("%.3f / %.3f / %.3f", f[0], f[1], f[2]),
                        absl::StrFormat("%.3f", total), absl::StrFormat("%.1f", total / baseline)});
     }
     std::printf("%s: Dijkstra baseline %.4f s\n", size.c_str(), baseline);
