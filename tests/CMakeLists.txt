@@ -75,6 +75,7 @@ fuzzygeo_test(features_test features/heat_kernel_signature_test.cc
 fuzzygeo_test(features_shrec07_test features/features_shrec07_test.cc)
 target_link_libraries(features_shrec07_test PRIVATE fuzzygeo_eval)
 fuzzygeo_test(ic_test ic/intersection_configuration_test.cc ic/scorer_test.cc)
+fuzzygeo_test(cancellation_test pipeline/cancellation_test.cc)
 fuzzygeo_test(search_test search/permutation_ranking_test.cc search/beam_search_test.cc
               search/shrec07_ranking_test.cc)
 target_link_libraries(search_test PRIVATE fuzzygeo_eval)

@@ -19,7 +19,12 @@ std::string FeatureOptions::CacheKey() const {
 
 absl::StatusOr<FeaturePoints> DetectFeaturePoints(const LaplaceBeltramiSpectrum& spectrum,
                                                   const FeatureOptions& options,
-                                                  const DistanceSolver* distances) {
+                                                  const DistanceSolver* distances,
+                                                  const StopCondition& stop) {
+  auto stopped = [&](const char* after) -> absl::Status {
+    absl::Status s = stop.Check();
+    return s.ok() ? s : StoppedIn(absl::StrCat("feature detection, after ", after), s);
+  };
   if (options.count < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("count = ", options.count, " must be 0 (every maximum) or positive"));
@@ -49,6 +54,7 @@ absl::StatusOr<FeaturePoints> DetectFeaturePoints(const LaplaceBeltramiSpectrum&
   absl::StatusOr<Eigen::VectorXd> hks = HeatKernelSignature(spectrum, out.time);
   if (!hks.ok()) return hks.status();
   out.hks_field = *std::move(hks);
+  if (absl::Status s = stopped("the HKS field"); !s.ok()) return s;
 
   // Vertices in no face have eigenvector entries 0 and no neighbours: each would be a
   // one-vertex component with a maximum of infinite persistence. Keep them out.
@@ -61,6 +67,7 @@ absl::StatusOr<FeaturePoints> DetectFeaturePoints(const LaplaceBeltramiSpectrum&
   }
   absl::StatusOr<std::vector<PersistentMaximum>> maxima = PersistentMaxima(filtered, topology);
   if (!maxima.ok()) return maxima.status();
+  if (absl::Status s = stopped("the persistence pass"); !s.ok()) return s;
   out.num_maxima = static_cast<int>(maxima->size());
   const size_t want = options.count == 0 ? maxima->size() : static_cast<size_t>(options.count);
 
@@ -70,7 +77,7 @@ absl::StatusOr<FeaturePoints> DetectFeaturePoints(const LaplaceBeltramiSpectrum&
   if (separation > 0) {
     if (distances == nullptr) {
       absl::StatusOr<std::shared_ptr<const DistanceSolver>> s =
-          CreateDistanceSolver(spectrum.mesh_data_ptr(), options.distance);
+          CreateDistanceSolver(spectrum.mesh_data_ptr(), options.distance, nullptr, stop);
       if (!s.ok()) return s.status();
       own_solver = *std::move(s);
       distances = own_solver.get();
@@ -82,7 +89,7 @@ absl::StatusOr<FeaturePoints> DetectFeaturePoints(const LaplaceBeltramiSpectrum&
     if (separation > 0) {
       if (nearest[m.vertex] < separation) continue;
       const VertexId source[] = {m.vertex};
-      absl::StatusOr<Eigen::MatrixXd> d = distances->Distances(source);
+      absl::StatusOr<Eigen::MatrixXd> d = distances->Distances(source, stop);
       if (!d.ok()) return d.status();
       nearest = nearest.cwiseMin(d->col(0));
     }

@@ -54,10 +54,12 @@ struct FeaturePoints {
 // The m most persistent HKS maxima. `distances` (optional, used only with min_separation > 0)
 // must be a solver for the spectrum's mesh; without one a solver is built from
 // options.distance. InvalidArgument for bad options, naming the field and value.
-// Vertices that are in no face have no HKS of their own and are never chosen.
+// Vertices that are in no face have no HKS of their own and are never chosen. `stop` is
+// checked after the HKS field, after the persistence pass and by every separation solve.
 absl::StatusOr<FeaturePoints> DetectFeaturePoints(const LaplaceBeltramiSpectrum& spectrum,
                                                   const FeatureOptions& options = {},
-                                                  const DistanceSolver* distances = nullptr);
+                                                  const DistanceSolver* distances = nullptr,
+                                                  const StopCondition& stop = {});
 
 // Binary PLY of the mesh coloured by the HKS field (viridis, EncodeFieldPly) with a red disk of
 // marker_radius * sqrt(surface area) on every feature point, for f3d or MeshLab.

@@ -4,6 +4,8 @@
 #include <queue>
 #include <utility>
 
+#include "absl/strings/str_cat.h"
+
 namespace fuzzygeo {
 
 DijkstraDistanceSolver::DijkstraDistanceSolver(std::shared_ptr<const MeshData> data)
@@ -48,9 +50,16 @@ void DijkstraDistanceSolver::SingleSource(VertexId source, Eigen::Ref<Eigen::Vec
   }
 }
 
-Eigen::MatrixXd DijkstraDistanceSolver::ComputeDistances(absl::Span<const VertexId> sources) const {
+absl::StatusOr<Eigen::MatrixXd> DijkstraDistanceSolver::ComputeDistances(
+    absl::Span<const VertexId> sources, const StopCondition& stop) const {
   Eigen::MatrixXd out(mesh_data().num_vertices(), static_cast<int>(sources.size()));
-  for (size_t j = 0; j < sources.size(); ++j) SingleSource(sources[j], out.col(j));
+  for (size_t j = 0; j < sources.size(); ++j) {
+    // One source is ~20 ms at 100k vertices.
+    if (absl::Status s = stop.Check(); !s.ok()) {
+      return StoppedIn(absl::StrCat("Dijkstra, after ", j, " of ", sources.size(), " sources"), s);
+    }
+    SingleSource(sources[j], out.col(j));
+  }
   return out;
 }
 

@@ -24,7 +24,8 @@ class DijkstraDistanceSolver final : public DistanceSolver {
 
  private:
   explicit DijkstraDistanceSolver(std::shared_ptr<const MeshData> data);
-  Eigen::MatrixXd ComputeDistances(absl::Span<const VertexId> sources) const override;
+  absl::StatusOr<Eigen::MatrixXd> ComputeDistances(absl::Span<const VertexId> sources,
+                                                   const StopCondition& stop) const override;
 
   std::vector<double> neighbor_length_;  // aligned with topology.neighbors
 };

@@ -59,15 +59,15 @@ std::string DistanceOptions::CacheKey() const {
                          HeatBoundaryName(heat_boundary));
 }
 
-absl::StatusOr<Eigen::MatrixXd> DistanceSolver::Distances(
-    absl::Span<const VertexId> sources) const {
+absl::StatusOr<Eigen::MatrixXd> DistanceSolver::Distances(absl::Span<const VertexId> sources,
+                                                          const StopCondition& stop) const {
   if (absl::Status s = ValidateVertexIds(data_->mesh, sources, "sources"); !s.ok()) return s;
-  return ComputeDistances(sources);
+  return ComputeDistances(sources, stop);
 }
 
 absl::StatusOr<std::shared_ptr<const DistanceSolver>> CreateDistanceSolver(
     std::shared_ptr<const MeshData> data, const DistanceOptions& options,
-    std::shared_ptr<const LaplaceBeltramiSpectrum> spectrum) {
+    std::shared_ptr<const LaplaceBeltramiSpectrum> spectrum, const StopCondition& stop) {
   if (data == nullptr) return absl::InvalidArgumentError("no mesh");
   switch (options.method) {
     case DistanceMethod::kDijkstra: {
@@ -76,7 +76,7 @@ absl::StatusOr<std::shared_ptr<const DistanceSolver>> CreateDistanceSolver(
       return std::shared_ptr<const DistanceSolver>(*std::move(solver));
     }
     case DistanceMethod::kHeat: {
-      auto solver = HeatDistanceSolver::Create(std::move(data), options);
+      auto solver = HeatDistanceSolver::Create(std::move(data), options, stop);
       if (!solver.ok()) return solver.status();
       return std::shared_ptr<const DistanceSolver>(*std::move(solver));
     }
@@ -90,7 +90,7 @@ absl::StatusOr<std::shared_ptr<const DistanceSolver>> CreateDistanceSolver(
         SpectrumOptions so;
         so.num_eigenpairs = options.spectral_eigenpairs;
         absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
-            LaplaceBeltramiSpectrum::Compute(data, so);
+            LaplaceBeltramiSpectrum::Compute(data, so, stop);
         if (!s.ok()) return s.status();
         spectrum = *std::move(s);
       } else if (spectrum->mesh_data().id != data->id) {

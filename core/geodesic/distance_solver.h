@@ -22,6 +22,7 @@
 #include "absl/types/span.h"
 #include "core/mesh/mesh_data.h"
 #include "core/util/sparse_cholesky.h"
+#include "core/util/stop_condition.h"
 
 namespace fuzzygeo {
 
@@ -76,8 +77,11 @@ class DistanceSolver {
 
   // Distances in the mesh's length unit: a #V x k matrix whose column j holds d(., sources[j]).
   // Vertices on another connected component than the source get +infinity.
-  // InvalidArgument if a source is out of range.
-  absl::StatusOr<Eigen::MatrixXd> Distances(absl::Span<const VertexId> sources) const;
+  // InvalidArgument if a source is out of range. `stop` is checked between units of work
+  // (Dijkstra and the spectral methods: sources; the heat method: the solves and face passes
+  // of each batch), never inside a triangular solve.
+  absl::StatusOr<Eigen::MatrixXd> Distances(absl::Span<const VertexId> sources,
+                                            const StopCondition& stop = {}) const;
 
   virtual DistanceMethod method() const = 0;
   // Bytes held by the solver beyond the MeshData it shares, for cache accounting.
@@ -87,8 +91,9 @@ class DistanceSolver {
 
  protected:
   explicit DistanceSolver(std::shared_ptr<const MeshData> data) : data_(std::move(data)) {}
-  // Sources are valid here. Must be thread-safe.
-  virtual Eigen::MatrixXd ComputeDistances(absl::Span<const VertexId> sources) const = 0;
+  // Sources are valid here. Must be thread-safe. Returns the first failed check of `stop`.
+  virtual absl::StatusOr<Eigen::MatrixXd> ComputeDistances(absl::Span<const VertexId> sources,
+                                                           const StopCondition& stop) const = 0;
 
  private:
   std::shared_ptr<const MeshData> data_;
@@ -97,10 +102,12 @@ class DistanceSolver {
 // Builds (precomputes / factors) the solver selected by options.method. The spectral methods
 // compute the Laplace-Beltrami spectrum with options.spectral_eigenpairs pairs (and otherwise
 // SpectrumOptions' defaults) unless `spectrum` is given (e.g. from a cache; it must belong to
-// `data`'s mesh and have at least that many pairs). Other methods ignore `spectrum`.
+// `data`'s mesh and have at least that many pairs). Other methods ignore `spectrum`. `stop` is
+// checked between the stages of the precomputation (not inside a factorisation).
 absl::StatusOr<std::shared_ptr<const DistanceSolver>> CreateDistanceSolver(
     std::shared_ptr<const MeshData> data, const DistanceOptions& options = {},
-    std::shared_ptr<const LaplaceBeltramiSpectrum> spectrum = nullptr);
+    std::shared_ptr<const LaplaceBeltramiSpectrum> spectrum = nullptr,
+    const StopCondition& stop = {});
 
 }  // namespace fuzzygeo
 

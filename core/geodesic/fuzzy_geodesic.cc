@@ -16,12 +16,13 @@ double PointSetDistances::Diameter() const {
 }
 
 absl::StatusOr<PointSetDistances> ComputePointSetDistances(const DistanceSolver& solver,
-                                                           absl::Span<const VertexId> points) {
+                                                           absl::Span<const VertexId> points,
+                                                           const StopCondition& stop) {
   if (points.empty()) return absl::InvalidArgumentError("points: the point set is empty");
   if (absl::Status s = ValidatePointSet(solver.mesh_data(), points, "points"); !s.ok()) return s;
   PointSetDistances out;
   out.points.assign(points.begin(), points.end());
-  absl::StatusOr<Eigen::MatrixXd> fields = solver.Distances(points);
+  absl::StatusOr<Eigen::MatrixXd> fields = solver.Distances(points, stop);
   if (!fields.ok()) return fields.status();
   out.fields = *std::move(fields);
   const int m = out.size();
@@ -64,12 +65,22 @@ Eigen::VectorXd FuzzyGeodesic(const PointSetDistances& distances, int i, int j, 
                        distances.pairwise(i, j), sigma);
 }
 
-Eigen::VectorXd FuzzyGeodesicSum(const PointSetDistances& distances, double sigma) {
+absl::StatusOr<Eigen::VectorXd> FuzzyGeodesicSum(const PointSetDistances& distances, double sigma,
+                                                 const StopCondition& stop) {
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(distances.fields.rows());
   for (int i = 0; i < distances.size(); ++i) {
+    if (absl::Status s = stop.Check(); !s.ok()) {
+      return StoppedIn(absl::StrCat("the fuzzy geodesic sum, after the pairs of ", i, " of ",
+                                    distances.size(), " points"),
+                       s);
+    }
     for (int j = i + 1; j < distances.size(); ++j) sum += FuzzyGeodesic(distances, i, j, sigma);
   }
   return sum;
+}
+
+Eigen::VectorXd FuzzyGeodesicSum(const PointSetDistances& distances, double sigma) {
+  return *FuzzyGeodesicSum(distances, sigma, StopCondition());
 }
 
 namespace {

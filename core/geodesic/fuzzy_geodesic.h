@@ -14,6 +14,7 @@
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
 #include "core/geodesic/distance_solver.h"
+#include "core/util/stop_condition.h"
 
 namespace fuzzygeo {
 
@@ -32,9 +33,11 @@ struct PointSetDistances {
 };
 
 // Distances from every point of S. InvalidArgument for an empty set or an out-of-range id,
-// FailedPrecondition when the points lie on different connected components.
+// FailedPrecondition when the points lie on different connected components. `stop` is the
+// solver's (DistanceSolver::Distances).
 absl::StatusOr<PointSetDistances> ComputePointSetDistances(const DistanceSolver& solver,
-                                                           absl::Span<const VertexId> points);
+                                                           absl::Span<const VertexId> points,
+                                                           const StopCondition& stop = {});
 
 // sigma, the fuzziness of Eq. 1, either absolute (in the mesh's length unit) or a fraction of
 // the point set's geodesic diameter (the paper: 10%).
@@ -62,7 +65,10 @@ Eigen::VectorXd FuzzyGeodesic(const Eigen::Ref<const Eigen::VectorXd>& d_p,
                               const Eigen::Ref<const Eigen::VectorXd>& d_q, double d_pq,
                               double sigma);
 
-// Figure 1: sum of G_{s_i s_j} over all unordered pairs i < j, #V.
+// Figure 1: sum of G_{s_i s_j} over all unordered pairs i < j, #V. m (m - 1) / 2 fields: 2 s
+// at m = 64 and 100k vertices, so `stop` is checked before each point's pairs.
+absl::StatusOr<Eigen::VectorXd> FuzzyGeodesicSum(const PointSetDistances& distances, double sigma,
+                                                 const StopCondition& stop);
 Eigen::VectorXd FuzzyGeodesicSum(const PointSetDistances& distances, double sigma);
 
 // Eq. 1 for every unordered pair of S at once, on a block of vertices, raised to a power p

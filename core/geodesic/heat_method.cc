@@ -7,13 +7,21 @@
 #include "absl/strings/str_cat.h"
 
 namespace fuzzygeo {
+namespace {
+
+// Faces between two checks of the stop condition in a batch's gradient pass: ~10 ms for a
+// batch of 32 sources.
+constexpr size_t kFacesPerCheck = 16384;
+
+}  // namespace
 
 HeatDistanceSolver::HeatDistanceSolver(std::shared_ptr<const MeshData> data,
                                        const DistanceOptions& options)
     : DistanceSolver(std::move(data)), options_(options) {}
 
 absl::StatusOr<std::shared_ptr<const HeatDistanceSolver>> HeatDistanceSolver::Create(
-    std::shared_ptr<const MeshData> data, const DistanceOptions& options) {
+    std::shared_ptr<const MeshData> data, const DistanceOptions& options,
+    const StopCondition& stop) {
   if (!(options.heat_time_factor > 0) || !std::isfinite(options.heat_time_factor)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "heat_time_factor = ", options.heat_time_factor, " must be a positive finite number"));
@@ -56,9 +64,12 @@ absl::StatusOr<std::shared_ptr<const HeatDistanceSolver>> HeatDistanceSolver::Cr
   const SparseMatrix heat_matrix = M + solver->time_step_ * L;
   const SparseMatrix poisson_matrix = L + (1e-6 / area) * M;
 
+  if (absl::Status s = stop.Check(); !s.ok()) {
+    return StoppedIn("the heat method's precomputation, before its factorisations", s);
+  }
   // Same sparsity pattern: one fill-reducing analysis serves both factorisations.
-  auto factors =
-      SparseCholesky::FactorSamePattern(heat_matrix, poisson_matrix, options.heat_backend);
+  auto factors = SparseCholesky::FactorSamePattern(heat_matrix, poisson_matrix,
+                                                   options.heat_backend, stop);
   if (!factors.ok()) return factors.status();
   solver->heat_ = std::move(factors->first);
   solver->poisson_ = std::move(factors->second);
@@ -102,7 +113,11 @@ absl::StatusOr<std::shared_ptr<const HeatDistanceSolver>> HeatDistanceSolver::Cr
       const int ni = static_cast<int>(solver->interior_vertices_.size());
       SparseMatrix dirichlet(ni, ni);
       dirichlet.setFromTriplets(entries.begin(), entries.end());
-      auto factor = SparseCholesky::Factor(dirichlet, options.heat_backend);
+      if (absl::Status s = stop.Check(); !s.ok()) {
+        return StoppedIn("the heat method's precomputation, before its Dirichlet factorisation",
+                         s);
+      }
+      auto factor = SparseCholesky::Factor(dirichlet, options.heat_backend, stop);
       if (!factor.ok()) return factor.status();
       solver->heat_dirichlet_ = *std::move(factor);
     }
@@ -138,17 +153,29 @@ size_t HeatDistanceSolver::MemoryBytes() const {
          massless_vertices_.size() * sizeof(VertexId);
 }
 
-Eigen::MatrixXd HeatDistanceSolver::ComputeDistances(absl::Span<const VertexId> sources) const {
+absl::StatusOr<Eigen::MatrixXd> HeatDistanceSolver::ComputeDistances(
+    absl::Span<const VertexId> sources, const StopCondition& stop) const {
   const int nv = mesh_data().num_vertices();
   Eigen::MatrixXd out(nv, static_cast<int>(sources.size()));
   for (size_t start = 0; start < sources.size(); start += options_.heat_batch) {
     const size_t count = std::min<size_t>(options_.heat_batch, sources.size() - start);
-    out.middleCols(start, count) = SolveBatch(sources.subspan(start, count));
+    absl::StatusOr<Eigen::MatrixXd> batch = SolveBatch(
+        sources.subspan(start, count), stop,
+        absl::StrCat(start, " of ", sources.size(), " sources done"));
+    if (!batch.ok()) return batch.status();
+    out.middleCols(start, count) = *batch;
   }
   return out;
 }
 
-Eigen::MatrixXd HeatDistanceSolver::SolveBatch(absl::Span<const VertexId> sources) const {
+absl::StatusOr<Eigen::MatrixXd> HeatDistanceSolver::SolveBatch(
+    absl::Span<const VertexId> sources, const StopCondition& stop,
+    absl::string_view progress) const {
+  auto stopped = [&](const char* step) -> absl::Status {
+    absl::Status s = stop.Check();
+    return s.ok() ? s : StoppedIn(absl::StrCat("the heat method ", step, ", ", progress), s);
+  };
+  if (absl::Status s = stopped("before a batch"); !s.ok()) return s;
   const MeshData& data = mesh_data();
   const int nv = data.num_vertices();
   const int k = static_cast<int>(sources.size());
@@ -186,11 +213,13 @@ Eigen::MatrixXd HeatDistanceSolver::SolveBatch(absl::Span<const VertexId> source
   // 1. Heat flow (with boundary: the mean of the Neumann and Dirichlet solutions, the latter
   // zero on the boundary; a source on the boundary emits nothing under Dirichlet).
   heat_->Solve(w.rhs, &w.u);
+  if (absl::Status s = stopped("after the heat flow solve"); !s.ok()) return s;
   if (heat_dirichlet_ != nullptr) {
     const int ni = static_cast<int>(interior_vertices_.size());
     w.rhs_interior.resize(ni, k);
     for (int i = 0; i < ni; ++i) w.rhs_interior.row(i) = w.rhs.row(interior_vertices_[i]);
     heat_dirichlet_->Solve(w.rhs_interior, &w.u_interior);
+    if (absl::Status s = stopped("after the Dirichlet heat flow solve"); !s.ok()) return s;
     w.u *= 0.5;
     for (int i = 0; i < ni; ++i) w.u.row(interior_vertices_[i]) += 0.5 * w.u_interior.row(i);
   }
@@ -203,7 +232,11 @@ Eigen::MatrixXd HeatDistanceSolver::SolveBatch(absl::Span<const VertexId> source
   w.gy.resize(k);
   w.gz.resize(k);
   w.scale.resize(k);
-  for (const FaceBasis& b : faces_) {
+  for (size_t f = 0; f < faces_.size(); ++f) {
+    if (f % kFacesPerCheck == kFacesPerCheck - 1) {
+      if (absl::Status s = stopped("in the gradient pass"); !s.ok()) return s;
+    }
+    const FaceBasis& b = faces_[f];
     const auto u0 = w.u_rows.row(b.v[0]).array(), u1 = w.u_rows.row(b.v[1]).array(),
                u2 = w.u_rows.row(b.v[2]).array();
     w.gx = u0 * b.grad(0, 0) + u1 * b.grad(0, 1) + u2 * b.grad(0, 2);
@@ -219,7 +252,9 @@ Eigen::MatrixXd HeatDistanceSolver::SolveBatch(absl::Span<const VertexId> source
     }
   }
   w.divergence = w.divergence_rows;
+  if (absl::Status s = stopped("before the Poisson solve"); !s.ok()) return s;
   poisson_->Solve(w.divergence, &w.phi);
+  if (absl::Status s = stopped("after the Poisson solve"); !s.ok()) return s;
   Eigen::MatrixXd& phi = w.phi;
 
   const auto& component = data.topology.component;

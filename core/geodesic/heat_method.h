@@ -40,9 +40,11 @@ namespace fuzzygeo {
 class HeatDistanceSolver final : public DistanceSolver {
  public:
   // Factors both systems (the expensive part: ~0.1 s at 10k vertices). Uses
-  // options.heat_time_factor, heat_backend and heat_batch.
+  // options.heat_time_factor, heat_backend and heat_batch. `stop` is checked between the
+  // assembly, the shared analysis and each numeric factorisation.
   static absl::StatusOr<std::shared_ptr<const HeatDistanceSolver>> Create(
-      std::shared_ptr<const MeshData> data, const DistanceOptions& options);
+      std::shared_ptr<const MeshData> data, const DistanceOptions& options,
+      const StopCondition& stop = {});
 
   DistanceMethod method() const override { return DistanceMethod::kHeat; }
   size_t MemoryBytes() const override;
@@ -53,8 +55,14 @@ class HeatDistanceSolver final : public DistanceSolver {
 
  private:
   HeatDistanceSolver(std::shared_ptr<const MeshData> data, const DistanceOptions& options);
-  Eigen::MatrixXd ComputeDistances(absl::Span<const VertexId> sources) const override;
-  Eigen::MatrixXd SolveBatch(absl::Span<const VertexId> sources) const;
+  // `stop` is checked between batches and, within a batch, after each solve and every
+  // kFacesPerCheck faces of the gradient pass.
+  absl::StatusOr<Eigen::MatrixXd> ComputeDistances(absl::Span<const VertexId> sources,
+                                                   const StopCondition& stop) const override;
+  // `progress` ("32 of 64 sources done") goes into the message when `stop` fires.
+  absl::StatusOr<Eigen::MatrixXd> SolveBatch(absl::Span<const VertexId> sources,
+                                             const StopCondition& stop,
+                                             absl::string_view progress) const;
 
   DistanceOptions options_;
   double time_step_ = 0;

@@ -54,11 +54,17 @@ size_t SpectralDistanceSolver::MemoryBytes() const {
   return sizeof(*this) + static_cast<size_t>(embedding_.size()) * sizeof(double);
 }
 
-Eigen::MatrixXd SpectralDistanceSolver::ComputeDistances(
-    absl::Span<const VertexId> sources) const {
+absl::StatusOr<Eigen::MatrixXd> SpectralDistanceSolver::ComputeDistances(
+    absl::Span<const VertexId> sources, const StopCondition& stop) const {
   const int nv = static_cast<int>(embedding_.rows()), d = static_cast<int>(embedding_.cols());
   Eigen::MatrixXd out(nv, static_cast<int>(sources.size()));
   for (size_t j = 0; j < sources.size(); ++j) {
+    // One source is #V * k flops: ~10 ms at 100k vertices and k = 100.
+    if (absl::Status s = stop.Check(); !s.ok()) {
+      return StoppedIn(absl::StrCat("the spectral distances, after ", j, " of ", sources.size(),
+                                    " sources"),
+                       s);
+    }
     const double* es = embedding_.data() + static_cast<size_t>(sources[j]) * d;
     double* col = out.col(static_cast<int>(j)).data();
     // Differences, not |e|^2 + |e_s|^2 - 2 e.e_s: exact zero at the source and bitwise

@@ -64,7 +64,8 @@ class SpectralDistanceSolver final : public DistanceSolver {
  private:
   SpectralDistanceSolver(std::shared_ptr<const MeshData> data, DistanceMethod method)
       : DistanceSolver(std::move(data)), method_(method) {}
-  Eigen::MatrixXd ComputeDistances(absl::Span<const VertexId> sources) const override;
+  absl::StatusOr<Eigen::MatrixXd> ComputeDistances(absl::Span<const VertexId> sources,
+                                                   const StopCondition& stop) const override;
 
   DistanceMethod method_;
   double time_ = 0;

@@ -92,7 +92,15 @@ Eigen::VectorXd FuzzyGeodesicIntersection(const Eigen::Ref<const Eigen::VectorXd
 }
 
 absl::StatusOr<IntersectionConfiguration> ComputeIntersectionConfiguration(
-    const MeshData& data, const PointSetDistances& distances, const IcOptions& options) {
+    const MeshData& data, const PointSetDistances& distances, const IcOptions& options,
+    const StopCondition& stop) {
+  auto stopped = [&](Eigen::Index r0, Eigen::Index nv) -> absl::Status {
+    absl::Status s = stop.Check();
+    return s.ok() ? s
+                  : StoppedIn(absl::StrCat("the intersection configuration, after ", r0, " of ",
+                                           nv, " vertices"),
+                              s);
+  };
   if (absl::Status s = ValidateInputs(data, distances, options); !s.ok()) return s;
   absl::StatusOr<double> sigma = ResolveSigma(options.sigma, distances);
   if (!sigma.ok()) return sigma.status();
@@ -113,6 +121,7 @@ absl::StatusOr<IntersectionConfiguration> ComputeIntersectionConfiguration(
     FuzzyGeodesicBlock fill(distances, 1.0 / ic.sigma, block);
     for (Eigen::Index r0 = 0; r0 < nv; r0 += block) {
       const Eigen::Index n = std::min(block, nv - r0);
+      if (absl::Status s = stopped(r0, nv); !s.ok()) return s;
       fill.Fill(nullptr, r0, n, g);
       for (int a = 0; a < num_pairs; ++a) {
         for (int b = a; b < num_pairs; ++b) {
@@ -140,6 +149,7 @@ absl::StatusOr<IntersectionConfiguration> ComputeIntersectionConfiguration(
   FuzzyGeodesicBlock fill(distances, options.p / ic.sigma, block);
   for (Eigen::Index r0 = 0; r0 < nv; r0 += block) {
     const Eigen::Index n = std::min(block, nv - r0);
+    if (absl::Status s = stopped(r0, nv); !s.ok()) return s;
     fill.Fill(scale, r0, n, g);
     ic.matrix.selfadjointView<Eigen::Lower>().rankUpdate(g.topRows(n).transpose());
   }

@@ -26,6 +26,7 @@
 #include "absl/strings/string_view.h"
 #include "core/geodesic/fuzzy_geodesic.h"
 #include "core/mesh/mesh_data.h"
+#include "core/util/stop_condition.h"
 
 namespace fuzzygeo {
 
@@ -99,8 +100,12 @@ struct IntersectionConfiguration {
 // contribute nothing (their G is 0).
 // InvalidArgument when p is not >= 1 (or is NaN), when sigma is invalid, when block_vertices < 1,
 // or when `distances` does not belong to the mesh (field rows != #V, or a malformed matrix).
+// `stop` is checked before every block of block_vertices vertices; one block (its fuzzy
+// geodesics and its rank update, ~ block_vertices * P^2 flops) is not interrupted: ~20 ms at
+// m = 20, ~2 s at m = 64 (P = 2080), the server's --max-ic-points.
 absl::StatusOr<IntersectionConfiguration> ComputeIntersectionConfiguration(
-    const MeshData& data, const PointSetDistances& distances, const IcOptions& options = {});
+    const MeshData& data, const PointSetDistances& distances, const IcOptions& options = {},
+    const StopCondition& stop = {});
 
 }  // namespace fuzzygeo
 

@@ -12,12 +12,19 @@ size_t MeshData::MemoryBytes() const {
          topology.neighbors.size() * 2 * sizeof(int32_t);
 }
 
-absl::StatusOr<std::shared_ptr<const MeshData>> PrepareMesh(Mesh mesh) {
+absl::StatusOr<std::shared_ptr<const MeshData>> PrepareMesh(Mesh mesh, const StopCondition& stop) {
+  auto stopped = [&](const char* after) -> absl::Status {
+    absl::Status s = stop.Check();
+    return s.ok() ? s : StoppedIn(absl::StrCat("the mesh's preparation, after ", after), s);
+  };
   if (absl::Status s = ValidateMesh(mesh); !s.ok()) return s;
+  if (absl::Status s = stopped("its validation"); !s.ok()) return s;
   auto data = std::make_shared<MeshData>();
   data->id = MeshContentHash(mesh);
   data->mesh = std::move(mesh);
+  if (absl::Status s = stopped("its content hash"); !s.ok()) return s;
   data->topology = BuildMeshTopology(data->mesh);
+  if (absl::Status s = stopped("its topology"); !s.ok()) return s;
   data->stats = ComputeMeshStats(data->mesh, data->topology);
   data->vertex_areas = VertexAreas(data->mesh, data->topology);
   return std::shared_ptr<const MeshData>(std::move(data));

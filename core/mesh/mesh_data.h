@@ -10,6 +10,7 @@
 #include "absl/types/span.h"
 #include "core/mesh/mesh.h"
 #include "core/mesh/mesh_topology.h"
+#include "core/util/stop_condition.h"
 
 namespace fuzzygeo {
 
@@ -25,8 +26,10 @@ struct MeshData {
   size_t MemoryBytes() const;
 };
 
-// Validates (ValidateMesh) and derives topology, stats, areas and the content hash.
-absl::StatusOr<std::shared_ptr<const MeshData>> PrepareMesh(Mesh mesh);
+// Validates (ValidateMesh) and derives topology, stats, areas and the content hash. `stop` is
+// checked between those steps (each ~40 ms at 100k vertices).
+absl::StatusOr<std::shared_ptr<const MeshData>> PrepareMesh(Mesh mesh,
+                                                          const StopCondition& stop = {});
 
 // InvalidArgument if an id is out of range (naming `field` and the index), FailedPrecondition
 // if the points do not all lie on one connected component (naming two that differ).

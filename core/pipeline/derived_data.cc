@@ -13,10 +13,10 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> DerivedData::Spec
     const std::shared_ptr<const MeshData>& mesh, const SpectrumOptions& options,
     const StopCondition& stop) {
   return Get<LaplaceBeltramiSpectrum>(
-      kSpectrum, absl::StrCat(mesh->id, "|spectrum|", options.CacheKey()),
-      [&]() -> Computed {
+      kSpectrum, absl::StrCat(mesh->id, "|spectrum|", options.CacheKey()), *mesh,
+      [&](const StopCondition& work) -> Computed {
         absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
-            LaplaceBeltramiSpectrum::Compute(mesh, options);
+            LaplaceBeltramiSpectrum::Compute(mesh, options, work);
         if (!s.ok()) return s.status();
         const int64_t bytes = static_cast<int64_t>((*s)->MemoryBytes());
         return std::make_pair(std::shared_ptr<const void>(*std::move(s)), bytes);
@@ -38,10 +38,10 @@ absl::StatusOr<std::shared_ptr<const DistanceSolver>> DerivedData::Solver(
     spectrum = *std::move(s);
   }
   return Get<DistanceSolver>(
-      kSolver, absl::StrCat(mesh->id, "|solver|", options.CacheKey()),
-      [&]() -> Computed {
+      kSolver, absl::StrCat(mesh->id, "|solver|", options.CacheKey()), *mesh,
+      [&](const StopCondition& work) -> Computed {
         absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver =
-            CreateDistanceSolver(mesh, options, spectrum);
+            CreateDistanceSolver(mesh, options, spectrum, work);
         if (!solver.ok()) return solver.status();
         const int64_t bytes = static_cast<int64_t>((*solver)->MemoryBytes());
         return std::make_pair(std::shared_ptr<const void>(*std::move(solver)), bytes);
@@ -58,9 +58,9 @@ absl::StatusOr<std::shared_ptr<const PointSetDistances>> DerivedData::PointDista
   if (!solver.ok()) return solver.status();
   return Get<PointSetDistances>(
       kPointDistances,
-      absl::StrCat(mesh->id, "|points|", options.CacheKey(), "|", PointsCacheKey(points)),
-      [&]() -> Computed {
-        absl::StatusOr<PointSetDistances> d = ComputePointSetDistances(**solver, points);
+      absl::StrCat(mesh->id, "|points|", options.CacheKey(), "|", PointsCacheKey(points)), *mesh,
+      [&](const StopCondition& work) -> Computed {
+        absl::StatusOr<PointSetDistances> d = ComputePointSetDistances(**solver, points, work);
         if (!d.ok()) return d.status();
         const int64_t bytes = static_cast<int64_t>(d->fields.size() + d->pairwise.size()) * 8;
         return std::make_pair(
@@ -80,9 +80,10 @@ absl::StatusOr<std::shared_ptr<const IntersectionConfiguration>> DerivedData::Ic
       kIc,
       absl::StrCat(mesh->id, "|ic|", distance.CacheKey(), "|", PointsCacheKey(points), "|",
                    ic.CacheKey()),
-      [&]() -> Computed {
+      *mesh,
+      [&](const StopCondition& work) -> Computed {
         absl::StatusOr<IntersectionConfiguration> c =
-            ComputeIntersectionConfiguration(*mesh, **d, ic);
+            ComputeIntersectionConfiguration(*mesh, **d, ic, work);
         if (!c.ok()) return c.status();
         const int64_t bytes = static_cast<int64_t>(c->MemoryBytes());
         return std::make_pair(std::shared_ptr<const void>(
@@ -103,7 +104,7 @@ absl::StatusOr<Eigen::MatrixXd> DerivedData::HksDescriptorsOf(
 }
 
 absl::StatusOr<std::shared_ptr<const void>> InMemoryDerivedData::GetOrCompute(
-    absl::string_view /*kind*/, const std::string& key, absl::FunctionRef<Computed()> compute,
+    absl::string_view /*kind*/, const std::string& key, const MeshData& /*mesh*/, Compute compute,
     const StopCondition& stop) {
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -111,7 +112,7 @@ absl::StatusOr<std::shared_ptr<const void>> InMemoryDerivedData::GetOrCompute(
     if (it != values_.end()) return it->second;
   }
   if (absl::Status s = stop.Check(); !s.ok()) return s;
-  Computed c = compute();
+  Computed c = compute(stop);
   if (!c.ok()) return c.status();
   std::lock_guard<std::mutex> lock(mu_);
   auto [it, inserted] = values_.emplace(key, c->first);

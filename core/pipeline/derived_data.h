@@ -13,6 +13,12 @@
 //
 // Thread-safe: stages may be requested from any number of threads; values are shared
 // read-only (std::shared_ptr<const T>).
+//
+// Stopping. Every stage passes a stop condition to its kernel (the rule in
+// core/util/stop_condition.h), but not necessarily the caller's: the memo decides under which
+// condition a computation runs (GetOrCompute's `work`). InMemoryDerivedData runs it under the
+// caller's; the server runs a computation shared by several requests until the last of them
+// gives up (server/derived_cache.h).
 #ifndef FUZZYGEO_CORE_PIPELINE_DERIVED_DATA_H_
 #define FUZZYGEO_CORE_PIPELINE_DERIVED_DATA_H_
 
@@ -46,6 +52,8 @@ class DerivedData {
 
   // A value and the bytes it holds (for cache budgets).
   using Computed = absl::StatusOr<std::pair<std::shared_ptr<const void>, int64_t>>;
+  // Computes a value, checking `work` (the memo's stop condition for this computation).
+  using Compute = absl::FunctionRef<Computed(const StopCondition& work)>;
 
   // The cache kinds, as they appear in server statistics.
   static constexpr absl::string_view kSpectrum = "spectrum";
@@ -81,17 +89,19 @@ class DerivedData {
 
  protected:
   // Returns the value memoised under `key` (of cache kind `kind`), or runs `compute` and
-  // memoises its result. `stop` bounds any wait for a computation already in flight.
+  // memoises its result. `stop` is the caller's: it bounds the caller's wait, and the
+  // implementation passes `compute` the condition the computation runs under. `mesh` is the
+  // value's mesh (for accounting that depends on its size).
   virtual absl::StatusOr<std::shared_ptr<const void>> GetOrCompute(
-      absl::string_view kind, const std::string& key, absl::FunctionRef<Computed()> compute,
+      absl::string_view kind, const std::string& key, const MeshData& mesh, Compute compute,
       const StopCondition& stop) = 0;
 
  private:
   template <typename T>
   absl::StatusOr<std::shared_ptr<const T>> Get(absl::string_view kind, const std::string& key,
-                                               absl::FunctionRef<Computed()> compute,
+                                               const MeshData& mesh, Compute compute,
                                                const StopCondition& stop) {
-    absl::StatusOr<std::shared_ptr<const void>> v = GetOrCompute(kind, key, compute, stop);
+    absl::StatusOr<std::shared_ptr<const void>> v = GetOrCompute(kind, key, mesh, compute, stop);
     if (!v.ok()) return v.status();
     return std::static_pointer_cast<const T>(*std::move(v));
   }
@@ -107,7 +117,7 @@ class InMemoryDerivedData final : public DerivedData {
 
  protected:
   absl::StatusOr<std::shared_ptr<const void>> GetOrCompute(
-      absl::string_view kind, const std::string& key, absl::FunctionRef<Computed()> compute,
+      absl::string_view kind, const std::string& key, const MeshData& mesh, Compute compute,
       const StopCondition& stop) override;
 
  private:

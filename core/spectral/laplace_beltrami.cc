@@ -122,7 +122,8 @@ size_t LaplaceBeltramiSpectrum::MemoryBytes() const {
 }
 
 absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSpectrum::Compute(
-    std::shared_ptr<const MeshData> data, const SpectrumOptions& options) {
+    std::shared_ptr<const MeshData> data, const SpectrumOptions& options,
+    const StopCondition& stop) {
   if (data == nullptr) return absl::InvalidArgumentError("no mesh");
   if (absl::Status s = ValidateOptions(options); !s.ok()) return s;
   const int nv = data->num_vertices();
@@ -187,9 +188,13 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
     for (int i = 0; i < n; ++i) A.coeffRef(i, i) -= mu * mass[i];
     return A;
   };
+  if (absl::Status s = stop.Check(); !s.ok()) {
+    return StoppedIn("the Laplace-Beltrami spectrum, before its factorisation", s);
+  }
   absl::StatusOr<std::unique_ptr<const SparseCholesky>> factor =
-      SparseCholesky::Factor(shifted(options.shift), options.backend);
+      SparseCholesky::Factor(shifted(options.shift), options.backend, stop);
   if (!factor.ok()) {
+    if (IsStopStatus(factor.status())) return factor.status();
     return absl::Status(factor.status().code(),
                         absl::StrCat("factorising L - shift M (shift = ", options.shift,
                                      "): ", factor.status().message()));
@@ -209,7 +214,7 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
   stats.lanczos_vectors = ncv;
   auto t_lanczos = std::chrono::steady_clock::now();
   absl::StatusOr<LanczosEigenpairs> found =
-      ShiftInvertLanczos(**factor, sqrt_mass, options, nev, ncv, nullptr, &stats);
+      ShiftInvertLanczos(**factor, sqrt_mass, options, nev, ncv, nullptr, &stats, stop);
   if (!found.ok()) return found.status();
   LanczosEigenpairs pairs = *std::move(found);
   stats.passes = 1;
@@ -231,8 +236,14 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
     if (gap == 0) break;
     const auto t_verify = std::chrono::steady_clock::now();
     const double mu = 0.5 * (pairs.values[gap - 1] + pairs.values[gap]);
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt(
-        shifted(mu));
+    // compute() split into its two phases, for the check between them.
+    const SparseMatrix shifted_mu = shifted(mu);
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt;
+    ldlt.analyzePattern(shifted_mu);
+    if (absl::Status s = stop.Check(); !s.ok()) {
+      return StoppedIn("the eigenvalue count check (LDL^T), after its analysis", s);
+    }
+    ldlt.factorize(shifted_mu);
     if (ldlt.info() != Eigen::Success || !ldlt.vectorD().allFinite()) {
       return absl::InternalError(
           absl::StrFormat("the eigenvalue count check could not factor L - mu M at mu = %.6g", mu));
@@ -240,6 +251,9 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
     stats.eigenvalues_below = static_cast<int>((ldlt.vectorD().array() < 0).count());
     stats.verify_seconds += SecondsSince(t_verify);
     if (stats.eigenvalues_below == gap) break;
+    if (absl::Status s = stop.Check(); !s.ok()) {
+      return StoppedIn("the Laplace-Beltrami spectrum, before a deflated Lanczos pass", s);
+    }
     if (stats.eigenvalues_below < gap || stats.passes >= kMaxLanczosPasses || ncv + nev > n) {
       return absl::InternalError(absl::StrFormat(
           "the eigensolver missed eigenvalues: %d eigenvalues lie below mu = %.6g but it "
@@ -249,13 +263,16 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
     }
     t_lanczos = std::chrono::steady_clock::now();
     absl::StatusOr<LanczosEigenpairs> more =
-        ShiftInvertLanczos(**factor, sqrt_mass, options, nev, ncv, &pairs.psi, &stats);
+        ShiftInvertLanczos(**factor, sqrt_mass, options, nev, ncv, &pairs.psi, &stats, stop);
     if (!more.ok()) return more.status();
     pairs = Merge(pairs, *more, nev);
     ++stats.passes;
     stats.lanczos_seconds += SecondsSince(t_lanczos);
   }
 
+  if (absl::Status s = stop.Check(); !s.ok()) {
+    return StoppedIn("the Laplace-Beltrami spectrum, before its residual check", s);
+  }
   // Residuals in the standard form: r = D^-1 (L phi - lambda M phi), phi = D^-1 psi.
   const Eigen::VectorXd& values = pairs.values;
   const Eigen::MatrixXd& psi = pairs.psi;

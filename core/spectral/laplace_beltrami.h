@@ -38,6 +38,7 @@
 #include "absl/status/statusor.h"
 #include "core/mesh/mesh_data.h"
 #include "core/util/sparse_cholesky.h"
+#include "core/util/stop_condition.h"
 
 namespace fuzzygeo {
 
@@ -102,9 +103,13 @@ class LaplaceBeltramiSpectrum {
   // InvalidArgument for bad options (naming the field and value) or a mesh without area;
   // FailedPrecondition when the mesh is disconnected or has fewer than k + 2 vertices with
   // area; Internal when Lanczos does not converge, a residual exceeds max_residual or the
-  // inertia count disagrees (the message says which, with the numbers).
+  // inertia count disagrees (the message says which, with the numbers). `stop` is checked
+  // between the stages (assembly, the factorisation's analysis and numeric phase, every
+  // Lanczos operator application, the inertia check's analysis and factorisation, residuals);
+  // the two numeric factorisations cannot be interrupted.
   static absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> Compute(
-      std::shared_ptr<const MeshData> data, const SpectrumOptions& options = {});
+      std::shared_ptr<const MeshData> data, const SpectrumOptions& options = {},
+      const StopCondition& stop = {});
 
   // k eigenvalues at unit area, ascending; eigenvalues()[0] is 0 up to round-off.
   const Eigen::VectorXd& eigenvalues() const { return eigenvalues_; }

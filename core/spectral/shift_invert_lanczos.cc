@@ -12,6 +12,13 @@
 namespace fuzzygeo {
 namespace {
 
+// Thrown by the operator when the stop condition fires: Spectra has no other way out of
+// compute(). Caught in ShiftInvertLanczos, so it never crosses the library boundary.
+struct LanczosStopped {
+  absl::Status status;
+  int applications;
+};
+
 // Spectra operator for the shift-invert mode of C = D^-1 L D^-1 (D = M^1/2):
 // y = (C - sigma I)^-1 x = D (L - sigma M)^-1 D x, with the factor of L - sigma M made once.
 // With `deflate` (n x p, orthonormal columns) it acts on the complement of those columns,
@@ -21,10 +28,11 @@ class ShiftInvertOperator {
   using Scalar = double;
 
   ShiftInvertOperator(const SparseCholesky& factor, const Eigen::VectorXd& sqrt_mass, double shift,
-                      const Eigen::MatrixXd* deflate)
+                      const Eigen::MatrixXd* deflate, const StopCondition& stop)
       : factor_(factor),
         sqrt_mass_(sqrt_mass),
         deflate_(deflate),
+        stop_(stop),
         shift_(shift),
         b_(sqrt_mass.size(), 1) {}
 
@@ -35,6 +43,10 @@ class ShiftInvertOperator {
   bool shift_matches() const { return shift_matches_; }
 
   void perform_op(const double* x_in, double* y_out) const {
+    if (stop_.active()) {
+      if (absl::Status s = stop_.Check(); !s.ok()) throw LanczosStopped{s, applications_};
+    }
+    ++applications_;
     const Eigen::Map<const Eigen::VectorXd> x(x_in, rows());
     Eigen::Map<Eigen::VectorXd> y(y_out, rows());
     if (deflate_ == nullptr) {
@@ -51,6 +63,8 @@ class ShiftInvertOperator {
   const SparseCholesky& factor_;
   const Eigen::VectorXd& sqrt_mass_;
   const Eigen::MatrixXd* deflate_;
+  const StopCondition& stop_;
+  mutable int applications_ = 0;
   double shift_;
   bool shift_matches_ = false;
   mutable Eigen::MatrixXd b_, solution_;
@@ -63,10 +77,11 @@ absl::StatusOr<LanczosEigenpairs> ShiftInvertLanczos(const SparseCholesky& facto
                                                      const Eigen::VectorXd& sqrt_mass,
                                                      const SpectrumOptions& options, int nev,
                                                      int ncv, const Eigen::MatrixXd* deflate,
-                                                     SpectrumStats* stats) {
+                                                     SpectrumStats* stats,
+                                                     const StopCondition& stop) {
   LanczosEigenpairs out;
   try {
-    ShiftInvertOperator op(factor, sqrt_mass, options.shift, deflate);
+    ShiftInvertOperator op(factor, sqrt_mass, options.shift, deflate, stop);
     Spectra::SymEigsShiftSolver<ShiftInvertOperator> eigs(op, nev, ncv, options.shift);
     if (!op.shift_matches()) return absl::InternalError("Spectra changed the shift");
     // Spectra's own fixed-seed start vector (what init() uses), so results are reproducible;
@@ -88,6 +103,11 @@ absl::StatusOr<LanczosEigenpairs> ShiftInvertLanczos(const SparseCholesky& facto
     }
     out.values = eigs.eigenvalues();
     out.psi = eigs.eigenvectors();
+  } catch (const LanczosStopped& stopped) {
+    stats->operator_applications += stopped.applications;
+    return StoppedIn(absl::StrCat("the Lanczos eigensolver, after ", stopped.applications,
+                                  " operator applications"),
+                     stopped.status);
   } catch (const std::exception& e) {
     return absl::InternalError(absl::StrCat("the Lanczos eigensolver failed: ", e.what()));
   }

@@ -9,6 +9,7 @@
 #include "absl/status/statusor.h"
 #include "core/spectral/laplace_beltrami.h"
 #include "core/util/sparse_cholesky.h"
+#include "core/util/stop_condition.h"
 
 namespace fuzzygeo {
 
@@ -21,11 +22,15 @@ struct LanczosEigenpairs {
 // sqrt_mass = diag(M)^1/2 (n). With `deflate` (n x p, orthonormal) Lanczos runs on the
 // complement of its columns. Uses options.max_restarts and options.tolerance; adds the restarts
 // and operator applications to *stats. Internal if Spectra does not converge or throws.
+// `stop` is checked before every operator application (one pair of triangular solves, ~60 ms
+// at 100k vertices); when it fires Spectra is left by an exception that never escapes this
+// function, and its status is returned.
 absl::StatusOr<LanczosEigenpairs> ShiftInvertLanczos(const SparseCholesky& factor,
                                                      const Eigen::VectorXd& sqrt_mass,
                                                      const SpectrumOptions& options, int nev,
                                                      int ncv, const Eigen::MatrixXd* deflate,
-                                                     SpectrumStats* stats);
+                                                     SpectrumStats* stats,
+                                                     const StopCondition& stop = {});
 
 }  // namespace fuzzygeo
 

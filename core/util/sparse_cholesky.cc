@@ -31,8 +31,13 @@ void PinBlasToOneThread() {
 class EigenLdltCholesky final : public SparseCholesky {
  public:
   explicit EigenLdltCholesky(int rows) : SparseCholesky(rows) {}
-  absl::Status Init(const Eigen::SparseMatrix<double>& A) {
-    ldlt_.compute(A);
+  absl::Status Init(const Eigen::SparseMatrix<double>& A, const StopCondition& stop) {
+    // compute() is analyzePattern() then factorize(); split for the check between them.
+    ldlt_.analyzePattern(A);
+    if (absl::Status s = stop.Check(); !s.ok()) {
+      return StoppedIn("the sparse LDLT factorisation, after its analysis", s);
+    }
+    ldlt_.factorize(A);
     if (ldlt_.info() != Eigen::Success) {
       return absl::FailedPreconditionError(
           "sparse LDLT factorisation failed: the matrix is not positive definite");
@@ -88,7 +93,8 @@ class CholmodCholesky final : public SparseCholesky {
     return f;
   }
 
-  absl::Status Init(const Eigen::SparseMatrix<double>& A, const cholmod_factor* symbolic) {
+  absl::Status Init(const Eigen::SparseMatrix<double>& A, const cholmod_factor* symbolic,
+                    const StopCondition& stop) {
     Configure(&common_);
     if (symbolic != nullptr) {
       factor_ = cholmod_copy_factor(const_cast<cholmod_factor*>(symbolic), &common_);
@@ -98,6 +104,9 @@ class CholmodCholesky final : public SparseCholesky {
       factor_ = *f;
     }
     if (factor_ == nullptr) return absl::InternalError("CHOLMOD could not copy the analysis");
+    if (absl::Status s = stop.Check(); !s.ok()) {
+      return StoppedIn("the sparse Cholesky factorisation, after its analysis", s);
+    }
     Eigen::SparseMatrix<double> lower = A.triangularView<Eigen::Lower>();
     lower.makeCompressed();
     cholmod_sparse a = View(lower);
@@ -206,30 +215,34 @@ absl::string_view CholeskyBackendName(CholeskyBackend backend) {
 }
 
 absl::StatusOr<std::unique_ptr<const SparseCholesky>> SparseCholesky::Factor(
-    const Eigen::SparseMatrix<double>& A, CholeskyBackend backend) {
+    const Eigen::SparseMatrix<double>& A, CholeskyBackend backend, const StopCondition& stop) {
   if (A.rows() != A.cols() || A.rows() == 0) {
     return absl::InvalidArgumentError("Cholesky factorisation needs a non-empty square matrix");
   }
   if (backend == CholeskyBackend::kCholmod) {
     auto chol = std::make_unique<CholmodCholesky>(static_cast<int>(A.rows()));
-    if (absl::Status s = chol->Init(A, nullptr); !s.ok()) return s;
+    if (absl::Status s = chol->Init(A, nullptr, stop); !s.ok()) return s;
     return std::unique_ptr<const SparseCholesky>(std::move(chol));
   }
   auto ldlt = std::make_unique<EigenLdltCholesky>(static_cast<int>(A.rows()));
-  if (absl::Status s = ldlt->Init(A); !s.ok()) return s;
+  if (absl::Status s = ldlt->Init(A, stop); !s.ok()) return s;
   return std::unique_ptr<const SparseCholesky>(std::move(ldlt));
 }
 
 absl::StatusOr<std::pair<std::unique_ptr<const SparseCholesky>, std::unique_ptr<const SparseCholesky>>>
 SparseCholesky::FactorSamePattern(const Eigen::SparseMatrix<double>& A,
-                                  const Eigen::SparseMatrix<double>& B, CholeskyBackend backend) {
+                                  const Eigen::SparseMatrix<double>& B, CholeskyBackend backend,
+                                  const StopCondition& stop) {
   if (A.rows() != B.rows() || A.cols() != B.cols()) {
     return absl::InvalidArgumentError("FactorSamePattern needs two matrices of the same shape");
   }
   if (backend != CholeskyBackend::kCholmod) {
-    auto a = Factor(A, backend);
+    auto a = Factor(A, backend, stop);
     if (!a.ok()) return a.status();
-    auto b = Factor(B, backend);
+    if (absl::Status s = stop.Check(); !s.ok()) {
+      return StoppedIn("the sparse Cholesky factorisation, between its two systems", s);
+    }
+    auto b = Factor(B, backend, stop);
     if (!b.ok()) return b.status();
     return std::make_pair(*std::move(a), *std::move(b));
   }
@@ -249,8 +262,13 @@ SparseCholesky::FactorSamePattern(const Eigen::SparseMatrix<double>& A,
   const int n = static_cast<int>(A.rows());
   auto a = std::make_unique<CholmodCholesky>(n);
   auto b = std::make_unique<CholmodCholesky>(n);
-  absl::Status sa = a->Init(A, *symbolic);
-  absl::Status sb = sa.ok() ? b->Init(B, *symbolic) : absl::OkStatus();
+  absl::Status sa = a->Init(A, *symbolic, stop);
+  if (sa.ok()) {
+    if (absl::Status s = stop.Check(); !s.ok()) {
+      sa = StoppedIn("the sparse Cholesky factorisation, between its two systems", s);
+    }
+  }
+  absl::Status sb = sa.ok() ? b->Init(B, *symbolic, stop) : absl::OkStatus();
   cholmod_free_factor(&*symbolic, &common);
   cholmod_finish(&common);
   if (!sa.ok()) return sa;

@@ -13,6 +13,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
+#include "core/util/stop_condition.h"
 
 namespace fuzzygeo {
 
@@ -26,16 +27,19 @@ class SparseCholesky {
   virtual ~SparseCholesky() = default;
 
   // Factors the symmetric matrix A (both triangles stored). FailedPrecondition when A is not
-  // numerically positive definite.
+  // numerically positive definite. `stop` is checked between the symbolic analysis and the
+  // numeric factorisation (CHOLMOD); neither can be interrupted inside.
   static absl::StatusOr<std::unique_ptr<const SparseCholesky>> Factor(
-      const Eigen::SparseMatrix<double>& A, CholeskyBackend backend);
+      const Eigen::SparseMatrix<double>& A, CholeskyBackend backend,
+      const StopCondition& stop = {});
 
   // Factors A and B, which must have the same sparsity pattern (e.g. M + tL and L + eps M),
-  // sharing one symbolic analysis (fill-reducing ordering) between them.
+  // sharing one symbolic analysis (fill-reducing ordering) between them. `stop` is checked
+  // after the analysis and between the two factorisations.
   static absl::StatusOr<std::pair<std::unique_ptr<const SparseCholesky>,
                                   std::unique_ptr<const SparseCholesky>>>
   FactorSamePattern(const Eigen::SparseMatrix<double>& A, const Eigen::SparseMatrix<double>& B,
-                    CholeskyBackend backend);
+                    CholeskyBackend backend, const StopCondition& stop = {});
 
   // X = A^{-1} B for a #rows x k dense B. Thread-safe: concurrent calls share the factor and
   // use per-thread workspace, which is kept between calls so that repeated solves of the same

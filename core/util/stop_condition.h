@@ -1,16 +1,28 @@
-// When a long computation (search, evaluation) must stop: a deadline, a cancel flag, or a
-// callback (the server passes grpc::ServerContext::IsCancelled). Checking is cheap; searches
-// check every few thousand nodes.
+// When a long computation must stop: a deadline, a cancel flag, or a callback (the server
+// passes grpc::ServerContext::IsCancelled, and the single-flight cache a test of whether any
+// request still waits for the value). Checking is cheap: a clock read and the callback.
+//
+// The rule for core's kernels. Every function that can run longer than about 50 ms on a
+// 100k-vertex mesh takes `const StopCondition& stop = {}` as its last argument (the searches:
+// RankOptions::stop, BeamOptions::stop), checks it between units of work of at most about
+// 50 ms there, or at the finest grain that leaves the arithmetic as it is, and returns the
+// status of the first check that fails, its code unchanged (Cancelled or DeadlineExceeded)
+// and the stage named after the reason (StoppedIn). A check never changes what is computed:
+// with a condition that does not fire, every result is bit-identical to an unchecked run.
+// What cannot be interrupted (a sparse factorisation, one block of a dense product) is
+// bounded by the server's limits; the README lists those stages with their measured cost.
 #ifndef FUZZYGEO_CORE_UTIL_STOP_CONDITION_H_
 #define FUZZYGEO_CORE_UTIL_STOP_CONDITION_H_
 
 #include <atomic>
 #include <chrono>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/string_view.h"
 
 namespace fuzzygeo {
 
@@ -31,22 +43,39 @@ class StopCondition {
   StopCondition& set_timeout(std::chrono::nanoseconds timeout) {
     return set_deadline(Clock::now() + timeout);
   }
-  // The flag is owned by the caller and must outlive every Check().
-  StopCondition& set_cancel_flag(const std::atomic<bool>* flag) {
+  // The flag is owned by the caller and must outlive every Check(). `what` is the Cancelled
+  // message (default "the request was cancelled").
+  StopCondition& set_cancel_flag(const std::atomic<bool>* flag, std::string what = "") {
     cancel_flag_ = flag;
+    flag_what_ = std::move(what);
     return *this;
   }
   // Called from the computing thread; must be thread-safe and cheap-ish (called rarely).
-  StopCondition& set_cancel_callback(std::function<bool()> cancelled) {
+  StopCondition& set_cancel_callback(std::function<bool()> cancelled, std::string what = "") {
     cancelled_ = std::move(cancelled);
+    callback_what_ = std::move(what);
+    return *this;
+  }
+
+  // A point where the work may be held back, run first by every Check(): the server makes a
+  // search that has outrun its cheap lane wait here for a compute slot. A status other than
+  // OK is Check()'s. Called from the computing thread; it may block.
+  StopCondition& set_checkpoint(std::function<absl::Status()> checkpoint) {
+    checkpoint_ = std::move(checkpoint);
     return *this;
   }
 
   // OkStatus, or DeadlineExceeded / Cancelled saying which limit stopped the work.
   absl::Status Check() const {
-    if ((cancel_flag_ != nullptr && cancel_flag_->load(std::memory_order_relaxed)) ||
-        (cancelled_ && cancelled_())) {
-      return absl::CancelledError("the request was cancelled");
+    if (checkpoint_) {
+      if (absl::Status s = checkpoint_(); !s.ok()) return s;
+    }
+    if (cancel_flag_ != nullptr && cancel_flag_->load(std::memory_order_relaxed)) {
+      return absl::CancelledError(flag_what_.empty() ? "the request was cancelled" : flag_what_);
+    }
+    if (cancelled_ && cancelled_()) {
+      return absl::CancelledError(callback_what_.empty() ? "the request was cancelled"
+                                                         : callback_what_);
     }
     if (has_deadline_ && Clock::now() >= deadline_) {
       return absl::DeadlineExceededError(
@@ -56,15 +85,37 @@ class StopCondition {
     return absl::OkStatus();
   }
   bool ShouldStop() const { return !Check().ok(); }
-  bool active() const { return has_deadline_ || cancel_flag_ != nullptr || cancelled_; }
+  bool active() const {
+    return has_deadline_ || cancel_flag_ != nullptr || cancelled_ || checkpoint_;
+  }
+  // The deadline, if one is set (for callers that plan around it, e.g. a queue that refuses
+  // work which could not start in time).
+  std::optional<Clock::time_point> deadline() const {
+    return has_deadline_ ? std::optional<Clock::time_point>(deadline_) : std::nullopt;
+  }
 
  private:
   Clock::time_point deadline_{};
   bool has_deadline_ = false;
   std::string deadline_what_;
   const std::atomic<bool>* cancel_flag_ = nullptr;
+  std::string flag_what_;
   std::function<bool()> cancelled_;
+  std::string callback_what_;
+  std::function<absl::Status()> checkpoint_;
 };
+
+// `status` (a failed Check) with the stage that noticed it: same code, "<reason> (stopped in
+// <stage>)", e.g. "the client's deadline passed before the computation finished (stopped in
+// the Lanczos eigensolver after 3 restarts)".
+inline absl::Status StoppedIn(absl::string_view stage, const absl::Status& status) {
+  return absl::Status(status.code(), absl::StrCat(status.message(), " (stopped in ", stage, ")"));
+}
+
+// Whether a status is a StopCondition's: the caller's limits, not a fault of the work.
+inline bool IsStopStatus(const absl::Status& status) {
+  return absl::IsCancelled(status) || absl::IsDeadlineExceeded(status);
+}
 
 }  // namespace fuzzygeo
 
