@@ -1,9 +1,29 @@
 #include "server/cached_pipeline.h"
 
+#include <time.h>
+
 #include "absl/strings/str_cat.h"
 #include "core/mesh/mesh_hash.h"
 
 namespace fuzzygeo::server {
+namespace {
+
+double ThreadCpuSeconds() {
+  timespec t{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// A slot's work is nearly done when its kind's history says it ends within
+// kNearlyDoneSeconds.
+std::function<bool()> NearlyDone(const absl::StatusOr<ComputeGate::Slot>& slot) {
+  return [&slot] {
+    const double left = slot->ExpectedRemainingSeconds();
+    return left >= 0 && left <= kNearlyDoneSeconds;
+  };
+}
+
+}  // namespace
 
 absl::Status CheckMeshId(const std::string& id, absl::string_view field) {
   if (!IsMeshId(id)) {
@@ -18,41 +38,77 @@ absl::StatusOr<std::shared_ptr<const MeshData>> CachedPipeline::LoadMesh(
   if (absl::Status s = CheckMeshId(id, "mesh_id"); !s.ok()) return s;
   return cache_->GetOrCompute<MeshData>(
       "mesh", id + "|mesh",
-      [&]() -> DerivedCache::Computed<MeshData> {
-        absl::StatusOr<StoredMesh> stored = store_->Get(id);
-        if (!stored.ok()) return stored.status();
-        absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(std::move(stored->mesh));
-        if (!data.ok()) return data.status();
-        if ((*data)->id != id) {
-          return absl::DataLossError(absl::StrCat("stored mesh ", id, " hashes to ", (*data)->id));
-        }
-        return std::make_pair(*data, static_cast<int64_t>((*data)->MemoryBytes()));
-      },
+      std::function<DerivedCache::Computed<MeshData>(DerivedCache::Flight&)>(
+          [&](DerivedCache::Flight& flight) -> DerivedCache::Computed<MeshData> {
+            absl::StatusOr<ComputeGate::Slot> slot =
+                gate_.Acquire(flight.stop(), Work{"mesh", 1}, &stop);
+            if (!slot.ok()) return slot.status();
+            flight.set_nearly_done(NearlyDone(slot));
+            absl::StatusOr<StoredMesh> stored = store_->Get(id);
+            if (!stored.ok()) return stored.status();
+            absl::StatusOr<std::shared_ptr<const MeshData>> data =
+                PrepareMesh(std::move(stored->mesh), flight.stop());
+            if (!data.ok()) return data.status();
+            if ((*data)->id != id) {
+              return absl::DataLossError(
+                  absl::StrCat("stored mesh ", id, " hashes to ", (*data)->id));
+            }
+            // Read from the store after any delete that did not reach this flight: the mesh
+            // exists again (re-uploaded, perhaps through another replica).
+            cache_->Revive(id + "|", &flight);
+            slot->MarkCompleted();
+            return std::make_pair(*data, static_cast<int64_t>((*data)->MemoryBytes()));
+          }),
       stop);
 }
 
 void CachedPipeline::SeedMesh(const std::shared_ptr<const MeshData>& mesh) {
+  cache_->Revive(mesh->id + "|");
   (void)cache_->GetOrCompute<MeshData>("mesh", mesh->id + "|mesh", [&] {
     return DerivedCache::Computed<MeshData>(
         std::make_pair(mesh, static_cast<int64_t>(mesh->MemoryBytes())));
   });
 }
 
-void CachedPipeline::Forget(const std::string& mesh_id) {
-  cache_->EraseKeysWithPrefix(mesh_id + "|");
+int64_t CachedPipeline::Forget(const std::string& mesh_id) {
+  return cache_->EraseKeysWithPrefix(mesh_id + "|");
 }
 
 absl::StatusOr<std::shared_ptr<const void>> CachedPipeline::GetOrCompute(
-    absl::string_view kind, const std::string& key, absl::FunctionRef<Computed()> compute,
+    absl::string_view kind, const std::string& key, const MeshData& mesh, Compute compute,
     const StopCondition& stop) {
   return cache_->GetOrCompute<void>(
       std::string(kind), key,
-      [&]() -> DerivedCache::Computed<void> {
-        absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(stop);
-        if (!slot.ok()) return slot.status();
-        return compute();
-      },
+      std::function<DerivedCache::Computed<void>(DerivedCache::Flight&)>(
+          [&](DerivedCache::Flight& flight) -> DerivedCache::Computed<void> {
+            // Waits while any request still wants the value; admitted against the deadline of
+            // the one that started it.
+            absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(
+                flight.stop(), Work{std::string(kind), static_cast<double>(mesh.num_vertices())},
+                &stop);
+            if (!slot.ok()) return slot.status();
+            flight.set_nearly_done(NearlyDone(slot));
+            Computed c = compute(flight.stop());
+            if (c.ok()) slot->MarkCompleted();
+            return c;
+          }),
       stop);
+}
+
+CheapLane::CheapLane(ComputeGate* gate, const StopCondition& request, Work work)
+    : gate_(gate), request_(request), work_(std::move(work)), cpu_start_(ThreadCpuSeconds()),
+      stop_(request) {
+  stop_.set_checkpoint([this] { return Checkpoint(); });
+}
+
+absl::Status CheapLane::Checkpoint() {
+  if (slot_.held() || ThreadCpuSeconds() - cpu_start_ < kCheapLaneCpuSeconds) {
+    return absl::OkStatus();
+  }
+  absl::StatusOr<ComputeGate::Slot> slot = gate_->Acquire(request_, work_);
+  if (!slot.ok()) return slot.status();
+  slot_ = *std::move(slot);
+  return absl::OkStatus();
 }
 
 }  // namespace fuzzygeo::server

@@ -4,6 +4,17 @@
 // single-flight — and computed in ComputeGate slots, so concurrent requests share one
 // computation per key and at most `compute_threads` run at once. Cache keys start with
 // "<mesh id>|", which is how a deleted mesh's entries are dropped.
+//
+// Lanes. A computation of a missing value (the store read of a mesh included) takes a compute
+// slot: the heavy lane. A request's own work on cached values (a search, a fuzzy-geodesic sum,
+// feature points from a cached spectrum) starts in the cheap lane, without a slot; once it has
+// used kCheapLaneCpuSeconds of its thread's CPU time it must take one (CheapLane), so cheap
+// calls never queue behind heavy ones and heavy searches still count against the cores.
+//
+// Abandonment. A computation runs under its Flight's stop condition: it stops when every
+// request waiting for it has given up, unless its slot's expected remaining time (the running
+// mean of its kind, compute_gate.h) is at most kNearlyDoneSeconds — then it completes and is
+// cached for the next request.
 #ifndef FUZZYGEO_SERVER_CACHED_PIPELINE_H_
 #define FUZZYGEO_SERVER_CACHED_PIPELINE_H_
 
@@ -20,31 +31,66 @@
 
 namespace fuzzygeo::server {
 
+// CPU time a request's own work may use without a compute slot.
+inline constexpr double kCheapLaneCpuSeconds = 0.02;
+// An abandoned computation expected to finish within this is completed and cached.
+inline constexpr double kNearlyDoneSeconds = 0.05;
+
 class CachedPipeline final : public DerivedData {
  public:
   CachedPipeline(MeshStore* store, DerivedCache* cache, int compute_threads)
       : store_(store), cache_(cache), gate_(compute_threads) {}
 
   // The prepared mesh for an id: from the cache, or read from the store and verified against
-  // its id (DataLoss if it hashes to another). InvalidArgument for a malformed id.
+  // its id (DataLoss if it hashes to another), in a compute slot. InvalidArgument for a
+  // malformed id.
   absl::StatusOr<std::shared_ptr<const MeshData>> LoadMesh(const std::string& id,
                                                            const StopCondition& stop);
-  // Caches a mesh just prepared from an upload, so its first request does not re-read it.
+  // Caches a mesh just stored from an upload, so its first request does not re-read it (and
+  // values of its id may be cached again if it had been deleted).
   void SeedMesh(const std::shared_ptr<const MeshData>& mesh);
-  // Drops the mesh and every value derived from it.
-  void Forget(const std::string& mesh_id);
+  // Drops the mesh and every value derived from it, stops its computations in flight; the
+  // bytes freed.
+  int64_t Forget(const std::string& mesh_id);
 
   ComputeGate& gate() { return gate_; }
 
  protected:
-  absl::StatusOr<std::shared_ptr<const void>> GetOrCompute(
-      absl::string_view kind, const std::string& key, absl::FunctionRef<Computed()> compute,
-      const StopCondition& stop) override;
+  absl::StatusOr<std::shared_ptr<const void>> GetOrCompute(absl::string_view kind,
+                                                           const std::string& key,
+                                                           const MeshData& mesh, Compute compute,
+                                                           const StopCondition& stop) override;
 
  private:
   MeshStore* store_;
   DerivedCache* cache_;
   ComputeGate gate_;
+};
+
+// A request's own work in the cheap lane (see above): give the work stop(), the request's
+// stop condition with a checkpoint that takes a compute slot (waiting in turn, or refused as
+// busy) once the thread has used kCheapLaneCpuSeconds of CPU since construction. Not movable:
+// stop() refers to it.
+class CheapLane {
+ public:
+  CheapLane(ComputeGate* gate, const StopCondition& request, Work work);
+  CheapLane(const CheapLane&) = delete;
+  CheapLane& operator=(const CheapLane&) = delete;
+
+  const StopCondition& stop() const { return stop_; }
+  bool promoted() const { return slot_.held(); }
+  // The work completed (its slot's time, if any, enters the running mean of its kind).
+  void MarkCompleted() { slot_.MarkCompleted(); }
+
+ private:
+  absl::Status Checkpoint();
+
+  ComputeGate* gate_;
+  const StopCondition& request_;
+  Work work_;
+  double cpu_start_;
+  ComputeGate::Slot slot_;
+  StopCondition stop_;
 };
 
 // InvalidArgument unless `id` is a mesh id (64 lower-case hex digits); `field` names it.

@@ -1,27 +1,150 @@
 #include "server/compute_gate.h"
 
-#include <chrono>
+#include <algorithm>
+#include <functional>
+#include <queue>
+#include <vector>
+
+#include "absl/strings/str_format.h"
 
 namespace fuzzygeo::server {
+namespace {
 
-absl::StatusOr<ComputeGate::Slot> ComputeGate::Acquire(const StopCondition& stop) {
-  std::unique_lock<std::mutex> lock(mu_);
-  while (free_ == 0) {
-    cv_.wait_for(lock, std::chrono::milliseconds(50));
-    if (free_ == 0) {
-      if (absl::Status s = stop.Check(); !s.ok()) return s;
-    }
-  }
-  --free_;
-  return Slot(this);
+// Weight of the newest duration in a kind's running mean.
+constexpr double kMeanWeight = 0.3;
+// How often a queued request checks its cancellation (its deadline wakes it exactly).
+constexpr std::chrono::milliseconds kQueuePoll(20);
+
+double SecondsBetween(ComputeGate::Clock::time_point a, ComputeGate::Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
 }
 
-void ComputeGate::Release() {
+}  // namespace
+
+ComputeGate::Slot& ComputeGate::Slot::operator=(Slot&& o) noexcept {
+  if (this != &o) {
+    Reset();
+    gate_ = o.gate_;
+    holder_ = o.holder_;
+    o.gate_ = nullptr;
+  }
+  return *this;
+}
+
+void ComputeGate::Slot::Reset() {
+  if (gate_ != nullptr) gate_->Release(holder_);
+  gate_ = nullptr;
+}
+
+void ComputeGate::Slot::MarkCompleted() {
+  if (gate_ == nullptr) return;
+  std::lock_guard<std::mutex> lock(gate_->mu_);
+  holder_->completed = true;
+}
+
+double ComputeGate::Slot::ExpectedRemainingSeconds() const {
+  if (gate_ == nullptr) return -1;
+  std::lock_guard<std::mutex> lock(gate_->mu_);
+  const double expected = gate_->ExpectedSecondsLocked(holder_->work);
+  if (expected < 0) return -1;
+  return std::max(0.0, expected - SecondsBetween(holder_->since, Clock::now()));
+}
+
+double ComputeGate::ExpectedSecondsLocked(const Work& work) const {
+  auto it = mean_seconds_per_unit_.find(work.kind);
+  return it == mean_seconds_per_unit_.end() ? -1 : it->second * work.size;
+}
+
+double ComputeGate::PredictedWaitLocked(Clock::time_point now) const {
+  // When each slot frees (seconds from now): holders by their expected remaining time, then
+  // the queue ahead takes the earliest slot in turn.
+  std::priority_queue<double, std::vector<double>, std::greater<double>> free_at;
+  for (const Holder& h : holders_) {
+    const double expected = ExpectedSecondsLocked(h.work);
+    free_at.push(expected < 0 ? 0.0 : std::max(0.0, expected - SecondsBetween(h.since, now)));
+  }
+  for (size_t i = holders_.size(); i < static_cast<size_t>(slots_); ++i) free_at.push(0.0);
+  for (const Waiter& w : queue_) {
+    const double t = free_at.top();
+    free_at.pop();
+    free_at.push(t + std::max(0.0, ExpectedSecondsLocked(w.work)));
+  }
+  return free_at.top();
+}
+
+absl::StatusOr<ComputeGate::Slot> ComputeGate::Acquire(const StopCondition& wait, Work work,
+                                                       const StopCondition* admit) {
+  const StopCondition& admission = admit != nullptr ? *admit : wait;
+  if (absl::Status s = wait.Check(); !s.ok()) return s;  // no slot for work already stopped
+  std::unique_lock<std::mutex> lock(mu_);
+  auto grant = [&]() {
+    holders_.push_back(Holder{std::move(work), Clock::now(), false});
+    ++acquired_;
+    return Slot(this, std::prev(holders_.end()));
+  };
+  if (static_cast<int>(holders_.size()) < slots_ && queue_.empty()) return grant();
+
+  if (std::optional<Clock::time_point> deadline = admission.deadline()) {
+    const auto now = Clock::now();
+    const double predicted = PredictedWaitLocked(now);
+    const double left = SecondsBetween(now, *deadline);
+    if (predicted > left) {
+      ++refused_;
+      return absl::UnavailableError(absl::StrFormat(
+          "server busy: %d queued for %d compute slots (%d busy); the wait, about %.3g s, "
+          "would outlast the deadline (%.3g s left); retry later or with a longer deadline",
+          static_cast<int>(queue_.size()), slots_, static_cast<int>(holders_.size()), predicted,
+          std::max(0.0, left)));
+    }
+  }
+  auto me = queue_.insert(queue_.end(), Waiter{work});
+  while (true) {
+    if (queue_.begin() == me && static_cast<int>(holders_.size()) < slots_) {
+      queue_.erase(me);
+      Slot slot = grant();
+      cv_.notify_all();  // another slot may be free for the next in line
+      return slot;
+    }
+    auto wake = Clock::now() + kQueuePoll;
+    if (std::optional<Clock::time_point> d = wait.deadline()) wake = std::min(wake, *d);
+    cv_.wait_until(lock, wake);
+    if (queue_.begin() == me && static_cast<int>(holders_.size()) < slots_) continue;
+    // The stop condition may call back into code that takes other locks (the cache's), so it
+    // is checked without ours.
+    lock.unlock();
+    absl::Status s = wait.Check();
+    lock.lock();
+    if (!s.ok()) {
+      queue_.erase(me);
+      cv_.notify_all();
+      return s;
+    }
+  }
+}
+
+void ComputeGate::Release(std::list<Holder>::iterator holder) {
   {
     std::lock_guard<std::mutex> lock(mu_);
-    ++free_;
+    if (holder->completed) {
+      const double sample =
+          SecondsBetween(holder->since, Clock::now()) / std::max(holder->work.size, 1e-12);
+      auto [it, inserted] = mean_seconds_per_unit_.emplace(holder->work.kind, sample);
+      if (!inserted) it->second = (1 - kMeanWeight) * it->second + kMeanWeight * sample;
+    }
+    holders_.erase(holder);
   }
-  cv_.notify_one();
+  cv_.notify_all();
+}
+
+ComputeGate::Stats ComputeGate::stats() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  Stats s;
+  s.slots = slots_;
+  s.busy = static_cast<int>(holders_.size());
+  s.queued = static_cast<int>(queue_.size());
+  s.acquired = acquired_;
+  s.refused = refused_;
+  return s;
 }
 
 }  // namespace fuzzygeo::server

@@ -1,44 +1,111 @@
-// Bounds how many heavy computations run at once (a worker pool sized to the cores); other
-// requests wait for a slot, honouring their deadline.
+// The heavy lane: at most `slots` heavy computations run at once (the cores); the rest wait
+// in a first-come, first-served queue. Heavy is what grows with the mesh (parsing, spectra,
+// factorisations, distance solves, intersection configurations, feature detection) and any
+// search that outruns the cheap lane's budget (cached_pipeline.h); everything else (health,
+// stats, lists, searches on cached data) runs without a slot, so it never queues here.
+//
+// Admission. A request whose wait would outlast its deadline is refused at once with
+// UNAVAILABLE "server busy: N queued ...", not after waiting. The wait is predicted from the
+// running mean duration of each kind of work per unit of size (exponentially weighted, over
+// completed work only): the holders' expected remaining time, then the queue ahead in order.
+// Kinds never seen are predicted to take no time (admitted), so a cold server admits and
+// learns.
 #ifndef FUZZYGEO_SERVER_COMPUTE_GATE_H_
 #define FUZZYGEO_SERVER_COMPUTE_GATE_H_
 
-#include <algorithm>
+#include <chrono>
 #include <condition_variable>
+#include <cstdint>
+#include <list>
+#include <map>
 #include <mutex>
+#include <string>
 
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "core/util/stop_condition.h"
 
 namespace fuzzygeo::server {
 
+// What a slot is taken for: the kind of work ("spectrum", "search", ...) and its size in the
+// kind's unit (mesh vertices, sources x vertices, file bytes; 1 when it does not scale).
+struct Work {
+  std::string kind;
+  double size = 1;
+};
+
 class ComputeGate {
+  struct Holder;
+
  public:
-  explicit ComputeGate(int slots) : free_(std::max(1, slots)) {}
+  using Clock = std::chrono::steady_clock;
+
+  explicit ComputeGate(int slots) : slots_(slots < 1 ? 1 : slots) {}
 
   // Holds one slot until destroyed.
   class Slot {
    public:
-    explicit Slot(ComputeGate* gate) : gate_(gate) {}
-    Slot(Slot&& o) noexcept : gate_(o.gate_) { o.gate_ = nullptr; }
+    Slot() = default;  // holds nothing
+    Slot(Slot&& o) noexcept : gate_(o.gate_), holder_(o.holder_) { o.gate_ = nullptr; }
+    Slot& operator=(Slot&& o) noexcept;
     Slot(const Slot&) = delete;
-    ~Slot() {
-      if (gate_ != nullptr) gate_->Release();
-    }
+    ~Slot() { Reset(); }
+
+    bool held() const { return gate_ != nullptr; }
+    // The work completed: its duration enters the running mean of its kind (work stopped
+    // early would bias it low, so only completed work counts).
+    void MarkCompleted();
+    // Expected seconds until the work completes (its kind's mean duration minus the time
+    // held), or a negative number when the kind has no history yet.
+    double ExpectedRemainingSeconds() const;
+    void Reset();  // releases the slot now
 
    private:
-    ComputeGate* gate_;
+    friend class ComputeGate;
+    Slot(ComputeGate* gate, std::list<Holder>::iterator holder) : gate_(gate), holder_(holder) {}
+    ComputeGate* gate_ = nullptr;
+    std::list<Holder>::iterator holder_;
   };
 
-  // Waits for a free slot; the stop condition's status if it fires first.
-  absl::StatusOr<Slot> Acquire(const StopCondition& stop);
+  // Takes a slot for `work`: at once if one is free and nobody queues, else in turn. Waits
+  // under `wait` (its status if it fires first). Refuses at once (UNAVAILABLE, "server busy")
+  // when the predicted wait ends after `admit`'s deadline (`wait`'s when null).
+  absl::StatusOr<Slot> Acquire(const StopCondition& wait, Work work,
+                               const StopCondition* admit = nullptr);
+
+  struct Stats {
+    int slots = 0;
+    int busy = 0;
+    int queued = 0;
+    int64_t acquired = 0;
+    int64_t refused = 0;  // refused at once as busy
+  };
+  Stats stats() const;
+  int slots() const { return slots_; }
 
  private:
-  void Release();
+  struct Holder {
+    Work work;
+    Clock::time_point since;
+    bool completed = false;
+  };
+  struct Waiter {
+    Work work;
+  };
 
-  std::mutex mu_;
+  void Release(std::list<Holder>::iterator holder);
+  // Seconds `work` is expected to take, or a negative number when its kind has no history.
+  double ExpectedSecondsLocked(const Work& work) const;  // requires mu_
+  double PredictedWaitLocked(Clock::time_point now) const;  // requires mu_
+
+  const int slots_;
+  mutable std::mutex mu_;
   std::condition_variable cv_;
-  int free_;  // guarded by mu_
+  std::list<Holder> holders_;                 // guarded by mu_
+  std::list<Waiter> queue_;                   // guarded by mu_ (front = next)
+  std::map<std::string, double> mean_seconds_per_unit_;  // guarded by mu_
+  int64_t acquired_ = 0;                      // guarded by mu_
+  int64_t refused_ = 0;                       // guarded by mu_
 };
 
 }  // namespace fuzzygeo::server

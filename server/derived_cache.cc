@@ -1,21 +1,90 @@
 #include "server/derived_cache.h"
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 
+#include "absl/strings/str_cat.h"
+
 namespace fuzzygeo::server {
+namespace {
+
+// Erased prefixes remembered (~100 bytes each): more deletions forget the oldest, whose
+// requests have long finished.
+constexpr size_t kMaxErasedPrefixes = 65536;
+// A caller that finds the shared computation stopped for other requests asks again, at most
+// this often (each time it is, or joins, the next computation).
+constexpr int kMaxAttempts = 8;
+// How often a waiting caller checks its cancellation (its deadline wakes it exactly).
+constexpr std::chrono::milliseconds kWaitPoll(20);
+
+// The starter's own reason for stopping (its deadline, its cancellation), with the stage the
+// shared computation stopped in, if it says.
+absl::Status OwnStop(const absl::Status& own, const absl::Status& computed) {
+  const absl::string_view m = computed.message();
+  const size_t at = m.find(" (stopped in ");
+  return absl::Status(own.code(),
+                      absl::StrCat(own.message(), at == absl::string_view::npos ? "" : m.substr(at)));
+}
+
+// "<mesh id>|" of a key "<mesh id>|...", or "" without a '|'.
+std::string PrefixOf(const std::string& key) {
+  const size_t bar = key.find('|');
+  return bar == std::string::npos ? std::string() : key.substr(0, bar + 1);
+}
+
+}  // namespace
 
 struct DerivedCache::Pending {
   std::mutex mu;
   std::condition_variable done_cv;
-  bool done = false;
-  absl::StatusOr<Erased> result = absl::UnknownError("not computed");
+  bool done = false;                                                  // guarded by mu
+  absl::StatusOr<Erased> result = absl::UnknownError("not computed");  // guarded by mu
+  // The result stopped for other requests' limits: a caller whose own limits hold asks again.
+  bool retry_others = false;                                          // guarded by mu
+  // The requests waiting for the value, the one computing it included: each stays registered
+  // until it stops waiting (so the pointers are valid while listed).
+  std::vector<const StopCondition*> waiters;  // guarded by mu
+  std::function<bool()> nearly_done;          // guarded by mu (Flight::set_nearly_done)
+  // The key's mesh was deleted while computing (set under the cache's mu_).
+  std::atomic<bool> forgotten{false};
+
+  // Whether every waiter has stopped and the computation is not nearly done.
+  bool Abandoned() {
+    std::lock_guard<std::mutex> lock(mu);
+    for (const StopCondition* w : waiters) {
+      if (!w->ShouldStop()) return false;
+    }
+    return !(nearly_done && nearly_done());
+  }
+  void Leave(const StopCondition* w) {  // requires mu
+    waiters.erase(std::remove(waiters.begin(), waiters.end(), w), waiters.end());
+  }
 };
+
+void DerivedCache::Flight::set_nearly_done(std::function<bool()> nearly_done) {
+  std::lock_guard<std::mutex> lock(pending_->mu);
+  pending_->nearly_done = std::move(nearly_done);
+}
 
 absl::StatusOr<DerivedCache::Erased> DerivedCache::GetOrComputeErased(
     const std::string& kind, const std::string& key,
-    const std::function<absl::StatusOr<std::pair<Erased, int64_t>>()>& compute,
+    const std::function<absl::StatusOr<std::pair<Erased, int64_t>>(Flight&)>& compute,
     const StopCondition& stop) {
+  absl::StatusOr<Erased> result = absl::UnknownError("not computed");
+  for (int attempt = 0; attempt < kMaxAttempts; ++attempt) {
+    bool retry = false;
+    result = Attempt(kind, key, compute, stop, &retry);
+    if (!retry) break;
+  }
+  return result;
+}
+
+absl::StatusOr<DerivedCache::Erased> DerivedCache::Attempt(
+    const std::string& kind, const std::string& key,
+    const std::function<absl::StatusOr<std::pair<Erased, int64_t>>(Flight&)>& compute,
+    const StopCondition& stop, bool* retry) {
   std::shared_ptr<Pending> pending;
   bool owner = false;
   {
@@ -38,26 +107,57 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::GetOrComputeErased(
       pending_.emplace(key, pending);
       owner = true;
     }
+    std::lock_guard<std::mutex> plock(pending->mu);
+    pending->waiters.push_back(&stop);
   }
 
   if (!owner) {
     std::unique_lock<std::mutex> lock(pending->mu);
     while (!pending->done) {
-      pending->done_cv.wait_for(lock, std::chrono::milliseconds(50));
+      auto wake = std::chrono::steady_clock::now() + kWaitPoll;
+      if (std::optional<StopCondition::Clock::time_point> d = stop.deadline()) {
+        wake = std::min(wake, *d);
+      }
+      pending->done_cv.wait_until(lock, wake);
       if (!pending->done) {
-        if (absl::Status s = stop.Check(); !s.ok()) return s;
+        if (absl::Status s = stop.Check(); !s.ok()) {
+          pending->Leave(&stop);  // the computation may now be abandoned
+          return s;
+        }
       }
     }
+    *retry = pending->retry_others && !pending->result.ok() && !stop.ShouldStop();
     return pending->result;
   }
 
-  absl::StatusOr<std::pair<Erased, int64_t>> computed = compute();
+  Flight flight;
+  flight.pending_ = pending.get();
+  Pending* p = pending.get();
+  flight.stop_
+      .set_cancel_flag(&pending->forgotten,
+                       absl::StrCat("the mesh was deleted while its ", kind, " was computed"))
+      .set_cancel_callback([p] { return p->Abandoned(); },
+                           absl::StrCat("every request waiting for this ", kind, " gave up"));
+  absl::StatusOr<std::pair<Erased, int64_t>> computed = compute(flight);
+  const bool forgotten = pending->forgotten.load();
   absl::StatusOr<Erased> result =
       computed.ok() ? absl::StatusOr<Erased>(computed->first) : computed.status();
+  if (forgotten) {
+    result = absl::NotFoundError(
+        absl::StrCat("the mesh ", PrefixOf(key).substr(0, 12), ".. was deleted while its ",
+                     kind, " was computed"));
+  }
+  // Stopped for every waiter's limits, or refused for the one that started it: another
+  // caller still waiting, or joining now, computes it under its own.
+  const bool for_others =
+      !forgotten && !computed.ok() &&
+      (IsStopStatus(computed.status()) || absl::IsUnavailable(computed.status()));
   {
     std::lock_guard<std::mutex> lock(mu_);
     pending_.erase(key);
-    if (computed.ok() && computed->second <= budget_bytes_) {
+    CacheKindStats& ks = stats_[kind];
+    if (for_others && IsStopStatus(computed.status())) ++ks.abandoned;
+    if (computed.ok() && !forgotten && !RefusedLocked(key) && computed->second <= budget_bytes_) {
       Entry e;
       e.kind = kind;
       e.value = computed->first;
@@ -65,7 +165,6 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::GetOrComputeErased(
       lru_.push_front(key);
       e.lru = lru_.begin();
       total_bytes_ += e.bytes;
-      CacheKindStats& ks = stats_[kind];
       ++ks.entries;
       ks.bytes += e.bytes;
       entries_.emplace(key, std::move(e));
@@ -74,10 +173,15 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::GetOrComputeErased(
   }
   {
     std::lock_guard<std::mutex> lock(pending->mu);
+    pending->nearly_done = nullptr;  // it refers to the computation's scope, which ends here
     pending->result = result;
+    pending->retry_others = for_others;
     pending->done = true;
   }
   pending->done_cv.notify_all();
+  if (for_others && IsStopStatus(computed.status())) {
+    if (absl::Status own = stop.Check(); !own.ok()) return OwnStop(own, computed.status());
+  }
   return result;
 }
 
@@ -96,8 +200,13 @@ void DerivedCache::EvictLocked() {
   }
 }
 
-void DerivedCache::EraseKeysWithPrefix(const std::string& prefix) {
+bool DerivedCache::RefusedLocked(const std::string& key) const {
+  return !erased_.empty() && erased_.contains(PrefixOf(key));
+}
+
+int64_t DerivedCache::EraseKeysWithPrefix(const std::string& prefix) {
   std::lock_guard<std::mutex> lock(mu_);
+  int64_t freed = 0;
   for (auto it = lru_.begin(); it != lru_.end();) {
     if (it->compare(0, prefix.size(), prefix) == 0) {
       auto e = entries_.find(*it);
@@ -106,12 +215,41 @@ void DerivedCache::EraseKeysWithPrefix(const std::string& prefix) {
         --ks.entries;
         ks.bytes -= e->second.bytes;
         total_bytes_ -= e->second.bytes;
+        freed += e->second.bytes;
         entries_.erase(e);
       }
       it = lru_.erase(it);
     } else {
       ++it;
     }
+  }
+  // Computations in flight stop at their next check, and nothing computed under the prefix
+  // is kept until it is revived: a request that loaded the mesh before the delete may still
+  // ask for more of its stages.
+  for (auto& [key, pending] : pending_) {
+    if (key.compare(0, prefix.size(), prefix) == 0) pending->forgotten = true;
+  }
+  if (!prefix.empty()) {
+    if (auto it = erased_.find(prefix); it != erased_.end()) {
+      erased_order_.erase(it->second);
+      erased_.erase(it);
+    }
+    erased_order_.push_back(prefix);
+    erased_.emplace(prefix, std::prev(erased_order_.end()));
+    if (erased_order_.size() > kMaxErasedPrefixes) {
+      erased_.erase(erased_order_.front());
+      erased_order_.pop_front();
+    }
+  }
+  return freed;
+}
+
+void DerivedCache::Revive(const std::string& prefix, const Flight* flight) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (flight != nullptr && flight->pending_->forgotten.load()) return;
+  if (auto it = erased_.find(prefix); it != erased_.end()) {
+    erased_order_.erase(it->second);
+    erased_.erase(it);
   }
 }
 
@@ -125,6 +263,11 @@ std::vector<CacheKindStats> DerivedCache::Stats() const {
 int64_t DerivedCache::total_bytes() const {
   std::lock_guard<std::mutex> lock(mu_);
   return total_bytes_;
+}
+
+int64_t DerivedCache::computations_in_flight() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return static_cast<int64_t>(pending_.size());
 }
 
 }  // namespace fuzzygeo::server

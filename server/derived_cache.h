@@ -6,6 +6,15 @@
 //   its caller but not kept.
 // - Single-flight: concurrent requests for one key compute it once; the others wait for that
 //   computation (and see its error, which is not cached).
+// - Abandonment: a computation runs for every request that waits for it (the one that started
+//   it included) and stops when the last of them gives up (deadline or cancellation), unless
+//   it declares itself nearly done (Flight::set_nearly_done), in which case it finishes and is
+//   cached for the next request. A request that joined late and finds the computation stopped
+//   for the others' limits starts it again under its own.
+// - Deletion: EraseKeysWithPrefix("<mesh id>|") drops the mesh's entries, stops its
+//   computations in flight (their waiters get NOT_FOUND) and keeps out what requests that
+//   still hold the deleted mesh would compute later, until the mesh is stored again
+//   (Revive).
 // - Counters per kind: entries, bytes, hits, misses (computations), waits, evictions.
 // Values are shared as std::shared_ptr<const T>, so an evicted value stays alive for the
 // requests still using it. Behind a small interface so that a shared backend can follow.
@@ -35,27 +44,46 @@ struct CacheKindStats {
   int64_t misses = 0;
   int64_t waits = 0;
   int64_t evictions = 0;
+  int64_t abandoned = 0;  // computations stopped because every waiting request gave up
 };
 
 class DerivedCache {
+  struct Pending;
+
  public:
   explicit DerivedCache(int64_t budget_bytes) : budget_bytes_(budget_bytes) {}
 
   template <typename T>
   using Computed = absl::StatusOr<std::pair<std::shared_ptr<const T>, int64_t /*bytes*/>>;
 
+  // What a computation knows of the requests waiting for it.
+  class Flight {
+   public:
+    // Fires when every waiting request has stopped and nearly_done() (if set) is false, or
+    // at once when the value's mesh is deleted. Pass it to the kernels.
+    const StopCondition& stop() const { return stop_; }
+    // Asked when the last waiter has gone: true lets the computation finish and be cached.
+    // Called from the computing thread (inside stop().Check()).
+    void set_nearly_done(std::function<bool()> nearly_done);
+
+   private:
+    friend class DerivedCache;
+    Pending* pending_ = nullptr;
+    StopCondition stop_;
+  };
+
   // Returns the cached value for (kind, key), or runs `compute` (at most once at a time per
   // key, in the calling thread) and caches its result. A waiting caller gives up with the
-  // StopCondition's status (deadline or cancellation).
+  // StopCondition's status (deadline or cancellation); the computation itself runs under its
+  // Flight's stop condition, not the caller's.
   template <typename T>
-  absl::StatusOr<std::shared_ptr<const T>> GetOrCompute(const std::string& kind,
-                                                        const std::string& key,
-                                                        const std::function<Computed<T>()>& compute,
-                                                        const StopCondition& stop = {}) {
+  absl::StatusOr<std::shared_ptr<const T>> GetOrCompute(
+      const std::string& kind, const std::string& key,
+      const std::function<Computed<T>(Flight&)>& compute, const StopCondition& stop = {}) {
     absl::StatusOr<std::shared_ptr<const void>> v = GetOrComputeErased(
         kind, key,
-        [&]() -> absl::StatusOr<std::pair<std::shared_ptr<const void>, int64_t>> {
-          Computed<T> c = compute();
+        [&](Flight& flight) -> absl::StatusOr<std::pair<std::shared_ptr<const void>, int64_t>> {
+          Computed<T> c = compute(flight);
           if (!c.ok()) return c.status();
           return std::make_pair(std::shared_ptr<const void>(c->first), c->second);
         },
@@ -63,17 +91,32 @@ class DerivedCache {
     if (!v.ok()) return v.status();
     return std::static_pointer_cast<const T>(*v);
   }
+  // The same for a computation that takes no stop condition (quick, or already computed).
+  template <typename T>
+  absl::StatusOr<std::shared_ptr<const T>> GetOrCompute(const std::string& kind,
+                                                        const std::string& key,
+                                                        const std::function<Computed<T>()>& compute,
+                                                        const StopCondition& stop = {}) {
+    return GetOrCompute<T>(
+        kind, key, std::function<Computed<T>(Flight&)>([&](Flight&) { return compute(); }), stop);
+  }
 
-  // Drops every entry whose key starts with `prefix` (e.g. a deleted mesh's id).
-  void EraseKeysWithPrefix(const std::string& prefix);
+  // Drops every entry whose key starts with `prefix` (a deleted mesh's "<id>|": keys are
+  // "<mesh id>|..."), stops the computations in flight under it (their waiters get NOT_FOUND),
+  // and refuses to keep values computed under it until Revive(prefix). Returns the bytes freed.
+  int64_t EraseKeysWithPrefix(const std::string& prefix);
+  // The prefix's mesh is stored again: its values may be cached again. With `flight` (a
+  // computation that read the mesh from the store), only if no erase reached that flight, so
+  // that a read from before the delete does not undo it.
+  void Revive(const std::string& prefix, const Flight* flight = nullptr);
 
   std::vector<CacheKindStats> Stats() const;  // sorted by kind
   int64_t total_bytes() const;
   int64_t budget_bytes() const { return budget_bytes_; }
+  int64_t computations_in_flight() const;
 
  private:
   using Erased = std::shared_ptr<const void>;
-  struct Pending;
   struct Entry {
     std::string kind;
     Erased value;
@@ -83,9 +126,16 @@ class DerivedCache {
 
   absl::StatusOr<Erased> GetOrComputeErased(
       const std::string& kind, const std::string& key,
-      const std::function<absl::StatusOr<std::pair<Erased, int64_t>>()>& compute,
+      const std::function<absl::StatusOr<std::pair<Erased, int64_t>>(Flight&)>& compute,
       const StopCondition& stop);
-  void EvictLocked();  // requires mu_
+  // One attempt: false in *retry when the value must be asked for again (the computation this
+  // caller waited for stopped for other requests' limits while its own still hold).
+  absl::StatusOr<Erased> Attempt(
+      const std::string& kind, const std::string& key,
+      const std::function<absl::StatusOr<std::pair<Erased, int64_t>>(Flight&)>& compute,
+      const StopCondition& stop, bool* retry);
+  void EvictLocked();                                // requires mu_
+  bool RefusedLocked(const std::string& key) const;  // requires mu_: under an erased prefix
 
   const int64_t budget_bytes_;
   mutable std::mutex mu_;
@@ -94,6 +144,10 @@ class DerivedCache {
   std::list<std::string> lru_;                                          // guarded by mu_
   int64_t total_bytes_ = 0;                                             // guarded by mu_
   std::map<std::string, CacheKindStats> stats_;                         // guarded by mu_
+  // Erased prefixes not yet revived (at most kMaxErasedPrefixes, the oldest forgotten first),
+  // with their order; guarded by mu_.
+  absl::flat_hash_map<std::string, std::list<std::string>::iterator> erased_;
+  std::list<std::string> erased_order_;
 };
 
 }  // namespace fuzzygeo::server

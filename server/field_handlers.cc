@@ -49,9 +49,12 @@ absl::Status RequestHandler::GetDistanceFields(
                                       sources.begin() + std::min(sources.size(), start + kBatch));
     absl::StatusOr<Eigen::MatrixXd> fields;
     {
-      absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(stop);
+      absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(
+          stop, Work{absl::StrCat("distance_fields:", DistanceMethodName((*solver)->method())),
+                     static_cast<double>(batch.size()) * (*mesh)->num_vertices()});
       if (!slot.ok()) return slot.status();
-      fields = (*solver)->Distances(batch);
+      fields = (*solver)->Distances(batch, stop);
+      if (fields.ok()) slot->MarkCompleted();
     }
     if (!fields.ok()) return fields.status();
     for (size_t j = 0; j < batch.size(); ++j) {
@@ -94,10 +97,16 @@ absl::StatusOr<v1::GetFuzzyGeodesicResponse> RequestHandler::GetFuzzyGeodesic(
   if (!d.ok()) return d.status();
   absl::StatusOr<double> sigma = ResolveSigma(FromProto(request.sigma()), **d);
   if (!sigma.ok()) return sigma.status();
-  const Eigen::VectorXd field = request.sum_all_pairs() ? FuzzyGeodesicSum(**d, *sigma)
-                                                        : FuzzyGeodesic(**d, 0, 1, *sigma);
+  // One pair is a pass over the vertices; the sum over m (m - 1) / 2 pairs may outrun the
+  // cheap lane.
+  CheapLane lane(&pipeline_.gate(), stop, Work{"fuzzy_geodesic_sum", 1});
+  absl::StatusOr<Eigen::VectorXd> field = request.sum_all_pairs()
+                                              ? FuzzyGeodesicSum(**d, *sigma, lane.stop())
+                                              : FuzzyGeodesic(**d, 0, 1, *sigma);
+  if (!field.ok()) return field.status();
+  lane.MarkCompleted();
   v1::GetFuzzyGeodesicResponse response;
-  response.mutable_values()->Add(field.data(), field.data() + field.size());
+  response.mutable_values()->Add(field->data(), field->data() + field->size());
   response.set_sigma(*sigma);
   return response;
 }
@@ -191,10 +200,11 @@ absl::StatusOr<v1::DetectFeaturesResponse> RequestHandler::DetectFeatures(
     if (!s.ok()) return s.status();
     solver = *s;
   }
-  absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(stop);
-  if (!slot.ok()) return slot.status();
-  absl::StatusOr<FeaturePoints> f = DetectFeaturePoints(**spectrum, fo, solver.get());
+  // HKS and persistence from a cached spectrum: the cheap lane, until it outruns it.
+  CheapLane lane(&pipeline_.gate(), stop, Work{"feature_points", 1});
+  absl::StatusOr<FeaturePoints> f = DetectFeaturePoints(**spectrum, fo, solver.get(), lane.stop());
   if (!f.ok()) return f.status();
+  lane.MarkCompleted();
   v1::DetectFeaturesResponse response;
   response.mutable_vertices()->Add(f->vertices.begin(), f->vertices.end());
   response.mutable_hks()->Add(f->hks.begin(), f->hks.end());

@@ -26,7 +26,8 @@ RequestHandler::RequestHandler(MeshStore* store, DerivedCache* cache, int comput
     : store_(store), cache_(cache), pipeline_(store, cache, compute_threads), limits_(limits) {}
 
 absl::StatusOr<v1::UploadMeshResponse> RequestHandler::UploadMesh(const v1::UploadHeader& header,
-                                                                  absl::string_view bytes) {
+                                                                  absl::string_view bytes,
+                                                                  const StopCondition& stop) {
   absl::StatusOr<MeshFormat> format = ParseMeshFormat(header.format());
   if (!format.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("header.format: ", format.status().message()));
@@ -43,6 +44,10 @@ absl::StatusOr<v1::UploadMeshResponse> RequestHandler::UploadMesh(const v1::Uplo
   MeshReadLimits read_limits;
   read_limits.max_vertices = limits_.max_mesh_vertices;
   read_limits.max_faces = limits_.max_mesh_faces;
+  // Parsing and preparing grow with the mesh: the heavy lane.
+  absl::StatusOr<ComputeGate::Slot> slot =
+      pipeline_.gate().Acquire(stop, Work{"upload", static_cast<double>(bytes.size())});
+  if (!slot.ok()) return slot.status();
   absl::StatusOr<Mesh> mesh = ReadMeshFromBytes(bytes, *format, read_limits);
   if (!mesh.ok()) {
     if (absl::IsResourceExhausted(mesh.status())) {
@@ -53,8 +58,10 @@ absl::StatusOr<v1::UploadMeshResponse> RequestHandler::UploadMesh(const v1::Uplo
     }
     return mesh.status();
   }
-  absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(*std::move(mesh));
+  absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(*std::move(mesh), stop);
   if (!data.ok()) return data.status();
+  slot->MarkCompleted();
+  slot->Reset();
   StoredMeshInfo info;
   info.id = (*data)->id;
   info.name = header.name();

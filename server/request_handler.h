@@ -37,9 +37,10 @@ class RequestHandler {
   const HandlerLimits& limits() const { return limits_; }
 
   // Uploads: the transport collects the chunks (checking limits().max_mesh_bytes as they
-  // arrive) and hands over the complete file.
+  // arrive) and hands over the complete file. Parsing and preparing it takes a compute slot.
   absl::StatusOr<v1::UploadMeshResponse> UploadMesh(const v1::UploadHeader& header,
-                                                    absl::string_view bytes);
+                                                    absl::string_view bytes,
+                                                    const StopCondition& stop = {});
   absl::StatusOr<v1::GetMeshResponse> GetMesh(const v1::GetMeshRequest& request);
   absl::StatusOr<v1::ListMeshesResponse> ListMeshes(const v1::ListMeshesRequest& request);
   absl::StatusOr<v1::DeleteMeshResponse> DeleteMesh(const v1::DeleteMeshRequest& request);

@@ -4,6 +4,7 @@
 #include <utility>
 #include <vector>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "core/pipeline/scorer_factory.h"
 #include "core/search/beam_search.h"
@@ -55,14 +56,17 @@ absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> RequestHandler::Scorer(
     }
   }
   MeshPoints a, b;
+  // A mesh's errors name the side's field ("source.mesh_id = ..."); a stop is the request's.
+  auto side = [](const char* name, const absl::Status& s) {
+    if (IsStopStatus(s)) return s;
+    return absl::Status(s.code(), absl::StartsWith(s.message(), "mesh_id")
+                                      ? absl::StrCat(name, ".", s.message())
+                                      : absl::StrCat(name, ".mesh_id: ", s.message()));
+  };
   absl::StatusOr<std::shared_ptr<const MeshData>> ma = LoadMesh(source.mesh_id(), stop);
-  if (!ma.ok()) {
-    return absl::Status(ma.status().code(), absl::StrCat("source: ", ma.status().message()));
-  }
+  if (!ma.ok()) return side("source", ma.status());
   absl::StatusOr<std::shared_ptr<const MeshData>> mb = LoadMesh(target.mesh_id(), stop);
-  if (!mb.ok()) {
-    return absl::Status(mb.status().code(), absl::StrCat("target: ", mb.status().message()));
-  }
+  if (!mb.ok()) return side("target", mb.status());
   a.mesh = *std::move(ma);
   a.points.assign(source.points().begin(), source.points().end());
   b.mesh = *std::move(mb);
@@ -99,14 +103,15 @@ absl::StatusOr<v1::RankPermutationsResponse> RequestHandler::RankPermutations(
   for (const v1::Map& map : request.rank_of()) {
     options.rank_of.emplace_back(map.map().begin(), map.map().end());
   }
-  options.stop = stop;
   absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> scorer =
       Scorer(request.source(), request.target(), request.scoring(), stop);
   if (!scorer.ok()) return scorer.status();
-  absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(stop);
-  if (!slot.ok()) return slot.status();
+  // A search over cached tensors: the cheap lane, until it outruns it.
+  CheapLane lane(&pipeline_.gate(), stop, Work{"search", 1});
+  options.stop = lane.stop();
   absl::StatusOr<RankResult> result = fuzzygeo::RankPermutations(**scorer, options);
   if (!result.ok()) return result.status();
+  lane.MarkCompleted();
   v1::RankPermutationsResponse response;
   AddResults(result->top, response.mutable_results());
   for (const MapRank& r : result->ranks) {
@@ -159,13 +164,13 @@ absl::StatusOr<v1::BeamSearchResponse> RequestHandler::BeamSearch(
   absl::StatusOr<int> top_k = TopK(request.top_k());
   if (!top_k.ok()) return top_k.status();
   options.top_k = *top_k;
-  options.stop = stop;
   absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> scorer =
       Scorer(request.source(), request.target(), request.scoring(), stop);
   if (!scorer.ok()) return scorer.status();
-  absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(stop);
-  if (!slot.ok()) return slot.status();
+  CheapLane lane(&pipeline_.gate(), stop, Work{"search", 1});
+  options.stop = lane.stop();
   absl::StatusOr<fuzzygeo::BeamResult> result = fuzzygeo::BeamSearch(**scorer, options);
+  if (result.ok()) lane.MarkCompleted();
   if (absl::IsResourceExhausted(result.status())) {
     return absl::ResourceExhaustedError(
         absl::StrCat(result.status().message(), " (--max-beam-level-nodes)"));

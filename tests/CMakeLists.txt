@@ -42,7 +42,7 @@ if(TARGET fuzzygeo_server)
   target_compile_definitions(fuzzygeo_server_test_support PRIVATE
     FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>"
     FUZZYGEO_CLI_BINARY="$<TARGET_FILE:fuzzygeo>")
-  fuzzygeo_test(server_test server/store_cache_test.cc)
+  fuzzygeo_test(server_test server/store_cache_test.cc server/lanes_test.cc)
   target_link_libraries(server_test PRIVATE fuzzygeo_server fuzzygeo_server_test_support)
   fuzzygeo_test(integration_test server/integration_test.cc)
   target_link_libraries(integration_test PRIVATE fuzzygeo_server_test_support fuzzygeo_test_support)
