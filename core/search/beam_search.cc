@@ -65,7 +65,7 @@ absl::StatusOr<BeamResult> BeamSearch(const CorrespondenceScorer& scorer,
   std::vector<int> leaf(m);
   std::vector<int64_t> keep;
   auto stopped = [&](const absl::Status& s) {
-    return absl::Status(s.code(), absl::StrCat("beam search stopped after ", result.nodes,
+    return absl::Status(s.code(), absl::StrCat(options.label, " stopped after ", result.nodes,
                                                " nodes: ", s.message()));
   };
   for (int level = 0; level < m; ++level) {

@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -31,6 +32,9 @@ struct BeamOptions {
   int64_t beam_width = 0;    // nodes kept per pruned level; 0 = the paper's rule (see above)
   int top_k = 16;            // best leaves to return, 1 .. 100000
   StopCondition stop;        // checked every 4096 nodes
+  // How a stop's message names the search ("<label> stopped after N nodes: <reason>"); the
+  // exact ranking's initial bound is a beam search that reports as the ranking.
+  std::string label = "beam search";
   // ResourceExhausted instead of allocating more than this many nodes on one level (about
   // 8 + 4 * level bytes each).
   int64_t max_nodes_per_level = 50'000'000;

@@ -423,6 +423,7 @@ absl::StatusOr<RankResult> RankPermutations(const CorrespondenceScorer& scorer,
     beam.beam_width = options.initial_beam_width;
     beam.top_k = options.top_k;
     beam.stop = options.stop;
+    beam.label = "exact search (its initial bound)";
     absl::StatusOr<BeamResult> initial = BeamSearch(scorer, beam);
     if (!initial.ok()) return initial.status();
     result.initial_bound_nodes = initial->nodes;
