@@ -2,6 +2,9 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <cstdlib>
+
+#include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "core/mesh/mesh_hash.h"
 #include "core/mesh/mesh_io.h"
@@ -15,12 +18,68 @@ absl::Status FromGrpcStatus(const grpc::Status& status) {
   return absl::Status(static_cast<absl::StatusCode>(status.error_code()), status.error_message());
 }
 
+absl::Status LoadAccessFiles(AccessFiles files, ClientOptions* options) {
+  auto env = [](std::string* field, const char* name) {
+    const char* v = std::getenv(name);
+    if (field->empty() && v != nullptr) *field = v;
+  };
+  env(&files.tls_ca_file, "FUZZYGEO_TLS_CA");
+  env(&files.tls_cert_file, "FUZZYGEO_TLS_CERT");
+  env(&files.tls_key_file, "FUZZYGEO_TLS_KEY");
+  env(&files.token_file, "FUZZYGEO_TOKEN_FILE");
+  auto read = [](const std::string& path, const char* flag, std::string* out) -> absl::Status {
+    if (path.empty()) return absl::OkStatus();
+    absl::StatusOr<std::string> text = ReadFileBytes(path);
+    if (!text.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat(flag, " ", path, ": ", text.status().message()));
+    }
+    *out = *std::move(text);
+    return absl::OkStatus();
+  };
+  if (files.tls_cert_file.empty() != files.tls_key_file.empty()) {
+    return absl::InvalidArgumentError("a client certificate needs both --tls-cert and --tls-key");
+  }
+  for (absl::Status s : {read(files.tls_ca_file, "--tls-ca", &options->tls_root_certs),
+                         read(files.tls_cert_file, "--tls-cert", &options->tls_cert_chain),
+                         read(files.tls_key_file, "--tls-key", &options->tls_private_key),
+                         read(files.token_file, "--token-file", &options->bearer_token)}) {
+    if (!s.ok()) return s;
+  }
+  options->bearer_token = std::string(absl::StripAsciiWhitespace(options->bearer_token));
+  options->tls = files.tls || !files.tls_ca_file.empty() || !files.tls_cert_file.empty();
+  options->tls_server_name = files.tls_server_name;
+  if (!files.token_file.empty() && options->bearer_token.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat("--token-file ", files.token_file, " is empty"));
+  }
+  if (!options->bearer_token.empty() && !options->tls) {
+    return absl::InvalidArgumentError(
+        "--token-file needs TLS (--tls-ca, or --tls for the system's roots): a bearer token "
+        "sent in plaintext can be read off the network");
+  }
+  return absl::OkStatus();
+}
+
 FuzzyGeoClient::FuzzyGeoClient(const std::string& server, ClientOptions options)
     : options_(options) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(static_cast<int>(options_.max_message_bytes));
   args.SetMaxSendMessageSize(static_cast<int>(options_.max_message_bytes));
-  channel_ = grpc::CreateCustomChannel(server, grpc::InsecureChannelCredentials(), args);
+  std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+  if (options_.tls) {
+    grpc::SslCredentialsOptions ssl;
+    ssl.pem_root_certs = options_.tls_root_certs;
+    ssl.pem_cert_chain = options_.tls_cert_chain;
+    ssl.pem_private_key = options_.tls_private_key;
+    credentials = grpc::SslCredentials(ssl);
+    if (!options_.tls_server_name.empty()) {
+      args.SetSslTargetNameOverride(options_.tls_server_name);
+    }
+    if (!options_.bearer_token.empty()) {
+      credentials = grpc::CompositeChannelCredentials(
+          credentials, grpc::AccessTokenCredentials(options_.bearer_token));
+    }
+  }
+  channel_ = grpc::CreateCustomChannel(server, credentials, args);
   stub_ = v1::FuzzyGeo::NewStub(channel_);
 }
 

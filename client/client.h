@@ -23,7 +23,32 @@ struct ClientOptions {
   // Deadline of every call; zero means none (the server then applies its own time limit).
   std::chrono::milliseconds timeout{0};
   size_t upload_chunk_bytes = 256 * 1024;
+  // Access (server/access.h): TLS when `tls`, verifying the server against tls_root_certs
+  // (PEM; empty: the system's roots), presenting tls_cert_chain / tls_private_key when set
+  // (mutual TLS); tls_server_name overrides the name checked in the server's certificate.
+  // bearer_token, when set, goes with every call ("authorization: Bearer ..."); it needs TLS.
+  bool tls = false;
+  std::string tls_root_certs;
+  std::string tls_cert_chain;
+  std::string tls_private_key;
+  std::string tls_server_name;
+  std::string bearer_token;
 };
+
+// The files behind ClientOptions' access fields; empty fields fall back to the environment:
+// FUZZYGEO_TLS_CA, FUZZYGEO_TLS_CERT, FUZZYGEO_TLS_KEY, FUZZYGEO_TOKEN_FILE. TLS is on with a
+// CA file, a client certificate or `tls` (the system's roots).
+struct AccessFiles {
+  bool tls = false;
+  std::string tls_ca_file;
+  std::string tls_cert_file;
+  std::string tls_key_file;
+  std::string tls_server_name;
+  std::string token_file;  // one token; surrounding whitespace is dropped
+};
+// Reads the files into *options. InvalidArgument naming the flag for an unreadable file, a
+// certificate without its key, or a token without TLS (it would travel in plaintext).
+absl::Status LoadAccessFiles(AccessFiles files, ClientOptions* options);
 
 // Progress of a long operation: done and total units (bytes for uploads).
 using ProgressCallback = std::function<void(int64_t done, int64_t total)>;

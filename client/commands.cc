@@ -35,9 +35,10 @@ int Fail(const absl::Status& status) {
   return status.code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
 }
 
-FuzzyGeoClient MakeClient(const GlobalArgs& g) {
+absl::StatusOr<FuzzyGeoClient> MakeClient(const GlobalArgs& g) {
   ClientOptions o;
   o.timeout = std::chrono::milliseconds(static_cast<int64_t>(g.timeout_seconds * 1000));
+  if (absl::Status s = LoadAccessFiles(g.access, &o); !s.ok()) return s;
   return FuzzyGeoClient(g.server, o);
 }
 
@@ -264,9 +265,10 @@ struct Output {
 // build and send the request, write files, fill the output), then either the output in the
 // chosen form on stdout or the error on stderr.
 int RunVerb(const GlobalArgs& g, absl::FunctionRef<absl::Status(FuzzyGeoClient&, Output&)> body) {
-  FuzzyGeoClient client = MakeClient(g);
+  absl::StatusOr<FuzzyGeoClient> client = MakeClient(g);
+  if (!client.ok()) return Fail(client.status());
   Output out;
-  if (absl::Status s = body(client, out); !s.ok()) return Fail(s);
+  if (absl::Status s = body(*client, out); !s.ok()) return Fail(s);
   if (g.json) {
     std::printf("%s\n", out.json.str().c_str());
   } else {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "client/client.h"
 #include "fuzzygeo/v1/service.pb.h"
 
 namespace fuzzygeo::client {
@@ -21,6 +22,7 @@ struct GlobalArgs {
   std::string server;   // HOST:PORT
   bool json = false;
   double timeout_seconds = 0;  // 0: no client deadline
+  AccessFiles access;          // --tls, --tls-ca, --tls-cert, --tls-key, --token-file, ...
 };
 
 struct DistanceArgs {

@@ -1,6 +1,6 @@
 // fuzzygeo: the command-line client of the fuzzygeo service.
 //
-//   fuzzygeo [--server HOST:PORT] [--json] [--timeout S] VERB ...
+//   fuzzygeo [--server HOST:PORT] [--json] [--timeout S] [--tls-ca PEM] [--token-file F] VERB ...
 //
 // The default server is $FUZZYGEO_SERVER or 127.0.0.1:50051. A MESH argument is a file path
 // (uploaded first, by content hash, if the server lacks it) or a mesh id. Point lists are
@@ -127,6 +127,20 @@ int main(int argc, char** argv) {
   app.add_option("--server", g.server, "server HOST:PORT (default $FUZZYGEO_SERVER or 127.0.0.1:50051)");
   app.add_flag("--json", g.json, "print JSON instead of text");
   app.add_option("--timeout", g.timeout_seconds, "deadline of each call, in seconds (0: none)");
+  app.add_flag("--tls", g.access.tls,
+               "connect with TLS, verifying the server against the system's roots");
+  app.add_option("--tls-ca", g.access.tls_ca_file,
+                 "connect with TLS, verifying the server against this PEM file (default "
+                 "$FUZZYGEO_TLS_CA)");
+  app.add_option("--tls-cert", g.access.tls_cert_file,
+                 "client certificate (PEM) for mutual TLS (default $FUZZYGEO_TLS_CERT)");
+  app.add_option("--tls-key", g.access.tls_key_file,
+                 "the client certificate's private key (PEM) (default $FUZZYGEO_TLS_KEY)");
+  app.add_option("--tls-server-name", g.access.tls_server_name,
+                 "name to check in the server's certificate instead of the address's host");
+  app.add_option("--token-file", g.access.token_file,
+                 "file holding the bearer token sent with every call (needs TLS) (default "
+                 "$FUZZYGEO_TOKEN_FILE)");
 
   int code = 0;
 
