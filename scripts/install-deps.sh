@@ -9,6 +9,8 @@ export DEBIAN_FRONTEND=noninteractive
 pkgs=(
   build-essential cmake ninja-build ccache pkg-config git
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
+  # The official gRPC protos: reflection v1 and v1alpha, which the server serves itself.
+  grpc-proto
   libeigen3-dev libopenmesh-dev libabsl-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libspectra-dev libcli11-dev libsuitesparse-dev libtbb-dev libssl-dev nlohmann-json3-dev

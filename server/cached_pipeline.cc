@@ -1,6 +1,9 @@
 #include "server/cached_pipeline.h"
 
+#include <spdlog/spdlog.h>
 #include <time.h>
+
+#include <chrono>
 
 #include "absl/strings/str_cat.h"
 #include "core/mesh/mesh_hash.h"
@@ -88,8 +91,18 @@ absl::StatusOr<std::shared_ptr<const void>> CachedPipeline::GetOrCompute(
                 &stop);
             if (!slot.ok()) return slot.status();
             flight.set_nearly_done(NearlyDone(slot));
+            const auto start = std::chrono::steady_clock::now();
             Computed c = compute(flight.stop());
-            if (c.ok()) slot->MarkCompleted();
+            if (c.ok()) {
+              slot->MarkCompleted();
+            } else if (IsStopStatus(c.status())) {
+              spdlog::info("{} of mesh {}: stopped after {:.0f} ms in its slot: {}", std::string(kind),
+                           mesh.id.substr(0, 12),
+                           std::chrono::duration<double, std::milli>(
+                               std::chrono::steady_clock::now() - start)
+                               .count(),
+                           std::string(c.status().message()));
+            }
             return c;
           }),
       stop);

@@ -78,6 +78,15 @@ int main(int argc, char** argv) {
   app.add_option("--request-time-limit", o.default_time_limit_seconds,
                  "seconds a request may run when the client sets no deadline")
       ->capture_default_str();
+  app.add_option("--tls-cert", o.access.tls_cert_file,
+                 "serve TLS with this PEM certificate chain (with --tls-key)");
+  app.add_option("--tls-key", o.access.tls_key_file, "the certificate's PEM private key");
+  app.add_option("--tls-client-ca", o.access.tls_client_ca_file,
+                 "mutual TLS: accept only clients whose certificate this PEM CA signed");
+  app.add_option("--auth-tokens", o.access.auth_tokens_file,
+                 "accept only calls with 'authorization: Bearer <token>' for a token in this "
+                 "file (one per line, '#' comments; reread on SIGHUP; needs TLS); the health "
+                 "service stays open");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);

@@ -1,6 +1,5 @@
 #include "server/server.h"
 
-#include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <grpcpp/resource_quota.h>
@@ -13,20 +12,32 @@
 #include <cstdio>
 
 #include "absl/strings/str_cat.h"
+#include "grpc/health/v1/health.pb.h"
+#include "server/reflection_service.h"
 #include "server/service.h"
 
 namespace fuzzygeo::server {
 
 namespace {
 
-// SIGTERM/SIGINT may arrive on any thread (gRPC starts some before main), so the handler only
-// writes the signal number to a pipe; a watcher thread reads it and shuts the server down.
+// Signals may arrive on any thread (gRPC starts some before main), so the handler only writes
+// the signal number to a pipe; a watcher thread reads it and acts.
 int g_signal_pipe[2] = {-1, -1};
 
 void OnSignal(int sig) {
   const char c = static_cast<char>(sig);
   [[maybe_unused]] ssize_t n = ::write(g_signal_pipe[1], &c, 1);
 }
+
+int NextSignal() {
+  char c = 0;
+  while (::read(g_signal_pipe[0], &c, 1) < 0 && errno == EINTR) {
+  }
+  return c;
+}
+
+constexpr char kServiceName[] = "fuzzygeo.v1.FuzzyGeo";
+constexpr char kHealthName[] = "grpc.health.v1.Health";
 
 }  // namespace
 
@@ -37,6 +48,18 @@ absl::Status RunServer(const ServerOptions& options) {
   sigemptyset(&action.sa_mask);
   ::sigaction(SIGINT, &action, nullptr);
   ::sigaction(SIGTERM, &action, nullptr);
+  ::sigaction(SIGHUP, &action, nullptr);
+
+  std::shared_ptr<TokenAuthenticator> tokens;
+  if (!options.access.auth_tokens_file.empty()) {
+    absl::StatusOr<std::shared_ptr<TokenAuthenticator>> t =
+        TokenAuthenticator::Load(options.access.auth_tokens_file);
+    if (!t.ok()) return t.status();
+    tokens = *std::move(t);
+  }
+  absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
+      MakeServerCredentials(options.access, tokens);
+  if (!credentials.ok()) return credentials.status();
 
   absl::StatusOr<std::unique_ptr<MeshStore>> store = OpenMeshStore(options.store);
   if (!store.ok()) return store.status();
@@ -46,13 +69,21 @@ absl::Status RunServer(const ServerOptions& options) {
   RequestHandler handler(store->get(), &cache, options.threads, limits);
   FuzzyGeoService service(&handler, std::chrono::milliseconds(static_cast<int64_t>(
                                         options.default_time_limit_seconds * 1000)));
+  // Reflection resolves services from the generated pool: link the health service's
+  // descriptor in (gRPC's own health service is not built from it).
+  (void)grpc::health::v1::HealthCheckRequest::descriptor();
+  const std::vector<std::string> services = {kServiceName, kHealthName, kReflectionV1,
+                                             kReflectionV1Alpha};
+  std::unique_ptr<grpc::Service> reflection_v1 = MakeReflectionV1(services);
+  std::unique_ptr<grpc::Service> reflection_v1alpha = MakeReflectionV1Alpha(services);
 
   grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &port);
+  builder.AddListeningPort(options.listen, *credentials, &port);
   builder.RegisterService(&service);
+  builder.RegisterService(reflection_v1.get());
+  builder.RegisterService(reflection_v1alpha.get());
   builder.SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
   builder.SetMaxSendMessageSize(static_cast<int>(options.max_message_bytes));
   // gRPC threads wait for the cache and the compute gate; the gate keeps at most `threads`
@@ -70,22 +101,52 @@ absl::Status RunServer(const ServerOptions& options) {
   if (server == nullptr || port == 0) {
     return absl::UnavailableError(absl::StrCat("cannot listen on ", options.listen));
   }
+  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
+  health->SetServingStatus(kServiceName, true);  // "" is SERVING from the start
   const std::string host = options.listen.substr(0, options.listen.rfind(':'));
   std::printf("listening on %s:%d\n", host.c_str(), port);
   std::fflush(stdout);
-  spdlog::info("fuzzygeo-server listening on {}:{}, store {} ({} meshes), cache budget {} bytes, "
-               "{} compute threads",
-               host, port, options.store, (*store)->num_meshes(), options.cache_bytes,
-               options.threads);
+  spdlog::info("fuzzygeo-server listening on {}:{} ({}), store {} ({} meshes), cache budget {} "
+               "bytes, {} compute threads",
+               host, port,
+               options.access.tls_cert_file.empty()
+                   ? "plaintext"
+                   : (options.access.tls_client_ca_file.empty() ? "TLS" : "mutual TLS") +
+                         std::string(tokens != nullptr ? ", bearer tokens" : ""),
+               options.store, (*store)->num_meshes(), options.cache_bytes, options.threads);
 
   std::thread waiter([&] {
-    char c = 0;
-    while (::read(g_signal_pipe[0], &c, 1) < 0 && errno == EINTR) {
+    int sig = 0;
+    while ((sig = NextSignal()) == SIGHUP) {
+      if (tokens == nullptr) {
+        spdlog::info("SIGHUP: no --auth-tokens file to reload");
+        continue;
+      }
+      absl::StatusOr<int> n = tokens->Reload();
+      if (n.ok()) {
+        spdlog::info("SIGHUP: reloaded {} bearer tokens from {}", *n,
+                     options.access.auth_tokens_file);
+      } else {
+        spdlog::error("SIGHUP: kept the previous bearer tokens: {}", n.status().ToString());
+      }
     }
-    const int sig = c;
-    spdlog::info("signal {}: shutting down (grace {} s)", sig, options.grace_seconds);
-    server->Shutdown(std::chrono::system_clock::now() +
-                     std::chrono::milliseconds(static_cast<int64_t>(options.grace_seconds * 1000)));
+    // Drain: probes see NOT_SERVING first, then new calls are refused; calls in flight get
+    // the grace period, and whatever is left is cancelled and stops at its next check.
+    const auto grace = std::chrono::steady_clock::now() +
+                       std::chrono::milliseconds(static_cast<int64_t>(options.grace_seconds * 1000));
+    health->SetServingStatus(false);
+    service.BeginDrain();
+    spdlog::info("signal {}: draining, NOT_SERVING; {} calls in flight, grace {} s", sig,
+                 service.in_flight(), options.grace_seconds);
+    if (!service.WaitIdle(grace)) {
+      spdlog::info("grace period over: cancelling {} calls still in flight",
+                   service.in_flight());
+      service.CancelInFlight();
+      // They stop at their next check (well under a second; a running factorisation finishes
+      // first).
+      service.WaitIdle(std::chrono::steady_clock::now() + std::chrono::seconds(30));
+    }
+    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
   });
   server->Wait();
   waiter.join();

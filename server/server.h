@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "absl/status/status.h"
+#include "server/access.h"
 #include "server/request_handler.h"
 
 namespace fuzzygeo::server {
@@ -24,10 +25,13 @@ struct ServerOptions {
   double grace_seconds = 10;            // in-flight calls get this long after SIGTERM
   double default_time_limit_seconds = 600;  // for requests that set no deadline
   HandlerLimits limits;
+  AccessOptions access;  // TLS and bearer tokens (access.h); none: plaintext
 };
 
-// Runs until SIGTERM or SIGINT, then stops accepting calls, lets in-flight calls finish for
-// grace_seconds and cancels the rest. Prints "listening on HOST:PORT" on stdout once bound.
+// Runs until SIGTERM or SIGINT, then drains: health answers NOT_SERVING at once (for "" and
+// fuzzygeo.v1.FuzzyGeo), new calls get UNAVAILABLE, calls in flight have grace_seconds to
+// finish, then the rest are cancelled (they stop at their next check), and it returns OK.
+// SIGHUP reloads the --auth-tokens file. Prints "listening on HOST:PORT" on stdout once bound.
 absl::Status RunServer(const ServerOptions& options);
 
 }  // namespace fuzzygeo::server

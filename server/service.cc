@@ -118,8 +118,42 @@ StopCondition FuzzyGeoService::StopFor(grpc::ServerContext* ctx) const {
     }
   }
   stop.set_deadline(deadline, std::move(what));
-  stop.set_cancel_callback([ctx] { return ctx->IsCancelled(); });
+  stop.set_cancel_callback([ctx] { return ctx->IsCancelled(); },
+                           "the call was cancelled (by the client, or its connection closed)");
+  stop.set_cancel_flag(&shutting_down_,
+                       "the server is shutting down (SIGTERM) and its grace period ended");
   return stop;
+}
+
+FuzzyGeoService::InFlight::InFlight(FuzzyGeoService* service) : service_(service) {
+  std::lock_guard<std::mutex> lock(service_->in_flight_mu_);
+  if (service_->draining_) {
+    refused_ = absl::UnavailableError(
+        "the server is shutting down (SIGTERM) and takes no new calls; retry on another replica "
+        "or after it restarts");
+    service_ = nullptr;
+    return;
+  }
+  ++service_->in_flight_;
+}
+
+FuzzyGeoService::InFlight::~InFlight() {
+  if (service_ == nullptr) return;
+  {
+    std::lock_guard<std::mutex> lock(service_->in_flight_mu_);
+    --service_->in_flight_;
+  }
+  service_->idle_cv_.notify_all();
+}
+
+bool FuzzyGeoService::WaitIdle(std::chrono::steady_clock::time_point deadline) {
+  std::unique_lock<std::mutex> lock(in_flight_mu_);
+  return idle_cv_.wait_until(lock, deadline, [&] { return in_flight_ == 0; });
+}
+
+int64_t FuzzyGeoService::in_flight() const {
+  std::lock_guard<std::mutex> lock(in_flight_mu_);
+  return in_flight_;
 }
 
 CallWatchdog::Watch FuzzyGeoService::Watch(grpc::ServerContext* ctx) {
@@ -137,6 +171,8 @@ grpc::Status FuzzyGeoService::UploadMesh(grpc::ServerContext* ctx,
                                          grpc::ServerReader<v1::UploadMeshRequest>* reader,
                                          v1::UploadMeshResponse* response) {
   RequestLog log(handler_, "UploadMesh", "-");
+  const InFlight call(this);
+  if (!call.refused().ok()) return log.Finish(call.refused());
   const CallWatchdog::Watch watch = Watch(ctx);
   v1::UploadMeshRequest part;
   if (!reader->Read(&part) || part.part_case() != v1::UploadMeshRequest::kHeader) {
@@ -170,7 +206,7 @@ grpc::Status FuzzyGeoService::UploadMesh(grpc::ServerContext* ctx,
         "time limit of ", default_time_limit_.count() / 1e3, " s per request "
         "(--request-time-limit)")));
   }
-  absl::StatusOr<v1::UploadMeshResponse> result = handler_->UploadMesh(header, bytes);
+  absl::StatusOr<v1::UploadMeshResponse> result = handler_->UploadMesh(header, bytes, StopFor(ctx));
   if (result.ok()) log.set_meshes(Short(result->mesh().mesh_id()));
   return log.Finish(Assign(std::move(result), response));
 }
@@ -178,18 +214,24 @@ grpc::Status FuzzyGeoService::UploadMesh(grpc::ServerContext* ctx,
 grpc::Status FuzzyGeoService::GetMesh(grpc::ServerContext*, const v1::GetMeshRequest* request,
                                       v1::GetMeshResponse* response) {
   RequestLog log(handler_, "GetMesh", Short(request->mesh_id()));
+  const InFlight call(this);
+  if (!call.refused().ok()) return log.Finish(call.refused());
   return log.Finish(Assign(handler_->GetMesh(*request), response));
 }
 
 grpc::Status FuzzyGeoService::ListMeshes(grpc::ServerContext*, const v1::ListMeshesRequest* request,
                                          v1::ListMeshesResponse* response) {
   RequestLog log(handler_, "ListMeshes", "-");
+  const InFlight call(this);
+  if (!call.refused().ok()) return log.Finish(call.refused());
   return log.Finish(Assign(handler_->ListMeshes(*request), response));
 }
 
 grpc::Status FuzzyGeoService::DeleteMesh(grpc::ServerContext*, const v1::DeleteMeshRequest* request,
                                          v1::DeleteMeshResponse* response) {
   RequestLog log(handler_, "DeleteMesh", Short(request->mesh_id()));
+  const InFlight call(this);
+  if (!call.refused().ok()) return log.Finish(call.refused());
   return log.Finish(Assign(handler_->DeleteMesh(*request), response));
 }
 
@@ -197,6 +239,8 @@ grpc::Status FuzzyGeoService::DetectFeatures(grpc::ServerContext* ctx,
                                              const v1::DetectFeaturesRequest* request,
                                              v1::DetectFeaturesResponse* response) {
   RequestLog log(handler_, "DetectFeatures", Short(request->mesh_id()));
+  const InFlight call(this);
+  if (!call.refused().ok()) return log.Finish(call.refused());
   const CallWatchdog::Watch watch = Watch(ctx);
   return log.Finish(Assign(handler_->DetectFeatures(*request, StopFor(ctx)), response));
 }
@@ -205,6 +249,8 @@ grpc::Status FuzzyGeoService::GetDistanceFields(grpc::ServerContext* ctx,
                                                 const v1::GetDistanceFieldsRequest* request,
                                                 grpc::ServerWriter<v1::DistanceField>* writer) {
   RequestLog log(handler_, "GetDistanceFields", Short(request->mesh_id()));
+  const InFlight call(this);
+  if (!call.refused().ok()) return log.Finish(call.refused());
   const CallWatchdog::Watch watch = Watch(ctx);
   return log.Finish(handler_->GetDistanceFields(
       *request, StopFor(ctx), [&](const v1::DistanceField& field) {
@@ -217,6 +263,8 @@ grpc::Status FuzzyGeoService::GetFuzzyGeodesic(grpc::ServerContext* ctx,
                                                const v1::GetFuzzyGeodesicRequest* request,
                                                v1::GetFuzzyGeodesicResponse* response) {
   RequestLog log(handler_, "GetFuzzyGeodesic", Short(request->mesh_id()));
+  const InFlight call(this);
+  if (!call.refused().ok()) return log.Finish(call.refused());
   const CallWatchdog::Watch watch = Watch(ctx);
   return log.Finish(Assign(handler_->GetFuzzyGeodesic(*request, StopFor(ctx)), response));
 }
@@ -225,6 +273,8 @@ grpc::Status FuzzyGeoService::GetIntersectionConfiguration(
     grpc::ServerContext* ctx, const v1::GetIntersectionConfigurationRequest* request,
     v1::GetIntersectionConfigurationResponse* response) {
   RequestLog log(handler_, "GetIntersectionConfiguration", Short(request->mesh_id()));
+  const InFlight call(this);
+  if (!call.refused().ok()) return log.Finish(call.refused());
   const CallWatchdog::Watch watch = Watch(ctx);
   return log.Finish(
       Assign(handler_->GetIntersectionConfiguration(*request, StopFor(ctx)), response));
@@ -235,6 +285,8 @@ grpc::Status FuzzyGeoService::RankPermutations(grpc::ServerContext* ctx,
                                                v1::RankPermutationsResponse* response) {
   RequestLog log(handler_, "RankPermutations",
                  Short(request->source().mesh_id()) + "," + Short(request->target().mesh_id()));
+  const InFlight call(this);
+  if (!call.refused().ok()) return log.Finish(call.refused());
   const CallWatchdog::Watch watch = Watch(ctx);
   return log.Finish(Assign(handler_->RankPermutations(*request, StopFor(ctx)), response));
 }
@@ -244,6 +296,8 @@ grpc::Status FuzzyGeoService::BeamSearch(grpc::ServerContext* ctx,
                                          v1::BeamSearchResponse* response) {
   RequestLog log(handler_, "BeamSearch",
                  Short(request->source().mesh_id()) + "," + Short(request->target().mesh_id()));
+  const InFlight call(this);
+  if (!call.refused().ok()) return log.Finish(call.refused());
   const CallWatchdog::Watch watch = Watch(ctx);
   return log.Finish(Assign(handler_->BeamSearch(*request, StopFor(ctx)), response));
 }
@@ -252,6 +306,8 @@ grpc::Status FuzzyGeoService::GetServerStats(grpc::ServerContext*,
                                              const v1::GetServerStatsRequest* request,
                                              v1::GetServerStatsResponse* response) {
   RequestLog log(handler_, "GetServerStats", "-");
+  const InFlight call(this);
+  if (!call.refused().ok()) return log.Finish(call.refused());
   return log.Finish(Assign(handler_->GetServerStats(*request), response));
 }
 

@@ -3,6 +3,7 @@
 #ifndef FUZZYGEO_SERVER_SERVICE_H_
 #define FUZZYGEO_SERVER_SERVICE_H_
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -57,6 +58,18 @@ class FuzzyGeoService final : public v1::FuzzyGeo::Service {
   FuzzyGeoService(RequestHandler* handler, std::chrono::milliseconds default_time_limit)
       : handler_(handler), default_time_limit_(default_time_limit) {}
 
+  // Drain (SIGTERM): from BeginDrain on, new calls are refused with UNAVAILABLE; calls in
+  // flight go on until CancelInFlight, which makes every one of them stop at its next check
+  // (CANCELLED, "the server is shutting down"). WaitIdle waits until none is in flight or the
+  // deadline passes; true if none is.
+  void BeginDrain() {
+    std::lock_guard<std::mutex> lock(in_flight_mu_);
+    draining_ = true;
+  }
+  void CancelInFlight() { shutting_down_ = true; }
+  bool WaitIdle(std::chrono::steady_clock::time_point deadline);
+  int64_t in_flight() const;
+
   grpc::Status UploadMesh(grpc::ServerContext* ctx,
                           grpc::ServerReader<v1::UploadMeshRequest>* reader,
                           v1::UploadMeshResponse* response) override;
@@ -93,9 +106,27 @@ class FuzzyGeoService final : public v1::FuzzyGeo::Service {
   // checks its StopCondition answers DEADLINE_EXCEEDED itself first.
   CallWatchdog::Watch Watch(grpc::ServerContext* ctx);
 
+  // Counts a call in flight for the drain, or refuses it (UNAVAILABLE) once draining.
+  class InFlight {
+   public:
+    explicit InFlight(FuzzyGeoService* service);
+    ~InFlight();
+    InFlight(const InFlight&) = delete;
+    const absl::Status& refused() const { return refused_; }
+
+   private:
+    FuzzyGeoService* service_;
+    absl::Status refused_;
+  };
+
   RequestHandler* handler_;
   std::chrono::milliseconds default_time_limit_;
   CallWatchdog watchdog_;
+  std::atomic<bool> draining_{false};
+  std::atomic<bool> shutting_down_{false};  // the stop conditions' cancel flag
+  mutable std::mutex in_flight_mu_;
+  std::condition_variable idle_cv_;
+  int64_t in_flight_ = 0;  // guarded by in_flight_mu_
 };
 
 }  // namespace fuzzygeo::server
