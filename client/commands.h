@@ -23,6 +23,7 @@ struct GlobalArgs {
   bool json = false;
   double timeout_seconds = 0;  // 0: no client deadline
   AccessFiles access;          // --tls, --tls-ca, --tls-cert, --tls-key, --token-file, ...
+  int retries = 2;  // calls repeated after UNAVAILABLE (backoff 0.1 s, doubling)
 };
 
 struct DistanceArgs {

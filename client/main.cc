@@ -141,6 +141,10 @@ int main(int argc, char** argv) {
   app.add_option("--token-file", g.access.token_file,
                  "file holding the bearer token sent with every call (needs TLS) (default "
                  "$FUZZYGEO_TOKEN_FILE)");
+  app.add_option("--retries", g.retries,
+                 "repeat a call that fails with UNAVAILABLE this many times (a replica "
+                 "restarting behind a router), waiting 0.1 s, 0.2 s, ... up to 2 s")
+      ->capture_default_str();
 
   int code = 0;
 

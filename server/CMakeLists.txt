@@ -34,16 +34,23 @@ add_library(fuzzygeo_reflection_proto STATIC ${FUZZYGEO_REFLECTION_SOURCES})
 target_link_libraries(fuzzygeo_reflection_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 target_include_directories(fuzzygeo_reflection_proto PUBLIC ${FUZZYGEO_REFLECTION_OUT})
 
+# libpq (Debian libpq-dev) for the PostgreSQL mesh store (postgres_*.cc only).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET GLOBAL libpq)  # the tests use it too
+
 # fuzzygeo_server: the store, the cache, the request handlers and the gRPC transport.
 add_library(fuzzygeo_server STATIC
   access.cc
   cached_pipeline.cc
   compute_gate.cc
   derived_cache.cc
+  array_chunks.cc
   field_handlers.cc
   limits.cc
   mesh_handlers.cc
   mesh_store.cc
+  postgres_connection.cc
+  postgres_mesh_store.cc
   reflection_service.cc
   search_handlers.cc
   server.cc
@@ -53,7 +60,8 @@ target_include_directories(fuzzygeo_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fuzzygeo_server PRIVATE ${FUZZYGEO_WARNINGS})
 target_link_libraries(fuzzygeo_server
   PUBLIC fuzzygeo_core fuzzygeo_proto fuzzygeo_proto_options absl::flat_hash_map absl::statusor
-  PRIVATE gRPC::grpc++ fuzzygeo_reflection_proto OpenSSL::Crypto spdlog::spdlog absl::str_format)
+  PRIVATE gRPC::grpc++ fuzzygeo_reflection_proto spdlog::spdlog absl::str_format PkgConfig::LIBPQ
+          OpenSSL::Crypto)
 
 add_executable(fuzzygeo-server main.cc)
 target_link_libraries(fuzzygeo-server PRIVATE fuzzygeo_server CLI11::CLI11 spdlog::spdlog)

@@ -68,6 +68,15 @@ void DerivedCache::Flight::set_nearly_done(std::function<bool()> nearly_done) {
   pending_->nearly_done = std::move(nearly_done);
 }
 
+namespace {
+
+std::string MeshOfKey(const std::string& key) {
+  const size_t bar = key.find('|');
+  return bar == std::string::npos ? std::string() : key.substr(0, bar);
+}
+
+}  // namespace
+
 absl::StatusOr<DerivedCache::Erased> DerivedCache::GetOrComputeErased(
     const std::string& kind, const std::string& key,
     const std::function<absl::StatusOr<std::pair<Erased, int64_t>>(Flight&)>& compute,
@@ -91,18 +100,24 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::Attempt(
     std::lock_guard<std::mutex> lock(mu_);
     CacheKindStats& ks = stats_[kind];
     ks.kind = kind;
+    const std::string mesh = MeshOfKey(key);
+    MeshCacheStats* ms = mesh.empty() ? nullptr : &mesh_stats_[mesh];
+    if (ms != nullptr) ms->mesh_id = mesh;
     auto it = entries_.find(key);
     if (it != entries_.end()) {
       ++ks.hits;
+      if (ms != nullptr) ++ms->hits;
       lru_.splice(lru_.begin(), lru_, it->second.lru);
       return it->second.value;
     }
     auto p = pending_.find(key);
     if (p != pending_.end()) {
       ++ks.waits;
+      if (ms != nullptr) ++ms->hits;
       pending = p->second;
     } else {
       ++ks.misses;
+      if (ms != nullptr) ++(kind == "mesh" ? ms->loads : ms->computations);
       pending = std::make_shared<Pending>();
       pending_.emplace(key, pending);
       owner = true;
@@ -160,6 +175,7 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::Attempt(
     if (computed.ok() && !forgotten && !RefusedLocked(key) && computed->second <= budget_bytes_) {
       Entry e;
       e.kind = kind;
+      e.mesh = MeshOfKey(key);
       e.value = computed->first;
       e.bytes = std::max<int64_t>(computed->second, 1);
       lru_.push_front(key);
@@ -167,6 +183,11 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::Attempt(
       total_bytes_ += e.bytes;
       ++ks.entries;
       ks.bytes += e.bytes;
+      if (!e.mesh.empty()) {
+        MeshCacheStats& ms = mesh_stats_[e.mesh];
+        ++ms.entries;
+        ms.bytes += e.bytes;
+      }
       entries_.emplace(key, std::move(e));
       EvictLocked();
     }
@@ -195,6 +216,7 @@ void DerivedCache::EvictLocked() {
     --ks.entries;
     ks.bytes -= it->second.bytes;
     ++ks.evictions;
+    ForgetEntryLocked(it->second);
     total_bytes_ -= it->second.bytes;
     entries_.erase(it);
   }
@@ -214,6 +236,7 @@ int64_t DerivedCache::EraseKeysWithPrefix(const std::string& prefix) {
         CacheKindStats& ks = stats_[e->second.kind];
         --ks.entries;
         ks.bytes -= e->second.bytes;
+        ForgetEntryLocked(e->second);
         total_bytes_ -= e->second.bytes;
         freed += e->second.bytes;
         entries_.erase(e);
@@ -257,6 +280,21 @@ std::vector<CacheKindStats> DerivedCache::Stats() const {
   std::lock_guard<std::mutex> lock(mu_);
   std::vector<CacheKindStats> out;
   for (const auto& [kind, s] : stats_) out.push_back(s);
+  return out;
+}
+
+void DerivedCache::ForgetEntryLocked(const Entry& e) {
+  if (e.mesh.empty()) return;
+  auto it = mesh_stats_.find(e.mesh);
+  if (it == mesh_stats_.end()) return;
+  --it->second.entries;
+  it->second.bytes -= e.bytes;
+}
+
+std::vector<MeshCacheStats> DerivedCache::MeshStats() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<MeshCacheStats> out;
+  for (const auto& [mesh, s] : mesh_stats_) out.push_back(s);
   return out;
 }
 

@@ -15,7 +15,9 @@
 //   computations in flight (their waiters get NOT_FOUND) and keeps out what requests that
 //   still hold the deleted mesh would compute later, until the mesh is stored again
 //   (Revive).
-// - Counters per kind: entries, bytes, hits, misses (computations), waits, evictions.
+// - Counters per kind: entries, bytes, hits, misses (computations), waits, evictions; and per
+//   mesh (the key's prefix before its first '|', a mesh id by convention), which show where a
+//   cluster's router sent each mesh's work.
 // Values are shared as std::shared_ptr<const T>, so an evicted value stays alive for the
 // requests still using it. Behind a small interface so that a shared backend can follow.
 #ifndef FUZZYGEO_SERVER_DERIVED_CACHE_H_
@@ -45,6 +47,15 @@ struct CacheKindStats {
   int64_t waits = 0;
   int64_t evictions = 0;
   int64_t abandoned = 0;  // computations stopped because every waiting request gave up
+};
+
+struct MeshCacheStats {
+  std::string mesh_id;
+  int64_t entries = 0;
+  int64_t bytes = 0;
+  int64_t hits = 0;          // lookups of any kind answered from the cache (waits included)
+  int64_t computations = 0;  // derived data computed here: misses of every kind but "mesh"
+  int64_t loads = 0;         // "mesh" misses: the mesh read from the store or seeded by upload
 };
 
 class DerivedCache {
@@ -111,6 +122,7 @@ class DerivedCache {
   void Revive(const std::string& prefix, const Flight* flight = nullptr);
 
   std::vector<CacheKindStats> Stats() const;  // sorted by kind
+  std::vector<MeshCacheStats> MeshStats() const;  // sorted by mesh id
   int64_t total_bytes() const;
   int64_t budget_bytes() const { return budget_bytes_; }
   int64_t computations_in_flight() const;
@@ -119,6 +131,7 @@ class DerivedCache {
   using Erased = std::shared_ptr<const void>;
   struct Entry {
     std::string kind;
+    std::string mesh;  // the key's prefix before '|'
     Erased value;
     int64_t bytes = 0;
     std::list<std::string>::iterator lru;  // position in lru_ (front = most recent)
@@ -136,6 +149,7 @@ class DerivedCache {
       const StopCondition& stop, bool* retry);
   void EvictLocked();                                // requires mu_
   bool RefusedLocked(const std::string& key) const;  // requires mu_: under an erased prefix
+  void ForgetEntryLocked(const Entry& e);  // per-mesh entries and bytes; requires mu_
 
   const int64_t budget_bytes_;
   mutable std::mutex mu_;
@@ -148,6 +162,7 @@ class DerivedCache {
   // with their order; guarded by mu_.
   absl::flat_hash_map<std::string, std::list<std::string>::iterator> erased_;
   std::list<std::string> erased_order_;
+  std::map<std::string, MeshCacheStats> mesh_stats_;                    // guarded by mu_
 };
 
 }  // namespace fuzzygeo::server

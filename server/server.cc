@@ -12,7 +12,8 @@
 #include <cstdio>
 
 #include "absl/strings/str_cat.h"
-#include "grpc/health/v1/health.pb.h"
+#include "fuzzygeo/health/v1/health.pb.h"
+#include "server/postgres_mesh_store.h"
 #include "server/reflection_service.h"
 #include "server/service.h"
 
@@ -64,6 +65,13 @@ absl::Status RunServer(const ServerOptions& options) {
   absl::StatusOr<std::unique_ptr<MeshStore>> store = OpenMeshStore(options.store);
   if (!store.ok()) return store.status();
   DerivedCache cache(options.cache_bytes);
+  // A mesh deleted through another replica of a shared store: drop its derived data here too.
+  (*store)->SetDeletionListener(
+      [&cache](const std::string& id) { cache.EraseKeysWithPrefix(id + "|"); });
+  struct ListenerReset {  // destroyed before the cache, on every return path
+    MeshStore* store;
+    ~ListenerReset() { store->SetDeletionListener(nullptr); }
+  } listener_reset{store->get()};
   HandlerLimits limits = options.limits;
   limits.max_response_bytes = options.max_message_bytes;
   RequestHandler handler(store->get(), &cache, options.threads, limits);
@@ -113,7 +121,8 @@ absl::Status RunServer(const ServerOptions& options) {
                    ? "plaintext"
                    : (options.access.tls_client_ca_file.empty() ? "TLS" : "mutual TLS") +
                          std::string(tokens != nullptr ? ", bearer tokens" : ""),
-               options.store, (*store)->num_meshes(), options.cache_bytes, options.threads);
+               RedactPostgresUri(options.store), (*store)->num_meshes(), options.cache_bytes,
+               options.threads);
 
   std::thread waiter([&] {
     int sig = 0;

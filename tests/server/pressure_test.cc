@@ -22,8 +22,7 @@
 #include "absl/strings/str_cat.h"
 #include "client/client.h"
 #include "core/mesh/generators.h"
-#include "grpc/health/v1/health.grpc.pb.h"
-#include "core/mesh/mesh_io.h"
+#include "fuzzygeo/health/v1/health.grpc.pb.h"
 #include "grpc/reflection/v1/reflection.grpc.pb.h"
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "tests/server/server_process.h"
@@ -64,7 +63,7 @@ Mesh HeavyMesh(int seed) {
 }
 
 std::string Upload(FuzzyGeoClient& c, const Mesh& m, const std::string& name) {
-  absl::StatusOr<v1::UploadMeshResponse> r = c.UploadBytes(EncodeMeshOff(m), "off", name);
+  absl::StatusOr<v1::UploadMeshResponse> r = c.UploadMesh(m, name);
   EXPECT_TRUE(r.ok()) << r.status();
   return r.ok() ? r->mesh().mesh_id() : "";
 }
@@ -81,8 +80,8 @@ struct CachedRanking {
     r.request.mutable_source()->set_mesh_id(Upload(c, a.mesh, "star-a"));
     r.request.mutable_target()->set_mesh_id(Upload(c, b.mesh, "star-b"));
     for (int i = 0; i < 6; ++i) {
-      r.request.mutable_source()->add_points(a.tips[i]);
-      r.request.mutable_target()->add_points(b.tips[i]);
+      r.request.mutable_source()->add_vertex_ids(a.tips[i]);
+      r.request.mutable_target()->add_vertex_ids(b.tips[i]);
     }
     r.request.set_top_k(2);
     EXPECT_TRUE(c.RankPermutations(r.request).ok());  // computes and caches both ICs
@@ -119,8 +118,12 @@ class BackgroundCall {
       auto stub = v1::FuzzyGeo::NewStub(
           grpc::CreateChannel(address, grpc::InsecureChannelCredentials()));
       if (deadline.count() > 0) ctx_.set_deadline(std::chrono::system_clock::now() + deadline);
+      std::unique_ptr<grpc::ClientReader<v1::DetectFeaturesResponse>> reader =
+          stub->DetectFeatures(&ctx_, request);
       v1::DetectFeaturesResponse response;
-      status_ = stub->DetectFeatures(&ctx_, request, &response);
+      while (reader->Read(&response)) {
+      }
+      status_ = reader->Finish();
       done_ = true;
     });
   }
@@ -155,7 +158,7 @@ TEST(PressureTest, AnAbandonedComputationStopsAndFreesItsSlot) {
   const std::string small = Upload(c, MakeIcosphere(3), "small");
   v1::GetDistanceFieldsRequest q;
   q.set_mesh_id(small);
-  q.add_sources(0);
+  q.add_source_vertex_ids(0);
   client::ClientOptions o;
   o.timeout = std::chrono::seconds(60);
   FuzzyGeoClient bounded(server.address(), o);
@@ -197,7 +200,7 @@ TEST(PressureTest, ABusyServerRefusesAtOnceWhatCouldNotStartInTime) {
   client::ClientOptions o;
   o.timeout = std::chrono::milliseconds(300);
   FuzzyGeoClient hurried(server.address(), o);
-  absl::StatusOr<v1::DetectFeaturesResponse> refused = hurried.DetectFeatures(Features(late));
+  absl::StatusOr<client::DetectedFeatures> refused = hurried.DetectFeatures(Features(late));
   EXPECT_EQ(refused.status().code(), absl::StatusCode::kUnavailable) << refused.status();
   EXPECT_THAT(std::string(refused.status().message()), HasSubstr("server busy: 0 queued"));
   running.Cancel();
@@ -217,7 +220,7 @@ TEST(PressureTest, DeleteMeshFreesEveryCachedValueOfTheMesh) {
   auto ic = [&](const std::string& id) {
     v1::GetIntersectionConfigurationRequest q;
     q.set_mesh_id(id);
-    for (int p : {0, 100, 200, 300}) q.add_points(p);
+    for (int p : {0, 100, 200, 300}) q.add_vertex_ids(p);
     ASSERT_TRUE(c.GetIntersectionConfiguration(q).ok());
   };
   const std::string keep = Upload(c, MakeIcosphere(3), "keep");
