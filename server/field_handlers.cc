@@ -88,6 +88,10 @@ absl::Status RequestHandler::GetFuzzyGeodesic(const v1::GetFuzzyGeodesicRequest&
                                               const Emit<v1::GetFuzzyGeodesicResponse>& emit) {
   absl::StatusOr<DistanceOptions> options = FromProto(request.distance(), limits_.max_eigenpairs);
   if (!options.ok()) return options.status();
+  if (absl::Status s = CheckSigma(request.sigma(), "sigma"); !s.ok()) return s;
+  if (absl::Status s = CheckDistinctVertexIds(request.vertex_ids(), "vertex_ids"); !s.ok()) {
+    return s;
+  }
   const std::vector<VertexId> points = Points(request.vertex_ids());
   if (!request.sum_all_pairs() && points.size() != 2) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -137,6 +141,9 @@ absl::Status RequestHandler::GetIntersectionConfiguration(
   if (!distance.ok()) return distance.status();
   absl::StatusOr<IcOptions> ic = FromProto(request.ic());
   if (!ic.ok()) return ic.status();
+  if (absl::Status s = CheckDistinctVertexIds(request.vertex_ids(), "vertex_ids"); !s.ok()) {
+    return s;
+  }
   const std::vector<VertexId> points = Points(request.vertex_ids());
   if (points.size() < 2) {
     return absl::InvalidArgumentError(absl::StrCat(

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <unordered_map>
 
 #include "absl/strings/str_cat.h"
 
@@ -87,6 +88,38 @@ absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p, int max_
   return o;
 }
 
+absl::Status CheckSigma(const v1::Sigma& p, absl::string_view field) {
+  double value = 0;
+  absl::string_view name;
+  switch (p.kind_case()) {
+    case v1::Sigma::kAbsolute: value = p.absolute(); name = "absolute"; break;
+    case v1::Sigma::kFractionOfDiameter:
+      value = p.fraction_of_diameter();
+      name = "fraction_of_diameter";
+      break;
+    default: return absl::OkStatus();  // unset: the default
+  }
+  if (value > 0 && std::isfinite(value)) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat(field, ".", name, " = ", value,
+                                                 " must be a positive finite number (or leave ",
+                                                 field, " unset for the default)"));
+}
+
+absl::Status CheckDistinctVertexIds(const google::protobuf::RepeatedField<int32_t>& ids,
+                                    absl::string_view field) {
+  std::unordered_map<int32_t, int> first;  // id -> its first position
+  for (int i = 0; i < ids.size(); ++i) {
+    auto [it, inserted] = first.emplace(ids[i], i);
+    if (!inserted) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          field, "[", i, "] = ", ids[i], " repeats ", field, "[", it->second,
+          "]: the points of a set must be distinct (a repeated point ties every map that swaps "
+          "its copies)"));
+    }
+  }
+  return absl::OkStatus();
+}
+
 Sigma FromProto(const v1::Sigma& p, const Sigma& fallback) {
   switch (p.kind_case()) {
     case v1::Sigma::kAbsolute: return Sigma::Absolute(p.absolute());
@@ -97,6 +130,7 @@ Sigma FromProto(const v1::Sigma& p, const Sigma& fallback) {
 
 absl::StatusOr<IcOptions> FromProto(const v1::IcOptions& p, absl::string_view field) {
   IcOptions o;
+  if (absl::Status s = CheckSigma(p.sigma(), absl::StrCat(field, ".sigma")); !s.ok()) return s;
   o.sigma = FromProto(p.sigma(), o.sigma);
   if (p.p_norm_infinity()) {
     o.p = std::numeric_limits<double>::infinity();
@@ -156,7 +190,8 @@ absl::StatusOr<HksDescriptorOptions> FromProto(const v1::HksDescriptorOptions& p
 
 absl::StatusOr<ScoringOptions> FromProto(const v1::ScoringOptions& p, int max_eigenpairs) {
   ScoringOptions o;
-  absl::StatusOr<DistanceOptions> distance = FromProto(p.distance(), max_eigenpairs);
+  absl::StatusOr<DistanceOptions> distance =
+      FromProto(p.distance(), max_eigenpairs, "scoring.distance");
   if (!distance.ok()) return distance.status();
   o.distance = *distance;
   switch (p.scorer()) {
@@ -177,7 +212,7 @@ absl::StatusOr<ScoringOptions> FromProto(const v1::ScoringOptions& p, int max_ei
                                             : GddNormalization::kNone;
     return o;
   }
-  absl::StatusOr<IcOptions> ic = FromProto(p.ic());
+  absl::StatusOr<IcOptions> ic = FromProto(p.ic(), "scoring.ic");
   if (!ic.ok()) return ic.status();
   o.ic = *ic;
   o.hks_weight = p.hks_weight();

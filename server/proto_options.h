@@ -29,6 +29,15 @@ absl::Status CheckEigenpairs(absl::string_view field, int value, int max_eigenpa
 // `field` is the message's path in the request ("distance", "scoring.distance").
 absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p, int max_eigenpairs,
                                           absl::string_view field = "distance");
+// INVALID_ARGUMENT naming "<field>.absolute" or "<field>.fraction_of_diameter" and the value
+// unless it is positive and finite; unset is fine (the default). Checked before any
+// computation, so that a bad sigma fails at once and under the proto's name.
+absl::Status CheckSigma(const v1::Sigma& p, absl::string_view field);
+// INVALID_ARGUMENT naming both positions ("source.vertex_ids[2] = 1 repeats
+// source.vertex_ids[0]") when a vertex id repeats: a repeated point ties every map that
+// swaps its copies.
+absl::Status CheckDistinctVertexIds(const google::protobuf::RepeatedField<int32_t>& ids,
+                                    absl::string_view field);
 // Unset: `fallback` (IC's default sigma).
 Sigma FromProto(const v1::Sigma& p, const Sigma& fallback = IcOptions().sigma);
 absl::StatusOr<IcOptions> FromProto(const v1::IcOptions& p, absl::string_view field = "ic");

@@ -42,6 +42,10 @@ absl::StatusOr<std::unique_ptr<CorrespondenceScorer>> RequestHandler::Scorer(
     const StopCondition& stop) {
   absl::StatusOr<ScoringOptions> options = FromProto(scoring, limits_.max_eigenpairs);
   if (!options.ok()) return options.status();
+  for (const auto& [name, ids] : {std::pair{"source.vertex_ids", &source.vertex_ids()},
+                                  std::pair{"target.vertex_ids", &target.vertex_ids()}}) {
+    if (absl::Status s = CheckDistinctVertexIds(*ids, name); !s.ok()) return s;
+  }
   if (options->scorer == ScorerKind::kIcd) {
     // ICD compares the two tensors: m'^2 (m'+1)^2 / 4 entries on the target side (8.7 GB for
     // m' = 256), so both sides are bounded like GetIntersectionConfiguration.
