@@ -14,6 +14,8 @@ pkgs=(
   libeigen3-dev libopenmesh-dev libabsl-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libspectra-dev libcli11-dev libsuitesparse-dev libtbb-dev libssl-dev nlohmann-json3-dev
+  # openssl: the access tests make their certificates with it.
+  openssl
   # Thread-safe OpenBLAS (the pthread build) for CHOLMOD: 2-3x faster multi-source solves
   # than the reference BLAS. (The serial build is not safe for concurrent callers.)
   libopenblas0-pthread
