@@ -25,6 +25,12 @@ if(TARGET fuzzygeo_server)
   target_compile_definitions(load_bench PRIVATE
     FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>")
   add_dependencies(load_bench fuzzygeo-server)
+  # Issue 16: cached calls under heavy and abandoned load, slot release after deadlines.
+  add_executable(pressure_bench pressure_bench.cc)
+  target_link_libraries(pressure_bench PRIVATE fuzzygeo_bench_support fuzzygeo_client)
+  target_compile_definitions(pressure_bench PRIVATE
+    FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>")
+  add_dependencies(pressure_bench fuzzygeo-server)
 endif()
 
 # Issue 7 (beyond the paper): spectral truncation, accuracy against sigma, Theorem 3.2

@@ -1,0 +1,389 @@
+// The server under pressure (issue 16), in one run against the fuzzygeo-server this build made
+// (--store memory, on 127.0.0.1 port 0): the latency of a cached RankPermutations (its ICs
+// cached, so it needs no compute slot)
+//   A. alone,
+//   B. while two cold DetectFeatures on ~100k-vertex meshes hold both compute slots,
+//   C. while 16 heavy DetectFeatures on fresh ~100k-vertex meshes arrive at once with a 300 ms
+//      deadline each (abandoned by their clients),
+// as p50 / p99 and as ratios to A (the machine is shared and noisy: ratios within one run are
+// the figures to compare). Then, from the server's log, how long after its deadline each
+// abandoned computation gave its compute slot back ("release delay"), per stage.
+//
+//   pressure_bench [--samples 300] [--nu 320 --nv 320] [--threads 2]
+//
+// Goals (issue 16): p99 under load within 3x of p99 alone and under 50 ms; every abandoned
+// request frees its slot within 100 ms of its deadline.
+#include <grpcpp/grpcpp.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "bench/bench_util.h"
+#include "client/client.h"
+#include "core/mesh/generators.h"
+
+namespace fuzzygeo::bench {
+namespace {
+
+using client::FuzzyGeoClient;
+namespace v1 = client::v1;
+using Clock = std::chrono::steady_clock;
+using Wall = std::chrono::system_clock;
+
+struct Options {
+  int samples = 300;
+  int nu = 320, nv = 320;  // torus grid: nu * nv vertices
+  int threads = 2;
+  int abandoned = 16;
+  int deadline_ms = 300;
+};
+
+// ------------------------------------------------------------------------------ the server
+
+struct Server {
+  pid_t pid = -1;
+  std::string address;
+  std::string log_path;
+};
+
+absl::StatusOr<Server> StartServer(const Options& o) {
+  char dir_template[] = "/tmp/pressure_benchXXXXXX";
+  if (::mkdtemp(dir_template) == nullptr) return absl::InternalError("mkdtemp failed");
+  Server s;
+  s.log_path = std::string(dir_template) + "/server.log";
+  const std::string out_path = std::string(dir_template) + "/stdout";
+  std::vector<std::string> args = {FUZZYGEO_SERVER_BINARY, "--store", "memory", "--listen",
+                                   "127.0.0.1:0", "--threads", std::to_string(o.threads),
+                                   "--cache-bytes", std::to_string(int64_t{2} << 30)};
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::freopen(out_path.c_str(), "w", stdout);
+    std::freopen(s.log_path.c_str(), "w", stderr);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    std::_Exit(127);
+  }
+  s.pid = pid;
+  for (int i = 0; i < 2000; ++i) {
+    std::ifstream in(out_path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const std::string text = ss.str();
+    const size_t at = text.find("listening on ");
+    if (at != std::string::npos && text.find('\n', at) != std::string::npos) {
+      s.address = text.substr(at + 13, text.find('\n', at) - at - 13);
+      return s;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, nullptr, 0);
+  return absl::UnavailableError("the server did not start");
+}
+
+// SIGTERM and wait; the exit status as from waitpid.
+int StopServer(const Server& s) {
+  ::kill(s.pid, SIGTERM);
+  int status = -1;
+  ::waitpid(s.pid, &status, 0);
+  return status;
+}
+
+// ------------------------------------------------------------------------------ the workload
+
+Mesh BigMesh(const Options& o, int seed) {
+  Mesh m = MakeTorus(1.0, 0.35, o.nu, o.nv);
+  for (int v = 0; v < m.num_vertices(); ++v) m.vertices(v, 0) += 1e-4 * std::sin(13.0 * v + seed);
+  return m;
+}
+
+v1::DetectFeaturesRequest Features(const std::string& id) {
+  v1::DetectFeaturesRequest q;
+  q.set_mesh_id(id);
+  q.set_count(8);
+  return q;
+}
+
+int64_t SpectrumMisses(FuzzyGeoClient& c) {
+  absl::StatusOr<v1::GetServerStatsResponse> s = c.GetServerStats();
+  if (!s.ok()) return -1;
+  for (const v1::CacheKindStats& k : s->cache()) {
+    if (k.kind() == "spectrum") return k.misses();
+  }
+  return 0;
+}
+
+struct Latencies {
+  std::vector<double> ms;
+  int errors = 0;
+  double Quantile(double q) const {
+    if (ms.empty()) return NAN;
+    std::vector<double> v = ms;
+    std::sort(v.begin(), v.end());
+    const size_t i = std::min(v.size() - 1, static_cast<size_t>(std::ceil(q * v.size())) - 1);
+    return v[i];
+  }
+};
+
+// `n` cached rankings one after the other; the latency of each that succeeded.
+Latencies MeasureRankings(FuzzyGeoClient& c, const v1::RankPermutationsRequest& q, int n) {
+  Latencies l;
+  for (int i = 0; i < n; ++i) {
+    const auto t0 = Clock::now();
+    const bool ok = c.RankPermutations(q).ok();
+    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    if (ok) {
+      l.ms.push_back(ms);
+    } else {
+      ++l.errors;
+    }
+  }
+  return l;
+}
+
+// One DetectFeatures on its own channel and thread, cancellable, with an optional deadline.
+class HeavyCall {
+ public:
+  HeavyCall(const std::string& address, const std::string& mesh_id, int deadline_ms) {
+    thread_ = std::thread([this, address, mesh_id, deadline_ms] {
+      auto stub = v1::FuzzyGeo::NewStub(
+          grpc::CreateChannel(address, grpc::InsecureChannelCredentials()));
+      sent_ = Wall::now();
+      if (deadline_ms > 0) ctx_.set_deadline(sent_ + std::chrono::milliseconds(deadline_ms));
+      auto reader = stub->DetectFeatures(&ctx_, Features(mesh_id));
+      v1::DetectFeaturesResponse r;
+      while (reader->Read(&r)) {
+      }
+      status_ = reader->Finish();
+      answered_ = Wall::now();
+      done_ = true;
+    });
+  }
+  ~HeavyCall() { Join(); }
+  void Cancel() { ctx_.TryCancel(); }
+  void Join() {
+    if (thread_.joinable()) thread_.join();
+  }
+  bool done() const { return done_; }
+  const grpc::Status& status() const { return status_; }
+  Wall::time_point sent() const { return sent_; }
+  Wall::time_point answered() const { return answered_; }
+
+ private:
+  grpc::ClientContext ctx_;
+  grpc::Status status_;
+  Wall::time_point sent_, answered_;
+  std::atomic<bool> done_{false};
+  std::thread thread_;
+};
+
+// ------------------------------------------------------------------ the server's log lines
+
+// "2026-12-15T22:10:01.123 info spectrum of mesh 0123456789ab: stopped after 312 ms in its
+// slot: ..." (server/main.cc's pattern, local time) -> (time, stage, mesh prefix).
+struct StopLine {
+  Wall::time_point at;
+  std::string stage;
+  std::string mesh;
+};
+
+std::vector<StopLine> ReadStopLines(const std::string& log_path) {
+  std::vector<StopLine> out;
+  std::ifstream in(log_path);
+  std::string line;
+  while (std::getline(in, line)) {
+    const size_t stop = line.find(": stopped after ");
+    const size_t of = line.find(" of mesh ");
+    const size_t level_end = line.find(' ', 24);
+    if (stop == std::string::npos || of == std::string::npos || line.size() < 30 ||
+        line[10] != 'T' || level_end == std::string::npos || level_end > of) {
+      continue;
+    }
+    std::tm tm{};
+    if (::strptime(line.c_str(), "%Y-%m-%dT%H:%M:%S", &tm) == nullptr) continue;
+    tm.tm_isdst = -1;
+    StopLine s;
+    s.at = Wall::from_time_t(::mktime(&tm)) + std::chrono::milliseconds(std::atoi(line.c_str() + 20));
+    s.stage = line.substr(level_end + 1, of - level_end - 1);
+    s.mesh = line.substr(of + 9, stop - of - 9);
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::string Fmt(double v) { return std::isnan(v) ? "-" : absl::StrFormat("%.2f", v); }
+
+int Main(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    const int v = std::atoi(argv[i + 1]);
+    if (a == "--samples") o.samples = v;
+    else if (a == "--nu") o.nu = v;
+    else if (a == "--nv") o.nv = v;
+    else if (a == "--threads") o.threads = v;
+    else if (a == "--abandoned") o.abandoned = v;
+    else {
+      std::fprintf(stderr, "unknown flag %s\n", a.c_str());
+      return 2;
+    }
+  }
+  absl::StatusOr<Server> server = StartServer(o);
+  if (!server.ok()) {
+    std::fprintf(stderr, "%s\n", server.status().ToString().c_str());
+    return 1;
+  }
+  client::ClientOptions co;
+  co.timeout = std::chrono::seconds(120);
+  FuzzyGeoClient c(server->address, co);
+
+  // The cached ranking: 8 tips of two stars, its ICs computed once here.
+  const auto dirs = IcosahedronDirections();
+  const std::vector<Eigen::Vector3d> arms(dirs.begin(), dirs.begin() + 8);
+  const StarShape sa = MakeStar(arms, {1.0, 1.2, 1.4, 1.6, 1.8, 2.0, 2.2, 2.4}, 0.5, 3);
+  const StarShape sb = MakeStar(arms, {1.1, 1.3, 1.4, 1.5, 1.9, 2.1, 2.3, 2.5}, 0.5, 3);
+  v1::RankPermutationsRequest rank;
+  rank.mutable_source()->set_mesh_id(c.UploadMesh(sa.mesh, "star-a")->mesh().mesh_id());
+  rank.mutable_target()->set_mesh_id(c.UploadMesh(sb.mesh, "star-b")->mesh().mesh_id());
+  for (int i = 0; i < 8; ++i) {
+    rank.mutable_source()->add_vertex_ids(sa.tips[i]);
+    rank.mutable_target()->add_vertex_ids(sb.tips[i]);
+  }
+  rank.set_top_k(4);
+  if (absl::Status s = c.RankPermutations(rank).status(); !s.ok()) {
+    std::fprintf(stderr, "ranking: %s\n", s.ToString().c_str());
+    return 1;
+  }
+
+  // The heavy meshes, uploaded first (an upload takes a slot too).
+  const int heavy_count = 2 + o.abandoned;
+  std::vector<std::string> heavy;
+  int heavy_vertices = 0;
+  for (int i = 0; i < heavy_count; ++i) {
+    const Mesh m = BigMesh(o, i);
+    heavy_vertices = m.num_vertices();
+    absl::StatusOr<v1::UploadMeshResponse> up = c.UploadMesh(m, absl::StrCat("heavy-", i));
+    if (!up.ok()) {
+      std::fprintf(stderr, "upload: %s\n", up.status().ToString().c_str());
+      return 1;
+    }
+    heavy.push_back(up->mesh().mesh_id());
+  }
+
+  // A. alone.
+  MeasureRankings(c, rank, 20);  // warm the channel
+  const Latencies alone = MeasureRankings(c, rank, o.samples);
+
+  // B. two cold feature computations hold both slots.
+  const int64_t misses0 = SpectrumMisses(c);
+  Latencies cold;
+  bool cold_held = false;
+  {
+    std::vector<std::unique_ptr<HeavyCall>> calls;
+    for (int i = 0; i < 2; ++i) {
+      calls.push_back(std::make_unique<HeavyCall>(server->address, heavy[i], 0));
+    }
+    while (SpectrumMisses(c) < misses0 + 2) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    cold = MeasureRankings(c, rank, o.samples);
+    cold_held = !calls[0]->done() && !calls[1]->done();
+    for (auto& call : calls) call->Cancel();
+  }
+
+  // C. 16 heavy requests with a 300 ms deadline arrive at once.
+  Latencies storm;
+  std::vector<std::unique_ptr<HeavyCall>> abandoned;
+  for (int i = 0; i < o.abandoned; ++i) {
+    abandoned.push_back(std::make_unique<HeavyCall>(server->address, heavy[2 + i], o.deadline_ms));
+  }
+  storm = MeasureRankings(c, rank, o.samples);
+  for (auto& call : abandoned) call->Join();
+
+  // Every computation has stopped once nothing is in flight; the log then holds every line.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const int status = StopServer(*server);
+
+  std::printf("## pressure_bench: cached RankPermutations (8 points, ICs cached), %d calls per "
+              "phase, --threads %d; heavy meshes: tori of %d vertices\n\n",
+              o.samples, o.threads, heavy_vertices);
+  Table t({"phase", "p50 ms", "p99 ms", "p99 / p99 alone", "errors"});
+  const double p99a = alone.Quantile(0.99);
+  auto row = [&](const std::string& name, const Latencies& l) {
+    t.AddRow({name, Fmt(l.Quantile(0.5)), Fmt(l.Quantile(0.99)), Fmt(l.Quantile(0.99) / p99a),
+              std::to_string(l.errors)});
+  };
+  row("A. alone", alone);
+  row(absl::StrCat("B. 2 cold DetectFeatures hold both slots", cold_held ? "" : " (ended early)"),
+      cold);
+  row(absl::StrCat("C. ", o.abandoned, " heavy calls, ", o.deadline_ms, " ms deadline"), storm);
+  t.Print();
+
+  // The abandoned calls: how each ended, and when its slot came back.
+  std::map<std::string, int> outcomes;
+  for (int i = 0; i < o.abandoned; ++i) {
+    const grpc::Status& s = abandoned[i]->status();
+    std::string what = s.ok() ? "OK" : absl::StrCat("code ", static_cast<int>(s.error_code()));
+    if (s.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) what = "DEADLINE_EXCEEDED";
+    if (s.error_code() == grpc::StatusCode::UNAVAILABLE) {
+      what = absl::StrContains(s.error_message(), "server busy") ? "UNAVAILABLE (server busy)"
+                                                                : "UNAVAILABLE";
+    }
+    ++outcomes[what];
+  }
+  std::printf("\nThe %d abandoned calls ended:", o.abandoned);
+  for (const auto& [what, n] : outcomes) std::printf(" %s x%d;", what.c_str(), n);
+  std::printf("\n\n");
+  const std::vector<StopLine> stops = ReadStopLines(server->log_path);
+  Table r({"stage", "mesh", "slot released after the deadline, ms"});
+  double worst = 0;
+  int released = 0;
+  for (int i = 0; i < o.abandoned; ++i) {
+    const std::string prefix = heavy[2 + i].substr(0, 12);
+    for (const StopLine& s : stops) {
+      if (s.mesh != prefix) continue;
+      const double delay = std::chrono::duration<double, std::milli>(
+                               s.at - (abandoned[i]->sent() +
+                                       std::chrono::milliseconds(o.deadline_ms)))
+                               .count();
+      worst = std::max(worst, delay);
+      ++released;
+      r.AddRow({s.stage, absl::StrCat("heavy-", 2 + i), absl::StrFormat("%.0f", delay)});
+    }
+  }
+  r.Print();
+  std::printf("\n%d abandoned computations held a slot; the worst gave it back %.0f ms after "
+              "its deadline (log times have 1 ms resolution).\n",
+              released, worst);
+  std::printf("Goals: p99 under load <= 3x alone: B %.2fx, C %.2fx; p99 < 50 ms: B %.1f, C %.1f "
+              "ms; release <= 100 ms: %.0f ms.\n",
+              cold.Quantile(0.99) / p99a, storm.Quantile(0.99) / p99a, cold.Quantile(0.99),
+              storm.Quantile(0.99), worst);
+  std::printf("Server exit status %d (0 expected); log %s\n", status, server->log_path.c_str());
+  return status == 0 ? 0 : 1;
+}
+
+}  // namespace
+}  // namespace fuzzygeo::bench
+
+int main(int argc, char** argv) { return fuzzygeo::bench::Main(argc, argv); }
