@@ -25,7 +25,7 @@ function(fuzzygeo_test name)
                        PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT})
 endfunction()
 
-fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc)
+fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc mesh/mesh_readers_test.cc)
 target_compile_definitions(mesh_test PRIVATE FUZZYGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_test.cc
               geodesic/spectral_distance_test.cc)
@@ -110,7 +110,8 @@ if(TARGET fuzzygeo_server)
   fuzzygeo_test(concurrency_test server/concurrency_test.cc)
   target_link_libraries(concurrency_test PRIVATE fuzzygeo_server_test_support fuzzygeo_client)
   add_dependencies(concurrency_test fuzzygeo-server)
-  # SIGKILLs the real server 50 times mid-upload: 16-28 s on 2 cores (sanitized: allow 5x+).
+  # SIGKILLs the real server at least 50 times mid-upload, until 20 kills landed inside a
+  # write: 16-35 s on 2 cores (sanitized: allow 5x+).
   # Label "crash": ctest -L crash.
   if(FUZZYGEO_SANITIZE)
     set(FUZZYGEO_CRASH_TEST_TIMEOUT 900)
@@ -124,6 +125,20 @@ if(TARGET fuzzygeo_server)
   add_dependencies(crash_safety_test fuzzygeo-server)
   gtest_discover_tests(crash_safety_test DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT ${FUZZYGEO_CRASH_TEST_TIMEOUT} LABELS "crash;server")
+  # Runs README.md's console sessions against the real server and CLI (label "readme"). The
+  # README is a dependency of the test's object, so the build after an edit of README.md
+  # rebuilds the test and lists its sessions again: a new block is a new test case.
+  add_executable(readme_sessions_test readme/readme_sessions_test.cc)
+  set_property(SOURCE readme/readme_sessions_test.cc APPEND PROPERTY OBJECT_DEPENDS
+               ${PROJECT_SOURCE_DIR}/README.md)
+  target_compile_options(readme_sessions_test PRIVATE ${FUZZYGEO_WARNINGS})
+  target_link_libraries(readme_sessions_test PRIVATE fuzzygeo_server_test_support absl::strings
+                        GTest::gtest_main GTest::gmock)
+  target_compile_definitions(readme_sessions_test PRIVATE
+    FUZZYGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" FUZZYGEO_CLI_BINARY="$<TARGET_FILE:fuzzygeo>")
+  add_dependencies(readme_sessions_test fuzzygeo-server fuzzygeo)
+  gtest_discover_tests(readme_sessions_test DISCOVERY_TIMEOUT ${FUZZYGEO_DISCOVERY_TIMEOUT}
+                       PROPERTIES TIMEOUT ${FUZZYGEO_TEST_TIMEOUT} LABELS "readme;server")
 endif()
 fuzzygeo_test(spectral_test spectral/laplace_beltrami_test.cc)
 fuzzygeo_test(features_test features/heat_kernel_signature_test.cc
