@@ -145,8 +145,9 @@ absl::Status RunServer(const ServerOptions& options) {
                        std::chrono::milliseconds(static_cast<int64_t>(options.grace_seconds * 1000));
     health->SetServingStatus(false);
     service.BeginDrain();
-    spdlog::info("signal {}: draining, NOT_SERVING; {} calls in flight, grace {} s", sig,
-                 service.in_flight(), options.grace_seconds);
+    spdlog::info("signal {}: shutting down (grace {} s): NOT_SERVING, new calls refused, {} calls "
+                 "in flight",
+                 sig, options.grace_seconds, service.in_flight());
     if (!service.WaitIdle(grace)) {
       spdlog::info("grace period over: cancelling {} calls still in flight",
                    service.in_flight());
