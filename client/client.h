@@ -42,6 +42,16 @@ struct ClientOptions {
   // File of the path -> mesh id cache (client/mesh_id_cache.h) ResolveMesh consults; "" = none.
   // The CLI uses MeshIdCache::DefaultPath().
   std::string mesh_id_cache_path;
+  // Access (server/access.h): TLS when `tls`, verifying the server against tls_root_certs
+  // (PEM; empty: the system's roots), presenting tls_cert_chain / tls_private_key when set
+  // (mutual TLS); tls_server_name overrides the name checked in the server's certificate.
+  // bearer_token, when set, goes with every call ("authorization: Bearer ..."); it needs TLS.
+  bool tls = false;
+  std::string tls_root_certs;
+  std::string tls_cert_chain;
+  std::string tls_private_key;
+  std::string tls_server_name;
+  std::string bearer_token;
   // Attempts per call while it fails with UNAVAILABLE (a replica restarting behind a router,
   // a store briefly away); 1 = no retry. Every fuzzygeo RPC may be repeated (uploads are
   // content addressed). Waits between attempts start at retry_backoff and double up to
@@ -50,6 +60,21 @@ struct ClientOptions {
   std::chrono::milliseconds retry_backoff{100};
   std::chrono::milliseconds max_retry_backoff{2000};
 };
+
+// The files behind ClientOptions' access fields; empty fields fall back to the environment:
+// FUZZYGEO_TLS_CA, FUZZYGEO_TLS_CERT, FUZZYGEO_TLS_KEY, FUZZYGEO_TOKEN_FILE. TLS is on with a
+// CA file, a client certificate or `tls` (the system's roots).
+struct AccessFiles {
+  bool tls = false;
+  std::string tls_ca_file;
+  std::string tls_cert_file;
+  std::string tls_key_file;
+  std::string tls_server_name;
+  std::string token_file;  // one token; surrounding whitespace is dropped
+};
+// Reads the files into *options. InvalidArgument naming the flag for an unreadable file, a
+// certificate without its key, or a token without TLS (it would travel in plaintext).
+absl::Status LoadAccessFiles(AccessFiles files, ClientOptions* options);
 
 // Progress of a long operation: done and total units (bytes for uploads).
 using ProgressCallback = std::function<void(int64_t done, int64_t total)>;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <utility>
 #include <vector>
 
@@ -37,12 +38,13 @@ int Fail(const absl::Status& status) {
   return status.code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
 }
 
-FuzzyGeoClient MakeClient(const GlobalArgs& g) {
+absl::StatusOr<std::unique_ptr<FuzzyGeoClient>> MakeClient(const GlobalArgs& g) {
   ClientOptions o;
   o.timeout = std::chrono::milliseconds(static_cast<int64_t>(g.timeout_seconds * 1000));
   o.mesh_id_cache_path = MeshIdCache::DefaultPath();
+  if (absl::Status s = LoadAccessFiles(g.access, &o); !s.ok()) return s;
   o.max_attempts = 1 + std::max(0, g.retries);
-  return FuzzyGeoClient(g.server, o);
+  return std::make_unique<FuzzyGeoClient>(g.server, o);
 }
 
 // A progress line on stderr, only when stderr is a terminal.
@@ -287,9 +289,10 @@ struct Output {
 // build and send the request, write files, fill the output), then either the output in the
 // chosen form on stdout or the error on stderr.
 int RunVerb(const GlobalArgs& g, absl::FunctionRef<absl::Status(FuzzyGeoClient&, Output&)> body) {
-  FuzzyGeoClient client = MakeClient(g);
+  absl::StatusOr<std::unique_ptr<FuzzyGeoClient>> client = MakeClient(g);
+  if (!client.ok()) return Fail(client.status());
   Output out;
-  if (absl::Status s = body(client, out); !s.ok()) return Fail(s);
+  if (absl::Status s = body(**client, out); !s.ok()) return Fail(s);
   if (g.json) {
     std::printf("%s\n", out.json.str().c_str());
   } else {

@@ -9,9 +9,13 @@ export DEBIAN_FRONTEND=noninteractive
 pkgs=(
   build-essential cmake ninja-build ccache pkg-config git
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
+  # The official gRPC protos: reflection v1 and v1alpha, which the server serves itself.
+  grpc-proto
   libeigen3-dev libopenmesh-dev libabsl-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libspectra-dev libcli11-dev libsuitesparse-dev libtbb-dev libssl-dev nlohmann-json3-dev
+  # openssl: the access tests make their certificates with it.
+  openssl
   # Thread-safe OpenBLAS (the pthread build) for CHOLMOD: 2-3x faster multi-source solves
   # than the reference BLAS. (The serial build is not safe for concurrent callers.)
   libopenblas0-pthread

@@ -59,9 +59,12 @@ absl::Status RequestHandler::GetDistanceFields(const v1::GetDistanceFieldsReques
                                       sources.begin() + std::min(sources.size(), start + kBatch));
     absl::StatusOr<Eigen::MatrixXd> fields;
     {
-      absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(stop);
+      absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(
+          stop, Work{absl::StrCat("distance_fields:", DistanceMethodName((*solver)->method())),
+                     static_cast<double>(batch.size()) * (*mesh)->num_vertices()});
       if (!slot.ok()) return slot.status();
-      fields = (*solver)->Distances(batch);
+      fields = (*solver)->Distances(batch, stop);
+      if (fields.ok()) slot->MarkCompleted();
     }
     if (!fields.ok()) return fields.status();
     // Column-major #V x batch is already (batch, #V) in C order.
@@ -85,6 +88,10 @@ absl::Status RequestHandler::GetFuzzyGeodesic(const v1::GetFuzzyGeodesicRequest&
                                               const Emit<v1::GetFuzzyGeodesicResponse>& emit) {
   absl::StatusOr<DistanceOptions> options = FromProto(request.distance(), limits_.max_eigenpairs);
   if (!options.ok()) return options.status();
+  if (absl::Status s = CheckSigma(request.sigma(), "sigma"); !s.ok()) return s;
+  if (absl::Status s = CheckDistinctVertexIds(request.vertex_ids(), "vertex_ids"); !s.ok()) {
+    return s;
+  }
   const std::vector<VertexId> points = Points(request.vertex_ids());
   if (!request.sum_all_pairs() && points.size() != 2) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -108,12 +115,19 @@ absl::Status RequestHandler::GetFuzzyGeodesic(const v1::GetFuzzyGeodesicRequest&
   if (!d.ok()) return d.status();
   absl::StatusOr<double> sigma = ResolveSigma(FromProto(request.sigma()), **d);
   if (!sigma.ok()) return sigma.status();
-  const Eigen::VectorXd field = request.sum_all_pairs() ? FuzzyGeodesicSum(**d, *sigma)
-                                                        : FuzzyGeodesic(**d, 0, 1, *sigma);
+  absl::StatusOr<Eigen::VectorXd> field;
+  {  // One pair is a pass over the vertices; the sum over m (m - 1) / 2 pairs may outrun the
+     // cheap lane and take a slot (for the sum only, not for the encoding below).
+    CheapLane lane(&pipeline_.gate(), stop, Work{"fuzzy_geodesic_sum", 1});
+    field = request.sum_all_pairs() ? FuzzyGeodesicSum(**d, *sigma, lane.stop())
+                                    : FuzzyGeodesic(**d, 0, 1, *sigma);
+    if (field.ok()) lane.MarkCompleted();
+  }
+  if (!field.ok()) return field.status();
   v1::GetFuzzyGeodesicResponse response;
   response.set_sigma(*sigma);
-  response.set_num_vertices(static_cast<int>(field.size()));
-  return ForEachArrayChunk("values", field.data(), 8 * int64_t{field.size()}, ChunkBytes(),
+  response.set_num_vertices(static_cast<int>(field->size()));
+  return ForEachArrayChunk("values", field->data(), 8 * int64_t{field->size()}, ChunkBytes(),
                            [&](const v1::ArrayChunk& c) {
                              *response.mutable_chunk() = c;
                              return emit(response);
@@ -127,6 +141,9 @@ absl::Status RequestHandler::GetIntersectionConfiguration(
   if (!distance.ok()) return distance.status();
   absl::StatusOr<IcOptions> ic = FromProto(request.ic());
   if (!ic.ok()) return ic.status();
+  if (absl::Status s = CheckDistinctVertexIds(request.vertex_ids(), "vertex_ids"); !s.ok()) {
+    return s;
+  }
   const std::vector<VertexId> points = Points(request.vertex_ids());
   if (points.size() < 2) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -202,10 +219,11 @@ absl::Status RequestHandler::DetectFeatures(const v1::DetectFeaturesRequest& req
     solver = *s;
   }
   absl::StatusOr<FeaturePoints> f;
-  {  // a compute slot for the detection only, not for the encoding below
-    absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(stop);
-    if (!slot.ok()) return slot.status();
-    f = DetectFeaturePoints(**spectrum, fo, solver.get());
+  {  // HKS and persistence from a cached spectrum: the cheap lane until it outruns it (then a
+     // slot, for the detection only, not for the encoding below).
+    CheapLane lane(&pipeline_.gate(), stop, Work{"feature_points", 1});
+    f = DetectFeaturePoints(**spectrum, fo, solver.get(), lane.stop());
+    if (f.ok()) lane.MarkCompleted();
   }
   if (!f.ok()) return f.status();
   v1::DetectFeaturesResponse response;

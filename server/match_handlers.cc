@@ -30,23 +30,24 @@ class CountingData final : public DerivedData {
   // A value of a kind beyond the pipeline's stages, memoised the same way.
   template <typename T>
   absl::StatusOr<std::shared_ptr<const T>> Memo(absl::string_view kind, const std::string& key,
-                                                absl::FunctionRef<Computed()> compute,
+                                                const MeshData& mesh, Compute compute,
                                                 const StopCondition& stop) {
-    absl::StatusOr<std::shared_ptr<const void>> v = GetOrCompute(kind, key, compute, stop);
+    absl::StatusOr<std::shared_ptr<const void>> v = GetOrCompute(kind, key, mesh, compute, stop);
     if (!v.ok()) return v.status();
     return std::static_pointer_cast<const T>(*std::move(v));
   }
 
  protected:
-  absl::StatusOr<std::shared_ptr<const void>> GetOrCompute(
-      absl::string_view kind, const std::string& key, absl::FunctionRef<Computed()> compute,
-      const StopCondition& stop) override {
+  absl::StatusOr<std::shared_ptr<const void>> GetOrCompute(absl::string_view kind,
+                                                           const std::string& key,
+                                                           const MeshData& mesh, Compute compute,
+                                                           const StopCondition& stop) override {
     bool computed = false;
     absl::StatusOr<std::shared_ptr<const void>> v = inner_->Memoised(
-        kind, key,
-        [&]() -> Computed {
+        kind, key, mesh,
+        [&](const StopCondition& work) -> Computed {
           computed = true;
-          return compute();
+          return compute(work);
         },
         stop);
     ++(computed ? misses : hits);
@@ -148,10 +149,10 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
     const auto t = std::chrono::steady_clock::now();
     absl::StatusOr<std::shared_ptr<const SparseFeatures>> features = data.Memo<SparseFeatures>(
         "sparse_features",
-        absl::StrCat(shape.mesh->id, "|sparse_features|", shape_options.CacheKey()),
-        [&]() -> DerivedData::Computed {
+        absl::StrCat(shape.mesh->id, "|sparse_features|", shape_options.CacheKey()), *shape.mesh,
+        [&](const StopCondition& work) -> DerivedData::Computed {
           absl::StatusOr<SparseFeatures> f = ComputeSparseFeatures(
-              *shape.spectrum, *shape.solver, shape_options.features, stop);
+              *shape.spectrum, *shape.solver, shape_options.features, work);
           if (!f.ok()) return f.status();
           auto p = std::make_shared<const SparseFeatures>(*std::move(f));
           const int64_t bytes = static_cast<int64_t>(p->MemoryBytes());
@@ -169,7 +170,8 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
   absl::StatusOr<SparseCorrespondence> c;
   const auto search_start = std::chrono::steady_clock::now();
   {  // a compute slot for the search
-    absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(stop);
+    absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(
+        stop, Work{"match_search", static_cast<double>(shapes[0].features->vertices.size())});
     if (!slot.ok()) return slot.status();
     c = MatchSparseFeatures(*shapes[0].mesh, *shapes[0].features, *shapes[1].mesh,
                             *shapes[1].features, *options);
@@ -189,7 +191,7 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
           "dense_mesh",
           absl::StrCat(full->id, "|dense_mesh|", dense_mesh_options.proxy.target_vertices, ",",
                        dense_mesh_options.eigenpairs, ",", dense_mesh_options.distances.CacheKey()),
-          [&]() -> DerivedData::Computed {
+          *full, [&](const StopCondition&) -> DerivedData::Computed {
             absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> m =
                 PrepareDenseMatchMesh(full, dense_mesh_options);
             if (!m.ok()) return m.status();
@@ -211,7 +213,8 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
     dense_options.stop = stop;
     absl::StatusOr<DenseMap> d;
     {
-      absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(stop);
+      absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(
+          stop, Work{"dense_map", static_cast<double>(shapes[0].mesh->num_vertices())});
       if (!slot.ok()) return slot.status();
       d = MatchDense(*prepared[0], *prepared[1], sp, tp, confidence, dense_options);
     }

@@ -34,7 +34,8 @@ int64_t RequestHandler::ChunkBytes() const {
 }
 
 absl::StatusOr<v1::UploadMeshResponse> RequestHandler::UploadMesh(const v1::UploadHeader& header,
-                                                                  absl::string_view bytes) {
+                                                                  absl::string_view bytes,
+                                                                  const StopCondition& stop) {
   std::optional<MeshFormat> format;
   switch (header.format()) {
     case v1::MESH_FORMAT_OFF: format = MeshFormat::kOff; break;
@@ -60,6 +61,10 @@ absl::StatusOr<v1::UploadMeshResponse> RequestHandler::UploadMesh(const v1::Uplo
   MeshReadLimits read_limits;
   read_limits.max_vertices = limits_.max_mesh_vertices;
   read_limits.max_faces = limits_.max_mesh_faces;
+  // Parsing and preparing grow with the mesh: the heavy lane.
+  absl::StatusOr<ComputeGate::Slot> slot =
+      pipeline_.gate().Acquire(stop, Work{"upload", static_cast<double>(bytes.size())});
+  if (!slot.ok()) return slot.status();
   absl::StatusOr<Mesh> mesh =
       format.has_value()
           ? ReadMeshFromBytes(bytes, *format, read_limits)
@@ -73,8 +78,10 @@ absl::StatusOr<v1::UploadMeshResponse> RequestHandler::UploadMesh(const v1::Uplo
     }
     return mesh.status();
   }
-  absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(*std::move(mesh));
+  absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(*std::move(mesh), stop);
   if (!data.ok()) return data.status();
+  slot->MarkCompleted();
+  slot->Reset();
   StoredMeshInfo info;
   info.id = (*data)->id;
   info.name = header.name();

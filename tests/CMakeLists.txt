@@ -43,7 +43,7 @@ if(TARGET fuzzygeo_server)
   target_compile_definitions(fuzzygeo_server_test_support PRIVATE
     FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>"
     FUZZYGEO_CLI_BINARY="$<TARGET_FILE:fuzzygeo>")
-  fuzzygeo_test(server_test server/store_cache_test.cc)
+  fuzzygeo_test(server_test server/store_cache_test.cc server/lanes_test.cc)
   target_link_libraries(server_test PRIVATE fuzzygeo_server fuzzygeo_server_test_support)
   # scripts/cluster.sh drives PostgreSQL, replicas and nginx on loopback for the store and
   # cluster tests.
@@ -130,6 +130,18 @@ if(TARGET fuzzygeo_server)
   else()
     message(WARNING "node not found: NodeClient test skipped (scripts/install-deps.sh installs it)")
   endif()
+  fuzzygeo_test(access_test server/access_test.cc)
+  target_link_libraries(access_test PRIVATE fuzzygeo_server_test_support fuzzygeo_client)
+  target_compile_definitions(access_test PRIVATE
+    FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>")
+  add_dependencies(access_test fuzzygeo-server fuzzygeo)
+  fuzzygeo_test(validation_test server/validation_test.cc)
+  target_link_libraries(validation_test PRIVATE fuzzygeo_server_test_support fuzzygeo_client)
+  add_dependencies(validation_test fuzzygeo-server)
+  fuzzygeo_test(pressure_test server/pressure_test.cc)
+  target_link_libraries(pressure_test PRIVATE fuzzygeo_server_test_support fuzzygeo_client
+                        fuzzygeo_reflection_proto)
+  add_dependencies(pressure_test fuzzygeo-server)
   fuzzygeo_test(concurrency_test server/concurrency_test.cc)
   target_link_libraries(concurrency_test PRIVATE fuzzygeo_server_test_support fuzzygeo_client)
   add_dependencies(concurrency_test fuzzygeo-server)
@@ -170,6 +182,7 @@ fuzzygeo_test(features_test features/heat_kernel_signature_test.cc
 fuzzygeo_test(features_shrec07_test features/features_shrec07_test.cc)
 target_link_libraries(features_shrec07_test PRIVATE fuzzygeo_eval)
 fuzzygeo_test(ic_test ic/intersection_configuration_test.cc ic/scorer_test.cc)
+fuzzygeo_test(cancellation_test pipeline/cancellation_test.cc)
 fuzzygeo_test(search_test search/permutation_ranking_test.cc search/beam_search_test.cc
               search/shrec07_ranking_test.cc)
 target_link_libraries(search_test PRIVATE fuzzygeo_eval)

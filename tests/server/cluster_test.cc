@@ -142,7 +142,9 @@ class ClusterTest : public ::testing::Test {
       absl::StatusOr<client::v1::UploadMeshResponse> up =
           router.UploadBytes(meshes.back().off, MeshFormat::kOff, absl::StrCat("m", i));
       EXPECT_TRUE(up.ok()) << up.status();
-      if (up.ok()) EXPECT_EQ(up->mesh().mesh_id(), meshes.back().id);
+      if (up.ok()) {
+        EXPECT_EQ(up->mesh().mesh_id(), meshes.back().id);
+      }
     }
     return meshes;
   }
