@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import fuzzygeo
-from meshes import grid, icosphere, write_off
+from meshes import ARMS_A, ARMS_B, grid, icosphere, star, write_off
 
 
 @pytest.fixture(scope="module")
@@ -177,7 +177,7 @@ def test_errors_carry_the_code_and_the_servers_message(client, sphere, tmp_path)
         fuzzygeo.Client("127.0.0.1:1", timeout=5).list()
 
 
-def test_delete_stats_health_and_match(client, sphere):
+def test_delete_stats_health(client, sphere):
     v, f, _ = sphere
     mesh_id = client.upload(vertices=v * 2.0, faces=f)
     client.delete(mesh_id)
@@ -187,8 +187,35 @@ def test_delete_stats_health_and_match(client, sphere):
     stats = client.stats()
     assert stats["version"].startswith("fuzzygeo ") and stats["requests"] > 0
     assert client.health() is True
-    with pytest.raises(fuzzygeo.Unimplemented, match="MatchShapes"):
-        client.match(mesh_id, mesh_id, dense=True)
+
+
+def test_match_two_stars_without_landmarks(client):
+    """MatchShapes on two stars that correspond vertex by vertex (one icosphere, arms of
+    different lengths): the tips map to the same arms' tips (the best map or, the stars being
+    symmetric, one of the alternatives it lists), and the dense map of that solution is near
+    the identity."""
+    va, fa = star(ARMS_A)
+    vb, fb = star(ARMS_B)
+    a = client.upload(vertices=va, faces=fa)
+    b = client.upload(vertices=vb, faces=fb)
+    m = client.match(a, b, dense=True)
+    assert m.source.dtype == np.int32 and len(m.source) == len(m.target) >= 3
+    assert np.all((m.confidence >= 0) & (m.confidence < 1))
+    assert m.dense.shape == (len(va),) and m.dense.min() >= 0 and m.dense.max() < len(vb)
+    assert m.dense_confidence.shape == (len(va),)
+    assert np.all((m.dense_confidence > 0) & (m.dense_confidence <= 1))
+    assert all(alt.score >= m.score for alt in m.alternatives)
+    solutions = [m] + m.alternatives
+    assert any(np.array_equal(s.source, s.target) for s in solutions), \
+        [(s.source.tolist(), s.target.tolist()) for s in solutions]
+    if np.array_equal(m.source, m.target):
+        diagonal = np.linalg.norm(vb.max(axis=0) - vb.min(axis=0))
+        error = np.linalg.norm(vb[m.dense] - vb, axis=1) / diagonal
+        assert np.median(error) < 0.05, np.percentile(error, [50, 90, 99])
+    # Without `dense`, no arrays; the same sparse answer (now from the cache).
+    again = client.match(a, b)
+    assert again.dense is None
+    np.testing.assert_array_equal(again.target, m.target)
 
 
 def test_a_400k_vertex_mesh_through_a_default_limit_client(server):

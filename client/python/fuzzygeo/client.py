@@ -123,6 +123,7 @@ class Match:
     score: float
     alternatives: list
     dense: Optional[np.ndarray] = None
+    dense_confidence: Optional[np.ndarray] = None
 
 
 def _enum(table: dict, value: Optional[str], field: str) -> int:
@@ -546,12 +547,39 @@ class Client:
         r = self._unary(self._stub.BeamSearch, request, src)
         return Ranking(self._maps(r.results), r.nodes)
 
-    def match(self, source: MeshArg, target: MeshArg, *, dense: bool = False) -> Match:
-        """Automatic correspondence of two meshes (the MatchShapes RPC, issue 13)."""
-        if not hasattr(self._stub, "MatchShapes"):
-            raise errors.Unimplemented(
-                "match: this server's protocol (fuzzygeo.v1 as built) has no MatchShapes RPC yet")
-        raise errors.Unimplemented("match: MatchShapes is not wired into this client yet")
+    def match(self, source: MeshArg, target: MeshArg, *, dense: bool = False,
+              alternative_margin: Optional[float] = None,
+              max_alternatives: Optional[int] = None) -> Match:
+        """Automatic correspondence of two meshes, no landmarks (the MatchShapes RPC).
+
+        Returns a :class:`Match`: ``source``/``target`` (m,) int32 vertex ids of the matched
+        feature points, ``confidence`` (m,) in [0, 1), ``score`` (lower is better),
+        ``alternatives`` (the maps the scorer cannot tell from the best within
+        ``alternative_margin``, e.g. the other side of a symmetric shape; at most
+        ``max_alternatives``, default 16), and with ``dense`` the (#V_source,) int32 target
+        vertex of every source vertex (``dense_confidence`` alongside). Options left unset are
+        the server's (core's cross-validated) defaults.
+        """
+        src, dst = self._mesh_id(source), self._mesh_id(target)
+        request = pb.MatchShapesRequest(source_mesh_id=src, target_mesh_id=dst, dense=dense,
+                                        alternative_margin=alternative_margin or 0.0)
+        if max_alternatives is not None:
+            request.max_alternatives = max_alternatives
+        first, arrays = self._stream(self._stub.MatchShapes, request, src)
+
+        def one(c, alternatives=()) -> Match:
+            return Match(
+                source=np.array([m.source_vertex_id for m in c.matches], dtype=np.int32),
+                target=np.array([m.target_vertex_id for m in c.matches], dtype=np.int32),
+                confidence=np.array([m.confidence for m in c.matches], dtype=np.float64),
+                score=c.score, alternatives=list(alternatives))
+
+        best = one(first.best, [one(a) for a in first.alternatives])
+        if not dense:
+            return best
+        n = (first.source_num_vertices,)
+        return dataclasses.replace(best, dense=arrays.get("dense_map", "<i4", n),
+                                   dense_confidence=arrays.get("dense_confidence", "<f8", n))
 
     # ------------------------------------------------------------------ server
 
