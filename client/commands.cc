@@ -727,7 +727,7 @@ int Match(const GlobalArgs& g, const MatchArgs& a) {
     if (a.extra_target_features >= 0) request.set_extra_target_features(a.extra_target_features);
     request.set_alternative_margin(a.alternative_margin);
     if (a.max_alternatives >= 0) request.set_max_alternatives(a.max_alternatives);
-    request.set_dense(!a.dense.empty());
+    request.set_dense(!a.dense.empty() || !a.html.empty());
     absl::StatusOr<ShapeMatch> match = client.MatchShapes(request);
     if (!match.ok()) return match.status();
     const v1::MatchShapesResponse& r = match->response;
@@ -742,6 +742,23 @@ int Match(const GlobalArgs& g, const MatchArgs& a) {
           !s.ok()) {
         return s;
       }
+    }
+    if (!a.html.empty()) {
+      absl::StatusOr<Mesh> ma = GeometryOf(client, a.source, *source);
+      if (!ma.ok()) return ma.status();
+      absl::StatusOr<Mesh> mb = GeometryOf(client, a.target, *target);
+      if (!mb.ok()) return mb.status();
+      std::vector<VertexId> sources, images;
+      for (const v1::VertexMatch& m : r.best().matches()) {
+        sources.push_back(m.source_vertex_id());
+        images.push_back(m.target_vertex_id());
+      }
+      const std::vector<VertexId> dense_map(match->dense_map.begin(), match->dense_map.end());
+      absl::StatusOr<std::string> page = EncodeCorrespondencePage(
+          *ma, DisplayName(a.source), *mb, DisplayName(a.target), dense_map,
+          NumberedMatches(sources, images), absl::StrFormat("score %.8g", r.best().score()));
+      if (!page.ok()) return page.status();
+      if (absl::Status s = WriteFileAtomically(a.html, *page); !s.ok()) return s;
     }
     const v1::MatchStageSeconds& sec = r.seconds();
     JsonWriter& j = out.json;
@@ -763,6 +780,7 @@ int Match(const GlobalArgs& g, const MatchArgs& a) {
     j.Key("cache").BeginObject().Key("hits").Int(r.cache_hits()).Key("misses").Int(
         r.cache_misses()).EndObject();
     if (!a.dense.empty()) j.Key("dense").String(a.dense);
+    if (!a.html.empty()) j.Key("html").String(a.html);
     j.EndObject();
 
     std::string& t = out.text;
@@ -785,6 +803,7 @@ int Match(const GlobalArgs& g, const MatchArgs& a) {
                           sec.spectrum(), sec.solver(), sec.features(), sec.search(), sec.dense(),
                           sec.total(), r.cache_hits(), r.cache_misses());
     if (!a.dense.empty()) absl::StrAppend(&t, "wrote ", a.dense, "\n");
+    if (!a.html.empty()) absl::StrAppend(&t, "wrote ", a.html, "\n");
     return absl::OkStatus();
   });
 }

@@ -64,6 +64,7 @@ struct MatchArgs {
   double alternative_margin = 0;           // 0: core's default
   int max_alternatives = -1;               // -1: unset
   std::string dense;  // optional: the dense map as .npy / .csv (columns target, confidence)
+  std::string html;   // optional: the viewer page (matches numbered, dense map as colours)
 };
 int Match(const GlobalArgs& g, const MatchArgs& a);
 

@@ -205,6 +205,9 @@ int main(int argc, char** argv) {
   match->add_option("--max-alternatives", ma.max_alternatives, "at most this many (default: core's)");
   match->add_option("--dense", ma.dense,
                     "also the dense map, written as .npy or .csv (columns target, confidence)");
+  match->add_option("--html", ma.html,
+                    "write a viewer page: both meshes side by side, the matches numbered, the "
+                    "dense map as transferred colours (asks for the dense map)");
   match->callback([&] { code = Match(g, ma); });
 
   DistancesArgs da;

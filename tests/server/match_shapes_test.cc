@@ -104,6 +104,32 @@ TEST(MatchShapesServerTest, TheCliRecoversARigidlyMovedReindexedStar) {
   ASSERT_EQ(text.exit_code, 0) << text.err;
   EXPECT_THAT(text.out, HasSubstr("6 source features"));
   EXPECT_THAT(text.out, HasSubstr("seconds: spectrum"));
+
+  // The viewer page: its embedded data holds the six matches, each tip to its image, and
+  // the dense map (base64 int32 per source vertex).
+  const std::string page_path = MakeTempDir("page") + "/match.html";
+  const CommandResult html =
+      RunCli({"--server", server.address(), "match", a, b, "--html", page_path});
+  ASSERT_EQ(html.exit_code, 0) << html.err;
+  EXPECT_THAT(html.out, HasSubstr("wrote " + page_path));
+  absl::StatusOr<std::string> page = ReadFileBytes(page_path);
+  ASSERT_TRUE(page.ok()) << page.status();
+  const std::string open = R"(type="application/json">)";
+  const size_t begin = page->find(open);
+  ASSERT_NE(begin, std::string::npos);
+  const size_t end = page->find("</script>", begin);
+  const nlohmann::json data =
+      nlohmann::json::parse(page->substr(begin + open.size(), end - begin - open.size()));
+  ASSERT_EQ(data["views"].size(), 1u);
+  const nlohmann::json& view = data["views"][0];
+  ASSERT_EQ(view["matches"].size(), 6u);
+  for (const auto& m : view["matches"]) {
+    const int s = m["source"], t = m["target"];
+    EXPECT_EQ(t, perm[s]) << "source " << s;
+  }
+  // 4 base64 characters per 3 bytes, 4 bytes per source vertex.
+  EXPECT_EQ(view["dense"].get<std::string>().size(),
+            4 * ((4 * static_cast<size_t>(star.mesh.num_vertices()) + 2) / 3));
 }
 
 TEST(MatchShapesServerTest, TooFewFeaturesIsAFailedPreconditionWithTheCount) {
