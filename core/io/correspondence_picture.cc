@@ -1,5 +1,9 @@
 #include "core/io/correspondence_picture.h"
 
+#include <algorithm>
+#include <utility>
+#include <vector>
+
 #include "absl/strings/str_cat.h"
 #include "core/io/field_io.h"
 #include "core/io/vertex_painting.h"
@@ -27,11 +31,21 @@ absl::StatusOr<std::string> EncodeCorrespondencePly(const MeshData& a, const Mes
   VertexColors ca(a.num_vertices(), 3), cb(b.num_vertices(), 3);
   ca.rowwise() = Eigen::Matrix<uint8_t, 1, 3>(200, 200, 200);
   cb.rowwise() = Eigen::Matrix<uint8_t, 1, 3>(200, 200, 200);
-  for (size_t i = 0; i < map.size(); ++i) {
+  std::vector<VertexId> images;
+  for (int position : map) images.push_back(b_points[position]);
+  return EncodeSideBySidePly(a, std::move(ca), b, std::move(cb), a_points, images, radius);
+}
+
+absl::StatusOr<std::string> EncodeSideBySidePly(const MeshData& a, VertexColors a_colors,
+                                                const MeshData& b, VertexColors b_colors,
+                                                absl::Span<const VertexId> a_points,
+                                                absl::Span<const VertexId> b_points,
+                                                double radius) {
+  for (size_t i = 0; i < a_points.size() && i < b_points.size(); ++i) {
     const VertexId pa[1] = {a_points[i]};
-    const VertexId pb[1] = {b_points[map[i]]};
-    PaintVertexDisks(a, pa, radius, PaletteColor(static_cast<int>(i)), &ca);
-    PaintVertexDisks(b, pb, radius, PaletteColor(static_cast<int>(i)), &cb);
+    const VertexId pb[1] = {b_points[i]};
+    PaintVertexDisks(a, pa, radius, PaletteColor(static_cast<int>(i)), &a_colors);
+    PaintVertexDisks(b, pb, radius, PaletteColor(static_cast<int>(i)), &b_colors);
   }
   // B at A's scale, to A's right with a gap of 10% of A's width.
   const Eigen::RowVector3d a_min = a.mesh.vertices.colwise().minCoeff();
@@ -50,9 +64,8 @@ absl::StatusOr<std::string> EncodeCorrespondencePly(const MeshData& a, const Mes
   moved.vertices.col(0).array() += 0.55 * (a_width + b_width) + 0.1 * a_width;
   const Mesh both = ConcatenateMeshes({a.mesh, moved});
   VertexColors colors(both.num_vertices(), 3);
-  colors << ca, cb;
-  const Eigen::VectorXd value = Eigen::VectorXd::Zero(both.num_vertices());
-  return EncodeFieldPly(both, value, colors);
+  colors << a_colors, b_colors;
+  return EncodeFieldPly(both, Eigen::VectorXd::Zero(both.num_vertices()), colors);
 }
 
 }  // namespace fuzzygeo

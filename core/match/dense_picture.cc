@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "core/io/correspondence_picture.h"
 #include "core/io/field_io.h"
 #include "core/io/vertex_painting.h"
-#include "core/mesh/generators.h"
 
 namespace fuzzygeo {
 
@@ -102,31 +102,8 @@ absl::StatusOr<std::string> EncodeDenseMapPly(const MeshData& source, const Mesh
   }
   VertexColors ca = CoordinateColors(source.mesh);
   VertexColors cb = TransferColors(target, dense_map, ca);
-  for (size_t i = 0; i < source_points.size(); ++i) {
-    const VertexId pa[1] = {source_points[i]};
-    const VertexId pb[1] = {target_points[i]};
-    PaintVertexDisks(source, pa, marker_radius, PaletteColor(static_cast<int>(i)), &ca);
-    PaintVertexDisks(target, pb, marker_radius, PaletteColor(static_cast<int>(i)), &cb);
-  }
-  // The target at the source's scale, to its right with a gap of 10% of the source's width.
-  const Eigen::RowVector3d a_min = source.mesh.vertices.colwise().minCoeff();
-  const Eigen::RowVector3d a_max = source.mesh.vertices.colwise().maxCoeff();
-  const Eigen::RowVector3d b_min = target.mesh.vertices.colwise().minCoeff();
-  const Eigen::RowVector3d b_max = target.mesh.vertices.colwise().maxCoeff();
-  const double scale = (a_max - a_min).norm() / std::max(1e-300, (b_max - b_min).norm());
-  Mesh moved = target.mesh;
-  const Eigen::RowVector3d b_center = 0.5 * (b_min + b_max);
-  const Eigen::RowVector3d a_center = 0.5 * (a_min + a_max);
-  for (int v = 0; v < moved.num_vertices(); ++v) {
-    moved.vertices.row(v) = (moved.vertices.row(v) - b_center) * scale + a_center;
-  }
-  const double a_width = a_max.x() - a_min.x();
-  const double b_width = (b_max.x() - b_min.x()) * scale;
-  moved.vertices.col(0).array() += 0.55 * (a_width + b_width) + 0.1 * a_width;
-  const Mesh both = ConcatenateMeshes({source.mesh, moved});
-  VertexColors colors(both.num_vertices(), 3);
-  colors << ca, cb;
-  return EncodeFieldPly(both, Eigen::VectorXd::Zero(both.num_vertices()), colors);
+  return EncodeSideBySidePly(source, std::move(ca), target, std::move(cb), source_points,
+                             target_points, marker_radius);
 }
 
 }  // namespace fuzzygeo
