@@ -47,6 +47,10 @@ add_executable(beyond_bench beyond_bench.cc)
 target_link_libraries(beyond_bench PRIVATE fuzzygeo_bench_support fuzzygeo_eval OpenMeshTools
                       OpenMeshCore)
 
+# Issue 13: the default ScoringOptions, chosen by leave-one-category-out cross-validation.
+add_executable(defaults_tuner defaults_tuner.cc)
+target_link_libraries(defaults_tuner PRIVATE fuzzygeo_bench_support fuzzygeo_eval)
+
 # Issue 13b: the dense map on the SHREC'07 manifests, in process.
 add_library(fuzzygeo_dense_eval STATIC dense_eval.cc)
 target_link_libraries(fuzzygeo_dense_eval PUBLIC fuzzygeo_bench_support fuzzygeo_eval fuzzygeo_match)
