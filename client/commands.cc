@@ -143,8 +143,8 @@ absl::StatusOr<v1::IcOptions> IcToProto(const SigmaArgs& sigma, const std::strin
 
 }  // namespace
 
-std::string EffectiveMethodName(const DistanceArgs& a) {
-  return a.method.empty() ? std::string(DistanceMethodName(DistanceOptions().method)) : a.method;
+std::string EffectiveMethodName(const DistanceArgs& a, const DistanceOptions& defaults) {
+  return a.method.empty() ? std::string(DistanceMethodName(defaults.method)) : a.method;
 }
 
 absl::StatusOr<v1::ScoringOptions> ScoringToProto(const ScoringArgs& a) {

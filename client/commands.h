@@ -14,6 +14,7 @@
 
 #include "absl/status/statusor.h"
 #include "client/client.h"
+#include "core/geodesic/distance_solver.h"
 #include "fuzzygeo/v1/service.pb.h"
 
 namespace fuzzygeo::client {
@@ -143,8 +144,10 @@ int Beam(const GlobalArgs& g, const BeamArgs& a);
 // The scoring flags as the request message (shared by rank, beam and eval).
 absl::StatusOr<fuzzygeo::v1::ScoringOptions> ScoringToProto(const ScoringArgs& a);
 
-// The distance method a request with these flags uses ("heat" when unset): for messages.
-std::string EffectiveMethodName(const DistanceArgs& a);
+// The distance method a request with these flags uses (`defaults.method` when unset): for
+// messages.
+std::string EffectiveMethodName(const DistanceArgs& a,
+                                const fuzzygeo::DistanceOptions& defaults = {});
 
 }  // namespace fuzzygeo::client
 

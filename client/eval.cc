@@ -21,6 +21,7 @@
 #include "core/eval/report_viewer.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/ic/intersection_configuration.h"
+#include "core/pipeline/scoring_options.h"
 
 namespace fuzzygeo::client {
 namespace {
@@ -146,9 +147,10 @@ class RpcEvalBackend final : public EvalBackend {
 
 // One line naming every setting in effect, unset flags shown with core's defaults.
 std::string SettingsLine(const ScoringArgs& s) {
-  const DistanceOptions distance;
-  const IcOptions ic;
-  const std::string method = EffectiveMethodName(s.distance);
+  const ScoringOptions defaults;  // what the server fills in for an unset field
+  const DistanceOptions& distance = defaults.distance;
+  const IcOptions& ic = defaults.ic;
+  const std::string method = EffectiveMethodName(s.distance, distance);
   std::string spectral;
   if (method == "diffusion" || method == "biharmonic") {
     spectral = absl::StrCat(

@@ -39,8 +39,10 @@ std::string WithDefault(const std::string& help, const T& value) {
   return absl::StrCat(help, " (default ", value, ")");
 }
 
-std::string SigmaDefault() {
-  const fuzzygeo::Sigma s = IcOptions().sigma;
+// `ic` holds the defaults the verb gets: IcOptions' own (the paper's) for `fuzzy` and `ic`,
+// ScoringOptions().ic (cross-validated) for the scoring verbs.
+std::string SigmaDefault(const IcOptions& ic) {
+  const fuzzygeo::Sigma s = ic.sigma;
   return s.kind == fuzzygeo::Sigma::Kind::kAbsolute
              ? absl::StrCat("unset: an absolute sigma of ", s.value)
              : absl::StrCat(s.value);
@@ -64,10 +66,11 @@ void AddMethodParameters(CLI::App* cmd, DistanceArgs* d) {
                               defaults.diffusion_time_factor));
 }
 
-void AddDistance(CLI::App* cmd, DistanceArgs* d) {
+void AddDistance(CLI::App* cmd, DistanceArgs* d,
+                 const DistanceOptions& defaults = DistanceOptions()) {
   cmd->add_option("--method", d->method,
                   WithDefault("distance: dijkstra, heat, diffusion or biharmonic",
-                              fuzzygeo::DistanceMethodName(DistanceOptions().method)));
+                              fuzzygeo::DistanceMethodName(defaults.method)));
   AddMethodParameters(cmd, d);
 }
 
@@ -87,16 +90,16 @@ void AddHks(CLI::App* cmd, ScoringArgs* s) {
                   WithDefault("HKS descriptor: Laplace-Beltrami eigenpairs", hks.num_eigenpairs));
 }
 
-void AddSigma(CLI::App* cmd, SigmaArgs* s) {
+void AddSigma(CLI::App* cmd, SigmaArgs* s, const IcOptions& defaults = IcOptions()) {
   cmd->add_option("--sigma", s->sigma, "absolute sigma of Eq. 1, in mesh units");
   cmd->add_option("--sigma-fraction", s->sigma_fraction,
                   "sigma as a fraction of the point set's geodesic diameter (default " +
-                      SigmaDefault() + ")");
+                      SigmaDefault(defaults) + ")");
 }
 
 // The IC's p-norm, weighting and normalization (Definition 4.2 and beyond).
-void AddIcNorm(CLI::App* cmd, std::string* p, std::string* weighting, std::string* normalize) {
-  const IcOptions ic;
+void AddIcNorm(CLI::App* cmd, std::string* p, std::string* weighting, std::string* normalize,
+               const IcOptions& ic = IcOptions()) {
   cmd->add_option("--p", *p, WithDefault("IC p-norm: a number >= 1 or inf", ic.p));
   cmd->add_option("--weighting", *weighting,
                   WithDefault("IC weighting: area or vertex", fuzzygeo::IcWeightingName(ic.weighting)));
@@ -108,11 +111,12 @@ void AddIcNorm(CLI::App* cmd, std::string* p, std::string* weighting, std::strin
 void AddScoring(CLI::App* cmd, ScoringArgs* s) {
   cmd->add_option("--scorer", s->scorer,
                   WithDefault("icd or gdd", fuzzygeo::ScorerKindName(ScoringOptions().scorer)));
-  AddSigma(cmd, &s->sigma);
-  AddIcNorm(cmd, &s->p, &s->weighting, &s->normalize);
+  const ScoringOptions defaults;
+  AddSigma(cmd, &s->sigma, defaults.ic);
+  AddIcNorm(cmd, &s->p, &s->weighting, &s->normalize, defaults.ic);
   cmd->add_flag("--gdd-normalize", s->gdd_normalize,
                 "GDD: divide distances by each mesh's point-set diameter");
-  AddDistance(cmd, &s->distance);
+  AddDistance(cmd, &s->distance, defaults.distance);
   AddHks(cmd, s);
 }
 
@@ -289,24 +293,27 @@ int main(int argc, char** argv) {
   eval->add_option("--jobs", ea.jobs, "requests in flight")->capture_default_str();
   std::string preset;
   eval->add_option("--preset", preset,
-                   "paper: Dijkstra, sigma 10%, p = 1, no normalization (the paper's settings); "
-                   "tuned: heat, sigma 5%, p = 4, cosine normalization. Flags given explicitly "
-                   "override the preset.");
+                   "paper: Dijkstra, sigma 10%, p = 1, area weights, no normalization (the "
+                   "paper's settings); tuned: heat, sigma 5%, p = 4, area weights, cosine "
+                   "normalization (the cross-validated defaults: the same as no preset). Flags "
+                   "given explicitly override the preset.");
   CLI::Option* sigma_opt = eval->add_option("--sigma", ea.scoring.sigma.sigma,
                                             "absolute sigma of Eq. 1, in mesh units");
   CLI::Option* fraction_opt =
       eval->add_option("--sigma-fraction", ea.scoring.sigma.sigma_fraction,
                        "sigma as a fraction of the point set's geodesic diameter (default " +
-                           SigmaDefault() + ")");
-  AddIcNorm(eval, &ea.scoring.p, &ea.scoring.weighting, &ea.scoring.normalize);
+                           SigmaDefault(ScoringOptions().ic) + ")");
+  AddIcNorm(eval, &ea.scoring.p, &ea.scoring.weighting, &ea.scoring.normalize,
+            ScoringOptions().ic);
   CLI::Option* p_opt = eval->get_option("--p");
   CLI::Option* normalize_opt = eval->get_option("--normalize");
+  CLI::Option* weighting_opt = eval->get_option("--weighting");
   eval->add_flag("--gdd-normalize,!--gdd-raw", ea.scoring.gdd_normalize,
                  "GDD on distances divided by each mesh's point-set diameter (default on)");
   CLI::Option* method_opt =
       eval->add_option("--method", ea.scoring.distance.method,
                        WithDefault("distance: dijkstra, heat, diffusion or biharmonic",
-                                   fuzzygeo::DistanceMethodName(DistanceOptions().method)));
+                                   fuzzygeo::DistanceMethodName(ScoringOptions().distance.method)));
   AddMethodParameters(eval, &ea.scoring.distance);
   AddHks(eval, &ea.scoring);
   eval->add_option("--prune-from", ea.prune_from,
@@ -334,6 +341,8 @@ int main(int argc, char** argv) {
       }
       if (p_opt->count() == 0) ea.scoring.p = paper ? "1" : "4";
       if (normalize_opt->count() == 0) ea.scoring.normalize = paper ? "none" : "cosine";
+      // Spelled out, so that a preset means the same whatever the defaults become.
+      if (weighting_opt->count() == 0) ea.scoring.weighting = "area";
     }
     code = Eval(g, ea);
   });

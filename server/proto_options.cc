@@ -36,9 +36,9 @@ absl::Status CheckEigenpairs(absl::string_view field, int value, int max_eigenpa
 }
 
 absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p, int max_eigenpairs,
-                                          absl::string_view field) {
-  const DistanceOptions defaults;
-  DistanceOptions o;
+                                          absl::string_view field,
+                                          const DistanceOptions& defaults) {
+  DistanceOptions o = defaults;
   switch (p.method()) {
     case v1::DISTANCE_METHOD_UNSPECIFIED: break;
     case v1::DISTANCE_METHOD_HEAT: o.method = DistanceMethod::kHeat; break;
@@ -128,8 +128,9 @@ Sigma FromProto(const v1::Sigma& p, const Sigma& fallback) {
   }
 }
 
-absl::StatusOr<IcOptions> FromProto(const v1::IcOptions& p, absl::string_view field) {
-  IcOptions o;
+absl::StatusOr<IcOptions> FromProto(const v1::IcOptions& p, absl::string_view field,
+                                     const IcOptions& defaults) {
+  IcOptions o = defaults;
   if (absl::Status s = CheckSigma(p.sigma(), absl::StrCat(field, ".sigma")); !s.ok()) return s;
   o.sigma = FromProto(p.sigma(), o.sigma);
   if (p.p_norm_infinity()) {
@@ -191,7 +192,7 @@ absl::StatusOr<HksDescriptorOptions> FromProto(const v1::HksDescriptorOptions& p
 absl::StatusOr<ScoringOptions> FromProto(const v1::ScoringOptions& p, int max_eigenpairs) {
   ScoringOptions o;
   absl::StatusOr<DistanceOptions> distance =
-      FromProto(p.distance(), max_eigenpairs, "scoring.distance");
+      FromProto(p.distance(), max_eigenpairs, "scoring.distance", o.distance);
   if (!distance.ok()) return distance.status();
   o.distance = *distance;
   switch (p.scorer()) {
@@ -212,7 +213,7 @@ absl::StatusOr<ScoringOptions> FromProto(const v1::ScoringOptions& p, int max_ei
                                             : GddNormalization::kNone;
     return o;
   }
-  absl::StatusOr<IcOptions> ic = FromProto(p.ic(), "scoring.ic");
+  absl::StatusOr<IcOptions> ic = FromProto(p.ic(), "scoring.ic", o.ic);
   if (!ic.ok()) return ic.status();
   o.ic = *ic;
   o.hks_weight = p.hks_weight();

@@ -26,9 +26,11 @@ namespace v1 = ::fuzzygeo::v1;
 // more), RESOURCE_EXHAUSTED above the server's --max-eigenpairs.
 absl::Status CheckEigenpairs(absl::string_view field, int value, int max_eigenpairs);
 
-// `field` is the message's path in the request ("distance", "scoring.distance").
+// `field` is the message's path in the request ("distance", "scoring.distance"); unset fields
+// take `defaults` (ScoringOptions().distance for a scoring request).
 absl::StatusOr<DistanceOptions> FromProto(const v1::DistanceOptions& p, int max_eigenpairs,
-                                          absl::string_view field = "distance");
+                                          absl::string_view field = "distance",
+                                          const DistanceOptions& defaults = DistanceOptions());
 // INVALID_ARGUMENT naming "<field>.absolute" or "<field>.fraction_of_diameter" and the value
 // unless it is positive and finite; unset is fine (the default). Checked before any
 // computation, so that a bad sigma fails at once and under the proto's name.
@@ -40,11 +42,15 @@ absl::Status CheckDistinctVertexIds(const google::protobuf::RepeatedField<int32_
                                     absl::string_view field);
 // Unset: `fallback` (IC's default sigma).
 Sigma FromProto(const v1::Sigma& p, const Sigma& fallback = IcOptions().sigma);
-absl::StatusOr<IcOptions> FromProto(const v1::IcOptions& p, absl::string_view field = "ic");
+// Unset fields take `defaults`: IcOptions' own (the paper's) for GetIntersectionConfiguration,
+// ScoringOptions().ic (the cross-validated scoring defaults) for a scoring request.
+absl::StatusOr<IcOptions> FromProto(const v1::IcOptions& p, absl::string_view field = "ic",
+                                    const IcOptions& defaults = IcOptions());
 absl::StatusOr<HksDescriptorOptions> FromProto(const v1::HksDescriptorOptions& p,
                                                int max_eigenpairs,
                                                absl::string_view field = "scoring.hks");
-// The options of the scorer chosen (another scorer's options are not read).
+// The options of the scorer chosen (another scorer's options are not read); unset fields take
+// a default-constructed ScoringOptions' values.
 absl::StatusOr<ScoringOptions> FromProto(const v1::ScoringOptions& p, int max_eigenpairs);
 
 void ToProto(const MeshStats& s, v1::MeshStats* p);

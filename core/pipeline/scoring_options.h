@@ -6,6 +6,16 @@
 // Its field defaults are THE defaults: the server fills every unset request field from a
 // default-constructed ScoringOptions (server/proto_options.h) and the CLI prints its help
 // from it, so a default is spelled only here and in the options structs it holds.
+//
+// The scoring defaults are not the paper's (Dijkstra, sigma 10%, p = 1, no normalisation: the
+// CLI's `--preset paper`) nor IcOptions' own (the paper's Definition 4.2, used by the IC and
+// fuzzy-geodesic verbs): they were chosen by leave-one-category-out cross-validation over
+// distance {heat, dijkstra} x sigma {2, 5, 10%} x p {1, 2, 4} x normalisation {none, cosine} on
+// the SHREC'07 permutation manifests (octopus, human, ant, hand), maximising the mean over
+// categories of the fraction of pairs whose first k permutations are the k correct ones
+// (bench/defaults_tuner; README "Results"). The folds disagree (without the octopus p = 1
+// wins, without the human sigma = 2%), so this is the setting best on all four: heat, 5%,
+// p = 4, cosine; its held-out estimate is 75.4% against 89.0% in-sample.
 #ifndef FUZZYGEO_CORE_PIPELINE_SCORING_OPTIONS_H_
 #define FUZZYGEO_CORE_PIPELINE_SCORING_OPTIONS_H_
 
@@ -30,8 +40,12 @@ absl::string_view ScorerKindName(ScorerKind kind);
 
 struct ScoringOptions {
   ScorerKind scorer = ScorerKind::kIcd;
-  DistanceOptions distance;  // the metric of both meshes
-  IcOptions ic;              // ICD only: sigma, p, weighting, normalization
+  DistanceOptions distance = {.method = DistanceMethod::kHeat};  // the metric of both meshes
+  // ICD only: sigma, p, weighting, normalization (cross-validated, see above).
+  IcOptions ic = {.p = 4.0,
+                  .weighting = IcWeighting::kAreaNormalized,
+                  .sigma = Sigma::FractionOfDiameter(0.05),
+                  .normalization = IcNormalization::kCosine};
   GddOptions gdd;            // GDD only
   // ICD only, beyond the paper: score = ICD + lambda * m^3 * sum_i d_HKS(s_i, h(s_i))
   // (core/ic/unary_term_scorer.h, core/features/hks_descriptor.h); lambda is per ICD term,

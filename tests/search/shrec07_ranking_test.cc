@@ -167,6 +167,26 @@ TEST_F(Shrec07OctopusTest, OneNormReproducesTheBaseline) {
   EXPECT_EQ(st.identity_in_16, 146);
 }
 
+// The default ScoringOptions (what a request with no scoring options gets; chosen by
+// bench/defaults_tuner) against ground truth: all 16 correct maps first in 136 of the 171 pairs
+// (0.795, the README's "defaults" column), where the defaults before the cross-validation
+// (heat, the paper's sigma 10% and p = 1, no normalisation) managed 43 (0.251).
+TEST_F(Shrec07OctopusTest, TheDefaultScoringRanksAsTheReadmeSays) {
+  FUZZYGEO_REQUIRE_SHREC07();
+  Category& c = *category_;
+  const ScoringOptions defaults;
+  const PairStats st = RankAllPairs(c, defaults, /*expect_identity_in_16=*/true);
+  Print("octopus-tips, ScoringOptions()", st);
+  EXPECT_EQ(st.pairs, 171);
+  EXPECT_EQ(st.first_correct, 171);
+  EXPECT_EQ(st.all_in_k, 136);
+  ScoringOptions before = defaults;
+  before.ic = IcOptions();  // the paper's IC: sigma 10%, p = 1, area weights, no normalisation
+  const PairStats old = RankAllPairs(c, before, /*expect_identity_in_16=*/false);
+  Print("octopus-tips, heat with the paper's IC", old);
+  EXPECT_EQ(old.all_in_k, 43);
+}
+
 // Real point sets for m = 5 (human), 6 (hand), 8 (octopus), 9 (ant): ICD with p = 1 and
 // p = infinity, GDD normalised.
 TEST(Shrec07RankingTest, ExactEqualsExhaustiveOnRealPairs) {
