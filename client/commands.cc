@@ -24,6 +24,7 @@
 #include "core/io/correspondence_picture.h"
 #include "core/io/field_io.h"
 #include "core/features/feature_points.h"
+#include "core/match/dense_picture.h"
 #include "core/mesh/mesh_data.h"
 #include "core/util/file_util.h"
 #include "core/mesh/mesh_hash.h"
@@ -727,7 +728,7 @@ int Match(const GlobalArgs& g, const MatchArgs& a) {
     if (a.extra_target_features >= 0) request.set_extra_target_features(a.extra_target_features);
     request.set_alternative_margin(a.alternative_margin);
     if (a.max_alternatives >= 0) request.set_max_alternatives(a.max_alternatives);
-    request.set_dense(!a.dense.empty() || !a.html.empty());
+    request.set_dense(!a.dense.empty() || !a.html.empty() || !a.picture.empty());
     absl::StatusOr<ShapeMatch> match = client.MatchShapes(request);
     if (!match.ok()) return match.status();
     const v1::MatchShapesResponse& r = match->response;
@@ -743,7 +744,7 @@ int Match(const GlobalArgs& g, const MatchArgs& a) {
         return s;
       }
     }
-    if (!a.html.empty()) {
+    if (!a.html.empty() || !a.picture.empty()) {
       absl::StatusOr<Mesh> ma = GeometryOf(client, a.source, *source);
       if (!ma.ok()) return ma.status();
       absl::StatusOr<Mesh> mb = GeometryOf(client, a.target, *target);
@@ -754,11 +755,24 @@ int Match(const GlobalArgs& g, const MatchArgs& a) {
         images.push_back(m.target_vertex_id());
       }
       const std::vector<VertexId> dense_map(match->dense_map.begin(), match->dense_map.end());
-      absl::StatusOr<std::string> page = EncodeCorrespondencePage(
-          *ma, DisplayName(a.source), *mb, DisplayName(a.target), dense_map,
-          NumberedMatches(sources, images), absl::StrFormat("score %.8g", r.best().score()));
-      if (!page.ok()) return page.status();
-      if (absl::Status s = WriteFileAtomically(a.html, *page); !s.ok()) return s;
+      if (!a.html.empty()) {
+        absl::StatusOr<std::string> page = EncodeCorrespondencePage(
+            *ma, DisplayName(a.source), *mb, DisplayName(a.target), dense_map,
+            NumberedMatches(sources, images), absl::StrFormat("score %.8g", r.best().score()));
+        if (!page.ok()) return page.status();
+        if (absl::Status s = WriteFileAtomically(a.html, *page); !s.ok()) return s;
+      }
+      if (!a.picture.empty()) {
+        // The dense-map picture of core/match/dense_picture.h: the source coloured by its
+        // coordinates, the target by the colours the map carries over, the matches marked.
+        absl::StatusOr<std::shared_ptr<const MeshData>> da = PrepareMesh(*std::move(ma));
+        if (!da.ok()) return da.status();
+        absl::StatusOr<std::shared_ptr<const MeshData>> db = PrepareMesh(*std::move(mb));
+        if (!db.ok()) return db.status();
+        absl::StatusOr<std::string> ply = EncodeDenseMapPly(**da, **db, dense_map, sources, images);
+        if (!ply.ok()) return ply.status();
+        if (absl::Status s = WriteFileAtomically(a.picture, *ply); !s.ok()) return s;
+      }
     }
     const v1::MatchStageSeconds& sec = r.seconds();
     JsonWriter& j = out.json;
@@ -781,6 +795,7 @@ int Match(const GlobalArgs& g, const MatchArgs& a) {
         r.cache_misses()).EndObject();
     if (!a.dense.empty()) j.Key("dense").String(a.dense);
     if (!a.html.empty()) j.Key("html").String(a.html);
+    if (!a.picture.empty()) j.Key("picture").String(a.picture);
     j.EndObject();
 
     std::string& t = out.text;
@@ -804,6 +819,7 @@ int Match(const GlobalArgs& g, const MatchArgs& a) {
                           sec.total(), r.cache_hits(), r.cache_misses());
     if (!a.dense.empty()) absl::StrAppend(&t, "wrote ", a.dense, "\n");
     if (!a.html.empty()) absl::StrAppend(&t, "wrote ", a.html, "\n");
+    if (!a.picture.empty()) absl::StrAppend(&t, "wrote ", a.picture, "\n");
     return absl::OkStatus();
   });
 }

@@ -66,6 +66,7 @@ struct MatchArgs {
   int max_alternatives = -1;               // -1: unset
   std::string dense;  // optional: the dense map as .npy / .csv (columns target, confidence)
   std::string html;   // optional: the viewer page (matches numbered, dense map as colours)
+  std::string picture;  // optional: both meshes in one PLY, coloured by the dense map
 };
 int Match(const GlobalArgs& g, const MatchArgs& a);
 

@@ -212,6 +212,10 @@ int main(int argc, char** argv) {
   match->add_option("--html", ma.html,
                     "write a viewer page: both meshes side by side, the matches numbered, the "
                     "dense map as transferred colours (asks for the dense map)");
+  match->add_option("--picture", ma.picture,
+                    "write both meshes side by side in one PLY: the source coloured by its "
+                    "coordinates, the target by the colours the dense map carries over, the "
+                    "sparse matches marked (asks for the dense map)");
   match->callback([&] { code = Match(g, ma); });
 
   DistancesArgs da;

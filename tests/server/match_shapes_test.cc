@@ -7,14 +7,18 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
+#include <cstdint>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "core/io/field_io.h"
+#include "core/io/vertex_painting.h"
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_io.h"
 #include "core/util/file_util.h"
@@ -24,6 +28,35 @@ namespace fuzzygeo::testing {
 namespace {
 
 using ::testing::HasSubstr;
+
+// The vertex colours of a PLY written by EncodeFieldPly (core/io/field_io.h): binary little
+// endian, per vertex float x, y, z, double value, uchar red, green, blue.
+struct PlyColors {
+  int vertices = 0, faces = 0;
+  std::vector<std::array<uint8_t, 3>> rgb;
+};
+PlyColors ReadPlyColors(const std::string& ply) {
+  PlyColors out;
+  const size_t header_end = ply.find("end_header\n");
+  EXPECT_NE(header_end, std::string::npos);
+  if (header_end == std::string::npos) return out;
+  const std::string header = ply.substr(0, header_end);
+  EXPECT_THAT(header, HasSubstr("format binary_little_endian 1.0"));
+  EXPECT_THAT(header, HasSubstr("property double value\nproperty uchar red\nproperty uchar "
+                                "green\nproperty uchar blue\nelement face"));
+  out.vertices = std::stoi(header.substr(header.find("element vertex ") + 15));
+  out.faces = std::stoi(header.substr(header.find("element face ") + 13));
+  constexpr size_t kRecord = 3 * 4 + 8 + 3;
+  const size_t body = header_end + 11;
+  EXPECT_EQ(ply.size(), body + kRecord * out.vertices + 13 * static_cast<size_t>(out.faces));
+  if (ply.size() < body + kRecord * out.vertices) return out;
+  for (int v = 0; v < out.vertices; ++v) {
+    const char* c = ply.data() + body + kRecord * v + 20;
+    out.rgb.push_back({static_cast<uint8_t>(c[0]), static_cast<uint8_t>(c[1]),
+                       static_cast<uint8_t>(c[2])});
+  }
+  return out;
+}
 
 std::string WriteMesh(const Mesh& m, const std::string& name) {
   const std::string path = MakeTempDir("mesh") + "/" + name;
@@ -130,6 +163,41 @@ TEST(MatchShapesServerTest, TheCliRecoversARigidlyMovedReindexedStar) {
   // 4 base64 characters per 3 bytes, 4 bytes per source vertex.
   EXPECT_EQ(view["dense"].get<std::string>().size(),
             4 * ((4 * static_cast<size_t>(star.mesh.num_vertices()) + 2) / 3));
+
+  // The picture: both meshes in one PLY (the source's vertices, then the target's), each match
+  // painted in its palette colour on both sides, and the rest of the target coloured by the
+  // source's colours carried over by the dense map (the permutation).
+  const std::string ply_path = MakeTempDir("picture") + "/match.ply";
+  const CommandResult pic =
+      RunCli({"--server", server.address(), "--json", "match", a, b, "--picture", ply_path});
+  ASSERT_EQ(pic.exit_code, 0) << pic.err;
+  const nlohmann::json p = nlohmann::json::parse(pic.out);
+  EXPECT_EQ(p["picture"], ply_path);
+  ASSERT_EQ(p["matches"], j["matches"]);
+  absl::StatusOr<std::string> ply = ReadFileBytes(ply_path);
+  ASSERT_TRUE(ply.ok()) << ply.status();
+  const PlyColors colors = ReadPlyColors(*ply);
+  const int n = star.mesh.num_vertices();
+  ASSERT_EQ(colors.vertices, 2 * n);
+  ASSERT_EQ(colors.faces, 2 * star.mesh.num_faces());
+  std::set<std::array<uint8_t, 3>> marks;
+  for (size_t i = 0; i < j["matches"].size(); ++i) {
+    const int s = j["matches"][i]["source"], t = j["matches"][i]["target"];
+    const Eigen::Matrix<uint8_t, 1, 3> c = PaletteColor(static_cast<int>(i));
+    const std::array<uint8_t, 3> mark = {c[0], c[1], c[2]};
+    marks.insert(mark);
+    EXPECT_EQ(colors.rgb[s], mark) << "match " << i << " on the source";
+    EXPECT_EQ(colors.rgb[n + t], mark) << "match " << i << " on the target";
+  }
+  // Away from the marks each target vertex wears the colour of its preimage.
+  int carried = 0, unmarked = 0;
+  for (int v = 0; v < n; ++v) {
+    if (marks.count(colors.rgb[v]) > 0 || marks.count(colors.rgb[n + perm[v]]) > 0) continue;
+    ++unmarked;
+    carried += colors.rgb[n + perm[v]] == colors.rgb[v];
+  }
+  EXPECT_GT(unmarked, n / 2);
+  EXPECT_GE(carried, 0.99 * unmarked);
 }
 
 TEST(MatchShapesServerTest, TooFewFeaturesIsAFailedPreconditionWithTheCount) {
