@@ -8,8 +8,8 @@
 //               [dense-map options: --init=geodesic|fmap --k_start= --k_end= --k_step=
 //                --weight= --samples= --commutativity= --pin= --max_distortion= --min_matches=]
 //
-// --sparse: the sparse input. gt = the manifest's points (ground truth); standin = today's
-// eval --auto pipeline (dense_eval.h); dir:PATH = 13a's dump, PATH/<manifest>/<a>-<b>.txt with
+// --sparse: the sparse input. gt = the manifest's points (ground truth); standin = the former
+// `eval --auto` pipeline (dense_eval.h); dir:PATH = 13a's dump, PATH/<manifest>/<a>-<b>.txt with
 // "source target confidence" lines (full-resolution ids) or "# failed: reason".
 // --grid runs every combination of the listed option values on the same sparse inputs and
 // prints, besides each table, a leave-one-manifest-out cross-validation of the settings;

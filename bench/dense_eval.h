@@ -62,7 +62,7 @@ absl::StatusOr<Eigen::MatrixXd> PointDistances(DenseEvalMesh& mesh,
 void GroundTruthSparse(const Manifest& manifest, const DenseEvalMesh& a, const DenseEvalMesh& b,
                        std::vector<VertexId>* source, std::vector<VertexId>* target);
 
-// A stand-in for the automatic sparse correspondence (13a's stage) until it lands: today's
+// A stand-in for the automatic sparse correspondence (13a's stage) until it landed: the former
 // `eval --auto` pipeline on the meshes the dense map runs on — the m most persistent HKS
 // maxima on A (m = the manifest's point count) into m' on B (the beam manifest's target count,
 // else m + 2) by beam search (prune from level 5, the paper's width) under ICD with the `tuned`

@@ -1,5 +1,6 @@
 // `fuzzygeo eval`: the evaluation library (core/eval/manifest_eval.h) with the service as its
-// backend — every ranking, beam search, feature detection and distance field is an RPC.
+// backend — every ranking, beam search, match (MatchShapes, --auto) and distance field is an
+// RPC.
 #include "client/eval.h"
 
 #include <unistd.h>
@@ -41,7 +42,7 @@ std::string DefaultDataRoot() {
 // Progress on stderr, only when it is a terminal.
 void PrintProgress(const std::string& label, int done, int total) {
   if (!::isatty(STDERR_FILENO)) return;
-  std::fprintf(stderr, "\r%s: %d/%d pairs%s", label.c_str(), done, total,
+  std::fprintf(stderr, "\r%s: %d/%d%s", label.c_str(), done, total,
                done == total ? "\n" : "");
   std::fflush(stderr);
 }
@@ -99,33 +100,29 @@ class RpcEvalBackend final : public EvalBackend {
     return std::optional<ScoredMap>(std::move(best));
   }
 
-  absl::StatusOr<std::vector<VertexId>> FeaturePoints(const EvalMesh& mesh, int count) override {
-    v1::DetectFeaturesRequest request;
-    request.set_mesh_id(mesh.handle);
-    request.set_count(count);
-    absl::StatusOr<DetectedFeatures> f = client_->DetectFeatures(request);
-    if (!f.ok()) return f.status();
-    std::vector<VertexId> vertices;
-    for (const v1::FeaturePoint& p : f->response.features()) vertices.push_back(p.vertex_id());
-    return vertices;
-  }
-
-  absl::StatusOr<Eigen::MatrixXd> DistancesToLandmarks(
-      absl::string_view scorer, const EvalMesh& mesh,
-      absl::Span<const VertexId> sources) override {
-    v1::GetDistanceFieldsRequest request;
-    request.set_mesh_id(mesh.handle);
-    request.mutable_source_vertex_ids()->Add(sources.begin(), sources.end());
-    *request.mutable_distance() = scorers_.at(std::string(scorer)).distance();
-    absl::StatusOr<Eigen::MatrixXd> fields = client_->GetDistanceFields(request);
-    if (!fields.ok()) return fields.status();
-    Eigen::MatrixXd out(fields->cols(), static_cast<Eigen::Index>(mesh.landmarks.size()));
-    for (Eigen::Index i = 0; i < fields->cols(); ++i) {
-      for (size_t k = 0; k < mesh.landmarks.size(); ++k) {
-        out(i, k) = (*fields)(mesh.landmarks[k], i);
-      }
+  // MatchShapes with the dense map, every other option the server's default.
+  absl::StatusOr<PairCorrespondence> MatchShapes(const EvalMesh& a, const EvalMesh& b) override {
+    v1::MatchShapesRequest request;
+    request.set_source_mesh_id(a.handle);
+    request.set_target_mesh_id(b.handle);
+    request.set_dense(true);
+    absl::StatusOr<ShapeMatch> match = client_->MatchShapes(request);
+    if (!match.ok()) return match.status();
+    PairCorrespondence out;
+    out.dense.assign(match->dense_map.begin(), match->dense_map.end());
+    for (const v1::VertexMatch& m : match->response.best().matches()) {
+      out.sparse_source.push_back(m.source_vertex_id());
+      out.sparse_target.push_back(m.target_vertex_id());
     }
     return out;
+  }
+
+  // Distance fields from the landmarks with the default DistanceOptions (the heat method).
+  absl::StatusOr<Eigen::MatrixXd> LandmarkDistanceFields(const EvalMesh& mesh) override {
+    v1::GetDistanceFieldsRequest request;
+    request.set_mesh_id(mesh.handle);
+    request.mutable_source_vertex_ids()->Add(mesh.landmarks.begin(), mesh.landmarks.end());
+    return client_->GetDistanceFields(request);
   }
 
   absl::StatusOr<double> SurfaceArea(const EvalMesh& mesh) override {
@@ -211,8 +208,6 @@ int Eval(const GlobalArgs& g, const EvalArgs& a) {
   options.beam.prune_from_level = a.prune_from;
   options.beam.beam_width = a.beam_width;
   options.automatic = a.automatic;
-  options.auto_m = a.auto_m;
-  options.auto_m_target = a.auto_m_target;
   options.progress = PrintProgress;
   FuzzyGeoClient client(g.server, [&] {
     ClientOptions o;
@@ -235,7 +230,10 @@ int Eval(const GlobalArgs& g, const EvalArgs& a) {
   }
   const double total = std::chrono::duration<double>(Clock::now() - start_all).count();
 
-  const std::string settings = SettingsLine(a.scoring);
+  const std::string settings =
+      a.automatic ? "automatic: MatchShapes with the server's defaults (sparse correspondence + "
+                    "dense map); ground truth: heat-method geodesics from the landmarks"
+                  : SettingsLine(a.scoring);
   if (!a.report_dir.empty()) {
     if (absl::Status s = WriteManifestReport(a.report_dir, results, total, settings); !s.ok()) {
       return Fail(s);

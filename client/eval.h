@@ -1,5 +1,6 @@
 // `fuzzygeo eval`: runs benchmark manifests through the server and reports the paper's
-// Figure 5 statistics (permutation manifests) or the Section 5.2 beam results.
+// Figure 5 statistics (permutation manifests) or the Section 5.2 beam results, or with --auto
+// the MatchShapes pipeline's correspondences scored by the benchmark protocol.
 #ifndef FUZZYGEO_CLIENT_EVAL_H_
 #define FUZZYGEO_CLIENT_EVAL_H_
 
@@ -21,11 +22,10 @@ struct EvalArgs {
   int prune_from = 0;                  // beam manifests; 0 = the paper's 5
   long beam_width = 0;                 // beam manifests; 0 = the paper's rule
   int max_pairs = 0;                   // 0 = every pair (a smaller number for quick runs)
-  // Automatic mode (the paper's pipeline): HKS feature points instead of landmarks, m on A into
-  // m' on B by beam search, scored by the correspondence benchmark's geodesic error.
+  // Automatic mode (issue 13): every pair matched by MatchShapes (sparse + dense map, the
+  // server's defaults; scoring flags do not apply), scored by the benchmark protocol of Blended
+  // Intrinsic Maps (core/eval/dense_benchmark.h).
   bool automatic = false;
-  int auto_m = 0;         // 0: the manifest's m
-  int auto_m_target = 0;  // 0: the manifest's m' (beam manifests) or m + 2
 };
 
 int Eval(const GlobalArgs& g, const EvalArgs& a);

@@ -314,11 +314,9 @@ int main(int argc, char** argv) {
   eval->add_option("--width", ea.beam_width, "beam manifests: nodes per level (0: the paper's rule)");
   eval->add_option("--max-pairs", ea.max_pairs, "only the first N pairs of each manifest (0: all)");
   eval->add_flag("--auto", ea.automatic,
-                 "automatic mode: HKS feature points instead of landmarks, beam search, "
-                 "benchmark geodesic errors");
-  eval->add_option("--auto-m", ea.auto_m, "automatic mode: feature points on A (0: the manifest's m)");
-  eval->add_option("--auto-m-target", ea.auto_m_target,
-                   "automatic mode: feature points on B (0: the manifest's m', or m + 2)");
+                 "automatic mode: every pair matched without landmarks by MatchShapes (sparse + "
+                 "dense map, the server's defaults), scored by the Blended Intrinsic Maps "
+                 "benchmark protocol (failed pairs count as error 1); scoring flags do not apply");
   eval->callback([&] {
     if (!preset.empty()) {
       if (preset != "paper" && preset != "tuned") {

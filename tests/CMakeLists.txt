@@ -35,6 +35,14 @@ fuzzygeo_test(util_test util/sparse_cholesky_test.cc)
 fuzzygeo_test(eval_stats_test eval/manifest_test.cc eval/figure5_test.cc
               eval/benchmark_error_test.cc eval/dense_benchmark_test.cc)
 target_link_libraries(eval_stats_test PRIVATE fuzzygeo_eval nlohmann_json::nlohmann_json)
+# Generated shapes with a known correspondence as a SHREC'07-shaped data folder (eval --auto).
+add_library(fuzzygeo_generated_benchmark STATIC eval/generated_benchmark.cc)
+target_include_directories(fuzzygeo_generated_benchmark PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(fuzzygeo_generated_benchmark PRIVATE ${FUZZYGEO_WARNINGS})
+target_link_libraries(fuzzygeo_generated_benchmark PUBLIC fuzzygeo_core)
+fuzzygeo_test(eval_auto_test eval/auto_eval_test.cc)
+target_link_libraries(eval_auto_test PRIVATE fuzzygeo_eval fuzzygeo_generated_benchmark
+                      nlohmann_json::nlohmann_json)
 
 if(TARGET fuzzygeo_server)
   add_library(fuzzygeo_server_test_support STATIC server/server_process.cc)
@@ -95,7 +103,7 @@ if(TARGET fuzzygeo_server)
   add_dependencies(integration_test fuzzygeo-server fuzzygeo)
   fuzzygeo_test(match_shapes_test server/match_shapes_test.cc)
   target_link_libraries(match_shapes_test PRIVATE fuzzygeo_server_test_support
-                        nlohmann_json::nlohmann_json)
+                        fuzzygeo_generated_benchmark nlohmann_json::nlohmann_json)
   add_dependencies(match_shapes_test fuzzygeo-server fuzzygeo)
   fuzzygeo_test(limits_test server/limits_test.cc)
   target_link_libraries(limits_test PRIVATE fuzzygeo_server_test_support fuzzygeo_proto)

@@ -1,6 +1,5 @@
 #include "core/eval/benchmark_error.h"
 
-#include <cmath>
 #include <numeric>
 
 #include "absl/strings/numbers.h"
@@ -36,23 +35,6 @@ absl::StatusOr<std::vector<int>> ReadSymmetryFlip(const std::string& path, int n
   absl::StatusOr<std::string> text = ReadFileBytes(path);
   if (!text.ok()) return text.status();
   return ParseSymmetryFlip(*text, num_landmarks, path);
-}
-
-MatchErrors BenchmarkErrors(const Eigen::MatrixXd& dist_a, const Eigen::MatrixXd& dist_b,
-                            double area_b, const std::vector<int>& flip) {
-  MatchErrors e;
-  const double scale = 1.0 / std::sqrt(area_b);
-  std::vector<double> flipped;
-  for (int i = 0; i < dist_a.rows(); ++i) {
-    Eigen::Index k;
-    dist_a.row(i).minCoeff(&k);
-    e.plain.push_back(dist_b(i, k) * scale);
-    flipped.push_back(dist_b(i, flip[k]) * scale);
-  }
-  const double plain_sum = std::accumulate(e.plain.begin(), e.plain.end(), 0.0);
-  const double flip_sum = std::accumulate(flipped.begin(), flipped.end(), 0.0);
-  e.symmetric = flip_sum < plain_sum ? flipped : e.plain;
-  return e;
 }
 
 std::vector<double> FractionWithin(const std::vector<double>& errors,

@@ -1,15 +1,11 @@
-// The correspondence benchmark's error measure (Kim, Lipman, Funkhouser 2011), used by the
-// automatic mode of `fuzzygeo eval`: for each matched pair (a, b), take the ground-truth
-// landmark nearest to a on A; the error is the geodesic distance on B from b to that landmark's
-// position on B, divided by sqrt(area of B). "Allowing the symmetric flip" also scores the
-// pair's matches against the flipped labelling and keeps the better of the two for the pair.
+// Pieces of the correspondence benchmark (Kim, Lipman, Funkhouser 2011) shared by its scorers
+// (core/eval/dense_benchmark.h): the category's symmetric flip of the landmarks, and the
+// fraction of errors within thresholds.
 #ifndef FUZZYGEO_CORE_EVAL_BENCHMARK_ERROR_H_
 #define FUZZYGEO_CORE_EVAL_BENCHMARK_ERROR_H_
 
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
@@ -23,16 +19,6 @@ namespace fuzzygeo {
 absl::StatusOr<std::vector<int>> ParseSymmetryFlip(absl::string_view text, int num_landmarks,
                                                    absl::string_view name);
 absl::StatusOr<std::vector<int>> ReadSymmetryFlip(const std::string& path, int num_landmarks);
-
-struct MatchErrors {
-  std::vector<double> plain;      // one per match, in units of sqrt(area of B)
-  std::vector<double> symmetric;  // the same under the better of {identity, flip} for the pair
-};
-
-// dist_a(i, k): geodesic distance on A from match i's point to landmark k (m x L);
-// dist_b(i, k): on B from match i's image to landmark k (m x L).
-MatchErrors BenchmarkErrors(const Eigen::MatrixXd& dist_a, const Eigen::MatrixXd& dist_b,
-                            double area_b, const std::vector<int>& flip);
 
 // Fraction of errors at or below each threshold.
 std::vector<double> FractionWithin(const std::vector<double>& errors,

@@ -3,7 +3,8 @@
 #include <algorithm>
 
 #include "absl/strings/str_cat.h"
-#include "core/features/feature_points.h"
+#include "core/match/dense_match.h"
+#include "core/match/sparse_correspondence.h"
 #include "core/mesh/mesh_io.h"
 #include "core/pipeline/scorer_factory.h"
 #include "core/search/beam_search.h"
@@ -91,37 +92,80 @@ absl::StatusOr<std::optional<ScoredMap>> InProcessEvalBackend::BestBeamMap(
   return std::optional<ScoredMap>(r->top.front());
 }
 
-absl::StatusOr<std::vector<VertexId>> InProcessEvalBackend::FeaturePoints(const EvalMesh& mesh,
-                                                                          int count) {
-  absl::StatusOr<std::shared_ptr<const MeshData>> m = Mesh(mesh.handle);
-  if (!m.ok()) return m.status();
-  absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> spectrum =
-      data_->Spectrum(*m, SpectrumOptions(), {});
-  if (!spectrum.ok()) return spectrum.status();
-  FeatureOptions fo;
-  fo.count = count;
-  absl::StatusOr<fuzzygeo::FeaturePoints> f = DetectFeaturePoints(**spectrum, fo);
-  if (!f.ok()) return f.status();
-  return f->vertices;
+struct InProcessEvalBackend::MatchMesh {
+  SparseShape shape;  // mesh, spectrum, solver, features
+  std::shared_ptr<const DenseMatchMesh> dense;
+};
+
+struct InProcessEvalBackend::MatchMeshSlot {
+  std::mutex mu;  // held while computing
+  bool done = false;
+  absl::StatusOr<std::shared_ptr<const MatchMesh>> value;
+};
+
+absl::StatusOr<std::shared_ptr<const InProcessEvalBackend::MatchMesh>>
+InProcessEvalBackend::PreparedForMatching(const std::string& handle) {
+  std::shared_ptr<MatchMeshSlot> slot;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    std::shared_ptr<MatchMeshSlot>& s = match_meshes_[handle];
+    if (s == nullptr) s = std::make_shared<MatchMeshSlot>();
+    slot = s;
+  }
+  std::lock_guard<std::mutex> lock(slot->mu);
+  if (slot->done) return slot->value;
+  slot->value = [&]() -> absl::StatusOr<std::shared_ptr<const MatchMesh>> {
+    absl::StatusOr<std::shared_ptr<const MeshData>> mesh = Mesh(handle);
+    if (!mesh.ok()) return mesh.status();
+    auto m = std::make_shared<MatchMesh>();
+    m->shape.mesh = *mesh;
+    if (absl::Status s =
+            PrepareSparseShape(SparseShapeOptions(), StopCondition(), &m->shape, nullptr, data_);
+        !s.ok()) {
+      return s;
+    }
+    absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> dense =
+        PrepareDenseMatchMesh(*mesh, DenseMatchMeshOptions());
+    if (!dense.ok()) return dense.status();
+    m->dense = *std::move(dense);
+    return std::shared_ptr<const MatchMesh>(std::move(m));
+  }();
+  slot->done = true;
+  return slot->value;
 }
 
-absl::StatusOr<Eigen::MatrixXd> InProcessEvalBackend::DistancesToLandmarks(
-    absl::string_view scorer, const EvalMesh& mesh, absl::Span<const VertexId> sources) {
-  absl::StatusOr<const ScoringOptions*> scoring = Scoring(scorer);
-  if (!scoring.ok()) return scoring.status();
+absl::StatusOr<PairCorrespondence> InProcessEvalBackend::MatchShapes(const EvalMesh& a,
+                                                                    const EvalMesh& b) {
+  absl::StatusOr<std::shared_ptr<const MatchMesh>> ma = PreparedForMatching(a.handle);
+  if (!ma.ok()) return absl::Status(ma.status().code(), absl::StrCat("source: ", ma.status().message()));
+  absl::StatusOr<std::shared_ptr<const MatchMesh>> mb = PreparedForMatching(b.handle);
+  if (!mb.ok()) return absl::Status(mb.status().code(), absl::StrCat("target: ", mb.status().message()));
+  const SparseShape& sa = (*ma)->shape;
+  const SparseShape& sb = (*mb)->shape;
+  absl::StatusOr<SparseCorrespondence> c =
+      MatchSparseFeatures(*sa.mesh, *sa.features, *sb.mesh, *sb.features, SparseMatchOptions());
+  if (!c.ok()) return c.status();
+  PairCorrespondence out;
+  std::vector<double> confidence;
+  for (const SparseMatch& m : c->best.matches) {
+    out.sparse_source.push_back(m.source);
+    out.sparse_target.push_back(m.target);
+    confidence.push_back(m.confidence);
+  }
+  absl::StatusOr<DenseMap> dense = MatchDense(*(*ma)->dense, *(*mb)->dense, out.sparse_source,
+                                              out.sparse_target, confidence, DenseMapOptions());
+  if (!dense.ok()) return dense.status();
+  out.dense = std::move(dense->target);
+  return out;
+}
+
+absl::StatusOr<Eigen::MatrixXd> InProcessEvalBackend::LandmarkDistanceFields(const EvalMesh& mesh) {
   absl::StatusOr<std::shared_ptr<const MeshData>> m = Mesh(mesh.handle);
   if (!m.ok()) return m.status();
   absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver =
-      data_->Solver(*m, (*scoring)->distance, {});
+      data_->Solver(*m, truth_distance_, {});
   if (!solver.ok()) return solver.status();
-  absl::StatusOr<Eigen::MatrixXd> fields = (*solver)->Distances(sources);
-  if (!fields.ok()) return fields.status();
-  Eigen::MatrixXd out(static_cast<Eigen::Index>(sources.size()),
-                      static_cast<Eigen::Index>(mesh.landmarks.size()));
-  for (Eigen::Index i = 0; i < out.rows(); ++i) {
-    for (Eigen::Index k = 0; k < out.cols(); ++k) out(i, k) = (*fields)(mesh.landmarks[k], i);
-  }
-  return out;
+  return (*solver)->Distances(mesh.landmarks);
 }
 
 absl::StatusOr<double> InProcessEvalBackend::SurfaceArea(const EvalMesh& mesh) {

@@ -1,8 +1,11 @@
 // An EvalBackend that computes in this process through core's pipeline (DerivedData +
-// MakeScorer + core/search), for benches, tests and tuning: the same figures the service
-// produces for `fuzzygeo eval`, without a server. Defaults follow the service's: top_k = the
-// number of correct maps, exact search, beam pruning from min(5, m). Each mesh file is read and
-// prepared once, whatever the number of evaluations.
+// MakeScorer + core/search, and core/match for the automatic mode), for benches, tests and
+// tuning: the same figures the service produces for `fuzzygeo eval`, without a server.
+// Defaults follow the service's: top_k = the number of correct maps, exact search, beam pruning
+// from min(5, m); MatchShapes as the RPC runs it (server/match_handlers.cc: core's default
+// SparseShapeOptions, SparseMatchOptions, DenseMatchMeshOptions and DenseMapOptions). Each mesh
+// file is read and prepared once, and each mesh's matching data computed once, whatever the
+// number of evaluations.
 #ifndef FUZZYGEO_CORE_EVAL_IN_PROCESS_BACKEND_H_
 #define FUZZYGEO_CORE_EVAL_IN_PROCESS_BACKEND_H_
 
@@ -12,6 +15,7 @@
 #include <string>
 
 #include "core/eval/manifest_eval.h"
+#include "core/geodesic/distance_solver.h"
 #include "core/pipeline/derived_data.h"
 #include "core/pipeline/scoring_options.h"
 
@@ -35,11 +39,13 @@ class InProcessEvalBackend final : public EvalBackend {
                                                        const EvalMesh& b,
                                                        absl::Span<const VertexId> b_points,
                                                        const EvalBeamSettings& beam) override;
-  absl::StatusOr<std::vector<VertexId>> FeaturePoints(const EvalMesh& mesh, int count) override;
-  absl::StatusOr<Eigen::MatrixXd> DistancesToLandmarks(
-      absl::string_view scorer, const EvalMesh& mesh,
-      absl::Span<const VertexId> sources) override;
+  absl::StatusOr<PairCorrespondence> MatchShapes(const EvalMesh& a, const EvalMesh& b) override;
+  absl::StatusOr<Eigen::MatrixXd> LandmarkDistanceFields(const EvalMesh& mesh) override;
   absl::StatusOr<double> SurfaceArea(const EvalMesh& mesh) override;
+
+  // The ground truth's metric (LandmarkDistanceFields); DistanceOptions{} (heat) unless set, as
+  // the RPC backend's. Tests on generated meshes may ask for another (not while running).
+  void SetTruthDistance(const DistanceOptions& options) { truth_distance_ = options; }
 
   // Adds or replaces a scorer's configuration (not while an evaluation runs).
   void SetScorer(const std::string& name, const ScoringOptions& options) {
@@ -50,13 +56,18 @@ class InProcessEvalBackend final : public EvalBackend {
   absl::StatusOr<std::shared_ptr<const MeshData>> Mesh(const std::string& handle) const;
 
  private:
+  struct MatchMesh;  // one mesh's sparse features and dense-map proxy
   absl::StatusOr<const ScoringOptions*> Scoring(absl::string_view scorer) const;
+  absl::StatusOr<std::shared_ptr<const MatchMesh>> PreparedForMatching(const std::string& handle);
 
   DerivedData* data_;
   std::map<std::string, ScoringOptions> scorers_;
+  DistanceOptions truth_distance_;
   mutable std::mutex mu_;
   std::map<std::string, std::shared_ptr<const MeshData>> meshes_;  // by handle (mesh id)
   std::map<std::string, std::string> handles_;  // by path: each file is read once
+  struct MatchMeshSlot;  // computed once per handle, other threads wait
+  std::map<std::string, std::shared_ptr<MatchMeshSlot>> match_meshes_;  // by handle
 };
 
 }  // namespace fuzzygeo

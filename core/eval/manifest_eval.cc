@@ -12,7 +12,6 @@
 #include "core/eval/benchmark_error.h"
 #include "core/eval/landmarks.h"
 #include "core/eval/svg_histogram.h"
-#include "core/search/beam_search.h"
 #include "core/util/file_util.h"
 #include "core/util/json_writer.h"
 #include "core/util/parallel_for.h"
@@ -22,7 +21,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::string AutoJson(const Manifest& m, const AutoManifestResult& r);
+std::string AutoPairsJson(const AutoManifestResult& r);
 
 // What the paper says for each category (Section 5.1 / 5.2), for the report.
 std::string PaperSays(const std::string& category) {
@@ -87,6 +86,12 @@ std::string BeamJson(const Manifest& m, const BeamManifestResult& r) {
 }
 
 std::string Pct(double x) { return absl::StrFormat("%.1f%%", 100 * x); }
+
+// Fractions of the errors within each of kDenseThresholds, "0.xxx / 0.xxx / 0.xxx".
+std::string Fractions(const std::vector<double>& errors) {
+  const std::vector<double> f = FractionWithin(errors, kDenseThresholds);
+  return absl::StrFormat("%.3f / %.3f / %.3f", f[0], f[1], f[2]);
+}
 
 absl::Status WriteReportFiles(const std::string& dir, const std::vector<ManifestResult>& results,
                          double total_seconds, const std::string& settings) {
@@ -189,31 +194,57 @@ absl::Status WriteReportFiles(const std::string& dir, const std::vector<Manifest
       return st;
     }
   }
-  std::string auto_md;
+  std::string auto_md, auto_failed;
+  std::vector<DenseManifestSummary> auto_summaries;
   for (const ManifestResult& mr : results) {
-    for (const AutoManifestResult& r : mr.automatic) {
-      const auto plain = FractionWithin(r.plain, kAutoErrorThresholds);
-      const auto sym = FractionWithin(r.symmetric, kAutoErrorThresholds);
-      absl::StrAppend(&auto_md, "| ", mr.manifest.name, " | ", absl::AsciiStrToUpper(r.scorer),
-                      " | ", r.m, " -> ", r.m_target, " | ", r.pairs, " | ", Pct(plain[0]), " / ",
-                      Pct(plain[1]), " / ", Pct(plain[2]), " | ", Pct(sym[0]), " / ", Pct(sym[1]),
-                      " / ", Pct(sym[2]), " |\n");
-      if (absl::Status st = WriteFileAtomically(
-              absl::StrCat(dir, "/", mr.manifest.name, "-auto-", r.scorer, ".json"),
-              AutoJson(mr.manifest, r) + "\n");
-          !st.ok()) {
-        return st;
-      }
+    if (!mr.automatic.has_value()) continue;
+    const AutoManifestResult& r = *mr.automatic;
+    const DenseManifestSummary& s = r.summary;
+    auto_summaries.push_back(s);
+    absl::StrAppend(&auto_md, "| ", s.name, " | ", s.pairs, " | ", s.failed_pairs.size(), " | ",
+                    Fractions(s.dense.plain), " | ", Fractions(s.dense.symmetric), " | ",
+                    Fractions(s.dense_landmarks.plain), " | ",
+                    Fractions(s.dense_landmarks.symmetric), " | ", Fractions(s.sparse.plain),
+                    " | ", Fractions(s.sparse.symmetric), " | ",
+                    absl::StrFormat("%.2f", s.seconds_per_pair), " |\n");
+    for (const std::string& f : s.failed_pairs) {
+      absl::StrAppend(&auto_failed, "- ", s.name, " ", f, "\n");
+    }
+    if (absl::Status st = WriteFileAtomically(
+            absl::StrCat(dir, "/", s.name, "-auto.json"),
+            absl::StrCat("{\"summary\": ", DenseManifestJson(s), ", \"pairs\": ",
+                         AutoPairsJson(r), "}\n"));
+        !st.ok()) {
+      return st;
+    }
+    if (absl::Status st =
+            WriteFileAtomically(absl::StrCat(dir, "/", s.name, "-auto-curves.svg"),
+                                DenseErrorCurvesSvg({s}, absl::StrCat(s.name, ", automatic")));
+        !st.ok()) {
+      return st;
     }
   }
   if (!auto_md.empty()) {
-    absl::StrAppend(&md,
-                    "\nAutomatic mode (feature points from HKS persistence, beam search): "
-                    "fraction of matches whose benchmark error (geodesic distance on B to the "
-                    "landmark nearest the source point, over sqrt(area of B)) is at most 0.05 / "
-                    "0.10 / 0.25, plain and allowing the symmetric flip.\n\n| manifest | scorer "
-                    "| m -> m' | pairs | plain | with flip |\n|---|---|---|---|---|---|\n",
-                    auto_md);
+    absl::StrAppend(
+        &md,
+        "\nAutomatic mode (MatchShapes with its defaults: sparse correspondence + dense map, no "
+        "landmarks), scored by the benchmark protocol of Blended Intrinsic Maps: fraction of "
+        "errors (geodesic distance on B from the image to the true point, over sqrt(area of B)) "
+        "within 0.05 / 0.10 / 0.25. Points: the manifest's points through the dense map, plain "
+        "and with the manifest's symmetry group; landmarks: every landmark, plain and with the "
+        "category's flip; sparse: each sparse match through its nearest manifest point. Every "
+        "pair counts; a failed pair counts with error 1. Error curves: "
+        "auto-error-curves.svg.\n\n| manifest | pairs | failed | points plain | points, group "
+        "| landmarks plain | landmarks, flip | sparse plain | sparse, group | s / pair "
+        "|\n|---|---|---|---|---|---|---|---|---|---|\n",
+        auto_md);
+    if (!auto_failed.empty()) absl::StrAppend(&md, "\nFailed pairs:\n\n", auto_failed);
+    if (absl::Status st = WriteFileAtomically(
+            dir + "/auto-error-curves.svg",
+            DenseErrorCurvesSvg(auto_summaries, "automatic mode (MatchShapes)"));
+        !st.ok()) {
+      return st;
+    }
   }
   if (!beam_md.empty()) {
     absl::StrAppend(&md,
@@ -234,18 +265,30 @@ absl::Status WriteReportFiles(const std::string& dir, const std::vector<Manifest
   return WriteFileAtomically(dir + "/summary.md", md);
 }
 
-std::string AutoJson(const Manifest& m, const AutoManifestResult& r) {
+// Per pair: the failure, or the mean errors and the symmetry chosen.
+std::string AutoPairsJson(const AutoManifestResult& r) {
+  auto mean = [](const std::vector<double>& v) {
+    double sum = 0;
+    for (double x : v) sum += x;
+    return v.empty() ? 0.0 : sum / v.size();
+  };
   JsonWriter j;
-  j.BeginObject().Key("name").String(m.name).Key("mode").String("automatic");
-  j.Key("scorer").String(r.scorer).Key("m").Int(r.m).Key("m_target").Int(r.m_target);
-  j.Key("pairs").Int(r.pairs).Key("matches").Int(static_cast<int64_t>(r.plain.size()));
-  j.Key("thresholds").DoubleArray(kAutoErrorThresholds);
-  j.Key("within_plain").DoubleArray(FractionWithin(r.plain, kAutoErrorThresholds));
-  j.Key("within_symmetric").DoubleArray(FractionWithin(r.symmetric, kAutoErrorThresholds));
-  j.Key("seconds").Double(r.seconds);
-  return j.EndObject().str();
+  j.BeginArray();
+  for (const AutoPairResult& p : r.pairs) {
+    j.BeginObject().Key("a").Int(p.a).Key("b").Int(p.b);
+    if (!p.failure.empty()) j.Key("failed").String(p.failure);
+    j.Key("sparse_matches").Int(p.sparse_matches);
+    j.Key("points_mean_plain").Double(mean(p.score.dense_plain));
+    j.Key("points_mean_symmetric").Double(mean(p.score.dense_symmetric));
+    j.Key("group_element").Int(p.score.dense_group_element);
+    j.Key("landmarks_mean_plain").Double(mean(p.score.landmarks_plain));
+    j.Key("landmarks_mean_symmetric").Double(mean(p.score.landmarks_symmetric));
+    j.Key("landmarks_flipped").Bool(p.score.landmarks_flipped);
+    j.Key("sparse_mean_symmetric").Double(mean(p.score.sparse_symmetric));
+    j.Key("seconds").Double(p.seconds).EndObject();
+  }
+  return j.EndArray().str();
 }
-
 
 // Serialises progress callbacks from worker threads.
 class Progress {
@@ -274,99 +317,88 @@ absl::Status PairError(const Manifest& m, int a, int b, const absl::Status& s) {
   return absl::Status(s.code(), absl::StrCat(m.name, " pair ", a, "-", b, ": ", s.message()));
 }
 
-// A mesh's feature points and their geodesic distances to every ground-truth landmark.
-struct AutoMesh {
-  std::vector<VertexId> features;  // most persistent first
-  Eigen::MatrixXd to_landmarks;    // #features x #landmarks
-  double area = 0;
-};
-
+// Every pair through the backend's MatchShapes, scored against the ground truth.
 absl::Status RunAutomatic(const Manifest& m, const std::string& shrec,
-                          std::map<int, EvalMesh>& meshes,
+                          const std::map<int, EvalMesh>& meshes,
                           const std::vector<std::pair<int, int>>& pairs, EvalBackend& backend,
                           const EvalOptions& options, ManifestResult* mr) {
-  const int mm = options.auto_m > 0 ? options.auto_m : m.m();
-  const int mt = options.auto_m_target > 0 ? options.auto_m_target
-                 : m.task == ManifestTask::kBeam ? static_cast<int>(m.target_points.size())
-                                                 : mm + 2;
-  if (mt < mm) {
-    return absl::InvalidArgumentError(absl::StrCat("--auto-m-target = ", mt,
-                                                   " must be at least --auto-m = ", mm));
-  }
   const int num_landmarks = static_cast<int>(meshes.begin()->second.landmarks.size());
+  for (const auto& [id, em] : meshes) {
+    if (static_cast<int>(em.landmarks.size()) != num_landmarks) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          m.name, ": mesh ", id, " has ", em.landmarks.size(), " landmarks, mesh ",
+          meshes.begin()->first, " has ", num_landmarks));
+    }
+  }
   absl::StatusOr<std::vector<int>> flip = ReadSymmetryFlip(
       absl::StrCat(shrec, "/gt/", Shrec07CategoryNumber(m.ids.front()), ".sym.info"),
       num_landmarks);
   if (!flip.ok()) return flip.status();
-  for (const std::string& scorer : options.scorers) {
-    std::map<int, AutoMesh> auto_meshes;
-    std::mutex mu;
-    Progress features_progress(options, absl::StrCat(m.name, ": feature points"),
-                               static_cast<int>(m.ids.size()));
-    absl::Status st = ParallelFor(static_cast<int>(m.ids.size()), options.jobs, [&](int i) -> absl::Status {
-      const EvalMesh& em = meshes.at(m.ids[i]);
-      AutoMesh am;
-      absl::StatusOr<std::vector<VertexId>> f = backend.FeaturePoints(em, mt);
-      if (f.ok() && f->empty()) f = absl::FailedPreconditionError("no feature points found");
-      absl::StatusOr<Eigen::MatrixXd> d =
-          f.ok() ? backend.DistancesToLandmarks(scorer, em, *f) : f.status();
-      absl::StatusOr<double> area = d.ok() ? backend.SurfaceArea(em) : d.status();
-      if (!area.ok()) {
-        return absl::Status(area.status().code(),
-                            absl::StrCat("mesh ", em.id, ": ", area.status().message()));
-      }
-      am.features = *std::move(f);
-      am.to_landmarks = *std::move(d);
-      am.area = *area;
-      features_progress.Step();
-      std::lock_guard<std::mutex> lock(mu);
-      auto_meshes[em.id] = std::move(am);
-      return absl::OkStatus();
-    });
-    if (!st.ok()) return st;
-    AutoManifestResult r;
-    r.scorer = scorer;
-    r.m = mm;
-    r.m_target = mt;
-    std::vector<MatchErrors> per_pair(pairs.size());
-    const auto start = Clock::now();
-    Progress progress(options, absl::StrCat(m.name, " auto ", scorer),
-                      static_cast<int>(pairs.size()));
-    st = ParallelFor(static_cast<int>(pairs.size()), options.jobs, [&](int i) -> absl::Status {
-      const auto [ia, ib] = pairs[i];
-      const AutoMesh& A = auto_meshes.at(ia);
-      const AutoMesh& B = auto_meshes.at(ib);
-      const int na = std::min<int>(mm, static_cast<int>(A.features.size()));
-      const int nb = std::min<int>(mt, static_cast<int>(B.features.size()));
-      if (na < 2 || nb < na) return absl::OkStatus();  // too few maxima on one of the meshes
-      EvalBeamSettings beam = options.beam;
-      if (beam.prune_from_level == 0) beam.prune_from_level = BeamOptions().prune_from_level;
-      beam.prune_from_level = std::min(beam.prune_from_level, na);
-      absl::StatusOr<std::optional<ScoredMap>> best = backend.BestBeamMap(
-          scorer, meshes.at(ia), absl::MakeConstSpan(A.features).first(na), meshes.at(ib),
-          absl::MakeConstSpan(B.features).first(nb), beam);
-      if (!best.ok()) return PairError(m, ia, ib, best.status());
-      if (!best->has_value()) return absl::OkStatus();
-      const std::vector<int>& map = (*best)->map;
-      Eigen::MatrixXd da(na, num_landmarks), db(na, num_landmarks);
-      for (int k = 0; k < na; ++k) {
-        da.row(k) = A.to_landmarks.row(k);
-        db.row(k) = B.to_landmarks.row(map[k]);
-      }
-      per_pair[i] = BenchmarkErrors(da, db, B.area, *flip);
-      progress.Step();
-      return absl::OkStatus();
-    });
-    if (!st.ok()) return st;
-    for (const MatchErrors& e : per_pair) {
-      if (e.plain.empty()) continue;
-      ++r.pairs;
-      r.plain.insert(r.plain.end(), e.plain.begin(), e.plain.end());
-      r.symmetric.insert(r.symmetric.end(), e.symmetric.begin(), e.symmetric.end());
+
+  // The ground truth of every mesh: distance fields from its landmarks and its area.
+  std::map<int, BenchmarkMesh> truth;
+  std::mutex mu;
+  Progress truth_progress(options, absl::StrCat(m.name, ": landmark distances"),
+                          static_cast<int>(m.ids.size()));
+  absl::Status st =
+      ParallelFor(static_cast<int>(m.ids.size()), options.jobs, [&](int i) -> absl::Status {
+        const EvalMesh& em = meshes.at(m.ids[i]);
+        BenchmarkMesh bm;
+        bm.landmarks = em.landmarks;
+        absl::StatusOr<Eigen::MatrixXd> fields = backend.LandmarkDistanceFields(em);
+        absl::StatusOr<double> area = fields.ok() ? backend.SurfaceArea(em) : fields.status();
+        if (!area.ok()) {
+          return absl::Status(area.status().code(),
+                              absl::StrCat("mesh ", em.id, ": ", area.status().message()));
+        }
+        bm.landmark_distances = *std::move(fields);
+        bm.surface_area = *area;
+        truth_progress.Step();
+        std::lock_guard<std::mutex> lock(mu);
+        truth[em.id] = std::move(bm);
+        return absl::OkStatus();
+      });
+  if (!st.ok()) return st;
+
+  AutoManifestResult r;
+  r.summary.name = m.name;
+  r.summary.mode = "automatic";
+  r.pairs.resize(pairs.size());
+  const auto start = Clock::now();
+  Progress progress(options, absl::StrCat(m.name, ": MatchShapes"),
+                    static_cast<int>(pairs.size()));
+  st = ParallelFor(static_cast<int>(pairs.size()), options.jobs, [&](int i) -> absl::Status {
+    const auto [ia, ib] = pairs[i];
+    AutoPairResult& p = r.pairs[i];
+    p.a = ia;
+    p.b = ib;
+    const auto call = Clock::now();
+    absl::StatusOr<PairCorrespondence> corr = backend.MatchShapes(meshes.at(ia), meshes.at(ib));
+    p.seconds = SecondsSince(call);
+    if (!corr.ok()) {
+      if (!IsPairFailure(corr.status())) return PairError(m, ia, ib, corr.status());
+      p.failure = absl::StrCat(absl::StatusCodeToString(corr.status().code()), ": ",
+                               corr.status().message());
+      p.score = FailedPairScore(m, num_landmarks);
+    } else {
+      absl::StatusOr<PairScore> score = ScorePair(m, *flip, truth.at(ia), truth.at(ib), *corr);
+      if (!score.ok()) return PairError(m, ia, ib, score.status());
+      p.score = *std::move(score);
+      p.sparse_matches = static_cast<int>(corr->sparse_source.size());
     }
-    r.seconds = SecondsSince(start);
-    mr->automatic.push_back(std::move(r));
+    progress.Step();
+    return absl::OkStatus();
+  });
+  if (!st.ok()) return st;
+  r.seconds = SecondsSince(start);
+  double call_seconds = 0;
+  for (const AutoPairResult& p : r.pairs) {
+    r.summary.Add(p.score);
+    if (!p.failure.empty()) r.summary.failed_pairs.push_back(absl::StrCat(p.a, "-", p.b, ": ", p.failure));
+    call_seconds += p.seconds;
   }
+  r.summary.seconds_per_pair = call_seconds / std::max<size_t>(1, r.pairs.size());
+  mr->automatic = std::move(r);
   return absl::OkStatus();
 }
 
@@ -449,6 +481,20 @@ absl::StatusOr<BeamManifestResult> RunBeam(const Manifest& m, const std::map<int
 
 int Shrec07CategoryNumber(int mesh_id) { return (mesh_id - 1) / 20 + 1; }
 
+bool IsPairFailure(const absl::Status& status) {
+  switch (status.code()) {
+    case absl::StatusCode::kFailedPrecondition:
+    case absl::StatusCode::kInvalidArgument:
+    case absl::StatusCode::kOutOfRange:
+    case absl::StatusCode::kResourceExhausted:
+    case absl::StatusCode::kDeadlineExceeded:
+    case absl::StatusCode::kInternal:
+      return true;
+    default:
+      return false;
+  }
+}
+
 absl::StatusOr<ManifestResult> EvaluateManifest(const Manifest& manifest,
                                                 const std::string& shrec07_dir,
                                                 EvalBackend& backend, const EvalOptions& options) {
@@ -527,8 +573,8 @@ std::string ManifestResultsJson(const std::vector<ManifestResult>& results,
       body += (body.empty() ? "" : ",") + PermutationJson(mr.manifest, r);
     }
     for (const auto& r : mr.beam) body += (body.empty() ? "" : ",") + BeamJson(mr.manifest, r);
-    for (const auto& r : mr.automatic) {
-      body += (body.empty() ? "" : ",") + AutoJson(mr.manifest, r);
+    if (mr.automatic.has_value()) {
+      body += (body.empty() ? "" : ",") + DenseManifestJson(mr.automatic->summary);
     }
   }
   return absl::StrCat(j.str(), body, "]}");
@@ -537,9 +583,16 @@ std::string ManifestResultsJson(const std::vector<ManifestResult>& results,
 std::string ManifestResultsTable(const std::vector<ManifestResult>& results,
                                  const std::string& settings, double seconds) {
   std::string out = absl::StrCat(settings, "\n\n");
-  absl::StrAppendFormat(&out, "%-26s %-6s %6s %4s %10s %10s %12s %12s %16s %9s\n", "manifest",
-                        "scorer", "pairs", "k", "first=1", "first<=2", "all k in k", "none in k",
-                        "last: med/max", "time");
+  bool ranked = false, automatic = false;
+  for (const ManifestResult& mr : results) {
+    ranked = ranked || !mr.permutation.empty() || !mr.beam.empty();
+    automatic = automatic || mr.automatic.has_value();
+  }
+  if (ranked) {
+    absl::StrAppendFormat(&out, "%-26s %-6s %6s %4s %10s %10s %12s %12s %16s %9s\n", "manifest",
+                          "scorer", "pairs", "k", "first=1", "first<=2", "all k in k",
+                          "none in k", "last: med/max", "time");
+  }
   for (const ManifestResult& mr : results) {
     for (const auto& r : mr.permutation) {
       const Figure5Summary& s = r.summary;
@@ -550,17 +603,6 @@ std::string ManifestResultsTable(const std::vector<ManifestResult>& results,
                             absl::StrCat(s.median_all_correct, " / ", s.max_all_correct),
                             r.seconds);
     }
-    for (const auto& r : mr.automatic) {
-      const auto plain = FractionWithin(r.plain, kAutoErrorThresholds);
-      const auto sym = FractionWithin(r.symmetric, kAutoErrorThresholds);
-      absl::StrAppendFormat(
-          &out,
-          "%-26s %-6s %6d      auto %d->%d, error <= 0.05/0.10/0.25: %s/%s/%s, with flip "
-          "%s/%s/%s %8.1fs\n",
-          mr.manifest.name, absl::AsciiStrToUpper(r.scorer), r.pairs, r.m, r.m_target,
-          Pct(plain[0]), Pct(plain[1]), Pct(plain[2]), Pct(sym[0]), Pct(sym[1]), Pct(sym[2]),
-          r.seconds);
-    }
     for (const auto& r : mr.beam) {
       absl::StrAppendFormat(&out,
                             "%-26s %-6s %6d      best leaf correct %s, points correct %.2f of "
@@ -569,6 +611,33 @@ std::string ManifestResultsTable(const std::vector<ManifestResult>& results,
                             static_cast<int>(r.pairs.size()), Pct(r.fraction_correct),
                             r.mean_points_correct, mr.manifest.m(), r.seconds);
     }
+  }
+  if (automatic) {
+    if (ranked) out += "\n";
+    absl::StrAppend(&out,
+                    "automatic (MatchShapes, sparse + dense map): fractions of errors within "
+                    "0.05 / 0.10 / 0.25 of sqrt(area of B);\npoints = the manifest's points "
+                    "(group = its symmetry group), landmarks = every landmark (flip = the "
+                    "category's), sparse = the sparse matches\n\n");
+    absl::StrAppendFormat(&out, "%-20s %5s %6s  %-21s %-21s %-21s %-21s %-21s %-21s %7s %8s\n",
+                          "manifest", "pairs", "failed", "points plain", "points group",
+                          "landmarks plain", "landmarks flip", "sparse plain", "sparse group",
+                          "s/pair", "time");
+    std::string failed;
+    for (const ManifestResult& mr : results) {
+      if (!mr.automatic.has_value()) continue;
+      const DenseManifestSummary& s = mr.automatic->summary;
+      absl::StrAppendFormat(
+          &out, "%-20s %5d %6d  %-21s %-21s %-21s %-21s %-21s %-21s %7.2f %7.1fs\n", s.name,
+          s.pairs, static_cast<int>(s.failed_pairs.size()), Fractions(s.dense.plain),
+          Fractions(s.dense.symmetric), Fractions(s.dense_landmarks.plain),
+          Fractions(s.dense_landmarks.symmetric), Fractions(s.sparse.plain),
+          Fractions(s.sparse.symmetric), s.seconds_per_pair, mr.automatic->seconds);
+      for (const std::string& f : s.failed_pairs) {
+        absl::StrAppend(&failed, "failed: ", s.name, " ", f, "\n");
+      }
+    }
+    if (!failed.empty()) absl::StrAppend(&out, "\n", failed);
   }
   absl::StrAppendFormat(&out, "\ntotal wall time %.1f s\n", seconds);
   return out;

@@ -1,8 +1,9 @@
 // Running the paper's experiments over a benchmark manifest (core/eval/manifest.h) and
 // reporting them: Figure 5's statistics for permutation manifests (Section 5.1), the best
-// beam leaf for beam manifests (Section 5.2), and the automatic mode (HKS feature points
-// instead of landmarks, scored by the correspondence benchmark's error). What computes a
-// ranking is an EvalBackend: the CLI's `fuzzygeo eval` asks the server over RPC
+// beam leaf for beam manifests (Section 5.2), and the automatic mode (issue 13): every pair
+// matched without landmarks by the MatchShapes pipeline (sparse correspondence + dense map,
+// its defaults) and scored by the benchmark protocol of Blended Intrinsic Maps
+// (core/eval/dense_benchmark.h). What computes a ranking or a match is an EvalBackend: the CLI's `fuzzygeo eval` asks the server over RPC
 // (client/eval.cc); benches and tests compute in-process (in_process_backend.h). Both share
 // everything here, so their figures are produced by the same code.
 #ifndef FUZZYGEO_CORE_EVAL_MANIFEST_EVAL_H_
@@ -19,6 +20,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "absl/types/span.h"
+#include "core/eval/dense_benchmark.h"
 #include "core/eval/figure5.h"
 #include "core/eval/manifest.h"
 #include "core/mesh/mesh.h"
@@ -59,13 +61,15 @@ class EvalBackend {
   virtual absl::StatusOr<std::optional<ScoredMap>> BestBeamMap(
       absl::string_view scorer, const EvalMesh& a, absl::Span<const VertexId> a_points,
       const EvalMesh& b, absl::Span<const VertexId> b_points, const EvalBeamSettings& beam) = 0;
-  // Automatic mode: the `count` most persistent HKS maxima (fewer if the mesh has fewer).
-  virtual absl::StatusOr<std::vector<VertexId>> FeaturePoints(const EvalMesh& mesh,
-                                                              int count) = 0;
-  // Automatic mode: geodesic distances (the scorer's metric) from each source to each
-  // landmark, #sources x #landmarks, in mesh units.
-  virtual absl::StatusOr<Eigen::MatrixXd> DistancesToLandmarks(
-      absl::string_view scorer, const EvalMesh& mesh, absl::Span<const VertexId> sources) = 0;
+  // Automatic mode: the MatchShapes pipeline with its defaults, a onto b: the sparse matches
+  // and the dense map (one target vertex per vertex of a), full-resolution ids. An error whose
+  // code IsPairFailure accepts (e.g. FailedPrecondition: too few features) fails this pair
+  // only; any other stops the evaluation.
+  virtual absl::StatusOr<PairCorrespondence> MatchShapes(const EvalMesh& a, const EvalMesh& b) = 0;
+  // Automatic mode: the benchmark's ground-truth metric, #V x #landmarks: column r = the
+  // geodesic distance from every vertex to mesh.landmarks[r], in mesh units. Heat method with
+  // core's default options (DistanceOptions{}), as bench/dense_eval's ground truth.
+  virtual absl::StatusOr<Eigen::MatrixXd> LandmarkDistanceFields(const EvalMesh& mesh) = 0;
   virtual absl::StatusOr<double> SurfaceArea(const EvalMesh& mesh) = 0;
 };
 
@@ -74,10 +78,9 @@ struct EvalOptions {
   int jobs = 4;       // work items in flight
   int max_pairs = 0;  // only the first N pairs of each manifest; 0 = all
   EvalBeamSettings beam;
-  // Automatic mode: m feature points on A into m' on B by beam search.
+  // Automatic mode: MatchShapes on every pair, scored by core/eval/dense_benchmark.h
+  // (`scorers` and `beam` do not apply: the pipeline uses its own defaults).
   bool automatic = false;
-  int auto_m = 0;         // 0: the manifest's m
-  int auto_m_target = 0;  // 0: the manifest's m' (beam manifests) or m + 2
   // Progress: label, done, total (called from worker threads, serialised).
   std::function<void(const std::string&, int, int)> progress;
 };
@@ -105,23 +108,33 @@ struct BeamManifestResult {
   double seconds = 0;
 };
 
+// One pair of the automatic mode.
+struct AutoPairResult {
+  int a = 0, b = 0;
+  std::string failure;  // non-empty: the pair failed (its score is FailedPairScore's)
+  PairScore score;
+  int sparse_matches = 0;
+  double seconds = 0;  // the backend's MatchShapes call, wall clock
+};
+
 struct AutoManifestResult {
-  std::string scorer;
-  int m = 0, m_target = 0;
-  int pairs = 0;
-  std::vector<double> plain, symmetric;  // every match's error, in units of sqrt(area of B)
-  double seconds = 0;
+  DenseManifestSummary summary;  // the issue's figures (DenseManifestJson)
+  std::vector<AutoPairResult> pairs;
+  double seconds = 0;  // wall clock of all pairs (jobs in parallel)
 };
 
 struct ManifestResult {
   Manifest manifest;
   std::vector<PermutationManifestResult> permutation;
   std::vector<BeamManifestResult> beam;
-  std::vector<AutoManifestResult> automatic;
+  std::optional<AutoManifestResult> automatic;
 };
 
-// The automatic mode's error thresholds (units of sqrt(area of B)).
-inline const std::vector<double> kAutoErrorThresholds = {0.05, 0.10, 0.25};
+// Whether a backend's MatchShapes error fails the pair (counted with error 1 and listed)
+// rather than the evaluation: FailedPrecondition (too few features), InvalidArgument,
+// OutOfRange, ResourceExhausted (over a server limit), DeadlineExceeded and Internal. Transport
+// and set-up errors (Unavailable, NotFound, Unimplemented, ...) stop the evaluation.
+bool IsPairFailure(const absl::Status& status);
 
 // SHREC'07 ids run in blocks of 20 per category: ids 20 (k - 1) + 1 .. 20 k are category k.
 int Shrec07CategoryNumber(int mesh_id);
@@ -136,7 +149,8 @@ std::string ManifestResultsJson(const std::vector<ManifestResult>& results,
                                 const std::string& settings, double seconds);
 std::string ManifestResultsTable(const std::vector<ManifestResult>& results,
                                  const std::string& settings, double seconds);
-// Per-pair JSON, summary.md (with what the paper says) and Figure-5-style SVG histograms.
+// Per-pair JSON, summary.md (with what the paper says), Figure-5-style SVG histograms and, for
+// the automatic mode, its error curves (0 to 0.25) as SVG.
 absl::Status WriteManifestReport(const std::string& dir, const std::vector<ManifestResult>& results,
                                  double seconds, const std::string& settings);
 

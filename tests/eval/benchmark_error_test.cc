@@ -15,18 +15,11 @@ TEST(BenchmarkErrorTest, ParsesPairsOrbitsAndFixedPoints) {
               ::testing::HasSubstr("s: line 1: '9' is not a landmark index in 0..7"));
 }
 
-TEST(BenchmarkErrorTest, NearestLandmarkAndTheBetterLabellingPerPair) {
-  // Two matches, three landmarks (0 and 1 a symmetric pair, 2 fixed).
-  Eigen::MatrixXd da(2, 3), db(2, 3);
-  da << 0.1, 2.0, 3.0,   // match 0 is nearest landmark 0 on A
-      2.0, 3.0, 0.2;     // match 1 is nearest landmark 2
-  db << 4.0, 0.0, 1.0,   // on B, match 0's image sits on landmark 1 (the flip of 0)
-      3.0, 3.0, 0.5;
-  const MatchErrors e = BenchmarkErrors(da, db, /*area_b=*/4.0, {1, 0, 2});
-  EXPECT_EQ(e.plain, (std::vector<double>{2.0, 0.25}));
-  EXPECT_EQ(e.symmetric, (std::vector<double>{0.0, 0.25}));
-  EXPECT_EQ(FractionWithin(e.plain, {0.05, 0.25, 1.0}), (std::vector<double>{0.0, 0.5, 0.5}));
-  EXPECT_EQ(FractionWithin(e.symmetric, {0.05, 0.25}), (std::vector<double>{0.5, 1.0}));
+TEST(BenchmarkErrorTest, FractionWithinCountsErrorsAtOrBelowEachThreshold) {
+  const std::vector<double> e = {2.0, 0.25, 0.0, 0.3};
+  EXPECT_EQ(FractionWithin(e, {0.05, 0.25, 1.0, 2.0}),
+            (std::vector<double>{0.25, 0.5, 0.75, 1.0}));
+  EXPECT_EQ(FractionWithin({}, {0.1}), (std::vector<double>{0.0}));
 }
 
 TEST(BenchmarkErrorTest, ReadsEveryShippedSymmetryFile) {

@@ -423,10 +423,15 @@ TEST_F(IntegrationTest, EvalRunsAManifestThroughTheServer) {
   EXPECT_TRUE(ReadFileBytes(report + "/summary.md").ok());
   EXPECT_TRUE(ReadFileBytes(report + "/human-extremities-paper-icd.json").ok());
   EXPECT_THAT(*ReadFileBytes(report + "/human-extremities-paper-figure5.svg"), HasSubstr("<svg"));
-  CommandResult automatic = Cli({"eval", "human-extremities-paper", "--data", DataRoot(),
-                                 "--max-pairs", "3", "--scorer", "icd", "--auto"});
+  // The automatic mode on real meshes: MatchShapes per pair, the benchmark protocol's figures
+  // (tests/server/match_shapes_test.cc checks their values on generated meshes).
+  CommandResult automatic = Cli({"--json", "eval", "human-extremities-paper", "--data",
+                                 DataRoot(), "--max-pairs", "2", "--auto"});
   ASSERT_EQ(automatic.exit_code, 0) << automatic.err;
-  EXPECT_THAT(automatic.out, HasSubstr("auto 5->7, error <= 0.05/0.10/0.25:"));
+  EXPECT_THAT(automatic.out, HasSubstr("{\"name\":\"human-extremities-paper\",\"mode\":"
+                                       "\"automatic\",\"pairs\":2,\"failed_pairs\":["));
+  EXPECT_THAT(automatic.out, HasSubstr("\"thresholds\":[0.05,0.1,0.25],\"dense\":{"
+                                       "\"within_plain\":["));
   CommandResult missing = Cli({"eval", "no-such-manifest", "--data", DataRoot()});
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_THAT(missing.err, HasSubstr("no-such-manifest.json"));

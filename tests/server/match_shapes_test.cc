@@ -5,12 +5,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <Eigen/Geometry>
 #include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <numeric>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -18,6 +15,7 @@
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_io.h"
 #include "core/util/file_util.h"
+#include "tests/eval/generated_benchmark.h"
 #include "tests/server/server_process.h"
 
 namespace fuzzygeo::testing {
@@ -31,32 +29,8 @@ std::string WriteMesh(const Mesh& m, const std::string& name) {
   return path;
 }
 
-// `mesh` rotated, translated and re-indexed: vertex v becomes vertex perm[v].
-Mesh MovedAndReindexed(const Mesh& mesh, std::vector<VertexId>* perm) {
-  const int n = mesh.num_vertices();
-  perm->resize(n);
-  std::iota(perm->begin(), perm->end(), 0);
-  std::mt19937 rng(11);
-  std::shuffle(perm->begin(), perm->end(), rng);
-  const Eigen::Matrix3d r =
-      Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, -1, 2).normalized()).toRotationMatrix();
-  Mesh out;
-  out.vertices.resize(n, 3);
-  for (int v = 0; v < n; ++v) {
-    out.vertices.row((*perm)[v]) =
-        (r * mesh.vertices.row(v).transpose() + Eigen::Vector3d(-2, 5, 1)).transpose();
-  }
-  out.faces.resize(mesh.num_faces(), 3);
-  for (int f = 0; f < mesh.num_faces(); ++f) {
-    for (int c = 0; c < 3; ++c) out.faces(f, c) = (*perm)[mesh.faces(f, c)];
-  }
-  return out;
-}
-
 TEST(MatchShapesServerTest, TheCliRecoversARigidlyMovedReindexedStar) {
-  const std::vector<Eigen::Vector3d> ico = IcosahedronDirections();
-  const StarShape star = MakeStar({ico[0], ico[3], ico[4], ico[7], ico[8], ico[11]},
-                                  {0.8, 1.0, 1.2, 1.4, 1.6, 1.8}, 0.45, 4);
+  const StarShape star = MakeTestStar();
   std::vector<VertexId> perm;
   const std::string a = WriteMesh(star.mesh, "star.off");
   const std::string b = WriteMesh(MovedAndReindexed(star.mesh, &perm), "moved.off");
@@ -140,6 +114,47 @@ TEST(MatchShapesServerTest, TooFewFeaturesIsAFailedPreconditionWithTheCount) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_THAT(r.err, HasSubstr("FAILED_PRECONDITION"));
   EXPECT_THAT(r.err, HasSubstr("2 feature points"));
+}
+
+// `fuzzygeo eval --auto` through the server on a generated manifest (tests/eval/
+// generated_benchmark.h): pair 1-2 (the star and its moved, re-indexed copy) scores 0, pairs
+// 1-3 and 2-3 (an ellipsoid, too few features) fail, count with error 1 and are listed.
+TEST(MatchShapesServerTest, EvalAutoScoresEveryPairOfAGeneratedManifest) {
+  absl::StatusOr<GeneratedBenchmark> g = WriteGeneratedBenchmark(MakeTempDir("bench"));
+  ASSERT_TRUE(g.ok()) << g.status();
+  ServerProcess server({"--store", "memory"});
+  ASSERT_TRUE(server.ok()) << "server did not start; log: " << server.log_path();
+  const std::string report = MakeTempDir("report");
+  const CommandResult r = RunCli({"--server", server.address(), "--json", "eval", g->manifest,
+                                  "--data", g->root, "--auto", "--jobs", "2", "--report", report});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["manifests"].size(), 1u) << r.out;
+  const nlohmann::json& m = j["manifests"][0];
+  EXPECT_EQ(m["name"], "stars");
+  EXPECT_EQ(m["mode"], "automatic");
+  EXPECT_EQ(m["pairs"], 3);
+  ASSERT_EQ(m["failed_pairs"].size(), 2u) << r.out;
+  EXPECT_THAT(m["failed_pairs"][0].get<std::string>(),
+              ::testing::StartsWith("1-3: FAILED_PRECONDITION: "));
+  EXPECT_THAT(m["failed_pairs"][1].get<std::string>(),
+              ::testing::StartsWith("2-3: FAILED_PRECONDITION: "));
+  for (const char* figure : {"dense", "dense_landmarks", "sparse"}) {
+    for (const char* kind : {"within_plain", "within_symmetric"}) {
+      ASSERT_EQ(m[figure][kind].size(), 3u) << r.out;
+      for (double f : m[figure][kind]) EXPECT_DOUBLE_EQ(f, 1.0 / 3) << figure << " " << kind;
+    }
+  }
+  EXPECT_GT(m["seconds_per_pair"].get<double>(), 0.0);
+  EXPECT_THAT(*ReadFileBytes(report + "/auto-error-curves.svg"), HasSubstr("<svg"));
+  EXPECT_THAT(*ReadFileBytes(report + "/summary.md"), HasSubstr("| stars | 3 | 2 |"));
+
+  // The table, answered from the server's cache.
+  const CommandResult text = RunCli({"--server", server.address(), "eval", g->manifest,
+                                     "--data", g->root, "--auto"});
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_THAT(text.out, HasSubstr("0.333 / 0.333 / 0.333"));
+  EXPECT_THAT(text.out, HasSubstr("failed: stars 1-3: FAILED_PRECONDITION"));
 }
 
 }  // namespace
