@@ -95,15 +95,22 @@ std::string Fractions(const std::vector<double>& errors) {
 
 absl::Status WriteReportFiles(const std::string& dir, const std::vector<ManifestResult>& results,
                          double total_seconds, const std::string& settings) {
-  std::string md = absl::StrCat(
-      "# fuzzygeo eval report\n\nSettings: ", settings, ". Total wall time ",
-      absl::StrFormat("%.1f s", total_seconds), ".\n\n",
-      "Permutation manifests: fraction of pairs whose first permutation is correct (first = 1), "
-      "whose first correct one is 1st or 2nd (first <= 2), whose first k are all correct "
-      "(k = number of correct maps), with none correct in the first k; and the rank at which the "
-      "last correct map appears (median / max). Ties are ranked pessimistically.\n\n"
-      "| manifest | scorer | pairs | k | first = 1 | first <= 2 | all k in first k | none in "
-      "first k | last correct: median / max | time |\n|---|---|---|---|---|---|---|---|---|---|\n");
+  std::string md = absl::StrCat("# fuzzygeo eval report\n\nSettings: ", settings,
+                                ". Total wall time ", absl::StrFormat("%.1f s", total_seconds),
+                                ".\n");
+  bool any_permutation = false;
+  for (const ManifestResult& mr : results) any_permutation |= !mr.permutation.empty();
+  if (any_permutation) {
+    absl::StrAppend(
+        &md,
+        "\nPermutation manifests: fraction of pairs whose first permutation is correct (first = "
+        "1), whose first correct one is 1st or 2nd (first <= 2), whose first k are all correct "
+        "(k = number of correct maps), with none correct in the first k; and the rank at which "
+        "the last correct map appears (median / max). Ties are ranked pessimistically.\n\n"
+        "| manifest | scorer | pairs | k | first = 1 | first <= 2 | all k in first k | none in "
+        "first k | last correct: median / max | time |\n|---|---|---|---|---|---|---|---|---|---|"
+        "\n");
+  }
   std::string beam_md;
   for (const ManifestResult& mr : results) {
     for (const PermutationManifestResult& r : mr.permutation) {

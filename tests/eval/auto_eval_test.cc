@@ -183,7 +183,10 @@ TEST_F(AutoEvalTest, TheKnownCorrespondenceScoresZeroAndFailedPairsOneAndAreList
   ASSERT_TRUE(WriteManifestReport(dir, {*r}, 1.0, "settings").ok());
   EXPECT_THAT(*ReadFileBytes(dir + "/auto-error-curves.svg"), HasSubstr("<svg"));
   EXPECT_THAT(*ReadFileBytes(dir + "/stars-auto-curves.svg"), HasSubstr("<svg"));
-  EXPECT_THAT(*ReadFileBytes(dir + "/summary.md"), HasSubstr("| stars | 3 | 2 | 0.333"));
+  const std::string summary = *ReadFileBytes(dir + "/summary.md");
+  EXPECT_THAT(summary, HasSubstr("| stars | 3 | 2 | 0.333"));
+  EXPECT_THAT(summary, HasSubstr("- stars 1-3: FAILED_PRECONDITION"));
+  EXPECT_THAT(summary, ::testing::Not(HasSubstr("Permutation manifests")));
   const nlohmann::json per_pair = nlohmann::json::parse(*ReadFileBytes(dir + "/stars-auto.json"));
   EXPECT_EQ(per_pair["summary"]["failed_pairs"].size(), 2u);
   EXPECT_EQ(per_pair["pairs"][0]["points_mean_plain"], 0.0);
