@@ -6,8 +6,15 @@
 namespace fuzzygeo {
 
 SparseMatrix CotanLaplacian(const Mesh& mesh, const MeshTopology& topology) {
-  std::vector<Eigen::Triplet<double>> triplets;
-  triplets.reserve(12 * static_cast<size_t>(mesh.num_faces()));
+  // Assembled on the adjacency's pattern (sorted neighbours, so each column comes out in
+  // order) rather than through triplets: at 100k vertices the 2.4M triplets took ~0.2 s to
+  // sort, this one pass ~0.02 s. Entries exist where the triplet assembly had them (edges and
+  // vertices of non-degenerate faces) and are summed in the same order (face by face, corner
+  // by corner), so the matrix is the same to the bit (tests/mesh/operators_test.cc).
+  const int nv = mesh.num_vertices();
+  const size_t ne = topology.edges.size();
+  std::vector<double> edge_value(ne, 0.0), diagonal(nv, 0.0);
+  std::vector<uint8_t> edge_used(ne, 0), vertex_used(nv, 0);
   for (int f = 0; f < mesh.num_faces(); ++f) {
     if (topology.face_degenerate[f]) continue;
     const int idx[3] = {mesh.faces(f, 0), mesh.faces(f, 1), mesh.faces(f, 2)};
@@ -19,15 +26,50 @@ SparseMatrix CotanLaplacian(const Mesh& mesh, const MeshTopology& topology) {
       const int i = (c + 1) % 3, j = (c + 2) % 3;
       const double cot = (p[i] - p[c]).dot(p[j] - p[c]) / twice_area;
       const double w = 0.5 * cot;
-      triplets.emplace_back(idx[i], idx[j], -w);
-      triplets.emplace_back(idx[j], idx[i], -w);
-      triplets.emplace_back(idx[i], idx[i], w);
-      triplets.emplace_back(idx[j], idx[j], w);
+      const int a = idx[i], b = idx[j];
+      int e = -1;
+      for (int k = topology.offsets[a]; k < topology.offsets[a + 1]; ++k) {
+        if (topology.neighbors[k] == b) {
+          e = topology.neighbor_edge[k];
+          break;
+        }
+      }
+      // A side that is no edge (a repeated vertex) only occurs in a degenerate face.
+      if (e < 0) continue;
+      // Each sum starts at its first term, as setFromTriplets' does (0 + -0 would be +0).
+      edge_value[e] = edge_used[e] ? edge_value[e] - w : -w;
+      edge_used[e] = 1;
+      diagonal[a] = vertex_used[a] ? diagonal[a] + w : w;
+      vertex_used[a] = 1;
+      diagonal[b] = vertex_used[b] ? diagonal[b] + w : w;
+      vertex_used[b] = 1;
     }
   }
-  SparseMatrix L(mesh.num_vertices(), mesh.num_vertices());
-  L.setFromTriplets(triplets.begin(), triplets.end());
-  return L;
+  std::vector<int> outer(nv + 1, 0), inner;
+  std::vector<double> values;
+  inner.reserve(topology.neighbors.size() + nv);
+  values.reserve(topology.neighbors.size() + nv);
+  for (int v = 0; v < nv; ++v) {
+    bool diagonal_done = !vertex_used[v];
+    for (int k = topology.offsets[v]; k < topology.offsets[v + 1]; ++k) {
+      const int u = topology.neighbors[k];
+      if (!diagonal_done && u > v) {
+        inner.push_back(v);
+        values.push_back(diagonal[v]);
+        diagonal_done = true;
+      }
+      if (!edge_used[topology.neighbor_edge[k]]) continue;
+      inner.push_back(u);
+      values.push_back(edge_value[topology.neighbor_edge[k]]);
+    }
+    if (!diagonal_done) {
+      inner.push_back(v);
+      values.push_back(diagonal[v]);
+    }
+    outer[v + 1] = static_cast<int>(inner.size());
+  }
+  return Eigen::Map<const SparseMatrix>(nv, nv, static_cast<int>(inner.size()), outer.data(),
+                                        inner.data(), values.data());
 }
 
 Eigen::Matrix3d HatGradients(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,

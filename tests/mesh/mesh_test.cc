@@ -1,5 +1,7 @@
 #include <Eigen/Geometry>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 #include <gmock/gmock.h>
@@ -121,6 +123,61 @@ TEST(CotanLaplacianTest, RowsSumToZeroAndLinearFunctionsAreHarmonicInside) {
   }
   // Dirichlet energy of x over the unit square is its area, 1 (L = G^T A G).
   EXPECT_NEAR(x.dot(lx), 1.0, 1e-12);
+}
+
+// The triplet assembly CotanLaplacian replaced (the textbook form), kept as the reference.
+SparseMatrix TripletCotanLaplacian(const Mesh& mesh, const MeshTopology& topology) {
+  std::vector<Eigen::Triplet<double>> triplets;
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    if (topology.face_degenerate[f]) continue;
+    const int idx[3] = {mesh.faces(f, 0), mesh.faces(f, 1), mesh.faces(f, 2)};
+    const Eigen::Vector3d p[3] = {mesh.vertices.row(idx[0]), mesh.vertices.row(idx[1]),
+                                  mesh.vertices.row(idx[2])};
+    const double twice_area = (p[1] - p[0]).cross(p[2] - p[0]).norm();
+    for (int c = 0; c < 3; ++c) {
+      const int i = (c + 1) % 3, j = (c + 2) % 3;
+      const double w = 0.5 * (p[i] - p[c]).dot(p[j] - p[c]) / twice_area;
+      triplets.emplace_back(idx[i], idx[j], -w);
+      triplets.emplace_back(idx[j], idx[i], -w);
+      triplets.emplace_back(idx[i], idx[i], w);
+      triplets.emplace_back(idx[j], idx[j], w);
+    }
+  }
+  SparseMatrix L(mesh.num_vertices(), mesh.num_vertices());
+  L.setFromTriplets(triplets.begin(), triplets.end());
+  return L;
+}
+
+void ExpectSameToTheBit(const SparseMatrix& a, const SparseMatrix& b) {
+  ASSERT_EQ(a.rows(), b.rows());
+  ASSERT_EQ(a.nonZeros(), b.nonZeros());
+  for (int c = 0; c < a.outerSize(); ++c) {
+    ASSERT_EQ(a.outerIndexPtr()[c + 1], b.outerIndexPtr()[c + 1]) << "column " << c;
+  }
+  for (int k = 0; k < a.nonZeros(); ++k) {
+    ASSERT_EQ(a.innerIndexPtr()[k], b.innerIndexPtr()[k]) << "entry " << k;
+    ASSERT_EQ(std::bit_cast<uint64_t>(a.valuePtr()[k]), std::bit_cast<uint64_t>(b.valuePtr()[k]))
+        << "entry " << k << ": " << a.valuePtr()[k] << " vs " << b.valuePtr()[k];
+  }
+}
+
+TEST(CotanLaplacianTest, IsTheTripletAssemblyToTheBit) {
+  // Irregular valences (a star, an icosphere), a torus, a boundary (grid), and a mesh with
+  // degenerate faces and a vertex used by no face.
+  const StarShape star = MakeStar(IcosahedronDirections(), {1.0, 1.3, 0.8, 1.7, 1.1, 1.2, 0.9,
+                                                            1.5, 1.4, 1.0, 1.6, 0.7},
+                                  0.4, 2);
+  Mesh degenerate = MakeGrid(4, 4, 1.0, 1.0);
+  degenerate.vertices.conservativeResize(degenerate.num_vertices() + 1, 3);
+  degenerate.vertices.row(degenerate.num_vertices() - 1) << 5, 5, 5;  // used by no face
+  degenerate.faces.conservativeResize(degenerate.num_faces() + 2, 3);
+  degenerate.faces.row(degenerate.num_faces() - 2) << 0, 1, 2;  // collinear: zero area
+  degenerate.faces.row(degenerate.num_faces() - 1) << 6, 6, 7;  // a repeated vertex
+  for (const Mesh& m : {star.mesh, MakeTorus(1.0, 0.3, 40, 24), MakeGrid(9, 7, 2.0, 1.0),
+                        MakeIcosphere(3), degenerate}) {
+    const MeshTopology t = BuildMeshTopology(m);
+    ExpectSameToTheBit(CotanLaplacian(m, t), TripletCotanLaplacian(m, t));
+  }
 }
 
 TEST(FaceGradientTest, GradientOfLinearFunctionIsExact) {
