@@ -108,6 +108,37 @@ int CountCouplingComponents(const SparseMatrix& L, int* first_a, int* first_b) {
   return count;
 }
 
+// The negative pivots of an LDL^T factorisation of the symmetric A (lower triangle used; no
+// positive definiteness needed), which by Sylvester's law of inertia is the number of its
+// negative eigenvalues in any symmetric ordering. With `ordering` (the factor of L - shift M
+// has the same pattern) the permuted matrix is factored as it stands, which skips the
+// fill-reducing ordering: about half a second at 100k vertices (bench/pressure_bench).
+absl::StatusOr<int> CountNegativePivots(const SparseMatrix& A, absl::Span<const int> ordering,
+                                        const StopCondition& stop) {
+  auto count = [&](auto& ldlt, const SparseMatrix& M) -> absl::StatusOr<int> {
+    ldlt.analyzePattern(M);
+    if (absl::Status s = stop.Check(); !s.ok()) {
+      return StoppedIn("the eigenvalue count check (LDL^T), after its analysis", s);
+    }
+    ldlt.factorize(M);
+    if (ldlt.info() != Eigen::Success || !ldlt.vectorD().allFinite()) {
+      return absl::InternalError("LDL^T failed");
+    }
+    return static_cast<int>((ldlt.vectorD().array() < 0).count());
+  };
+  if (static_cast<Eigen::Index>(ordering.size()) != A.rows()) {
+    Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt;
+    return count(ldlt, A);
+  }
+  // P A P^T with row ordering[k] of A moved to k: Eigen's P sends index i to P.indices()[i].
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> P(A.rows());
+  for (int k = 0; k < static_cast<int>(ordering.size()); ++k) P.indices()[ordering[k]] = k;
+  SparseMatrix permuted(A.rows(), A.cols());
+  permuted.selfadjointView<Eigen::Lower>() = A.selfadjointView<Eigen::Lower>().twistedBy(P);
+  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>> ldlt;
+  return count(ldlt, permuted);
+}
+
 }  // namespace
 
 std::string SpectrumOptions::CacheKey() const {
@@ -152,9 +183,19 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
   }
 
   const auto t_factor = std::chrono::steady_clock::now();
+  // The set-up below is a few passes over the mesh (about 0.1 s at 100k vertices); a check
+  // between each keeps an abandoned request from holding its slot through all of them.
+  auto stopped_in_setup = [&](const char* after) -> absl::Status {
+    absl::Status s = stop.Check();
+    return s.ok() ? s
+                  : StoppedIn(absl::StrCat("the Laplace-Beltrami spectrum's set-up, after ", after), s);
+  };
   SparseMatrix L_full = CotanLaplacian(data->mesh, data->topology);
+  if (absl::Status s = stopped_in_setup("the cotangent Laplacian"); !s.ok()) return s;
   SparseMatrix L(n, n);
-  {
+  if (n == nv) {
+    L = std::move(L_full);  // every vertex has area: nothing to drop
+  } else {
     std::vector<Eigen::Triplet<double>> triplets;
     triplets.reserve(L_full.nonZeros());
     for (int c = 0; c < L_full.outerSize(); ++c) {
@@ -164,6 +205,7 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
       }
     }
     L.setFromTriplets(triplets.begin(), triplets.end());
+    if (absl::Status s = stopped_in_setup("dropping the vertices without area"); !s.ok()) return s;
   }
   {
     int a = 0, b = 0;
@@ -175,6 +217,7 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
           " are not connected), so lambda = 0 would be repeated; compute "
           "each component separately"));
     }
+    if (absl::Status s = stopped_in_setup("its connectivity check"); !s.ok()) return s;
   }
 
   // Unit-area mass: the eigenvalues become those of the mesh scaled to area 1.
@@ -237,18 +280,14 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
     const auto t_verify = std::chrono::steady_clock::now();
     const double mu = 0.5 * (pairs.values[gap - 1] + pairs.values[gap]);
     // compute() split into its two phases, for the check between them.
-    const SparseMatrix shifted_mu = shifted(mu);
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt;
-    ldlt.analyzePattern(shifted_mu);
-    if (absl::Status s = stop.Check(); !s.ok()) {
-      return StoppedIn("the eigenvalue count check (LDL^T), after its analysis", s);
+    const absl::StatusOr<int> below =
+        CountNegativePivots(shifted(mu), (**factor).FillReducingOrdering(), stop);
+    if (!below.ok()) {
+      if (IsStopStatus(below.status())) return below.status();
+      return absl::InternalError(absl::StrFormat(
+          "the eigenvalue count check could not factor L - mu M at mu = %.6g", mu));
     }
-    ldlt.factorize(shifted_mu);
-    if (ldlt.info() != Eigen::Success || !ldlt.vectorD().allFinite()) {
-      return absl::InternalError(
-          absl::StrFormat("the eigenvalue count check could not factor L - mu M at mu = %.6g", mu));
-    }
-    stats.eigenvalues_below = static_cast<int>((ldlt.vectorD().array() < 0).count());
+    stats.eigenvalues_below = *below;
     stats.verify_seconds += SecondsSince(t_verify);
     if (stats.eigenvalues_below == gap) break;
     if (absl::Status s = stop.Check(); !s.ok()) {

@@ -193,6 +193,10 @@ class CholmodCholesky final : public SparseCholesky {
   }
   CholeskyBackend backend() const override { return CholeskyBackend::kCholmod; }
   size_t MemoryBytes() const override { return factor_bytes_; }
+  absl::Span<const int> FillReducingOrdering() const override {
+    if (factor_ == nullptr || factor_->Perm == nullptr) return {};
+    return absl::Span<const int>(static_cast<const int*>(factor_->Perm), factor_->n);
+  }
 
  private:
   cholmod_common common_;

@@ -13,6 +13,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
+#include "absl/types/span.h"
 #include "core/util/stop_condition.h"
 
 namespace fuzzygeo {
@@ -54,6 +55,10 @@ class SparseCholesky {
   virtual CholeskyBackend backend() const = 0;
   // Bytes held by the factor (nonzeros of L plus index arrays), for cache accounting.
   virtual size_t MemoryBytes() const = 0;
+  // The fill-reducing ordering the factor was computed with: pivot k is row ordering[k] of A
+  // (#rows entries), for another factorisation of the same pattern to reuse; empty when the
+  // backend does not expose it.
+  virtual absl::Span<const int> FillReducingOrdering() const { return {}; }
   int rows() const { return rows_; }
 
  protected:
