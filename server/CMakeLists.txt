@@ -48,6 +48,7 @@ add_library(fuzzygeo_server STATIC
   field_handlers.cc
   limits.cc
   mesh_handlers.cc
+  process_memory.cc
   mesh_store.cc
   postgres_connection.cc
   postgres_mesh_store.cc

@@ -38,8 +38,8 @@ inline constexpr double kNearlyDoneSeconds = 0.05;
 
 class CachedPipeline final : public DerivedData {
  public:
-  CachedPipeline(MeshStore* store, DerivedCache* cache, int compute_threads)
-      : store_(store), cache_(cache), gate_(compute_threads) {}
+  CachedPipeline(MeshStore* store, DerivedCache* cache, int compute_threads, int heavy_nice = 0)
+      : store_(store), cache_(cache), gate_(compute_threads, heavy_nice) {}
 
   // The prepared mesh for an id: from the cache, or read from the store and verified against
   // its id (DataLoss if it hashes to another), in a compute slot. InvalidArgument for a

@@ -1,8 +1,14 @@
 #include "server/compute_gate.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <functional>
 #include <queue>
+#include <thread>
 #include <vector>
 
 #include "absl/strings/str_format.h"
@@ -19,7 +25,40 @@ double SecondsBetween(ComputeGate::Clock::time_point a, ComputeGate::Clock::time
   return std::chrono::duration<double>(b - a).count();
 }
 
+int CurrentThreadId() { return static_cast<int>(syscall(SYS_gettid)); }
+
+// getpriority returns -1 both as a value and as an error: errno tells them apart.
+bool GetNice(int tid, int* nice) {
+  errno = 0;
+  const int n = getpriority(PRIO_PROCESS, static_cast<id_t>(tid));
+  if (n == -1 && errno != 0) return false;
+  *nice = n;
+  return true;
+}
+
+bool SetNice(int tid, int nice) {
+  return setpriority(PRIO_PROCESS, static_cast<id_t>(tid), nice) == 0;
+}
+
 }  // namespace
+
+bool ComputeGate::MayLowerHeavyPriority(int heavy_nice) {
+  if (heavy_nice <= 0) return false;
+  rlimit limit{};
+  if (getrlimit(RLIMIT_NICE, &limit) == 0 && limit.rlim_cur < limit.rlim_max) {
+    limit.rlim_cur = limit.rlim_max;
+    (void)setrlimit(RLIMIT_NICE, &limit);
+  }
+  bool restored = false;
+  std::thread probe([&] {
+    const int tid = CurrentThreadId();
+    int before = 0;
+    if (!GetNice(tid, &before) || before >= heavy_nice || !SetNice(tid, heavy_nice)) return;
+    restored = SetNice(tid, before);
+  });
+  probe.join();
+  return restored;
+}
 
 ComputeGate::Slot& ComputeGate::Slot::operator=(Slot&& o) noexcept {
   if (this != &o) {
@@ -78,7 +117,16 @@ absl::StatusOr<ComputeGate::Slot> ComputeGate::Acquire(const StopCondition& wait
   if (absl::Status s = wait.Check(); !s.ok()) return s;  // no slot for work already stopped
   std::unique_lock<std::mutex> lock(mu_);
   auto grant = [&]() {
-    holders_.push_back(Holder{std::move(work), Clock::now(), false});
+    Holder holder{std::move(work), Clock::now(), false};
+    if (heavy_nice_ > 0) {
+      const int tid = CurrentThreadId();
+      int before = 0;
+      if (GetNice(tid, &before) && before < heavy_nice_ && SetNice(tid, heavy_nice_)) {
+        holder.thread = tid;
+        holder.previous_nice = before;
+      }
+    }
+    holders_.push_back(std::move(holder));
     ++acquired_;
     return Slot(this, std::prev(holders_.end()));
   };
@@ -131,6 +179,8 @@ void ComputeGate::Release(std::list<Holder>::iterator holder) {
       auto [it, inserted] = mean_seconds_per_unit_.emplace(holder->work.kind, sample);
       if (!inserted) it->second = (1 - kMeanWeight) * it->second + kMeanWeight * sample;
     }
+    // By tid: a slot released on another thread than the one that took it restores that one.
+    if (holder->thread != 0) (void)SetNice(holder->thread, holder->previous_nice);
     holders_.erase(holder);
   }
   cv_.notify_all();

@@ -10,6 +10,14 @@
 // completed work only): the holders' expected remaining time, then the queue ahead in order.
 // Kinds never seen are predicted to take no time (admitted), so a cold server admits and
 // learns.
+//
+// Priority. The cheap lane shares the cores with the slot holders; to keep its latency when
+// they are busy, a thread holding a slot runs at a lower CPU priority (nice `heavy_nice`, and
+// the threads its kernels start inherit it) and gets its own back when the slot is released.
+// Lowering a priority is always allowed, restoring it is not: it needs CAP_SYS_NICE or an
+// RLIMIT_NICE of at least 20 (systemd LimitNICE=20, podman/docker --ulimit nice=20:20), so
+// MayLowerHeavyPriority() tries it once on a probe thread and the server turns the feature
+// off (and says so) where it would leave threads at the low priority.
 #ifndef FUZZYGEO_SERVER_COMPUTE_GATE_H_
 #define FUZZYGEO_SERVER_COMPUTE_GATE_H_
 
@@ -40,7 +48,14 @@ class ComputeGate {
  public:
   using Clock = std::chrono::steady_clock;
 
-  explicit ComputeGate(int slots) : slots_(slots < 1 ? 1 : slots) {}
+  // heavy_nice: the nice value of slot holders, 1..19; 0 leaves priorities alone.
+  explicit ComputeGate(int slots, int heavy_nice = 0)
+      : slots_(slots < 1 ? 1 : slots), heavy_nice_(heavy_nice) {}
+
+  // Whether this process may give a thread a lower priority and take it back (raises the
+  // soft RLIMIT_NICE to its hard limit first). Nothing changes for the calling thread.
+  static bool MayLowerHeavyPriority(int heavy_nice);
+
 
   // Holds one slot until destroyed.
   class Slot {
@@ -88,6 +103,8 @@ class ComputeGate {
     Work work;
     Clock::time_point since;
     bool completed = false;
+    int thread = 0;         // the acquiring thread (Linux tid) when its priority was lowered
+    int previous_nice = 0;  // its nice value before
   };
   struct Waiter {
     Work work;
@@ -99,6 +116,7 @@ class ComputeGate {
   double PredictedWaitLocked(Clock::time_point now) const;  // requires mu_
 
   const int slots_;
+  const int heavy_nice_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::list<Holder> holders_;                 // guarded by mu_

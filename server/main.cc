@@ -9,9 +9,11 @@
 #include <limits>
 #include <tuple>
 
+#include "server/process_memory.h"
 #include "server/server.h"
 
 int main(int argc, char** argv) {
+  fuzzygeo::server::ConfigureAllocator();  // before any thread starts
   using fuzzygeo::server::HandlerLimits;
   fuzzygeo::server::ServerOptions o;
   std::string log_level = "info";
@@ -73,6 +75,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--threads", o.threads, "computations run at once (default: the cores)")
       ->capture_default_str();
+  app.add_option("--heavy-nice", o.heavy_nice,
+                 "nice value (0-19) of threads doing heavy work, so cheap calls keep their "
+                 "latency while the cores are busy; 0 = off")
+      ->capture_default_str();
   app.add_option("--grace-seconds", o.grace_seconds,
                  "on SIGTERM/SIGINT, how long in-flight calls may finish before cancellation")
       ->capture_default_str();
@@ -91,6 +97,11 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  if (o.heavy_nice < 0 || o.heavy_nice > 19) {
+    std::fprintf(stderr, "fuzzygeo-server: invalid option: --heavy-nice = %d must be 0-19\n",
+                 o.heavy_nice);
+    return 2;
+  }
   if (o.threads < 1 || o.cache_bytes < 0 || o.max_message_bytes < 1024 ||
       o.max_message_bytes > std::numeric_limits<int>::max() || o.grace_seconds < 0 ||
       !(o.default_time_limit_seconds > 0) || !(o.default_time_limit_seconds <= 1e7)) {

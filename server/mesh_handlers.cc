@@ -7,6 +7,7 @@
 #include "core/mesh/mesh_io.h"
 #include "core/mesh/raw_mesh.h"
 #include "server/array_chunks.h"
+#include "server/process_memory.h"
 #include "server/proto_options.h"
 #include "server/request_handler.h"
 
@@ -26,8 +27,11 @@ void ToProto(const StoredMeshInfo& info, v1::MeshInfo* p) {
 }  // namespace
 
 RequestHandler::RequestHandler(MeshStore* store, DerivedCache* cache, int compute_threads,
-                               HandlerLimits limits)
-    : store_(store), cache_(cache), pipeline_(store, cache, compute_threads), limits_(limits) {}
+                               HandlerLimits limits, int heavy_nice)
+    : store_(store),
+      cache_(cache),
+      pipeline_(store, cache, compute_threads, heavy_nice),
+      limits_(limits) {}
 
 int64_t RequestHandler::ChunkBytes() const {
   return ArrayChunkBytes(limits_.max_response_bytes);
@@ -166,6 +170,16 @@ absl::StatusOr<v1::GetServerStatsResponse> RequestHandler::GetServerStats(
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count());
   response.set_version(kVersion);
   response.set_requests(requests_.load());
+  const ProcessMemory memory = ReadProcessMemory();
+  v1::ProcessMemoryStats* pm = response.mutable_memory();
+  pm->set_resident_bytes(memory.resident_bytes);
+  pm->set_peak_resident_bytes(memory.peak_resident_bytes);
+  pm->set_file_backed_bytes(memory.file_backed_bytes);
+  pm->set_thread_stack_bytes(memory.thread_stack_bytes);
+  pm->set_anonymous_bytes(memory.anonymous_bytes);
+  pm->set_threads(memory.threads);
+  pm->set_allocator_in_use_bytes(memory.allocator_in_use_bytes);
+  pm->set_allocator_free_bytes(memory.allocator_free_bytes);
   if (request.include_meshes()) {
     for (const MeshCacheStats& m : cache_->MeshStats()) {
       v1::MeshCacheStats* p = response.add_meshes();

@@ -36,8 +36,9 @@ using Emit = std::function<absl::Status(const Response&)>;
 
 class RequestHandler {
  public:
+  // heavy_nice: the CPU priority of compute slot holders (compute_gate.h); 0 = unchanged.
   RequestHandler(MeshStore* store, DerivedCache* cache, int compute_threads,
-                 HandlerLimits limits = {});
+                 HandlerLimits limits = {}, int heavy_nice = 0);
 
   const HandlerLimits& limits() const { return limits_; }
 

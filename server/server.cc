@@ -9,11 +9,15 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <condition_variable>
 #include <cstdio>
+#include <mutex>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "fuzzygeo/health/v1/health.pb.h"
 #include "server/postgres_mesh_store.h"
+#include "server/process_memory.h"
 #include "server/reflection_service.h"
 #include "server/service.h"
 
@@ -74,7 +78,15 @@ absl::Status RunServer(const ServerOptions& options) {
   } listener_reset{store->get()};
   HandlerLimits limits = options.limits;
   limits.max_response_bytes = options.max_message_bytes;
-  RequestHandler handler(store->get(), &cache, options.threads, limits);
+  int heavy_nice = options.heavy_nice;
+  if (heavy_nice > 0 && !ComputeGate::MayLowerHeavyPriority(heavy_nice)) {
+    spdlog::warn("--heavy-nice {}: off, this process may not restore a thread's CPU priority "
+                 "(needs CAP_SYS_NICE or RLIMIT_NICE 20: systemd LimitNICE=20, podman/docker "
+                 "--ulimit nice=20:20); cheap calls share the cores equally with heavy work",
+                 heavy_nice);
+    heavy_nice = 0;
+  }
+  RequestHandler handler(store->get(), &cache, options.threads, limits, heavy_nice);
   FuzzyGeoService service(&handler, std::chrono::milliseconds(static_cast<int64_t>(
                                         options.default_time_limit_seconds * 1000)));
   // Reflection resolves services from the generated pool: link the health service's
@@ -115,14 +127,14 @@ absl::Status RunServer(const ServerOptions& options) {
   std::printf("listening on %s:%d\n", host.c_str(), port);
   std::fflush(stdout);
   spdlog::info("fuzzygeo-server listening on {}:{} ({}), store {} ({} meshes), cache budget {} "
-               "bytes, {} compute threads",
+               "bytes, {} compute threads (nice {} while computing)",
                host, port,
                options.access.tls_cert_file.empty()
                    ? "plaintext"
                    : (options.access.tls_client_ca_file.empty() ? "TLS" : "mutual TLS") +
                          std::string(tokens != nullptr ? ", bearer tokens" : ""),
                RedactPostgresUri(options.store), (*store)->num_meshes(), options.cache_bytes,
-               options.threads);
+               options.threads, heavy_nice);
 
   std::thread waiter([&] {
     int sig = 0;
@@ -158,7 +170,28 @@ absl::Status RunServer(const ServerOptions& options) {
     }
     server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
   });
+  // Evicted values free heap the allocator keeps: return it once a second after evictions
+  // (README "Load": the free heap was a third of the overhead of a thrashing cache).
+  std::mutex trim_mu;
+  std::condition_variable trim_cv;
+  bool stopping = false;
+  std::thread trimmer([&] {
+    int64_t evictions_seen = 0;
+    std::unique_lock<std::mutex> lock(trim_mu);
+    while (!trim_cv.wait_for(lock, std::chrono::seconds(1), [&] { return stopping; })) {
+      int64_t evictions = 0;
+      for (const CacheKindStats& k : cache.Stats()) evictions += k.evictions;
+      if (evictions != evictions_seen) TrimAllocator();
+      evictions_seen = evictions;
+    }
+  });
   server->Wait();
+  {
+    std::lock_guard<std::mutex> lock(trim_mu);
+    stopping = true;
+  }
+  trim_cv.notify_all();
+  trimmer.join();
   waiter.join();
   spdlog::info("fuzzygeo-server stopped");
   return absl::OkStatus();

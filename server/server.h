@@ -22,6 +22,10 @@ struct ServerOptions {
   // Calls served at once (each holds a gRPC thread, mostly waiting for the compute gate or
   // the cache); one more is refused with RESOURCE_EXHAUSTED "Server Threadpool Exhausted".
   int max_concurrent_calls = 256;
+  // Nice value of threads holding a compute slot, so the cheap lane keeps its latency while
+  // the cores are busy (compute_gate.h); 0 = off. Off, with a warning, where the process may
+  // not restore a thread's priority (needs CAP_SYS_NICE or RLIMIT_NICE 20).
+  int heavy_nice = 19;
   double grace_seconds = 10;            // in-flight calls get this long after SIGTERM
   double default_time_limit_seconds = 600;  // for requests that set no deadline
   HandlerLimits limits;

@@ -43,7 +43,8 @@ if(TARGET fuzzygeo_server)
   target_compile_definitions(fuzzygeo_server_test_support PRIVATE
     FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>"
     FUZZYGEO_CLI_BINARY="$<TARGET_FILE:fuzzygeo>")
-  fuzzygeo_test(server_test server/store_cache_test.cc server/lanes_test.cc)
+  fuzzygeo_test(server_test server/store_cache_test.cc server/lanes_test.cc
+                server/process_memory_test.cc)
   target_link_libraries(server_test PRIVATE fuzzygeo_server fuzzygeo_server_test_support)
   # scripts/cluster.sh drives PostgreSQL, replicas and nginx on loopback for the store and
   # cluster tests.

@@ -1,7 +1,12 @@
 // The cache's abandonment and deletion rules (derived_cache.h) and the compute gate's lanes
 // and admission (compute_gate.h, cached_pipeline.h), in process. Ordering comes from the
 // cache's and the gate's own counters, not from sleeps; no assertion is on a duration.
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <latch>
 #include <thread>
@@ -212,6 +217,49 @@ TEST(ComputeGateTest, UnknownWorkIsAdmittedAndWaitsInTurn) {
   for (std::thread& t : waiters) t.join();
   EXPECT_EQ(order, (std::vector<int>{0, 1, 2})) << "first come, first served";
   EXPECT_EQ(gate.stats().refused, 0);
+}
+
+int ThreadNice() {
+  errno = 0;
+  return getpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)));
+}
+
+TEST(ComputeGateTest, ASlotHolderRunsAtTheHeavyPriorityUntilItReleases) {
+  if (!ComputeGate::MayLowerHeavyPriority(7)) {
+    GTEST_SKIP() << "this process may not restore a thread's priority (needs CAP_SYS_NICE or "
+                    "RLIMIT_NICE 20)";
+  }
+  ComputeGate gate(2, 7);
+  std::thread worker([&] {
+    const int before = ThreadNice();
+    ASSERT_LT(before, 7);
+    {
+      absl::StatusOr<ComputeGate::Slot> slot = gate.Acquire({}, Work{"w", 1});
+      ASSERT_TRUE(slot.ok());
+      EXPECT_EQ(ThreadNice(), 7);
+      // A thread the holder starts inherits the priority (a kernel's helper threads).
+      int child = -1;
+      std::thread([&] { child = ThreadNice(); }).join();
+      EXPECT_EQ(child, 7);
+      // A nested slot on the same thread leaves it as it is, and so does its release.
+      {
+        absl::StatusOr<ComputeGate::Slot> inner = gate.Acquire({}, Work{"w", 1});
+        ASSERT_TRUE(inner.ok());
+        EXPECT_EQ(ThreadNice(), 7);
+      }
+      EXPECT_EQ(ThreadNice(), 7);
+    }
+    EXPECT_EQ(ThreadNice(), before);
+  });
+  worker.join();
+  // Off (0): nothing changes.
+  ComputeGate off(1, 0);
+  std::thread([&] {
+    const int before = ThreadNice();
+    absl::StatusOr<ComputeGate::Slot> slot = off.Acquire({}, Work{"w", 1});
+    ASSERT_TRUE(slot.ok());
+    EXPECT_EQ(ThreadNice(), before);
+  }).join();
 }
 
 TEST(CheapLaneTest, CheapWorkNeedsNoSlotAndLongWorkTakesOne) {
