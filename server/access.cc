@@ -1,5 +1,7 @@
 #include "server/access.h"
 
+#include <spdlog/spdlog.h>
+
 #include <grpcpp/security/auth_context.h>
 #include <openssl/crypto.h>
 #include <openssl/sha.h>
@@ -82,16 +84,40 @@ grpc::Status TokenAuthenticator::Process(const InputMetadata& auth_metadata,
     return grpc::Status::OK;
   }
   auto auth = auth_metadata.find("authorization");
+  const char* why = "no authorization metadata";
   if (auth != auth_metadata.end()) {
     absl::string_view value(auth->second.data(), auth->second.size());
-    if (absl::ConsumePrefix(&value, "Bearer ") && Accepts(std::string(value))) {
+    if (!absl::ConsumePrefix(&value, "Bearer ")) {
+      why = "authorization is not 'Bearer <token>'";
+    } else if (Accepts(std::string(value))) {
       // The handlers never see the token.
       consumed_auth_metadata->emplace("authorization",
                                       std::string(auth->second.data(), auth->second.size()));
       return grpc::Status::OK;
+    } else {
+      why = "an unknown or revoked token";
     }
   }
+  LogRefusal(path == auth_metadata.end()
+                 ? absl::string_view("?")
+                 : absl::string_view(path->second.data(), path->second.size()),
+             why);
   return grpc::Status(grpc::StatusCode::UNAUTHENTICATED, kUnauthenticatedMessage);
+}
+
+void TokenAuthenticator::LogRefusal(absl::string_view method, absl::string_view why) {
+  const auto now = std::chrono::steady_clock::now();
+  int64_t refused = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++refused_unlogged_;
+    if (now - last_refusal_log_ < std::chrono::seconds(1)) return;
+    last_refusal_log_ = now;
+    refused = refused_unlogged_;
+    refused_unlogged_ = 0;
+  }
+  spdlog::warn("UNAUTHENTICATED {}: {} ({} call{} refused since the last such line)",
+               std::string(method), std::string(why), refused, refused == 1 ? "" : "s");
 }
 
 absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(

@@ -17,12 +17,15 @@
 #include <grpcpp/security/server_credentials.h>
 
 #include <array>
+#include <chrono>
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 
 namespace fuzzygeo::server {
 
@@ -51,11 +54,16 @@ class TokenAuthenticator final : public grpc::AuthMetadataProcessor {
  private:
   explicit TokenAuthenticator(std::string path) : path_(std::move(path)) {}
   bool Accepts(const std::string& token) const;
+  // Logs a refused call (its method and why, never the token), at most once a second with
+  // the number refused since the last line.
+  void LogRefusal(absl::string_view method, absl::string_view why);
 
   using Digest = std::array<unsigned char, 32>;
   const std::string path_;
   mutable std::mutex mu_;
   std::vector<Digest> digests_;  // guarded by mu_
+  std::chrono::steady_clock::time_point last_refusal_log_;  // guarded by mu_
+  int64_t refused_unlogged_ = 0;                             // guarded by mu_
 };
 
 // The listening credentials: plaintext without TLS files; TLS (mutual with a client CA) with

@@ -149,6 +149,11 @@ TEST_F(AccessTest, OnlyCallsWithAValidTokenGetIn) {
     EXPECT_EQ(c.GetServerStats().status().code(), absl::StatusCode::kUnauthenticated);
   }
   EXPECT_EQ(MeshCount(server, certs_, "beta-token-9876543210"), 0);
+  // The refusals are logged by method and reason (at most a line a second), never the token.
+  EXPECT_TRUE(WaitForLog(server,
+                         "UNAUTHENTICATED /fuzzygeo.v1.FuzzyGeo/UploadMesh: no authorization "
+                         "metadata (1 call refused"))
+      << ReadText(server.log_path());
 
   // A valid token works; health answers without any.
   FuzzyGeoClient alpha(Address(server), Tls(certs_, "alpha-token-0123456789"));
