@@ -326,6 +326,8 @@ int Main(int argc, char** argv) {
   // RSS sampler.
   std::atomic<bool> done{false};
   std::atomic<int64_t> max_sampled_rss{idle.rss}, max_cache_bytes{0};
+  // The server's own breakdown (GetServerStats.memory) at its largest resident size sampled.
+  v1::GetServerStatsResponse peak_stats;
   std::thread sampler([&] {
     FuzzyGeoClient stats_client(server.address, copt);
     for (int tick = 0; !done; ++tick) {
@@ -336,6 +338,9 @@ int Main(int argc, char** argv) {
       if (tick % 10 == 0) {  // the cache's own accounting, once a second
         absl::StatusOr<v1::GetServerStatsResponse> s = stats_client.GetServerStats();
         if (s.ok() && s->cache_bytes() > max_cache_bytes) max_cache_bytes = s->cache_bytes();
+        if (s.ok() && s->memory().resident_bytes() > peak_stats.memory().resident_bytes()) {
+          peak_stats = *s;
+        }
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
@@ -439,6 +444,32 @@ int Main(int argc, char** argv) {
                 Mb(peak - budget));
     std::printf("peak RSS = %.1f MB = largest cache content seen %.1f MB + %.1f MB\n", Mb(peak),
                 Mb(max_cache_bytes.load()), Mb(peak - max_cache_bytes.load()));
+  }
+  if (peak_stats.memory().resident_bytes() > 0) {
+    // Resident = file-backed + thread stacks + anonymous; anonymous = the cache's values + the
+    // rest of the heap in use + what the allocator holds free (and other private pages).
+    const v1::ProcessMemoryStats& m = peak_stats.memory();
+    const int64_t cache = peak_stats.cache_bytes();
+    const int64_t other_in_use = std::max<int64_t>(0, m.allocator_in_use_bytes() - cache);
+    const int64_t free_resident =
+        std::max<int64_t>(0, m.anonymous_bytes() - m.allocator_in_use_bytes());
+    std::printf("\nThe server's resident memory at its largest sample (GetServerStats.memory, "
+                "once a second):\n\n");
+    Table b({"part", "MB"});
+    b.AddRow({"resident", absl::StrFormat("%.1f", Mb(m.resident_bytes()))});
+    b.AddRow({"  cache values (the cache's accounting)", absl::StrFormat("%.1f", Mb(cache))});
+    b.AddRow({"  heap in use outside the cache (gRPC buffers, requests in flight, evicted "
+              "values still referenced)",
+              absl::StrFormat("%.1f", Mb(other_in_use))});
+    b.AddRow({"  heap held free by the allocator, and other private pages",
+              absl::StrFormat("%.1f", Mb(free_resident))});
+    b.AddRow({absl::StrCat("  thread stacks (", m.threads(), " threads)"),
+              absl::StrFormat("%.1f", Mb(m.thread_stack_bytes()))});
+    b.AddRow({"  binary and libraries (file-backed)",
+              absl::StrFormat("%.1f", Mb(m.file_backed_bytes()))});
+    b.AddRow({"overhead over the cache values",
+              absl::StrFormat("%.1f", Mb(m.resident_bytes() - cache))});
+    b.Print();
   }
   if (o.address.empty()) {
     ::kill(server.pid, SIGTERM);

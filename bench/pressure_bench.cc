@@ -9,7 +9,7 @@
 // the figures to compare). Then, from the server's log, how long after its deadline each
 // abandoned computation gave its compute slot back ("release delay"), per stage.
 //
-//   pressure_bench [--samples 300] [--nu 320 --nv 320] [--threads 2]
+//   pressure_bench [--samples 300] [--nu 320 --nv 320] [--threads 2] [--heavy-nice 19]
 //
 // Goals (issue 16): p99 under load within 3x of p99 alone and under 50 ms; every abandoned
 // request frees its slot within 100 ms of its deadline.
@@ -41,6 +41,10 @@
 #include "bench/bench_util.h"
 #include "client/client.h"
 #include "core/mesh/generators.h"
+#include "core/mesh/mesh_data.h"
+#include "core/mesh/mesh_io.h"
+#include "core/spectral/laplace_beltrami.h"
+#include "core/util/stop_condition.h"
 
 namespace fuzzygeo::bench {
 namespace {
@@ -56,6 +60,7 @@ struct Options {
   int threads = 2;
   int abandoned = 16;
   int deadline_ms = 300;
+  int heavy_nice = 19;  // the server's --heavy-nice (0: heavy work at the cheap lane's priority)
 };
 
 // ------------------------------------------------------------------------------ the server
@@ -74,7 +79,8 @@ absl::StatusOr<Server> StartServer(const Options& o) {
   const std::string out_path = std::string(dir_template) + "/stdout";
   std::vector<std::string> args = {FUZZYGEO_SERVER_BINARY, "--store", "memory", "--listen",
                                    "127.0.0.1:0", "--threads", std::to_string(o.threads),
-                                   "--cache-bytes", std::to_string(int64_t{2} << 30)};
+                                   "--cache-bytes", std::to_string(int64_t{2} << 30),
+                                   "--heavy-nice", std::to_string(o.heavy_nice)};
   const pid_t pid = ::fork();
   if (pid == 0) {
     std::freopen(out_path.c_str(), "w", stdout);
@@ -235,6 +241,80 @@ std::vector<StopLine> ReadStopLines(const std::string& log_path) {
 
 std::string Fmt(double v) { return std::isnan(v) ? "-" : absl::StrFormat("%.2f", v); }
 
+// ------------------------------------------------------- what a stop cannot interrupt
+
+// The times of every stop check a computation makes (a checkpoint that only records).
+struct CheckTimes {
+  std::vector<Clock::time_point> at;
+  StopCondition Condition() {
+    StopCondition s;
+    s.set_checkpoint([this] {
+      at.push_back(Clock::now());
+      return absl::OkStatus();
+    });
+    return s;
+  }
+};
+
+// The longest stretch between two checks (or from the start to the first, the last to the
+// end), ms, and how many exceed 50 ms.
+std::pair<double, int> Stretches(Clock::time_point start, const std::vector<Clock::time_point>& at,
+                                 Clock::time_point end) {
+  std::vector<Clock::time_point> t = {start};
+  t.insert(t.end(), at.begin(), at.end());
+  t.push_back(end);
+  double worst = 0;
+  int over = 0;
+  for (size_t i = 1; i < t.size(); ++i) {
+    const double ms = std::chrono::duration<double, std::milli>(t[i] - t[i - 1]).count();
+    worst = std::max(worst, ms);
+    over += ms > 50;
+  }
+  return {worst, over};
+}
+
+// In this process, one thread, the machine otherwise as it is: each stage the heavy calls
+// above run, on one of their meshes, with the longest stretch it runs without a stop check.
+// That stretch bounds how late an abandoned request gives its slot back (under load it
+// stretches with the cores' share the computation gets).
+void PrintUninterruptibleStretches(const Options& o) {
+  const Mesh mesh = BigMesh(o, 0);
+  const std::string off = EncodeMeshOff(mesh);
+  Table t({"stage (" + std::to_string(mesh.num_vertices()) + " vertices)", "total ms",
+           "stop checks", "longest stretch without one, ms", "stretches > 50 ms"});
+  auto add = [&](const std::string& name, Clock::time_point s, const CheckTimes& c,
+                 Clock::time_point e) {
+    const auto [worst, over] = Stretches(s, c.at, e);
+    t.AddRow({name, absl::StrFormat("%.0f", std::chrono::duration<double, std::milli>(e - s).count()),
+              std::to_string(c.at.size()), absl::StrFormat("%.0f", worst), std::to_string(over)});
+  };
+  {
+    const auto s = Clock::now();
+    absl::StatusOr<Mesh> parsed = ReadMeshFromBytes(off, MeshFormat::kOff);
+    const auto e = Clock::now();
+    if (!parsed.ok()) return;
+    add(absl::StrFormat("parse the OFF upload (%.1f MB; bounded by --max-mesh-bytes)",
+                        off.size() / 1e6),
+        s, CheckTimes{}, e);
+  }
+  CheckTimes prepare_checks;
+  const auto s1 = Clock::now();
+  absl::StatusOr<std::shared_ptr<const MeshData>> data =
+      PrepareMesh(mesh, prepare_checks.Condition());
+  const auto e1 = Clock::now();
+  if (!data.ok()) return;
+  add("prepare the mesh (hash, topology, areas)", s1, prepare_checks, e1);
+  CheckTimes spectrum_checks;
+  const auto s2 = Clock::now();
+  absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> spectrum =
+      LaplaceBeltramiSpectrum::Compute(*data, SpectrumOptions{}, spectrum_checks.Condition());
+  const auto e2 = Clock::now();
+  if (!spectrum.ok()) return;
+  add("Laplace-Beltrami spectrum, k = 20 (set-up, CHOLMOD, Lanczos)", s2, spectrum_checks, e2);
+  std::printf("\nStop checks in-process (one thread):\n\n");
+  t.Print();
+}
+
 int Main(int argc, char** argv) {
   Options o;
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -245,6 +325,7 @@ int Main(int argc, char** argv) {
     else if (a == "--nv") o.nv = v;
     else if (a == "--threads") o.threads = v;
     else if (a == "--abandoned") o.abandoned = v;
+    else if (a == "--heavy-nice") o.heavy_nice = v;
     else {
       std::fprintf(stderr, "unknown flag %s\n", a.c_str());
       return 2;
@@ -319,14 +400,16 @@ int Main(int argc, char** argv) {
   }
   storm = MeasureRankings(c, rank, o.samples);
   for (auto& call : abandoned) call->Join();
+  // A again, once every heavy call has ended: how much "alone" itself varies within the run.
+  const Latencies alone_after = MeasureRankings(c, rank, o.samples);
 
   // Every computation has stopped once nothing is in flight; the log then holds every line.
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   const int status = StopServer(*server);
 
   std::printf("## pressure_bench: cached RankPermutations (8 points, ICs cached), %d calls per "
-              "phase, --threads %d; heavy meshes: tori of %d vertices\n\n",
-              o.samples, o.threads, heavy_vertices);
+              "phase, --threads %d --heavy-nice %d; heavy meshes: tori of %d vertices\n\n",
+              o.samples, o.threads, o.heavy_nice, heavy_vertices);
   Table t({"phase", "p50 ms", "p99 ms", "p99 / p99 alone", "errors"});
   const double p99a = alone.Quantile(0.99);
   auto row = [&](const std::string& name, const Latencies& l) {
@@ -337,6 +420,7 @@ int Main(int argc, char** argv) {
   row(absl::StrCat("B. 2 cold DetectFeatures hold both slots", cold_held ? "" : " (ended early)"),
       cold);
   row(absl::StrCat("C. ", o.abandoned, " heavy calls, ", o.deadline_ms, " ms deadline"), storm);
+  row("A'. alone again, after C", alone_after);
   t.Print();
 
   // The abandoned calls: how each ended, and when its slot came back.
@@ -380,6 +464,7 @@ int Main(int argc, char** argv) {
               cold.Quantile(0.99) / p99a, storm.Quantile(0.99) / p99a, cold.Quantile(0.99),
               storm.Quantile(0.99), worst);
   std::printf("Server exit status %d (0 expected); log %s\n", status, server->log_path.c_str());
+  PrintUninterruptibleStretches(o);
   return status == 0 ? 0 : 1;
 }
 
