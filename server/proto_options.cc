@@ -221,7 +221,10 @@ absl::StatusOr<ScoringOptions> FromProto(const v1::ScoringOptions& p, int max_ei
     return absl::InvalidArgumentError(absl::StrCat("scoring.hks_weight = ", o.hks_weight,
                                                    " must be a finite number >= 0 (0 = off)"));
   }
-  absl::StatusOr<HksDescriptorOptions> hks = FromProto(p.hks(), max_eigenpairs);
+  // The eigenpair limit binds only a term that is computed: with hks_weight 0 a server with a
+  // small --max-eigenpairs still scores with the HKS defaults unused.
+  absl::StatusOr<HksDescriptorOptions> hks =
+      FromProto(p.hks(), o.hks_weight > 0 ? max_eigenpairs : std::numeric_limits<int>::max());
   if (!hks.ok()) return hks.status();
   o.hks = *hks;
   return o;

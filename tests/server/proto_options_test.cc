@@ -22,6 +22,17 @@ TEST(ProtoOptionsTest, AnUnsetScoringRequestGetsScoringOptionsDefaults) {
   EXPECT_NE(defaults.ic.CacheKey(), IcOptions().CacheKey());
 }
 
+TEST(ProtoOptionsTest, TheEigenpairLimitBindsTheHksTermOnlyWhenItIsOn) {
+  const int small = HksDescriptorOptions().num_eigenpairs - 1;
+  EXPECT_TRUE(FromProto(v1::ScoringOptions(), small).ok());  // hks_weight 0: unused
+  v1::ScoringOptions on;
+  on.set_hks_weight(0.1);
+  const absl::StatusOr<ScoringOptions> o = FromProto(on, small);
+  EXPECT_EQ(o.status().code(), absl::StatusCode::kResourceExhausted) << o.status();
+  EXPECT_NE(o.status().message().find("scoring.hks.num_eigenpairs"), std::string::npos)
+      << o.status();
+}
+
 TEST(ProtoOptionsTest, AnUnsetIcRequestGetsIcOptionsDefaults) {
   const absl::StatusOr<IcOptions> ic = FromProto(v1::IcOptions());
   ASSERT_TRUE(ic.ok()) << ic.status();
