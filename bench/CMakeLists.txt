@@ -1,6 +1,7 @@
 add_library(fuzzygeo_bench_support STATIC bench_util.cc)
 target_include_directories(fuzzygeo_bench_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(fuzzygeo_bench_support PUBLIC fuzzygeo_core absl::str_format)
+target_link_libraries(fuzzygeo_bench_support PUBLIC fuzzygeo_core absl::str_format
+                      absl::flat_hash_map)
 target_compile_definitions(fuzzygeo_bench_support PRIVATE
   FUZZYGEO_DEFAULT_DATA_DIR="${FUZZYGEO_DEFAULT_DATA_DIR}")
 
@@ -39,6 +40,13 @@ if(TARGET fuzzygeo_server)
   target_compile_definitions(pressure_bench PRIVATE
     FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>")
   add_dependencies(pressure_bench fuzzygeo-server)
+  # Issue 13's speed and size tables: MatchShapes end to end against the old route, cold and
+  # warm, on the Armadillo pair and its subdivisions (fresh servers this build made).
+  add_executable(match_speed_bench match_speed_bench.cc)
+  target_link_libraries(match_speed_bench PRIVATE fuzzygeo_bench_support fuzzygeo_client)
+  target_compile_definitions(match_speed_bench PRIVATE
+    FUZZYGEO_SERVER_BINARY="$<TARGET_FILE:fuzzygeo-server>")
+  add_dependencies(match_speed_bench fuzzygeo-server)
 endif()
 
 # Issue 7 (beyond the paper): spectral truncation, accuracy against sigma, Theorem 3.2
@@ -57,8 +65,7 @@ target_link_libraries(fuzzygeo_dense_eval PUBLIC fuzzygeo_bench_support fuzzygeo
 add_executable(dense_bench dense_bench.cc)
 target_link_libraries(dense_bench PRIVATE fuzzygeo_dense_eval)
 add_executable(dense_size_bench dense_size_bench.cc)
-target_link_libraries(dense_size_bench PRIVATE fuzzygeo_bench_support fuzzygeo_eval fuzzygeo_match
-                      absl::flat_hash_map)
+target_link_libraries(dense_size_bench PRIVATE fuzzygeo_bench_support fuzzygeo_eval fuzzygeo_match)
 
 # Issue 14: consistent-hash routing against round robin on a loopback cluster
 # (scripts/cluster.sh: PostgreSQL, three replicas, nginx).

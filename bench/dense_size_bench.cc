@@ -16,20 +16,15 @@
 //   [--direct_max=110000]
 //
 // Timing matters: run it under the build lock.
-#include <unistd.h>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include "absl/container/flat_hash_map.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -53,35 +48,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-bool Flag(const char* arg, const char* name, std::string* value) {
-  const size_t n = std::strlen(name);
-  if (std::strncmp(arg, name, n) != 0 || arg[n] != '=') return false;
-  *value = arg + n + 1;
-  return true;
-}
-
-template <typename T>
-T Check(absl::StatusOr<T> v, const std::string& what) {
-  if (!v.ok()) {
-    std::fprintf(stderr, "%s: %s\n", what.c_str(), v.status().ToString().c_str());
-    std::exit(1);
-  }
-  return *std::move(v);
-}
-
-// Peak resident memory since the last reset, in MB (VmHWM).
-double PeakMb() {
-  std::ifstream status("/proc/self/status");
-  std::string line;
-  while (std::getline(status, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) return std::atof(line.c_str() + 6) / 1024.0;
-  }
-  return -1;
-}
-void ResetPeak() {
-  std::ofstream("/proc/self/clear_refs") << "5";
-}
-
 // One stage: its time and the peak memory while it ran (the process's whole footprint).
 struct Stage {
   std::string name;
@@ -90,39 +56,12 @@ struct Stage {
 };
 template <typename F>
 auto Run(std::vector<Stage>* stages, const std::string& name, F&& f) {
-  ResetPeak();
+  ResetPeakMemory();
   const auto start = Clock::now();
   auto result = f();
-  stages->push_back({name, std::chrono::duration<double>(Clock::now() - start).count(), PeakMb()});
+  stages->push_back({name, std::chrono::duration<double>(Clock::now() - start).count(),
+                     ReadProcessMemory().peak_mb});
   return result;
-}
-
-// 1 -> 4 midpoint subdivision: the original vertices keep their ids (landmarks stay valid), one
-// new vertex per edge, the surface unchanged.
-Mesh Subdivide(const Mesh& in) {
-  absl::flat_hash_map<int64_t, int32_t> midpoint;
-  std::vector<Eigen::RowVector3d> added;
-  const int n = in.num_vertices();
-  auto mid = [&](int32_t a, int32_t b) {
-    const int64_t key = static_cast<int64_t>(std::min(a, b)) * n + std::max(a, b);
-    auto [it, inserted] = midpoint.try_emplace(key, n + static_cast<int32_t>(added.size()));
-    if (inserted) added.push_back(0.5 * (in.vertices.row(a) + in.vertices.row(b)));
-    return it->second;
-  };
-  Mesh out;
-  out.faces.resize(4 * in.num_faces(), 3);
-  for (int f = 0; f < in.num_faces(); ++f) {
-    const int32_t a = in.faces(f, 0), b = in.faces(f, 1), c = in.faces(f, 2);
-    const int32_t ab = mid(a, b), bc = mid(b, c), ca = mid(c, a);
-    out.faces.row(4 * f) << a, ab, ca;
-    out.faces.row(4 * f + 1) << ab, b, bc;
-    out.faces.row(4 * f + 2) << ca, bc, c;
-    out.faces.row(4 * f + 3) << ab, bc, ca;
-  }
-  out.vertices.resize(n + static_cast<int>(added.size()), 3);
-  out.vertices.topRows(n) = in.vertices;
-  for (size_t i = 0; i < added.size(); ++i) out.vertices.row(n + static_cast<int>(i)) = added[i];
-  return out;
 }
 
 struct Args {
@@ -146,22 +85,22 @@ int Main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     std::string v;
     bool ok = true;
-    if (Flag(argv[i], "--pair", &v)) {
+    if (ParseFlag(argv[i], "--pair", &v)) {
       std::vector<std::string> p = absl::StrSplit(v, ',');
       ok = p.size() == 2 && absl::SimpleAtoi(p[0], &args.pair.first) &&
            absl::SimpleAtoi(p[1], &args.pair.second);
-    } else if (Flag(argv[i], "--levels", &v)) {
+    } else if (ParseFlag(argv[i], "--levels", &v)) {
       args.levels.clear();
       for (absl::string_view s : absl::StrSplit(v, ',')) {
         int l;
         ok = ok && absl::SimpleAtoi(s, &l);
         args.levels.push_back(l);
       }
-    } else if (Flag(argv[i], "--proxy", &v)) {
+    } else if (ParseFlag(argv[i], "--proxy", &v)) {
       ok = absl::SimpleAtoi(v, &args.proxy);
-    } else if (Flag(argv[i], "--k", &v)) {
+    } else if (ParseFlag(argv[i], "--k", &v)) {
       ok = absl::SimpleAtoi(v, &args.k);
-    } else if (Flag(argv[i], "--direct_max", &v)) {
+    } else if (ParseFlag(argv[i], "--direct_max", &v)) {
       ok = absl::SimpleAtoi(v, &args.direct_max);
     } else {
       ok = false;
@@ -173,16 +112,16 @@ int Main(int argc, char** argv) {
   }
   const std::string shrec = DataRoot() + "/shrec07";
   const Manifest manifest =
-      Check(LoadManifest(shrec + "/manifests/armadillo-beam.json"), "manifest");
+      OrExit(LoadManifest(shrec + "/manifests/armadillo-beam.json"), "manifest");
   const std::vector<int> flip =
-      Check(ReadSymmetryFlip(shrec + "/gt/15.sym.info", 28), "symmetry");
+      OrExit(ReadSymmetryFlip(shrec + "/gt/15.sym.info", 28), "symmetry");
   Mesh base[2];
   std::vector<VertexId> base_landmarks[2];
   const int ids[2] = {args.pair.first, args.pair.second};
   for (int s = 0; s < 2; ++s) {
-    base[s] = Check(ReadMeshFromFile(manifest.MeshPath(shrec, ids[s])), "mesh");
+    base[s] = OrExit(ReadMeshFromFile(manifest.MeshPath(shrec, ids[s])), "mesh");
     base_landmarks[s] =
-        Check(ReadLandmarkVertexIds(manifest.LandmarksPath(shrec, ids[s])), "landmarks");
+        OrExit(ReadLandmarkVertexIds(manifest.LandmarksPath(shrec, ids[s])), "landmarks");
   }
   DenseMapOptions dense;
   dense.k_end = args.k;
@@ -198,15 +137,15 @@ int Main(int argc, char** argv) {
     Side side[2];
     for (int s = 0; s < 2; ++s) {
       Mesh m = base[s];
-      for (int l = 0; l < level; ++l) m = Subdivide(m);
-      side[s].full = Check(PrepareMesh(std::move(m)), "prepare");
+      for (int l = 0; l < level; ++l) m = SubdivideMidpoint(m);
+      side[s].full = OrExit(PrepareMesh(std::move(m)), "prepare");
       side[s].landmarks = base_landmarks[s];
       for (int r : manifest.points) side[s].points.push_back(base_landmarks[s][r]);
     }
     const std::string size = absl::StrCat(side[0].full->num_vertices(), " / ",
                                           side[1].full->num_vertices());
     // Baseline: one single-source Dijkstra on A's full mesh.
-    auto dijkstra = Check(DijkstraDistanceSolver::Create(side[0].full), "dijkstra");
+    auto dijkstra = OrExit(DijkstraDistanceSolver::Create(side[0].full), "dijkstra");
     Eigen::VectorXd scratch(side[0].full->num_vertices());
     const double baseline =
         MedianSeconds([&] { dijkstra->SingleSource(side[0].points[0], scratch); }, 3);
@@ -217,8 +156,8 @@ int Main(int argc, char** argv) {
       BenchmarkMesh& t = s == 0 ? truth_a : truth_b;
       t.landmarks = side[s].landmarks;
       t.surface_area = side[s].full->stats.surface_area;
-      auto solver = Check(CreateDistanceSolver(side[s].full), "truth solver");
-      t.landmark_distances = Check(solver->Distances(t.landmarks), "truth distances");
+      auto solver = OrExit(CreateDistanceSolver(side[s].full), "truth solver");
+      t.landmark_distances = OrExit(solver->Distances(t.landmarks), "truth distances");
     }
     for (const bool use_proxy : {false, true}) {
       if (!use_proxy && side[0].full->num_vertices() > args.direct_max) continue;
@@ -235,9 +174,9 @@ int Main(int argc, char** argv) {
           ProxyOptions po;
           po.target_vertices = args.proxy;
           proxy[s] = Run(&stages, who + "proxy (Voronoi dual)",
-                         [&] { return Check(MakeMeshProxy(*side[s].full, po), "proxy"); });
+                         [&] { return OrExit(MakeMeshProxy(*side[s].full, po), "proxy"); });
           data[s] = Run(&stages, who + "proxy mesh data",
-                        [&] { return Check(PrepareMesh(proxy[s].mesh), "proxy data"); });
+                        [&] { return OrExit(PrepareMesh(proxy[s].mesh), "proxy data"); });
           for (VertexId v : side[s].points) points[s].push_back(proxy[s].from_full[v]);
         } else {
           proxy[s].identity = true;
@@ -247,11 +186,11 @@ int Main(int argc, char** argv) {
         SpectrumOptions so;
         so.num_eigenpairs = args.k;
         spectrum[s] = Run(&stages, who + absl::StrCat("spectrum k = ", args.k), [&] {
-          return Check(LaplaceBeltramiSpectrum::Compute(data[s], so), "spectrum");
+          return OrExit(LaplaceBeltramiSpectrum::Compute(data[s], so), "spectrum");
         });
         fields[s] = Run(&stages, who + "heat distances from the matched points", [&] {
-          auto solver = Check(CreateDistanceSolver(data[s]), "solver");
-          return Check(solver->Distances(points[s]), "distances");
+          auto solver = OrExit(CreateDistanceSolver(data[s]), "solver");
+          return OrExit(solver->Distances(points[s]), "distances");
         });
       }
       DenseMapMesh ma{data[0].get(), &spectrum[0]->eigenvectors(), &fields[0],
@@ -259,12 +198,12 @@ int Main(int argc, char** argv) {
       DenseMapMesh mb{data[1].get(), &spectrum[1]->eigenvectors(), &fields[1],
                       &spectrum[1]->eigenvalues()};
       DenseMap map = Run(&stages, "dense map", [&] {
-        return Check(ComputeDenseMap(ma, mb, points[0], points[1], {}, dense), "dense map");
+        return OrExit(ComputeDenseMap(ma, mb, points[0], points[1], {}, dense), "dense map");
       });
       std::vector<VertexId> full_map = map.target;
       if (use_proxy) {
         full_map = Run(&stages, "lift to full resolution", [&] {
-          return Check(LiftDenseMap(proxy[0], proxy[1], map.target), "lift");
+          return OrExit(LiftDenseMap(proxy[0], proxy[1], map.target), "lift");
         });
       }
       double total = 0;
@@ -275,7 +214,7 @@ int Main(int argc, char** argv) {
                       absl::StrFormat("%.1f", st.seconds / baseline)});
       }
       PairCorrespondence corr{full_map, side[0].points, side[1].points};
-      const PairScore score = Check(ScorePair(manifest, flip, truth_a, truth_b, corr), "score");
+      const PairScore score = OrExit(ScorePair(manifest, flip, truth_a, truth_b, corr), "score");
       const std::vector<double> f = FractionWithin(score.landmarks_symmetric, kDenseThresholds);
       accuracy.AddRow({size, route, absl::StrFormat("%.3f / %.3f / %.3f", f[0], f[1], f[2]),
                        absl::StrFormat("%.3f", total), absl::StrFormat("%.1f", total / baseline)});
@@ -291,10 +230,10 @@ int Main(int argc, char** argv) {
       for (int s = 0; s < 2; ++s) {
         prepared[s] =
             Run(&stages, (s == 0 ? "A: " : "B: ") + std::string("PrepareDenseMatchMesh"),
-                [&] { return Check(PrepareDenseMatchMesh(side[s].full, po), "prepare"); });
+                [&] { return OrExit(PrepareDenseMatchMesh(side[s].full, po), "prepare"); });
       }
       DenseMap map = Run(&stages, "MatchDense", [&] {
-        return Check(
+        return OrExit(
             MatchDense(*prepared[0], *prepared[1], side[0].points, side[1].points, {}, dense),
             "MatchDense");
       });
@@ -306,7 +245,7 @@ int Main(int argc, char** argv) {
                       absl::StrFormat("%.1f", st.seconds / baseline)});
       }
       PairCorrespondence corr{map.target, side[0].points, side[1].points};
-      const PairScore score = Check(ScorePair(manifest, flip, truth_a, truth_b, corr), "score");
+      const PairScore score = OrExit(ScorePair(manifest, flip, truth_a, truth_b, corr), "score");
       const std::vector<double> f = FractionWithin(score.landmarks_symmetric, kDenseThresholds);
       accuracy.AddRow({size, "MatchDense", absl::StrFormat("%.3f / %.3f / %.3f", f[0], f[1], f[2]),
                        absl::StrFormat("%.3f", total), absl::StrFormat("%.1f", total / baseline)});
