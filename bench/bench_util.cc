@@ -12,15 +12,65 @@
 #include <fstream>
 
 #include "absl/container/flat_hash_map.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 
 namespace fuzzygeo::bench {
 
-bool ParseFlag(const char* arg, const char* name, std::string* value) {
-  const size_t n = std::strlen(name);
-  if (std::strncmp(arg, name, n) != 0 || arg[n] != '=') return false;
-  *value = arg + n + 1;
+bool ParseFlags(int argc, char** argv, const std::vector<std::pair<std::string, FlagSetter>>& flags,
+                const std::string& help) {
+  for (int i = 1; i < argc; ++i) {
+    const absl::string_view arg = argv[i];
+    const size_t eq = arg.find('=');
+    bool ok = false;
+    for (const auto& [name, set] : flags) {
+      if (eq != absl::string_view::npos && arg.substr(0, eq) == name) {
+        ok = set(std::string(arg.substr(eq + 1)));
+        break;
+      }
+    }
+    if (!ok) {
+      std::fprintf(stderr, "bad argument %s (%s)\n", argv[i], help.c_str());
+      return false;
+    }
+  }
   return true;
+}
+
+FlagSetter IntFlag(int* out) {
+  return [out](const std::string& v) { return absl::SimpleAtoi(v, out); };
+}
+FlagSetter Int64Flag(int64_t* out) {
+  return [out](const std::string& v) { return absl::SimpleAtoi(v, out); };
+}
+FlagSetter BoolFlag(bool* out) {
+  return [out](const std::string& v) { return absl::SimpleAtob(v, out); };
+}
+FlagSetter StringFlag(std::string* out) {
+  return [out](const std::string& v) {
+    *out = v;
+    return true;
+  };
+}
+FlagSetter IntListFlag(std::vector<int>* out) {
+  return [out](const std::string& v) {
+    out->clear();
+    for (absl::string_view item : absl::StrSplit(v, ',')) {
+      int x;
+      if (!absl::SimpleAtoi(item, &x)) return false;
+      out->push_back(x);
+    }
+    return true;
+  };
+}
+FlagSetter IntPairFlag(std::pair<int, int>* out) {
+  return [out](const std::string& v) {
+    std::vector<int> p;
+    if (!IntListFlag(&p)(v) || p.size() != 2) return false;
+    *out = {p[0], p[1]};
+    return true;
+  };
 }
 
 Mesh SubdivideMidpoint(const Mesh& in) {

@@ -13,6 +13,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -20,8 +21,18 @@
 
 namespace fuzzygeo::bench {
 
-// "--name=value": true and *value set when arg is that flag.
-bool ParseFlag(const char* arg, const char* name, std::string* value);
+// "--name=value" flags: each name with the function that takes its value (false: a bad value).
+using FlagSetter = std::function<bool(const std::string& value)>;
+// Every argument through its flag's setter; false after printing the first unknown or bad one
+// and `help` (e.g. "see the header of x.cc").
+bool ParseFlags(int argc, char** argv, const std::vector<std::pair<std::string, FlagSetter>>& flags,
+                const std::string& help);
+FlagSetter IntFlag(int* out);
+FlagSetter Int64Flag(int64_t* out);
+FlagSetter BoolFlag(bool* out);
+FlagSetter StringFlag(std::string* out);
+FlagSetter IntListFlag(std::vector<int>* out);              // "1,2,3"
+FlagSetter IntPairFlag(std::pair<int, int>* out);           // "281,282"
 
 // The value, or the status printed after `what` and exit(1).
 template <typename T>

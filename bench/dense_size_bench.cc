@@ -25,10 +25,8 @@
 #include <utility>
 #include <vector>
 
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "absl/strings/str_split.h"
 #include "bench/bench_util.h"
 #include "core/eval/benchmark_error.h"
 #include "core/eval/dense_benchmark.h"
@@ -82,33 +80,14 @@ struct Side {
 
 int Main(int argc, char** argv) {
   Args args;
-  for (int i = 1; i < argc; ++i) {
-    std::string v;
-    bool ok = true;
-    if (ParseFlag(argv[i], "--pair", &v)) {
-      std::vector<std::string> p = absl::StrSplit(v, ',');
-      ok = p.size() == 2 && absl::SimpleAtoi(p[0], &args.pair.first) &&
-           absl::SimpleAtoi(p[1], &args.pair.second);
-    } else if (ParseFlag(argv[i], "--levels", &v)) {
-      args.levels.clear();
-      for (absl::string_view s : absl::StrSplit(v, ',')) {
-        int l;
-        ok = ok && absl::SimpleAtoi(s, &l);
-        args.levels.push_back(l);
-      }
-    } else if (ParseFlag(argv[i], "--proxy", &v)) {
-      ok = absl::SimpleAtoi(v, &args.proxy);
-    } else if (ParseFlag(argv[i], "--k", &v)) {
-      ok = absl::SimpleAtoi(v, &args.k);
-    } else if (ParseFlag(argv[i], "--direct_max", &v)) {
-      ok = absl::SimpleAtoi(v, &args.direct_max);
-    } else {
-      ok = false;
-    }
-    if (!ok) {
-      std::fprintf(stderr, "bad argument %s (see the header of dense_size_bench.cc)\n", argv[i]);
-      return 2;
-    }
+  if (!ParseFlags(argc, argv,
+                  {{"--pair", IntPairFlag(&args.pair)},
+                   {"--levels", IntListFlag(&args.levels)},
+                   {"--proxy", IntFlag(&args.proxy)},
+                   {"--k", IntFlag(&args.k)},
+                   {"--direct_max", IntFlag(&args.direct_max)}},
+                  "see the header of dense_size_bench.cc")) {
+    return 2;
   }
   const std::string shrec = DataRoot() + "/shrec07";
   const Manifest manifest =

@@ -29,10 +29,8 @@
 #include <utility>
 #include <vector>
 
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "absl/strings/str_split.h"
 #include "bench/bench_util.h"
 #include "client/client.h"
 #include "core/mesh/mesh_io.h"
@@ -179,35 +177,19 @@ T Median(std::vector<T> v, Key key) {
 
 int Main(int argc, char** argv) {
   Args args;
-  for (int i = 1; i < argc; ++i) {
-    std::string v;
-    bool ok = true;
-    if (ParseFlag(argv[i], "--pair", &v)) {
-      std::vector<std::string> p = absl::StrSplit(v, ',');
-      ok = p.size() == 2 && absl::SimpleAtoi(p[0], &args.pair.first) &&
-           absl::SimpleAtoi(p[1], &args.pair.second);
-    } else if (ParseFlag(argv[i], "--levels", &v)) {
-      args.levels.clear();
-      for (absl::string_view s : absl::StrSplit(v, ',')) {
-        int l;
-        ok = ok && absl::SimpleAtoi(s, &l);
-        args.levels.push_back(l);
-      }
-    } else if (ParseFlag(argv[i], "--warm", &v)) {
-      ok = absl::SimpleAtoi(v, &args.warm) && args.warm >= 1;
-    } else if (ParseFlag(argv[i], "--old_route", &v)) {
-      ok = absl::SimpleAtob(v, &args.old_route);
-    } else if (ParseFlag(argv[i], "--cache_bytes", &v)) {
-      ok = absl::SimpleAtoi(v, &args.cache_bytes);
-    } else if (ParseFlag(argv[i], "--server", &v)) {
-      args.server = v;
-    } else {
-      ok = false;
-    }
-    if (!ok) {
-      std::fprintf(stderr, "bad argument %s (see the header of match_speed_bench.cc)\n", argv[i]);
-      return 2;
-    }
+  if (!ParseFlags(argc, argv,
+                  {{"--pair", IntPairFlag(&args.pair)},
+                   {"--levels", IntListFlag(&args.levels)},
+                   {"--warm", IntFlag(&args.warm)},
+                   {"--old_route", BoolFlag(&args.old_route)},
+                   {"--cache_bytes", Int64Flag(&args.cache_bytes)},
+                   {"--server", StringFlag(&args.server)}},
+                  "see the header of match_speed_bench.cc")) {
+    return 2;
+  }
+  if (args.warm < 1) {
+    std::fprintf(stderr, "--warm must be >= 1\n");
+    return 2;
   }
   Mesh base[2];
   const int ids[2] = {args.pair.first, args.pair.second};

@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -57,6 +59,15 @@ class CountingData final : public DerivedData {
  private:
   CachedPipeline* inner_;
 };
+
+// side(1) on a thread of its own while side(0) runs on this one; the source's error first.
+absl::Status BothSides(const std::function<absl::Status(int)>& side) {
+  absl::Status target;
+  std::thread t([&] { target = side(1); });
+  absl::Status source = side(0);
+  t.join();
+  return source.ok() ? target : source;
+}
 
 void ToProto(const SparseMap& map, v1::SparseCorrespondence* out) {
   for (const SparseMatch& m : map.matches) {
@@ -121,12 +132,16 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
   options->stop = stop;
   const SparseShapeOptions shape_options;  // core's defaults (the cross-validated ones)
 
-  CountingData data(&pipeline_);
-  SparseTimings timings;
+  // Both meshes' stages run at once, one thread each (every stage takes its own compute slot,
+  // and the stages are single-threaded): the same computations as one after the other, so the
+  // results are the same, in about half the wall time on a cold pair. Each side counts its own
+  // cache lookups and times; the first error is the source's, then the target's.
+  CountingData data[2] = {CountingData(&pipeline_), CountingData(&pipeline_)};
+  SparseTimings side_timings[2];
   SparseShape shapes[2];
   const std::string* ids[2] = {&request.source_mesh_id(), &request.target_mesh_id()};
   const char* sides[2] = {"source", "target"};
-  for (int side = 0; side < 2; ++side) {
+  auto prepare = [&](int side) -> absl::Status {
     absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(*ids[side], stop);
     if (!mesh.ok()) return mesh.status();
     SparseShape& shape = shapes[side];
@@ -134,37 +149,46 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
     // The spectrum and solver from the pipeline (cached), then the feature set (cached).
     SparseShape stages = shape;
     {
-      SparseTimings t;
       // PrepareSparseShape fills only what a shape lacks: a placeholder feature set makes it
       // stop at the stages, and the features come from the cache below.
       stages.features = std::make_shared<const SparseFeatures>();
-      if (absl::Status s = PrepareSparseShape(shape_options, stop, &stages, &t, &data); !s.ok()) {
+      if (absl::Status s =
+              PrepareSparseShape(shape_options, stop, &stages, &side_timings[side], &data[side]);
+          !s.ok()) {
         return absl::Status(s.code(), absl::StrCat(sides[side], ": ", s.message()));
       }
-      timings.spectrum += t.spectrum;
-      timings.solver += t.solver;
     }
     shape.spectrum = stages.spectrum;
     shape.solver = stages.solver;
     const auto t = std::chrono::steady_clock::now();
-    absl::StatusOr<std::shared_ptr<const SparseFeatures>> features = data.Memo<SparseFeatures>(
-        "sparse_features",
-        absl::StrCat(shape.mesh->id, "|sparse_features|", shape_options.CacheKey()), *shape.mesh,
-        [&](const StopCondition& work) -> DerivedData::Computed {
-          absl::StatusOr<SparseFeatures> f = ComputeSparseFeatures(
-              *shape.spectrum, *shape.solver, shape_options.features, work);
-          if (!f.ok()) return f.status();
-          auto p = std::make_shared<const SparseFeatures>(*std::move(f));
-          const int64_t bytes = static_cast<int64_t>(p->MemoryBytes());
-          return std::make_pair(std::shared_ptr<const void>(p), bytes);
-        },
-        stop);
+    absl::StatusOr<std::shared_ptr<const SparseFeatures>> features =
+        data[side].Memo<SparseFeatures>(
+            "sparse_features",
+            absl::StrCat(shape.mesh->id, "|sparse_features|", shape_options.CacheKey()),
+            *shape.mesh,
+            [&](const StopCondition& work) -> DerivedData::Computed {
+              absl::StatusOr<SparseFeatures> f = ComputeSparseFeatures(
+                  *shape.spectrum, *shape.solver, shape_options.features, work);
+              if (!f.ok()) return f.status();
+              auto p = std::make_shared<const SparseFeatures>(*std::move(f));
+              const int64_t bytes = static_cast<int64_t>(p->MemoryBytes());
+              return std::make_pair(std::shared_ptr<const void>(p), bytes);
+            },
+            stop);
     if (!features.ok()) {
       return absl::Status(features.status().code(),
                           absl::StrCat(sides[side], ": ", features.status().message()));
     }
     shape.features = *features;
-    timings.features += since(t);
+    side_timings[side].features = since(t);
+    return absl::OkStatus();
+  };
+  if (absl::Status s = BothSides(prepare); !s.ok()) return s;
+  SparseTimings timings;
+  for (const SparseTimings& t : side_timings) {
+    timings.spectrum += t.spectrum;
+    timings.solver += t.solver;
+    timings.features += t.features;
   }
 
   absl::StatusOr<SparseCorrespondence> c;
@@ -185,9 +209,9 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
     const auto t = std::chrono::steady_clock::now();
     const DenseMatchMeshOptions dense_mesh_options;
     std::shared_ptr<const DenseMatchMesh> prepared[2];
-    for (int side = 0; side < 2; ++side) {
+    auto prepare_dense = [&](int side) -> absl::Status {
       const std::shared_ptr<const MeshData>& full = shapes[side].mesh;
-      absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> p = data.Memo<DenseMatchMesh>(
+      absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> p = data[side].Memo<DenseMatchMesh>(
           "dense_mesh",
           absl::StrCat(full->id, "|dense_mesh|", dense_mesh_options.proxy.target_vertices, ",",
                        dense_mesh_options.eigenpairs, ",", dense_mesh_options.distances.CacheKey()),
@@ -201,7 +225,9 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
           stop);
       if (!p.ok()) return p.status();
       prepared[side] = *p;
-    }
+      return absl::OkStatus();
+    };
+    if (absl::Status s = BothSides(prepare_dense); !s.ok()) return s;
     std::vector<VertexId> sp, tp;
     std::vector<double> confidence;
     for (const SparseMatch& m : c->best.matches) {
@@ -235,8 +261,8 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
   s->set_search(search_seconds);
   s->set_dense(dense_seconds);
   s->set_total(since(start));
-  response.set_cache_hits(data.hits);
-  response.set_cache_misses(data.misses);
+  response.set_cache_hits(data[0].hits + data[1].hits);
+  response.set_cache_misses(data[0].misses + data[1].misses);
   const int nv = shapes[0].mesh->num_vertices();
   response.set_source_num_vertices(nv);
   if (!request.dense()) return emit(response);
