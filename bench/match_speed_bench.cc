@@ -167,6 +167,17 @@ OldRoute RunOldRoute(Session& s) {
   return r;
 }
 
+// The machine's 1-minute load average (the others' work shows in it: the figures are only
+// comparable on a quiet machine, about 2 = this bench's own two threads).
+double LoadAverage() {
+  double load = -1;
+  if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &load) != 1) load = -1;
+    std::fclose(f);
+  }
+  return load;
+}
+
 template <typename T, typename Key>
 T Median(std::vector<T> v, Key key) {
   std::sort(v.begin(), v.end(), [&](const T& a, const T& b) { return key(a) < key(b); });
@@ -203,7 +214,8 @@ int Main(int argc, char** argv) {
 
   Table end_to_end({"vertices (A / B)", "upload s", "cold: wall s", "cold: total s", "stages s",
                     "cold peak MB", "warm: wall s", "warm: total s", "warm peak MB",
-                    "old route cold / warm s", "MatchShapes / old route, cold / warm"});
+                    "old route cold / warm s", "MatchShapes / old route, cold / warm",
+                    "load average, start / end"});
   Table stages({"vertices (A / B)", "step", "seconds", "server peak MB"});
   for (int level : args.levels) {
     Mesh mesh[2] = {base[0], base[1]};
@@ -212,6 +224,7 @@ int Main(int argc, char** argv) {
     }
     const std::string size = absl::StrCat(mesh[0].num_vertices(), " / ", mesh[1].num_vertices());
     std::fprintf(stderr, "%s: end to end\n", size.c_str());
+    const double load_start = LoadAverage();
 
     // 1. End to end, cold then warm.
     Session e2e = Open(args, mesh);
@@ -275,7 +288,8 @@ int Main(int argc, char** argv) {
     end_to_end.AddRow({size, F(e2e.upload_seconds), F(cold.wall),
                        F(cold.response.seconds().total()), Stages(cold.response.seconds()),
                        F(cold.peak_mb, "%.0f"), F(warm.wall), F(warm.response.seconds().total()),
-                       F(warm_peak, "%.0f"), old_cell, ratio_cell});
+                       F(warm_peak, "%.0f"), old_cell, ratio_cell,
+                       absl::StrFormat("%.1f / %.1f", load_start, LoadAverage())});
   }
   std::printf("stages s = spectrum / solver / features / search / dense (the cold response's "
               "timings); wall = the client's, dense map received\n\n");
