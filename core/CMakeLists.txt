@@ -61,6 +61,7 @@ fuzzygeo_floor(geodesic
     geodesic/distance_solver.cc
     geodesic/dijkstra.cc
     geodesic/heat_method.cc
+    geodesic/intrinsic_delaunay.cc
     geodesic/spectral_distance.cc
     geodesic/fuzzy_geodesic.cc
   PUBLIC fuzzygeo_spectral

@@ -28,7 +28,7 @@ endfunction()
 fuzzygeo_test(mesh_test mesh/mesh_test.cc mesh/mesh_io_test.cc mesh/mesh_readers_test.cc)
 target_compile_definitions(mesh_test PRIVATE FUZZYGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_test.cc
-              geodesic/spectral_distance_test.cc)
+              geodesic/spectral_distance_test.cc geodesic/stretched_star_test.cc)
 fuzzygeo_test(io_test io/field_io_test.cc io/correspondence_page_test.cc)
 target_link_libraries(io_test PRIVATE nlohmann_json::nlohmann_json)
 fuzzygeo_test(util_test util/sparse_cholesky_test.cc)

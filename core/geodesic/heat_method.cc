@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
+#include "core/geodesic/intrinsic_delaunay.h"
 
 namespace fuzzygeo {
 namespace {
@@ -43,7 +44,17 @@ absl::StatusOr<std::shared_ptr<const HeatDistanceSolver>> HeatDistanceSolver::Cr
   }
   solver->time_step_ = options.heat_time_factor * h * h;
 
+  solver->area_ = area;
+
   const SparseMatrix L = CotanLaplacian(mesh, topology);
+  for (int col = 0; col < L.outerSize() && !solver->has_negative_weights_; ++col) {
+    for (SparseMatrix::InnerIterator it(L, col); it; ++it) {
+      if (it.row() != col && it.value() > 0) {
+        solver->has_negative_weights_ = true;
+        break;
+      }
+    }
+  }
   // Massless vertices get a tiny mass so both systems stay positive definite; their values
   // are replaced afterwards.
   const double mass_floor = 1e-12 * area / nv;
@@ -54,25 +65,6 @@ absl::StatusOr<std::shared_ptr<const HeatDistanceSolver>> HeatDistanceSolver::Cr
       solver->massless_vertices_.push_back(v);
     }
   }
-  SparseMatrix M(nv, nv);
-  {
-    std::vector<Eigen::Triplet<double>> diag;
-    diag.reserve(nv);
-    for (int v = 0; v < nv; ++v) diag.emplace_back(v, v, mass[v]);
-    M.setFromTriplets(diag.begin(), diag.end());
-  }
-  const SparseMatrix heat_matrix = M + solver->time_step_ * L;
-  const SparseMatrix poisson_matrix = L + (1e-6 / area) * M;
-
-  if (absl::Status s = stop.Check(); !s.ok()) {
-    return StoppedIn("the heat method's precomputation, before its factorisations", s);
-  }
-  // Same sparsity pattern: one fill-reducing analysis serves both factorisations.
-  auto factors = SparseCholesky::FactorSamePattern(heat_matrix, poisson_matrix,
-                                                   options.heat_backend, stop);
-  if (!factors.ok()) return factors.status();
-  solver->heat_ = std::move(factors->first);
-  solver->poisson_ = std::move(factors->second);
 
   if (options.heat_boundary == HeatBoundary::kAveraged && topology.num_boundary_edges > 0) {
     // Boundary vertices: endpoints of edges with exactly one incident face.
@@ -101,30 +93,12 @@ absl::StatusOr<std::shared_ptr<const HeatDistanceSolver>> HeatDistanceSolver::Cr
         solver->interior_vertices_.push_back(v);
       }
     }
-    if (!solver->interior_vertices_.empty()) {
-      std::vector<Eigen::Triplet<double>> entries;
-      entries.reserve(heat_matrix.nonZeros());
-      for (int col = 0; col < heat_matrix.outerSize(); ++col) {
-        if (row[col] < 0) continue;
-        for (SparseMatrix::InnerIterator it(heat_matrix, col); it; ++it) {
-          if (row[it.row()] >= 0) entries.emplace_back(row[it.row()], row[col], it.value());
-        }
-      }
-      const int ni = static_cast<int>(solver->interior_vertices_.size());
-      SparseMatrix dirichlet(ni, ni);
-      dirichlet.setFromTriplets(entries.begin(), entries.end());
-      if (absl::Status s = stop.Check(); !s.ok()) {
-        return StoppedIn("the heat method's precomputation, before its Dirichlet factorisation",
-                         s);
-      }
-      auto factor = SparseCholesky::Factor(dirichlet, options.heat_backend, stop);
-      if (!factor.ok()) return factor.status();
-      solver->heat_dirichlet_ = *std::move(factor);
-    }
+    if (!solver->interior_vertices_.empty()) solver->interior_row_ = std::move(row);
   }
+  if (absl::Status s = solver->Factor(L, mass, stop, &solver->plain_); !s.ok()) return s;
 
   const Eigen::VectorXd face_areas = FaceAreas(mesh);
-  solver->faces_.reserve(mesh.num_faces());
+  solver->plain_.faces.reserve(mesh.num_faces());
   for (int f = 0; f < mesh.num_faces(); ++f) {
     if (topology.face_degenerate[f]) continue;
     FaceBasis b;
@@ -132,7 +106,7 @@ absl::StatusOr<std::shared_ptr<const HeatDistanceSolver>> HeatDistanceSolver::Cr
     b.grad = HatGradients(mesh.vertices.row(b.v[0]), mesh.vertices.row(b.v[1]),
                           mesh.vertices.row(b.v[2]));
     b.area = face_areas[f];
-    solver->faces_.push_back(b);
+    solver->plain_.faces.push_back(b);
   }
 
   if (!solver->massless_vertices_.empty()) {
@@ -145,12 +119,117 @@ absl::StatusOr<std::shared_ptr<const HeatDistanceSolver>> HeatDistanceSolver::Cr
   return std::shared_ptr<const HeatDistanceSolver>(std::move(solver));
 }
 
+absl::Status HeatDistanceSolver::Factor(const SparseMatrix& L, const Eigen::VectorXd& mass,
+                                       const StopCondition& stop, Operators* ops) const {
+  const int nv = static_cast<int>(mass.size());
+  SparseMatrix M(nv, nv);
+  {
+    std::vector<Eigen::Triplet<double>> diag;
+    diag.reserve(nv);
+    for (int v = 0; v < nv; ++v) diag.emplace_back(v, v, mass[v]);
+    M.setFromTriplets(diag.begin(), diag.end());
+  }
+  const SparseMatrix heat_matrix = M + time_step_ * L;
+  const SparseMatrix poisson_matrix = L + (1e-6 / area_) * M;
+
+  if (absl::Status s = stop.Check(); !s.ok()) {
+    return StoppedIn("the heat method's precomputation, before its factorisations", s);
+  }
+  // Same sparsity pattern: one fill-reducing analysis serves both factorisations.
+  auto factors = SparseCholesky::FactorSamePattern(heat_matrix, poisson_matrix,
+                                                   options_.heat_backend, stop);
+  if (!factors.ok()) return factors.status();
+  ops->heat = std::move(factors->first);
+  ops->poisson = std::move(factors->second);
+
+  if (!interior_row_.empty()) {
+    std::vector<Eigen::Triplet<double>> entries;
+    entries.reserve(heat_matrix.nonZeros());
+    for (int col = 0; col < heat_matrix.outerSize(); ++col) {
+      if (interior_row_[col] < 0) continue;
+      for (SparseMatrix::InnerIterator it(heat_matrix, col); it; ++it) {
+        if (interior_row_[it.row()] >= 0) {
+          entries.emplace_back(interior_row_[it.row()], interior_row_[col], it.value());
+        }
+      }
+    }
+    const int ni = static_cast<int>(interior_vertices_.size());
+    SparseMatrix dirichlet(ni, ni);
+    dirichlet.setFromTriplets(entries.begin(), entries.end());
+    if (absl::Status s = stop.Check(); !s.ok()) {
+      return StoppedIn("the heat method's precomputation, before its Dirichlet factorisation",
+                       s);
+    }
+    auto factor = SparseCholesky::Factor(dirichlet, options_.heat_backend, stop);
+    if (!factor.ok()) return factor.status();
+    ops->heat_dirichlet = *std::move(factor);
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<const HeatDistanceSolver::Operators*> HeatDistanceSolver::DelaunayOperators(
+    const StopCondition& stop) const {
+  // Called with delaunay_mutex_ held.
+  if (delaunay_ != nullptr) return delaunay_.get();
+  const MeshData& data = mesh_data();
+  const int nv = data.num_vertices();
+  const IntrinsicTriangulation idt = IntrinsicDelaunay(data.mesh, data.topology);
+  auto ops = std::make_unique<Operators>();
+  std::vector<Eigen::Triplet<double>> triplets;
+  triplets.reserve(12 * idt.faces.size());
+  Eigen::VectorXd mass = Eigen::VectorXd::Zero(nv);
+  ops->faces.reserve(idt.faces.size());
+  for (size_t f = 0; f < idt.faces.size(); ++f) {
+    const std::array<double, 3>& l = idt.lengths[f];
+    const std::array<Eigen::Vector3d, 3> p = LayoutTriangle(l[0], l[1], l[2]);
+    const double face_area = 0.5 * p[1].x() * p[2].y();  // base on the x axis
+    if (!(face_area > 0)) continue;
+    FaceBasis b;
+    for (int c = 0; c < 3; ++c) b.v[c] = idt.faces[f][c];
+    b.grad = HatGradients(p[0], p[1], p[2]);
+    b.area = face_area;
+    ops->faces.push_back(b);
+    for (int c = 0; c < 3; ++c) {
+      // The angle at corner c is opposite the edge (c+1, c+2), of length l[(c+1) % 3].
+      const int i = b.v[(c + 1) % 3], j = b.v[(c + 2) % 3];
+      mass[b.v[c]] += face_area / 3;
+      if (i == j) continue;
+      const double w = 0.5 * OppositeCotangent(l[(c + 1) % 3], l[c], l[(c + 2) % 3]);
+      triplets.emplace_back(i, j, -w);
+      triplets.emplace_back(j, i, -w);
+      triplets.emplace_back(i, i, w);
+      triplets.emplace_back(j, j, w);
+    }
+  }
+  SparseMatrix L(nv, nv);
+  L.setFromTriplets(triplets.begin(), triplets.end());
+  const double mass_floor = 1e-12 * area_ / nv;
+  for (int v = 0; v < nv; ++v) mass[v] = mass[v] > 0 ? mass[v] : mass_floor;
+  if (absl::Status s = Factor(L, mass, stop, ops.get()); !s.ok()) return s;
+  delaunay_ = std::move(ops);
+  return delaunay_.get();
+}
+
+size_t HeatDistanceSolver::Operators::MemoryBytes() const {
+  return heat->MemoryBytes() + poisson->MemoryBytes() +
+         (heat_dirichlet ? heat_dirichlet->MemoryBytes() : 0) + faces.size() * sizeof(FaceBasis);
+}
+
 size_t HeatDistanceSolver::MemoryBytes() const {
-  return sizeof(*this) + heat_->MemoryBytes() + poisson_->MemoryBytes() +
-         (heat_dirichlet_ ? heat_dirichlet_->MemoryBytes() : 0) +
-         interior_vertices_.size() * sizeof(VertexId) +
-         faces_.size() * sizeof(FaceBasis) + neighbor_length_.size() * sizeof(double) +
+  size_t delaunay = 0;
+  {
+    std::lock_guard<std::mutex> lock(delaunay_mutex_);
+    if (delaunay_ != nullptr) delaunay = delaunay_->MemoryBytes();
+  }
+  return sizeof(*this) + plain_.MemoryBytes() + delaunay +
+         interior_vertices_.size() * sizeof(VertexId) + interior_row_.size() * sizeof(int) +
+         neighbor_length_.size() * sizeof(double) +
          massless_vertices_.size() * sizeof(VertexId);
+}
+
+long HeatDistanceSolver::delaunay_sources() const {
+  std::lock_guard<std::mutex> lock(delaunay_mutex_);
+  return delaunay_sources_;
 }
 
 absl::StatusOr<Eigen::MatrixXd> HeatDistanceSolver::ComputeDistances(
@@ -197,65 +276,38 @@ absl::StatusOr<Eigen::MatrixXd> HeatDistanceSolver::SolveBatch(
       }
     }
   }
-  // Per-thread buffers kept between queries: a batch of 32 sources on a 10k-vertex mesh
-  // needs ~10 MB of temporaries, and fresh allocations of that size cost more in page
-  // faults than the solves themselves.
-  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  struct Workspace {
-    Eigen::MatrixXd rhs, u, divergence, phi, rhs_interior, u_interior;
-    RowMajor u_rows, divergence_rows;
-    Eigen::ArrayXd gx, gy, gz, scale;
-  };
-  thread_local Workspace w;
-  w.rhs.setZero(nv, k);
-  for (int j = 0; j < k; ++j) w.rhs(emitter[j], j) = 1.0;
-
-  // 1. Heat flow (with boundary: the mean of the Neumann and Dirichlet solutions, the latter
-  // zero on the boundary; a source on the boundary emits nothing under Dirichlet).
-  heat_->Solve(w.rhs, &w.u);
-  if (absl::Status s = stopped("after the heat flow solve"); !s.ok()) return s;
-  if (heat_dirichlet_ != nullptr) {
-    const int ni = static_cast<int>(interior_vertices_.size());
-    w.rhs_interior.resize(ni, k);
-    for (int i = 0; i < ni; ++i) w.rhs_interior.row(i) = w.rhs.row(interior_vertices_[i]);
-    heat_dirichlet_->Solve(w.rhs_interior, &w.u_interior);
-    if (absl::Status s = stopped("after the Dirichlet heat flow solve"); !s.ok()) return s;
-    w.u *= 0.5;
-    for (int i = 0; i < ni; ++i) w.u.row(interior_vertices_[i]) += 0.5 * w.u_interior.row(i);
+  Eigen::MatrixXd phi;
+  std::vector<uint8_t> negative;
+  if (absl::Status s = HeatSolve(plain_, emitter, stop, progress, &phi,
+                                  has_negative_weights_ ? &negative : nullptr); !s.ok()) {
+    return s;
   }
-  // 2 + 3. Per face: X = -grad u / |grad u|, accumulated straight into the integrated
-  // divergence sum_f area_f * grad phi_i . X_f at its three vertices. Row-major so that the k
-  // values of one vertex are contiguous.
-  w.u_rows = w.u;
-  w.divergence_rows.setZero(nv, k);
-  w.gx.resize(k);
-  w.gy.resize(k);
-  w.gz.resize(k);
-  w.scale.resize(k);
-  for (size_t f = 0; f < faces_.size(); ++f) {
-    if (f % kFacesPerCheck == kFacesPerCheck - 1) {
-      if (absl::Status s = stopped("in the gradient pass"); !s.ok()) return s;
-    }
-    const FaceBasis& b = faces_[f];
-    const auto u0 = w.u_rows.row(b.v[0]).array(), u1 = w.u_rows.row(b.v[1]).array(),
-               u2 = w.u_rows.row(b.v[2]).array();
-    w.gx = u0 * b.grad(0, 0) + u1 * b.grad(0, 1) + u2 * b.grad(0, 2);
-    w.gy = u0 * b.grad(1, 0) + u1 * b.grad(1, 1) + u2 * b.grad(1, 2);
-    w.gz = u0 * b.grad(2, 0) + u1 * b.grad(2, 1) + u2 * b.grad(2, 2);
-    w.scale = (w.gx.square() + w.gy.square() + w.gz.square()).sqrt();
-    // -area / |grad u|, or 0 where the gradient vanished (or underflowed).
-    w.scale = (w.scale > 0 && w.scale < std::numeric_limits<double>::infinity())
-                  .select(-b.area / w.scale, 0.0);
-    for (int c = 0; c < 3; ++c) {
-      w.divergence_rows.row(b.v[c]).array() +=
-          w.scale * (w.gx * b.grad(0, c) + w.gy * b.grad(1, c) + w.gz * b.grad(2, c));
-    }
+  // Sources whose heat flow broke the maximum principle: again on the intrinsic Delaunay
+  // triangulation (see heat_method.h).
+  std::vector<VertexId> redo;
+  std::vector<int> redo_column;
+  for (int j = 0; j < static_cast<int>(negative.size()); ++j) {
+      if (negative[j]) {
+        redo.push_back(emitter[j]);
+        redo_column.push_back(j);
+      }
   }
-  w.divergence = w.divergence_rows;
-  if (absl::Status s = stopped("before the Poisson solve"); !s.ok()) return s;
-  poisson_->Solve(w.divergence, &w.phi);
-  if (absl::Status s = stopped("after the Poisson solve"); !s.ok()) return s;
-  Eigen::MatrixXd& phi = w.phi;
+  if (!redo.empty()) {
+    const Operators* ops = nullptr;
+    {
+      std::lock_guard<std::mutex> lock(delaunay_mutex_);
+      absl::StatusOr<const Operators*> built = DelaunayOperators(stop);
+      if (!built.ok()) return built.status();
+      ops = *built;  // never replaced once built
+    }
+    Eigen::MatrixXd again;
+    if (absl::Status s = HeatSolve(*ops, redo, stop, progress, &again, nullptr); !s.ok()) {
+      return s;
+    }
+    for (size_t r = 0; r < redo.size(); ++r) phi.col(redo_column[r]) = again.col(r);
+    std::lock_guard<std::mutex> lock(delaunay_mutex_);
+    delaunay_sources_ += static_cast<long>(redo.size());
+  }
 
   const auto& component = data.topology.component;
   const double inf = std::numeric_limits<double>::infinity();
@@ -288,7 +340,84 @@ absl::StatusOr<Eigen::MatrixXd> HeatDistanceSolver::SolveBatch(
       }
     }
   }
-  return phi;  // a copy: the workspace stays with the thread
+  return phi;
+}
+
+absl::Status HeatDistanceSolver::HeatSolve(const Operators& ops,
+                                           absl::Span<const VertexId> emitters,
+                                           const StopCondition& stop, absl::string_view progress,
+                                           Eigen::MatrixXd* phi,
+                                           std::vector<uint8_t>* negative) const {
+  auto stopped = [&](const char* step) -> absl::Status {
+    absl::Status s = stop.Check();
+    return s.ok() ? s : StoppedIn(absl::StrCat("the heat method ", step, ", ", progress), s);
+  };
+  const int nv = mesh_data().num_vertices();
+  const int k = static_cast<int>(emitters.size());
+  // Per-thread buffers kept between queries: a batch of 32 sources on a 10k-vertex mesh
+  // needs ~10 MB of temporaries, and fresh allocations of that size cost more in page
+  // faults than the solves themselves.
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  struct Workspace {
+    Eigen::MatrixXd rhs, u, divergence, phi, rhs_interior, u_interior;
+    RowMajor u_rows, divergence_rows;
+    Eigen::ArrayXd gx, gy, gz, scale;
+  };
+  thread_local Workspace w;
+  w.rhs.setZero(nv, k);
+  for (int j = 0; j < k; ++j) w.rhs(emitters[j], j) = 1.0;
+
+  // 1. Heat flow (with boundary: the mean of the Neumann and Dirichlet solutions, the latter
+  // zero on the boundary; a source on the boundary emits nothing under Dirichlet).
+  ops.heat->Solve(w.rhs, &w.u);
+  if (absl::Status s = stopped("after the heat flow solve"); !s.ok()) return s;
+  if (ops.heat_dirichlet != nullptr) {
+    const int ni = static_cast<int>(interior_vertices_.size());
+    w.rhs_interior.resize(ni, k);
+    for (int i = 0; i < ni; ++i) w.rhs_interior.row(i) = w.rhs.row(interior_vertices_[i]);
+    ops.heat_dirichlet->Solve(w.rhs_interior, &w.u_interior);
+    if (absl::Status s = stopped("after the Dirichlet heat flow solve"); !s.ok()) return s;
+    w.u *= 0.5;
+    for (int i = 0; i < ni; ++i) w.u.row(interior_vertices_[i]) += 0.5 * w.u_interior.row(i);
+  }
+  if (negative != nullptr) {
+    negative->assign(k, 0);
+    for (int j = 0; j < k; ++j) (*negative)[j] = (w.u.col(j).array() < 0).any();
+  }
+  // 2 + 3. Per face: X = -grad u / |grad u|, accumulated straight into the integrated
+  // divergence sum_f area_f * grad phi_i . X_f at its three vertices. Row-major so that the k
+  // values of one vertex are contiguous.
+  w.u_rows = w.u;
+  w.divergence_rows.setZero(nv, k);
+  w.gx.resize(k);
+  w.gy.resize(k);
+  w.gz.resize(k);
+  w.scale.resize(k);
+  for (size_t f = 0; f < ops.faces.size(); ++f) {
+    if (f % kFacesPerCheck == kFacesPerCheck - 1) {
+      if (absl::Status s = stopped("in the gradient pass"); !s.ok()) return s;
+    }
+    const FaceBasis& b = ops.faces[f];
+    const auto u0 = w.u_rows.row(b.v[0]).array(), u1 = w.u_rows.row(b.v[1]).array(),
+               u2 = w.u_rows.row(b.v[2]).array();
+    w.gx = u0 * b.grad(0, 0) + u1 * b.grad(0, 1) + u2 * b.grad(0, 2);
+    w.gy = u0 * b.grad(1, 0) + u1 * b.grad(1, 1) + u2 * b.grad(1, 2);
+    w.gz = u0 * b.grad(2, 0) + u1 * b.grad(2, 1) + u2 * b.grad(2, 2);
+    w.scale = (w.gx.square() + w.gy.square() + w.gz.square()).sqrt();
+    // -area / |grad u|, or 0 where the gradient vanished (or underflowed).
+    w.scale = (w.scale > 0 && w.scale < std::numeric_limits<double>::infinity())
+                  .select(-b.area / w.scale, 0.0);
+    for (int c = 0; c < 3; ++c) {
+      w.divergence_rows.row(b.v[c]).array() +=
+          w.scale * (w.gx * b.grad(0, c) + w.gy * b.grad(1, c) + w.gz * b.grad(2, c));
+    }
+  }
+  w.divergence = w.divergence_rows;
+  if (absl::Status s = stopped("before the Poisson solve"); !s.ok()) return s;
+  ops.poisson->Solve(w.divergence, &w.phi);
+  if (absl::Status s = stopped("after the Poisson solve"); !s.ok()) return s;
+  *phi = w.phi;  // a copy: the workspace stays with the thread
+  return absl::OkStatus();
 }
 
 }  // namespace fuzzygeo

@@ -22,6 +22,21 @@
 // (of M + t L restricted to interior vertices) and a second solve per batch, and nothing on a
 // closed mesh. tests/geodesic measures the gain on a plane.
 //
+// Obtuse triangles. On triangles with obtuse angles the cotan Laplacian can have negative
+// edge weights (an edge whose two opposite angles sum to more than pi); M + t L is then no
+// M-matrix and the heat flow loses the maximum principle: u oscillates and turns negative a few
+// rings from the source, its gradient points back towards the source, and phi comes out
+// below phi(s) over whole regions (clamped to d = 0). Generated stars (MakeStar's long thin
+// arms: u < 0 on 90% of the vertices) and decimated meshes show it; on the SHREC'07 meshes a
+// few sources do (tests/geodesic/stretched_star_test.cc, bench/geodesic_bench --delaunay).
+// The fix acts only on those sources: a batch is solved as above, and each source whose u is
+// negative anywhere is solved again, all three steps, on the mesh's intrinsic Delaunay
+// triangulation (intrinsic_delaunay.h; Crane et al. Sec. 3.3, Sharp and Crane 2020), whose
+// Laplacian has no negative weights, so u > 0 there. Every other source's distances are those of
+// the plain method, bit for bit. The intrinsic operators are built and factored on first use
+// (once per solver, under a lock; MemoryBytes grows by them then), and never on a mesh whose
+// cotan weights are all non-negative.
+//
 // Poisson system. L is singular (constants), so the solver factors L + eps M with
 // eps = 1e-6 / area: the right-hand side is orthogonal to constants, the shift moves every
 // other mode by less than 1e-7 relative, and phi is then shifted so that phi(s) = 0.
@@ -29,6 +44,7 @@
 #define FUZZYGEO_CORE_GEODESIC_HEAT_METHOD_H_
 
 #include <memory>
+#include <mutex>
 #include <vector>
 
 #include "core/geodesic/distance_solver.h"
@@ -51,10 +67,44 @@ class HeatDistanceSolver final : public DistanceSolver {
   double time_step() const { return time_step_; }
   // Whether the heat flow averages Neumann and Dirichlet solutions (a mesh with boundary and
   // HeatBoundary::kAveraged).
-  bool averages_boundary_conditions() const { return heat_dirichlet_ != nullptr; }
+  bool averages_boundary_conditions() const { return plain_.heat_dirichlet != nullptr; }
+
+  // Whether some edge of the mesh has a negative cotan weight (the only case in which a source
+  // may be solved on the intrinsic Delaunay triangulation).
+  bool has_negative_weights() const { return has_negative_weights_; }
+  // Sources solved on the intrinsic Delaunay triangulation so far (their plain heat flow had
+  // u < 0 somewhere), over the solver's lifetime.
+  long delaunay_sources() const;
 
  private:
+  // Per non-degenerate face: its vertices, the gradients of its three hat functions
+  // (columns, constant on the face; in any frame of the face's plane) and its area. Steps 2
+  // and 3's right-hand side are one pass over these, without materialising a 3#F x k gradient
+  // matrix.
+  struct FaceBasis {
+    int32_t v[3];
+    Eigen::Matrix3d grad;  // column c = grad phi_{v[c]}
+    double area;
+  };
+  // The discrete operators of one triangulation (the mesh's own, or its intrinsic Delaunay
+  // triangulation) and their factors.
+  struct Operators {
+    std::vector<FaceBasis> faces;
+    std::unique_ptr<const SparseCholesky> heat;     // M + t L
+    std::unique_ptr<const SparseCholesky> poisson;  // L + eps M
+    // HeatBoundary::kAveraged on a mesh with boundary: M + t L on the interior vertices
+    // (Dirichlet: u = 0 on the boundary).
+    std::unique_ptr<const SparseCholesky> heat_dirichlet;
+    size_t MemoryBytes() const;
+  };
+
   HeatDistanceSolver(std::shared_ptr<const MeshData> data, const DistanceOptions& options);
+  // Assembles M + t L, L + eps M (and the Dirichlet system when interior_vertices_ is set) from
+  // L and the vertex masses, and factors them into `ops`.
+  absl::Status Factor(const SparseMatrix& L, const Eigen::VectorXd& mass,
+                      const StopCondition& stop, Operators* ops) const;
+  // The operators of the intrinsic Delaunay triangulation, built on first use.
+  absl::StatusOr<const Operators*> DelaunayOperators(const StopCondition& stop) const;
   // `stop` is checked between batches and, within a batch, after each solve and every
   // kFacesPerCheck faces of the gradient pass.
   absl::StatusOr<Eigen::MatrixXd> ComputeDistances(absl::Span<const VertexId> sources,
@@ -63,28 +113,29 @@ class HeatDistanceSolver final : public DistanceSolver {
   absl::StatusOr<Eigen::MatrixXd> SolveBatch(absl::Span<const VertexId> sources,
                                              const StopCondition& stop,
                                              absl::string_view progress) const;
+  // Steps 1-3 on `ops` with unit heat at each emitter: the Poisson solution phi (#V x k,
+  // before its shift) and, per column, whether the heat flow u was negative at some vertex.
+  absl::Status HeatSolve(const Operators& ops, absl::Span<const VertexId> emitters,
+                         const StopCondition& stop, absl::string_view progress,
+                         Eigen::MatrixXd* phi, std::vector<uint8_t>* negative) const;
 
   DistanceOptions options_;
   double time_step_ = 0;
-  // Per non-degenerate face: its vertices, the gradients of its three hat functions
-  // (columns, constant on the face) and its area. Steps 2 and 3's right-hand side are one
-  // pass over these, without materialising a 3#F x k gradient matrix.
-  struct FaceBasis {
-    int32_t v[3];
-    Eigen::Matrix3d grad;  // column c = grad phi_{v[c]}
-    double area;
-  };
-  std::vector<FaceBasis> faces_;
-  std::unique_ptr<const SparseCholesky> heat_;     // M + t L
-  std::unique_ptr<const SparseCholesky> poisson_;  // L + eps M
-  // HeatBoundary::kAveraged on a mesh with boundary: M + t L on the interior vertices
-  // (Dirichlet: u = 0 on the boundary), and the vertex of each interior row.
-  std::unique_ptr<const SparseCholesky> heat_dirichlet_;
+  double area_ = 0;
+  Operators plain_;
+  bool has_negative_weights_ = false;
+  // HeatBoundary::kAveraged on a mesh with boundary: the interior vertices, and the row of
+  // each vertex in the Dirichlet system (-1 on the boundary).
   std::vector<VertexId> interior_vertices_;
+  std::vector<int> interior_row_;
   // Vertices touched only by degenerate faces have no area and get no heat-method value; they
   // take the smallest neighbour distance plus the edge length instead.
   std::vector<VertexId> massless_vertices_;
   std::vector<double> neighbor_length_;  // aligned with topology.neighbors (massless only)
+
+  mutable std::mutex delaunay_mutex_;
+  mutable std::unique_ptr<const Operators> delaunay_;  // guarded by delaunay_mutex_
+  mutable long delaunay_sources_ = 0;                  // guarded by delaunay_mutex_
 };
 
 }  // namespace fuzzygeo
