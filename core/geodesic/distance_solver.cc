@@ -54,9 +54,11 @@ std::string DistanceOptions::CacheKey() const {
   if (method == DistanceMethod::kBiharmonic) {
     return absl::StrFormat("biharmonic:k=%d", spectral_eigenpairs);
   }
-  // %.17g: factors that differ in any digit must not share a cache entry.
-  return absl::StrFormat("heat:t=%.17g:%s:%s", heat_time_factor, CholeskyBackendName(heat_backend),
-                         HeatBoundaryName(heat_boundary));
+  // %.17g: factors that differ in any digit must not share a cache entry. ":idt": sources whose
+  // heat flow is negative somewhere are solved on the intrinsic Delaunay triangulation
+  // (heat_method.h); fields cached on disk before that must not be served.
+  return absl::StrFormat("heat:t=%.17g:%s:%s:idt", heat_time_factor,
+                         CholeskyBackendName(heat_backend), HeatBoundaryName(heat_boundary));
 }
 
 absl::StatusOr<Eigen::MatrixXd> DistanceSolver::Distances(absl::Span<const VertexId> sources,
