@@ -82,14 +82,15 @@ int ChooseFeatureCount(absl::Span<const double> relative_persistence,
                        const FeatureCountOptions& options);
 
 struct SparseMatchOptions {
-  // The defaults of hks_weight and distance_weight are cross-validated: of the 24
-  // configurations of a grid over hks_weight, distance_weight, max_outliers and residual_weight
-  // with SparseFeatureOptions::min_separation = 0, the one with the best mean fraction of sparse
-  // matches within 0.10 (with the symmetry group) over the six SHREC'07 development manifests,
-  // also the choice of 5 of the 6 leave-one-category-out folds (bench/sparse_tuner --grid;
-  // /work/notes figures in the branch's report). min_separation = 0.2 measured better on
-  // SHREC'07 (82.2% vs 78.7%) but leaves one feature point on generated stars, where the heat
-  // method returns d = 0 over much of the mesh; it is left off until that is fixed.
+  // The defaults of hks_weight, distance_weight, max_outliers, residual_weight and
+  // SparseFeatureOptions::min_separation are cross-validated: of the 48 configurations of the
+  // grid min_separation {0, 0.2} x hks_weight {0.1, 0.3} x distance_weight {0, 0.1, 0.3} x
+  // max_outliers {0, 1} x residual_weight {1, 3}, the one with the best mean fraction of sparse
+  // matches within 0.10 (with the symmetry group) over the six SHREC'07 development manifests
+  // (82.2%), also the choice of 4 of the 6 leave-one-category-out folds, the other two choosing
+  // it with distance_weight 0.1 (82.0% out of sample; bench/sparse_tuner --grid piped into
+  // bench/sparse_loco.py, README). Before, with min_separation 0 (which the generated stars
+  // needed while the heat method returned d = 0 on their obtuse triangles): 78.7%.
 
   // --- 1. feature counts
   FeatureCountOptions count;
@@ -111,7 +112,7 @@ struct SparseMatchOptions {
   double hks_weight = 0.3;
   // mu of a second unary term, mu times the RMS difference of the two points' distance-
   // distribution descriptors (SparseFeatures::distance_quantiles), per ICD term; 0 = off.
-  double distance_weight = 0.1;
+  double distance_weight = 0.3;
 
   // --- 3. search
   SparseSearchMethod search = SparseSearchMethod::kBeam;
@@ -133,7 +134,7 @@ struct SparseMatchOptions {
   // best map without one of them has a mean term (score / k^4) lower by more than the fraction
   // outlier_gain. Each round tries the outlier_candidates points whose match is least certain
   // (smallest change cost, see Confidence), one search each.
-  int max_outliers = 0;
+  int max_outliers = 1;
   double outlier_gain = 0.3;
   int outlier_candidates = 3;
 

@@ -46,8 +46,8 @@ struct SparseFeatureOptions {
   // Smallest geodesic distance between two candidates, in units of sqrt(surface area): a
   // maximum closer than that to a more persistent candidate is skipped (FeatureOptions::
   // min_separation), so that one extremity (a hand and its fingers) gives one candidate.
-  // 0 = no constraint (see SparseMatchOptions on 0.2).
-  double min_separation = 0;
+  // 0 = no constraint. 0.2 is cross-validated (see SparseMatchOptions).
+  double min_separation = 0.2;
   // The per-candidate descriptor of the HKS unary term (ICD + lambda HKS).
   HksDescriptorOptions descriptor;
   // Faces sampled for the verification of maps (sparse_verification.h); 0 = none.
@@ -55,7 +55,7 @@ struct SparseFeatureOptions {
   // Levels of the distance-distribution descriptor (below), in (0, 1), ascending.
   std::vector<double> distance_quantiles = {0.1, 0.25, 0.5, 0.75, 0.9};
 
-  // A short stable key for caches, e.g. "sf:t=1:n=24:sep=0:hks=6,0.25,4:vs=600".
+  // A short stable key for caches, e.g. "sf:t=1:n=24:sep=0.2:hks=6,0.25,4:vs=600".
   std::string CacheKey() const;
 };
 
