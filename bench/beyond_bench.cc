@@ -438,7 +438,8 @@ int main(int argc, char** argv) {
   if (truncation) fuzzygeo::bench::Truncation(shrec);
   if (theorem) {
     // Dijkstra (the paper's metric) is robust to the decimated copy's obtuse triangles; the
-    // heat method is not (its cotan Laplacian loses the maximum principle there).
+    // heat method is since it solves the sources whose heat flow turns negative there (the cotan
+    // Laplacian loses the maximum principle) on the intrinsic Delaunay triangulation.
     fuzzygeo::bench::TheoremCheck(shrec, out, fuzzygeo::DistanceMethod::kDijkstra);
     fuzzygeo::bench::TheoremCheck(shrec, out, fuzzygeo::DistanceMethod::kHeat);
   }
