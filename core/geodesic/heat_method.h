@@ -27,11 +27,13 @@
 // M-matrix and the heat flow loses the maximum principle: u oscillates and turns negative a few
 // rings from the source, its gradient points back towards the source, and phi comes out
 // below phi(s) over whole regions (clamped to d = 0). Generated stars (MakeStar's long thin
-// arms: u < 0 on 90% of the vertices) and decimated meshes show it; on the SHREC'07 meshes a
-// few sources do (tests/geodesic/stretched_star_test.cc, bench/geodesic_bench --delaunay).
+// arms: u < 0 on 90% of the vertices; tests/geodesic/stretched_star_test.cc) and decimated
+// meshes show it; on the SHREC'07 meshes 50 of the 2820 landmarks do (Armadillo 282, 287, 290,
+// Fourleg 393, 394), with a small effect (those meshes' mean relative difference from Dijkstra
+// changes by at most 0.0005).
 // The fix acts only on those sources: a batch is solved as above, and each source whose u is
 // negative anywhere is solved again, all three steps, on the mesh's intrinsic Delaunay
-// triangulation (intrinsic_delaunay.h; Crane et al. Sec. 3.3, Sharp and Crane 2020), whose
+// triangulation (intrinsic_delaunay.h; Crane et al. Sec. 3.3; Sharp, Soliman and Crane 2019), whose
 // Laplacian has no negative weights, so u > 0 there. Every other source's distances are those of
 // the plain method, bit for bit. The intrinsic operators are built and factored on first use
 // (once per solver, under a lock; MemoryBytes grows by them then), and never on a mesh whose
