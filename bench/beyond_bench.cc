@@ -61,15 +61,6 @@ const std::vector<double> kSigmas = {0.02, 0.03, 0.05, 0.075, 0.1, 0.15, 0.2, 0.
 const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
                          "#9467bd", "#8c564b", "#e377c2", "#17becf"};
 
-template <typename T>
-T Check(absl::StatusOr<T> v, const std::string& what) {
-  if (!v.ok()) {
-    std::fprintf(stderr, "%s: %s\n", what.c_str(), v.status().ToString().c_str());
-    std::exit(1);
-  }
-  return *std::move(v);
-}
-
 DistanceOptions Heat() {
   DistanceOptions d;
   d.method = DistanceMethod::kHeat;
@@ -90,16 +81,16 @@ void Truncation(const std::string& shrec) {
   Table table({"mesh", "#V", "distance", "k = 25", "50", "100", "200", "spectrum k = 300 (s)"});
   for (const Case& c : cases) {
     const Manifest m =
-        Check(LoadManifest(absl::StrCat(shrec, "/manifests/", c.manifest, ".json")), "manifest");
-    auto data = Check(PrepareMesh(Check(ReadMeshFromFile(m.MeshPath(shrec, c.id)), "read")),
+        OrExit(LoadManifest(absl::StrCat(shrec, "/manifests/", c.manifest, ".json")), "manifest");
+    auto data = OrExit(PrepareMesh(OrExit(ReadMeshFromFile(m.MeshPath(shrec, c.id)), "read")),
                       "prepare");
-    const auto landmarks = Check(ReadLandmarkVertexIds(m.LandmarksPath(shrec, c.id)), "gt");
-    const std::vector<VertexId> points = Check(SelectLandmarks(landmarks, m.points), "points");
+    const auto landmarks = OrExit(ReadLandmarkVertexIds(m.LandmarksPath(shrec, c.id)), "gt");
+    const std::vector<VertexId> points = OrExit(SelectLandmarks(landmarks, m.points), "points");
     SpectrumOptions so;
     so.num_eigenpairs = kReference;
     std::shared_ptr<const LaplaceBeltramiSpectrum> spectrum;
     const double seconds = MedianSeconds(
-        [&] { spectrum = Check(LaplaceBeltramiSpectrum::Compute(data, so), "spectrum"); }, 1,
+        [&] { spectrum = OrExit(LaplaceBeltramiSpectrum::Compute(data, so), "spectrum"); }, 1,
         false);
     for (DistanceMethod method : {DistanceMethod::kBiharmonic, DistanceMethod::kDiffusion}) {
       DistanceOptions d;
@@ -107,8 +98,8 @@ void Truncation(const std::string& shrec) {
       d.diffusion_time_factor = 0.1;  // a small time: the most truncation-sensitive case shown
       auto at = [&](int k) {
         d.spectral_eigenpairs = k;
-        return Check(ComputePointSetDistances(
-                         *Check(CreateDistanceSolver(data, d, spectrum), "solver"), points),
+        return OrExit(ComputePointSetDistances(
+                         *OrExit(CreateDistanceSolver(data, d, spectrum), "solver"), points),
                      "distances");
       };
       const PointSetDistances reference = at(kReference);
@@ -150,7 +141,7 @@ void SigmaSweep(const std::string& shrec, const std::string& out_dir) {
   eval.scorers = {"icd"};
   eval.jobs = 1;
   for (size_t n = 0; n < names.size(); ++n) {
-    const Manifest m = Check(LoadManifest(absl::StrCat(shrec, "/manifests/", names[n], ".json")),
+    const Manifest m = OrExit(LoadManifest(absl::StrCat(shrec, "/manifests/", names[n], ".json")),
                              names[n]);
     LineSeries s1{m.name, kColors[n % 8]}, s2{m.name, kColors[n % 8]};
     std::vector<std::string> row1 = {m.name, "first = 1"}, row2 = {m.name, "all k in first k"};
@@ -161,7 +152,7 @@ void SigmaSweep(const std::string& shrec, const std::string& out_dir) {
       scoring.ic.sigma = Sigma::FractionOfDiameter(sigma);
       scoring.ic.normalization = IcNormalization::kCosine;
       backend.SetScorer("icd", scoring);
-      const ManifestResult r = Check(EvaluateManifest(m, shrec, backend, eval), "eval");
+      const ManifestResult r = OrExit(EvaluateManifest(m, shrec, backend, eval), "eval");
       const Figure5Summary& s = r.permutation.front().summary;
       s1.x.push_back(sigma);
       s1.y.push_back(s.first_correct_is_1);
@@ -290,13 +281,13 @@ void TheoremCheck(const std::string& shrec, const std::string& out_dir, Distance
   for (size_t ci = 0; ci < cases.size(); ++ci) {
     const Case& c = cases[ci];
     const Manifest m =
-        Check(LoadManifest(absl::StrCat(shrec, "/manifests/", c.manifest, ".json")), "manifest");
-    const Mesh x_mesh = Check(ReadMeshFromFile(m.MeshPath(shrec, c.id)), "read");
-    const auto landmarks = Check(ReadLandmarkVertexIds(m.LandmarksPath(shrec, c.id)), "gt");
-    const std::vector<VertexId> points = Check(SelectLandmarks(landmarks, m.points), "points");
-    auto x = Check(PrepareMesh(x_mesh), "prepare");
+        OrExit(LoadManifest(absl::StrCat(shrec, "/manifests/", c.manifest, ".json")), "manifest");
+    const Mesh x_mesh = OrExit(ReadMeshFromFile(m.MeshPath(shrec, c.id)), "read");
+    const auto landmarks = OrExit(ReadLandmarkVertexIds(m.LandmarksPath(shrec, c.id)), "gt");
+    const std::vector<VertexId> points = OrExit(SelectLandmarks(landmarks, m.points), "points");
+    auto x = OrExit(PrepareMesh(x_mesh), "prepare");
     const PointSetDistances dx =
-        Check(ComputePointSetDistances(*Check(CreateDistanceSolver(x, distance), "solver"), points),
+        OrExit(ComputePointSetDistances(*OrExit(CreateDistanceSolver(x, distance), "solver"), points),
               "distances");
     const double diameter = dx.Diameter();
     std::vector<Perturbation> perturbations;
@@ -324,11 +315,11 @@ void TheoremCheck(const std::string& shrec, const std::string& out_dir, Distance
     noise_bound.dashed = true;
     for (size_t pi = 0; pi < perturbations.size(); ++pi) {
       const Perturbation& p = perturbations[pi];
-      auto y = Check(PrepareMesh(p.mesh), "prepare perturbed");
+      auto y = OrExit(PrepareMesh(p.mesh), "prepare perturbed");
       std::vector<VertexId> fp;
       for (VertexId v : points) fp.push_back(p.f[v]);
-      const PointSetDistances dy = Check(
-          ComputePointSetDistances(*Check(CreateDistanceSolver(y, distance), "solver"), fp),
+      const PointSetDistances dy = OrExit(
+          ComputePointSetDistances(*OrExit(CreateDistanceSolver(y, distance), "solver"), fp),
           "distances");
       double distortion = 0;
       for (int s = 0; s < dx.size(); ++s) {

@@ -41,12 +41,6 @@ namespace {
   std::exit(1);
 }
 
-template <typename T>
-T Check(absl::StatusOr<T> v, const std::string& what) {
-  if (!v.ok()) Die(absl::StrCat(what, ": ", v.status().ToString()));
-  return *std::move(v);
-}
-
 std::vector<double> Numbers(const std::string& flag, const std::string& list) {
   std::vector<double> out;
   for (absl::string_view s : absl::StrSplit(list, ',', absl::SkipEmpty())) {
@@ -139,7 +133,7 @@ int Main(int argc, char** argv) {
   const std::string shrec = DataRoot() + "/shrec07";
   std::vector<Manifest> manifests;
   for (const std::string& n : names) {
-    manifests.push_back(Check(LoadManifest(absl::StrCat(shrec, "/manifests/", n, ".json")), n));
+    manifests.push_back(OrExit(LoadManifest(absl::StrCat(shrec, "/manifests/", n, ".json")), n));
     if (manifests.back().task != ManifestTask::kPermutation) {
       Die(absl::StrCat(n, " is not a permutation manifest"));
     }
@@ -150,10 +144,10 @@ int Main(int argc, char** argv) {
       for (double p : ps) {
         for (const std::string& n : norms) {
           Setting s;
-          s.method = Check(ParseDistanceMethod(m), "--methods");
+          s.method = OrExit(ParseDistanceMethod(m), "--methods");
           s.sigma = sigma;
           s.p = p;
-          s.normalization = Check(ParseIcNormalization(n), "--norms");
+          s.normalization = OrExit(ParseIcNormalization(n), "--norms");
           settings.push_back(s);
         }
       }
@@ -178,7 +172,7 @@ int Main(int argc, char** argv) {
       backend.SetScorer("icd", settings[s].Scoring());
       std::vector<std::string> row = {absl::StrCat(s), settings[s].Label()};
       for (const Manifest& m : manifests) {
-        const ManifestResult r = Check(EvaluateManifest(m, shrec, backend, eval), m.name);
+        const ManifestResult r = OrExit(EvaluateManifest(m, shrec, backend, eval), m.name);
         const Figure5Summary& sum = r.permutation.front().summary;
         figures[s].all_k.push_back(sum.all_k_in_first_k);
         figures[s].first.push_back(sum.first_correct_is_1);

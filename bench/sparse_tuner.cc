@@ -44,12 +44,6 @@ const std::vector<double> kThresholds = {0.05, 0.10, 0.25};
   std::exit(1);
 }
 
-template <typename T>
-T Check(absl::StatusOr<T> v, const std::string& what) {
-  if (!v.ok()) Die(absl::StrCat(what, ": ", v.status().ToString()));
-  return *std::move(v);
-}
-
 double Num(const std::string& key, const std::string& v) {
   double d;
   if (!absl::SimpleAtod(v, &d)) Die(absl::StrCat(key, " = '", v, "' is not a number"));
@@ -74,9 +68,9 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
   } else if (key == "desc_times") {
     prep->shape.features.descriptor.num_times = static_cast<int>(Num(key, v));
   } else if (key == "method") {
-    prep->shape.distance.method = Check(ParseDistanceMethod(v), key);
+    prep->shape.distance.method = OrExit(ParseDistanceMethod(v), key);
   } else if (key == "rule") {
-    match->count.rule = Check(ParseFeatureCountRule(v), key);
+    match->count.rule = OrExit(ParseFeatureCountRule(v), key);
   } else if (key == "min_count") {
     match->count.min_count = static_cast<int>(Num(key, v));
   } else if (key == "max_count") {
@@ -100,7 +94,7 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
   } else if (key == "mu") {
     match->distance_weight = Num(key, v);
   } else if (key == "search") {
-    match->search = Check(ParseSparseSearchMethod(v), key);
+    match->search = OrExit(ParseSparseSearchMethod(v), key);
   } else if (key == "prune") {
     match->prune_from_level = static_cast<int>(Num(key, v));
   } else if (key == "width") {
@@ -325,10 +319,10 @@ int Main(int argc, char** argv) {
     auto it = loaded.find(key);
     if (it != loaded.end()) return it->second;
     ManifestData md;
-    md.manifest = Check(LoadEvalManifest(shrec, name), name);
+    md.manifest = OrExit(LoadEvalManifest(shrec, name), name);
     double prep_seconds = 0;
     for (int id : md.manifest.manifest.ids) {
-      EvalMesh em = Check(PrepareEvalMesh(shrec, md.manifest, id, prep), absl::StrCat("mesh ", id));
+      EvalMesh em = OrExit(PrepareEvalMesh(shrec, md.manifest, id, prep), absl::StrCat("mesh ", id));
       prep_seconds += em.seconds;
       md.meshes.emplace(id, std::move(em));
     }
