@@ -179,8 +179,11 @@ void ComputeGate::Release(std::list<Holder>::iterator holder) {
       auto [it, inserted] = mean_seconds_per_unit_.emplace(holder->work.kind, sample);
       if (!inserted) it->second = (1 - kMeanWeight) * it->second + kMeanWeight * sample;
     }
-    // By tid: a slot released on another thread than the one that took it restores that one.
-    if (holder->thread != 0) (void)SetNice(holder->thread, holder->previous_nice);
+    // Only on the thread that took the slot (today every slot is released there): the tid of
+    // a thread that has exited may belong to another thread by now.
+    if (holder->thread != 0 && holder->thread == CurrentThreadId()) {
+      (void)SetNice(holder->thread, holder->previous_nice);
+    }
     holders_.erase(holder);
   }
   cv_.notify_all();

@@ -77,7 +77,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--heavy-nice", o.heavy_nice,
                  "nice value (0-19) of threads doing heavy work, so cheap calls keep their "
-                 "latency while the cores are busy; 0 = off")
+                 "latency while the cores are busy (for a machine dedicated to the server); "
+                 "0 = off")
       ->capture_default_str();
   app.add_option("--grace-seconds", o.grace_seconds,
                  "on SIGTERM/SIGINT, how long in-flight calls may finish before cancellation")

@@ -7,7 +7,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <functional>
+#include <new>
+#include <system_error>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -60,11 +63,31 @@ class CountingData final : public DerivedData {
   CachedPipeline* inner_;
 };
 
-// side(1) on a thread of its own while side(0) runs on this one; the source's error first.
+// One side's stages, with what they throw (an allocation that fails inside Eigen or CHOLMOD's
+// wrappers) as a status: an exception leaving a thread's function would end the process.
+absl::Status GuardedSide(const std::function<absl::Status(int)>& side, int which) {
+  try {
+    return side(which);
+  } catch (const std::bad_alloc&) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "out of memory while preparing the ", which == 0 ? "source" : "target", " mesh"));
+  } catch (const std::exception& e) {
+    return absl::InternalError(absl::StrCat(which == 0 ? "source" : "target", ": ", e.what()));
+  }
+}
+
+// side(1) on a thread of its own while side(0) runs on this one (one after the other when no
+// thread can be started); the source's error first.
 absl::Status BothSides(const std::function<absl::Status(int)>& side) {
   absl::Status target;
-  std::thread t([&] { target = side(1); });
-  absl::Status source = side(0);
+  std::thread t;
+  try {
+    t = std::thread([&] { target = GuardedSide(side, 1); });
+  } catch (const std::system_error&) {
+    absl::Status source = GuardedSide(side, 0);
+    return source.ok() ? GuardedSide(side, 1) : source;
+  }
+  absl::Status source = GuardedSide(side, 0);
   t.join();
   return source.ok() ? target : source;
 }

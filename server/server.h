@@ -23,9 +23,11 @@ struct ServerOptions {
   // the cache); one more is refused with RESOURCE_EXHAUSTED "Server Threadpool Exhausted".
   int max_concurrent_calls = 256;
   // Nice value of threads holding a compute slot, so the cheap lane keeps its latency while
-  // the cores are busy (compute_gate.h); 0 = off. Off, with a warning, where the process may
-  // not restore a thread's priority (needs CAP_SYS_NICE or RLIMIT_NICE 20).
-  int heavy_nice = 19;
+  // the cores are busy (compute_gate.h); 0 = off, the default: on a machine shared with other
+  // work at normal priority, niced heavy work nearly starves (README "Under pressure"). Off,
+  // with a warning, where the process may not restore a thread's priority (needs CAP_SYS_NICE
+  // or RLIMIT_NICE 20).
+  int heavy_nice = 0;
   double grace_seconds = 10;            // in-flight calls get this long after SIGTERM
   double default_time_limit_seconds = 600;  // for requests that set no deadline
   HandlerLimits limits;
