@@ -11,9 +11,11 @@
 // Kinds never seen are predicted to take no time (admitted), so a cold server admits and
 // learns.
 //
-// Priority. The cheap lane shares the cores with the slot holders; to keep its latency when
-// they are busy, a thread holding a slot runs at a lower CPU priority (nice `heavy_nice`, and
-// the threads its kernels start inherit it) and gets its own back when the slot is released.
+// Priority (opt-in, `--heavy-nice`; off by default because niced heavy work starves next to
+// other processes). The cheap lane shares the cores with the slot holders; to keep its
+// latency when they are busy, a thread holding a slot runs at a lower CPU priority (nice
+// `heavy_nice`, and the threads its kernels start inherit it) and gets its own back when the
+// slot is released.
 // Lowering a priority is always allowed, restoring it is not: it needs CAP_SYS_NICE or an
 // RLIMIT_NICE of at least 20 (systemd LimitNICE=20, podman/docker --ulimit nice=20:20), so
 // MayLowerHeavyPriority() tries it once on a probe thread and the server turns the feature
