@@ -5,6 +5,8 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <numeric>
+#include <random>
 #include <utility>
 
 namespace fuzzygeo {
@@ -159,6 +161,27 @@ Mesh ConcatenateMeshes(const std::vector<Mesh>& meshes) {
     out.faces.middleRows(fo, m.num_faces()) = m.faces.array() + vo;
     vo += m.num_vertices();
     fo += m.num_faces();
+  }
+  return out;
+}
+
+Mesh RigidlyMovedAndReindexed(const Mesh& mesh, unsigned seed, double angle,
+                              const Eigen::Vector3d& axis, const Eigen::Vector3d& translation,
+                              std::vector<VertexId>* perm) {
+  const int n = mesh.num_vertices();
+  perm->resize(n);
+  std::iota(perm->begin(), perm->end(), 0);
+  std::mt19937 rng(seed);
+  std::shuffle(perm->begin(), perm->end(), rng);
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
+  Mesh out;
+  out.vertices.resize(n, 3);
+  for (int v = 0; v < n; ++v) {
+    out.vertices.row((*perm)[v]) = (r * mesh.vertices.row(v).transpose() + translation).transpose();
+  }
+  out.faces.resize(mesh.num_faces(), 3);
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    for (int c = 0; c < 3; ++c) out.faces(f, c) = (*perm)[mesh.faces(f, c)];
   }
   return out;
 }

@@ -47,6 +47,13 @@ std::vector<Eigen::Vector3d> IcosahedronDirections();
 // order).
 Mesh ConcatenateMeshes(const std::vector<Mesh>& meshes);
 
+// `mesh` rotated by `angle` radians about `axis`, translated, and re-indexed by a shuffle
+// seeded with `seed`: vertex v becomes vertex (*perm)[v] (a copy whose correspondence to the
+// original is known exactly).
+Mesh RigidlyMovedAndReindexed(const Mesh& mesh, unsigned seed, double angle,
+                              const Eigen::Vector3d& axis, const Eigen::Vector3d& translation,
+                              std::vector<VertexId>* perm);
+
 }  // namespace fuzzygeo
 
 #endif  // FUZZYGEO_CORE_MESH_GENERATORS_H_

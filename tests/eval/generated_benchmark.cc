@@ -19,24 +19,8 @@ StarShape MakeTestStar() {
 }
 
 Mesh MovedAndReindexed(const Mesh& mesh, std::vector<VertexId>* perm) {
-  const int n = mesh.num_vertices();
-  perm->resize(n);
-  std::iota(perm->begin(), perm->end(), 0);
-  std::mt19937 rng(11);
-  std::shuffle(perm->begin(), perm->end(), rng);
-  const Eigen::Matrix3d r =
-      Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, -1, 2).normalized()).toRotationMatrix();
-  Mesh out;
-  out.vertices.resize(n, 3);
-  for (int v = 0; v < n; ++v) {
-    out.vertices.row((*perm)[v]) =
-        (r * mesh.vertices.row(v).transpose() + Eigen::Vector3d(-2, 5, 1)).transpose();
-  }
-  out.faces.resize(mesh.num_faces(), 3);
-  for (int f = 0; f < mesh.num_faces(); ++f) {
-    for (int c = 0; c < 3; ++c) out.faces(f, c) = (*perm)[mesh.faces(f, c)];
-  }
-  return out;
+  return RigidlyMovedAndReindexed(mesh, 11, 1.1, Eigen::Vector3d(0.3, -1, 2),
+                                  Eigen::Vector3d(-2, 5, 1), perm);
 }
 
 absl::StatusOr<GeneratedBenchmark> WriteGeneratedBenchmark(const std::string& parent) {

@@ -42,31 +42,14 @@ StarShape SixArmStar(int subdivisions = 4) {
 
 // `mesh` rotated, translated and re-indexed: vertex v becomes vertex perm[v].
 Mesh MovedAndReindexed(const Mesh& mesh, std::vector<VertexId>* perm) {
-  const int n = mesh.num_vertices();
-  perm->resize(n);
-  std::iota(perm->begin(), perm->end(), 0);
-  std::mt19937 rng(7);
-  std::shuffle(perm->begin(), perm->end(), rng);
-  const Eigen::Matrix3d r =
-      Eigen::AngleAxisd(0.9, Eigen::Vector3d(1, 2, -0.5).normalized()).toRotationMatrix();
-  const Eigen::Vector3d t(3.0, -1.0, 0.5);
-  Mesh out;
-  out.vertices.resize(n, 3);
-  for (int v = 0; v < n; ++v) {
-    out.vertices.row((*perm)[v]) = (r * mesh.vertices.row(v).transpose() + t).transpose();
-  }
-  out.faces.resize(mesh.num_faces(), 3);
-  for (int f = 0; f < mesh.num_faces(); ++f) {
-    for (int c = 0; c < 3; ++c) out.faces(f, c) = (*perm)[mesh.faces(f, c)];
-  }
-  return out;
+  return RigidlyMovedAndReindexed(mesh, 7, 0.9, Eigen::Vector3d(1, 2, -0.5),
+                                  Eigen::Vector3d(3.0, -1.0, 0.5), perm);
 }
 
-// The generated stars are matched with Dijkstra distances: from some tips the heat method
-// returns d = 0 over most of a star (a third of the candidates' field entries at subdivision
-// 4; the long, thin arm triangles; README, the Theorem-3.2 note), which makes their ICs
-// meaningless. The SHREC'07 meshes do not show it; the default (heat) is tested on the rigid
-// copy, where both fields are equally wrong.
+// The generated stars are matched with Dijkstra distances, chosen when the heat method still
+// returned d = 0 over their long, thin arm triangles (it now falls back to an intrinsic
+// Delaunay triangulation there: tests/geodesic/stretched_star_test.cc); the default (heat) is
+// tested on the rigid copy.
 SparseShapeOptions StarOptions() {
   SparseShapeOptions o;
   o.distance.method = DistanceMethod::kDijkstra;
