@@ -43,7 +43,10 @@
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
 #include "core/mesh/mesh_io.h"
+#include "core/mesh/operators.h"
 #include "core/spectral/laplace_beltrami.h"
+#include "core/util/sparse_cholesky.h"
+#include "core/util/sparse_ldlt_pivots.h"
 #include "core/util/stop_condition.h"
 
 namespace fuzzygeo::bench {
@@ -61,6 +64,7 @@ struct Options {
   int abandoned = 16;
   int deadline_ms = 300;
   int heavy_nice = 19;  // the server's --heavy-nice (0: heavy work at the cheap lane's priority)
+  int stretches_only = 0;  // 1: only the in-process table of stop checks (no server)
 };
 
 // ------------------------------------------------------------------------------ the server
@@ -310,7 +314,39 @@ void PrintUninterruptibleStretches(const Options& o) {
       LaplaceBeltramiSpectrum::Compute(*data, SpectrumOptions{}, spectrum_checks.Condition());
   const auto e2 = Clock::now();
   if (!spectrum.ok()) return;
-  add("Laplace-Beltrami spectrum, k = 20 (set-up, CHOLMOD, Lanczos)", s2, spectrum_checks, e2);
+  add("Laplace-Beltrami spectrum, k = 20 (set-up, CHOLMOD, Lanczos, count check)", s2,
+      spectrum_checks, e2);
+  // Its two factorisations again, alone: L - shift M by CHOLMOD (no check inside its analysis
+  // or its numeric phase), and the count check's LDL^T of L - mu M (checked every few
+  // million multiply-adds), mu between lambda_19 and lambda_20 as in the spectrum.
+  {
+    const MeshData& d = **data;
+    const Eigen::SparseMatrix<double> L = CotanLaplacian(d.mesh, d.topology);
+    const double area = d.vertex_areas.sum();
+    auto shifted = [&](double mu) {
+      Eigen::SparseMatrix<double> A = L;
+      for (int i = 0; i < A.rows(); ++i) A.coeffRef(i, i) -= mu * d.vertex_areas[i] / area;
+      return A;
+    };
+    CheckTimes factor_checks;
+    const auto s3 = Clock::now();
+    absl::StatusOr<std::unique_ptr<const SparseCholesky>> factor = SparseCholesky::Factor(
+        shifted(SpectrumOptions{}.shift), CholeskyBackend::kCholmod, factor_checks.Condition());
+    const auto e3 = Clock::now();
+    if (!factor.ok()) return;
+    add("  of which: CHOLMOD factorisation of L - shift M (analysis, numeric)", s3,
+        factor_checks, e3);
+    const Eigen::VectorXd& lambda = (*spectrum)->eigenvalues();
+    const double mu = 0.5 * (lambda[19] + lambda[20]);
+    const Eigen::SparseMatrix<double> A = shifted(mu);
+    CheckTimes count_checks;
+    const auto s4 = Clock::now();
+    absl::StatusOr<int> below =
+        CountNegativeEigenvalues(A, (*factor)->FillReducingOrdering(), count_checks.Condition());
+    const auto e4 = Clock::now();
+    if (!below.ok()) return;
+    add("  of which: count check, LDL^T of L - mu M (CHOLMOD's ordering)", s4, count_checks, e4);
+  }
   std::printf("\nStop checks in-process (one thread):\n\n");
   t.Print();
 }
@@ -326,10 +362,15 @@ int Main(int argc, char** argv) {
     else if (a == "--threads") o.threads = v;
     else if (a == "--abandoned") o.abandoned = v;
     else if (a == "--heavy-nice") o.heavy_nice = v;
+    else if (a == "--stretches-only") o.stretches_only = v;
     else {
       std::fprintf(stderr, "unknown flag %s\n", a.c_str());
       return 2;
     }
+  }
+  if (o.stretches_only) {
+    PrintUninterruptibleStretches(o);
+    return 0;
   }
   absl::StatusOr<Server> server = StartServer(o);
   if (!server.ok()) {

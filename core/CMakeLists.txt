@@ -28,6 +28,7 @@ endfunction()
 
 fuzzygeo_floor(util
   SOURCES util/file_util.cc util/parallel_for.cc util/sparse_cholesky.cc
+    util/sparse_ldlt_pivots.cc
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::span
   PRIVATE fuzzygeo_cholmod absl::str_format)
 fuzzygeo_floor(mesh

@@ -1,6 +1,5 @@
 #include "core/spectral/laplace_beltrami.h"
 
-#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -11,6 +10,7 @@
 #include "absl/strings/str_format.h"
 #include "core/spectral/shift_invert_lanczos.h"
 #include "core/mesh/operators.h"
+#include "core/util/sparse_ldlt_pivots.h"
 
 namespace fuzzygeo {
 namespace {
@@ -106,37 +106,6 @@ int CountCouplingComponents(const SparseMatrix& L, int* first_a, int* first_b) {
     ++count;
   }
   return count;
-}
-
-// The negative pivots of an LDL^T factorisation of the symmetric A (lower triangle used; no
-// positive definiteness needed), which by Sylvester's law of inertia is the number of its
-// negative eigenvalues in any symmetric ordering. With `ordering` (the factor of L - shift M
-// has the same pattern) the permuted matrix is factored as it stands, which skips the
-// fill-reducing ordering: about half a second at 100k vertices (bench/pressure_bench).
-absl::StatusOr<int> CountNegativePivots(const SparseMatrix& A, absl::Span<const int> ordering,
-                                        const StopCondition& stop) {
-  auto count = [&](auto& ldlt, const SparseMatrix& M) -> absl::StatusOr<int> {
-    ldlt.analyzePattern(M);
-    if (absl::Status s = stop.Check(); !s.ok()) {
-      return StoppedIn("the eigenvalue count check (LDL^T), after its analysis", s);
-    }
-    ldlt.factorize(M);
-    if (ldlt.info() != Eigen::Success || !ldlt.vectorD().allFinite()) {
-      return absl::InternalError("LDL^T failed");
-    }
-    return static_cast<int>((ldlt.vectorD().array() < 0).count());
-  };
-  if (static_cast<Eigen::Index>(ordering.size()) != A.rows()) {
-    Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt;
-    return count(ldlt, A);
-  }
-  // P A P^T with row ordering[k] of A moved to k: Eigen's P sends index i to P.indices()[i].
-  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> P(A.rows());
-  for (int k = 0; k < static_cast<int>(ordering.size()); ++k) P.indices()[ordering[k]] = k;
-  SparseMatrix permuted(A.rows(), A.cols());
-  permuted.selfadjointView<Eigen::Lower>() = A.selfadjointView<Eigen::Lower>().twistedBy(P);
-  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>> ldlt;
-  return count(ldlt, permuted);
 }
 
 }  // namespace
@@ -264,8 +233,8 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
   stats.lanczos_seconds += SecondsSince(t_lanczos);
 
   // Sylvester: the number of negative pivots of L - mu M equals the number of eigenvalues
-  // below mu. Eigen's simplicial LDL^T needs no positive definiteness (it does not pivot, so
-  // a zero pivot is possible in principle; that is reported, not hidden). mu sits in the
+  // below mu. An up-looking LDL^T (SparseLdltPivots) needs no positive definiteness (it does not
+  // pivot, so a zero pivot is possible in principle; that is reported, not hidden). mu sits in the
   // highest clear gap at or below lambda_k: when lambda_k is itself repeated (the k-th pair
   // cuts a cluster) the copies above the gap cannot be told apart anyway. When copies were
   // missed, Lanczos runs again on the complement of the pairs found so far (deflation), which
@@ -279,13 +248,15 @@ absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> LaplaceBeltramiSp
     if (gap == 0) break;
     const auto t_verify = std::chrono::steady_clock::now();
     const double mu = 0.5 * (pairs.values[gap - 1] + pairs.values[gap]);
-    // compute() split into its two phases, for the check between them.
+    // In CHOLMOD's fill-reducing ordering (the factor of L - shift M has this pattern too),
+    // which skips an ordering of its own: about half a second at 100k vertices.
     const absl::StatusOr<int> below =
-        CountNegativePivots(shifted(mu), (**factor).FillReducingOrdering(), stop);
+        CountNegativeEigenvalues(shifted(mu), (**factor).FillReducingOrdering(), stop);
     if (!below.ok()) {
       if (IsStopStatus(below.status())) return below.status();
       return absl::InternalError(absl::StrFormat(
-          "the eigenvalue count check could not factor L - mu M at mu = %.6g", mu));
+          "the eigenvalue count check could not factor L - mu M at mu = %.6g: %s", mu,
+          below.status().message()));
     }
     stats.eigenvalues_below = *below;
     stats.verify_seconds += SecondsSince(t_verify);

@@ -78,12 +78,10 @@ class CholmodCholesky final : public SparseCholesky {
     cholmod_finish(&common_);
   }
 
-  // Symbolic analysis (fill-reducing ordering) of A's pattern; `symbolic` is then copied
-  // into each factor that shares it.
-  static absl::StatusOr<cholmod_factor*> Analyze(const Eigen::SparseMatrix<double>& A,
+  // Symbolic analysis (fill-reducing ordering) of the pattern of `lower`, A's lower
+  // triangle (compressed); `symbolic` is then copied into each factor that shares it.
+  static absl::StatusOr<cholmod_factor*> Analyze(Eigen::SparseMatrix<double>& lower,
                                                  cholmod_common* common) {
-    Eigen::SparseMatrix<double> lower = A.triangularView<Eigen::Lower>();
-    lower.makeCompressed();
     cholmod_sparse a = View(lower);
     cholmod_factor* f = cholmod_analyze(&a, common);
     if (f == nullptr) {
@@ -93,13 +91,23 @@ class CholmodCholesky final : public SparseCholesky {
     return f;
   }
 
+  static Eigen::SparseMatrix<double> LowerTriangle(const Eigen::SparseMatrix<double>& A) {
+    Eigen::SparseMatrix<double> lower = A.triangularView<Eigen::Lower>();
+    lower.makeCompressed();
+    return lower;
+  }
+
   absl::Status Init(const Eigen::SparseMatrix<double>& A, const cholmod_factor* symbolic,
                     const StopCondition& stop) {
     Configure(&common_);
+    Eigen::SparseMatrix<double> lower = LowerTriangle(A);
     if (symbolic != nullptr) {
       factor_ = cholmod_copy_factor(const_cast<cholmod_factor*>(symbolic), &common_);
     } else {
-      absl::StatusOr<cholmod_factor*> f = Analyze(A, &common_);
+      if (absl::Status s = stop.Check(); !s.ok()) {
+        return StoppedIn("the sparse Cholesky factorisation, before its analysis", s);
+      }
+      absl::StatusOr<cholmod_factor*> f = Analyze(lower, &common_);
       if (!f.ok()) return f.status();
       factor_ = *f;
     }
@@ -107,8 +115,6 @@ class CholmodCholesky final : public SparseCholesky {
     if (absl::Status s = stop.Check(); !s.ok()) {
       return StoppedIn("the sparse Cholesky factorisation, after its analysis", s);
     }
-    Eigen::SparseMatrix<double> lower = A.triangularView<Eigen::Lower>();
-    lower.makeCompressed();
     cholmod_sparse a = View(lower);
     cholmod_factorize(&a, factor_, &common_);
     if (common_.status == CHOLMOD_NOT_POSDEF || factor_->minor < factor_->n) {
@@ -254,7 +260,8 @@ SparseCholesky::FactorSamePattern(const Eigen::SparseMatrix<double>& A,
     return absl::InvalidArgumentError("Cholesky factorisation needs a non-empty square matrix");
   }
   // Analyse the union of both patterns, so the shared ordering is valid for each.
-  Eigen::SparseMatrix<double> pattern = A.cwiseAbs() + B.cwiseAbs();
+  Eigen::SparseMatrix<double> pattern =
+      CholmodCholesky::LowerTriangle(A.cwiseAbs() + B.cwiseAbs());
   cholmod_common common;
   cholmod_start(&common);
   CholmodCholesky::Configure(&common);
