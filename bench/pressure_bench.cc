@@ -192,7 +192,10 @@ class HeavyCall {
     });
   }
   ~HeavyCall() { Join(); }
-  void Cancel() { ctx_.TryCancel(); }
+  void Cancel() {
+    cancelled_at_ = Wall::now();
+    ctx_.TryCancel();
+  }
   void Join() {
     if (thread_.joinable()) thread_.join();
   }
@@ -200,11 +203,12 @@ class HeavyCall {
   const grpc::Status& status() const { return status_; }
   Wall::time_point sent() const { return sent_; }
   Wall::time_point answered() const { return answered_; }
+  Wall::time_point cancelled_at() const { return cancelled_at_; }
 
  private:
   grpc::ClientContext ctx_;
   grpc::Status status_;
-  Wall::time_point sent_, answered_;
+  Wall::time_point sent_, answered_, cancelled_at_;
   std::atomic<bool> done_{false};
   std::thread thread_;
 };
@@ -260,21 +264,31 @@ struct CheckTimes {
   }
 };
 
-// The longest stretch between two checks (or from the start to the first, the last to the
-// end), ms, and how many exceed 50 ms.
-std::pair<double, int> Stretches(Clock::time_point start, const std::vector<Clock::time_point>& at,
-                                 Clock::time_point end) {
+// The stretches between two checks (or from the start to the first, the last to the end):
+// the longest, ms; how many exceed 50 ms; and the share of deadlines, placed uniformly over
+// the computation, that its next check meets within 100 ms (a deadline t ms before the end
+// of its stretch is noticed t ms late).
+struct StretchSummary {
+  double worst_ms = 0;
+  int over_50 = 0;
+  double within_100 = 1;
+};
+StretchSummary Stretches(Clock::time_point start, const std::vector<Clock::time_point>& at,
+                         Clock::time_point end) {
   std::vector<Clock::time_point> t = {start};
   t.insert(t.end(), at.begin(), at.end());
   t.push_back(end);
-  double worst = 0;
-  int over = 0;
+  StretchSummary s;
+  double total = 0, late = 0;
   for (size_t i = 1; i < t.size(); ++i) {
     const double ms = std::chrono::duration<double, std::milli>(t[i] - t[i - 1]).count();
-    worst = std::max(worst, ms);
-    over += ms > 50;
+    s.worst_ms = std::max(s.worst_ms, ms);
+    s.over_50 += ms > 50;
+    total += ms;
+    late += std::max(0.0, ms - 100);
   }
-  return {worst, over};
+  if (total > 0) s.within_100 = 1 - late / total;
+  return s;
 }
 
 // In this process, one thread, the machine otherwise as it is: each stage the heavy calls
@@ -285,12 +299,14 @@ void PrintUninterruptibleStretches(const Options& o) {
   const Mesh mesh = BigMesh(o, 0);
   const std::string off = EncodeMeshOff(mesh);
   Table t({"stage (" + std::to_string(mesh.num_vertices()) + " vertices)", "total ms",
-           "stop checks", "longest stretch without one, ms", "stretches > 50 ms"});
+           "stop checks", "longest stretch without one, ms", "stretches > 50 ms",
+           "deadlines met within 100 ms"});
   auto add = [&](const std::string& name, Clock::time_point s, const CheckTimes& c,
                  Clock::time_point e) {
-    const auto [worst, over] = Stretches(s, c.at, e);
+    const StretchSummary r = Stretches(s, c.at, e);
     t.AddRow({name, absl::StrFormat("%.0f", std::chrono::duration<double, std::milli>(e - s).count()),
-              std::to_string(c.at.size()), absl::StrFormat("%.0f", worst), std::to_string(over)});
+              std::to_string(c.at.size()), absl::StrFormat("%.0f", r.worst_ms),
+              std::to_string(r.over_50), absl::StrFormat("%.0f%%", 100 * r.within_100)});
   };
   {
     const auto s = Clock::now();
@@ -422,16 +438,14 @@ int Main(int argc, char** argv) {
   const int64_t misses0 = SpectrumMisses(c);
   Latencies cold;
   bool cold_held = false;
-  {
-    std::vector<std::unique_ptr<HeavyCall>> calls;
-    for (int i = 0; i < 2; ++i) {
-      calls.push_back(std::make_unique<HeavyCall>(server->address, heavy[i], 0));
-    }
-    while (SpectrumMisses(c) < misses0 + 2) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    cold = MeasureRankings(c, rank, o.samples);
-    cold_held = !calls[0]->done() && !calls[1]->done();
-    for (auto& call : calls) call->Cancel();
+  std::vector<std::unique_ptr<HeavyCall>> cold_calls;
+  for (int i = 0; i < 2; ++i) {
+    cold_calls.push_back(std::make_unique<HeavyCall>(server->address, heavy[i], 0));
   }
+  while (SpectrumMisses(c) < misses0 + 2) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  cold = MeasureRankings(c, rank, o.samples);
+  cold_held = !cold_calls[0]->done() && !cold_calls[1]->done();
+  for (auto& call : cold_calls) call->Cancel();
 
   // C. 16 heavy requests with a 300 ms deadline arrive at once.
   Latencies storm;
@@ -441,6 +455,7 @@ int Main(int argc, char** argv) {
   }
   storm = MeasureRankings(c, rank, o.samples);
   for (auto& call : abandoned) call->Join();
+  for (auto& call : cold_calls) call->Join();
   // A again, once every heavy call has ended: how much "alone" itself varies within the run.
   const Latencies alone_after = MeasureRankings(c, rank, o.samples);
 
@@ -480,25 +495,28 @@ int Main(int argc, char** argv) {
   for (const auto& [what, n] : outcomes) std::printf(" %s x%d;", what.c_str(), n);
   std::printf("\n\n");
   const std::vector<StopLine> stops = ReadStopLines(server->log_path);
-  Table r({"stage", "mesh", "slot released after the deadline, ms"});
+  Table r({"stage", "mesh", "how it ended", "slot released after the deadline or cancel, ms"});
   double worst = 0;
   int released = 0;
-  for (int i = 0; i < o.abandoned; ++i) {
-    const std::string prefix = heavy[2 + i].substr(0, 12);
+  // B's two calls, cancelled by the client once its samples were taken, and C's abandoned ones.
+  auto add_release = [&](int mesh, Wall::time_point stopped_at, const char* how) {
+    const std::string prefix = heavy[mesh].substr(0, 12);
     for (const StopLine& s : stops) {
       if (s.mesh != prefix) continue;
-      const double delay = std::chrono::duration<double, std::milli>(
-                               s.at - (abandoned[i]->sent() +
-                                       std::chrono::milliseconds(o.deadline_ms)))
-                               .count();
+      const double delay = std::chrono::duration<double, std::milli>(s.at - stopped_at).count();
       worst = std::max(worst, delay);
       ++released;
-      r.AddRow({s.stage, absl::StrCat("heavy-", 2 + i), absl::StrFormat("%.0f", delay)});
+      r.AddRow({s.stage, absl::StrCat("heavy-", mesh), how, absl::StrFormat("%.0f", delay)});
     }
+  };
+  for (int i = 0; i < 2; ++i) add_release(i, cold_calls[i]->cancelled_at(), "B, cancelled");
+  for (int i = 0; i < o.abandoned; ++i) {
+    add_release(2 + i, abandoned[i]->sent() + std::chrono::milliseconds(o.deadline_ms),
+                "C, deadline");
   }
   r.Print();
-  std::printf("\n%d abandoned computations held a slot; the worst gave it back %.0f ms after "
-              "its deadline (log times have 1 ms resolution).\n",
+  std::printf("\n%d stopped computations held a slot; the worst gave it back %.0f ms after "
+              "its deadline or cancel (log times have 1 ms resolution).\n",
               released, worst);
   std::printf("Goals: p99 under load <= 3x alone: B %.2fx, C %.2fx; p99 < 50 ms: B %.1f, C %.1f "
               "ms; release <= 100 ms: %.0f ms.\n",

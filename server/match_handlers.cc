@@ -5,6 +5,7 @@
 // ("sparse_features") and the dense map's proxy ("dense_mesh"); only the per-pair search and
 // the dense map itself run on every call.
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -77,19 +78,36 @@ absl::Status GuardedSide(const std::function<absl::Status(int)>& side, int which
 }
 
 // side(1) on a thread of its own while side(0) runs on this one (one after the other when no
-// thread can be started); the source's error first.
-absl::Status BothSides(const std::function<absl::Status(int)>& side) {
-  absl::Status target;
+// thread can be started), each with its stop condition: the request's, and Cancelled once the
+// other side has failed, so a bad source does not wait for the target's cold spectrum. The
+// error is the side's that failed first (the other's is then that cancellation).
+absl::Status BothSides(const StopCondition& stop,
+                       const std::function<absl::Status(int, const StopCondition&)>& side) {
+  std::atomic<bool> failed[2] = {false, false};
+  std::atomic<int> first = -1;
+  const StopCondition stops[2] = {
+      stop.AlsoStoppedBy(&failed[1], "the target mesh failed, so the source's work stopped"),
+      stop.AlsoStoppedBy(&failed[0], "the source mesh failed, so the target's work stopped")};
+  absl::Status status[2];
+  auto run = [&](int which) {
+    status[which] = GuardedSide([&](int w) { return side(w, stops[w]); }, which);
+    if (!status[which].ok()) {
+      int none = -1;
+      first.compare_exchange_strong(none, which);
+      failed[which] = true;
+    }
+  };
   std::thread t;
   try {
-    t = std::thread([&] { target = GuardedSide(side, 1); });
+    t = std::thread(run, 1);
   } catch (const std::system_error&) {
-    absl::Status source = GuardedSide(side, 0);
-    return source.ok() ? GuardedSide(side, 1) : source;
+    run(0);
+    if (status[0].ok()) run(1);
+    return status[0].ok() ? status[1] : status[0];
   }
-  absl::Status source = GuardedSide(side, 0);
+  run(0);
   t.join();
-  return source.ok() ? target : source;
+  return first < 0 ? absl::OkStatus() : status[first];
 }
 
 void ToProto(const SparseMap& map, v1::SparseCorrespondence* out) {
@@ -164,8 +182,8 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
   SparseShape shapes[2];
   const std::string* ids[2] = {&request.source_mesh_id(), &request.target_mesh_id()};
   const char* sides[2] = {"source", "target"};
-  auto prepare = [&](int side) -> absl::Status {
-    absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(*ids[side], stop);
+  auto prepare = [&](int side, const StopCondition& side_stop) -> absl::Status {
+    absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(*ids[side], side_stop);
     if (!mesh.ok()) return mesh.status();
     SparseShape& shape = shapes[side];
     shape.mesh = *mesh;
@@ -176,7 +194,7 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
       // stop at the stages, and the features come from the cache below.
       stages.features = std::make_shared<const SparseFeatures>();
       if (absl::Status s =
-              PrepareSparseShape(shape_options, stop, &stages, &side_timings[side], &data[side]);
+              PrepareSparseShape(shape_options, side_stop, &stages, &side_timings[side], &data[side]);
           !s.ok()) {
         return absl::Status(s.code(), absl::StrCat(sides[side], ": ", s.message()));
       }
@@ -197,7 +215,7 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
               const int64_t bytes = static_cast<int64_t>(p->MemoryBytes());
               return std::make_pair(std::shared_ptr<const void>(p), bytes);
             },
-            stop);
+            side_stop);
     if (!features.ok()) {
       return absl::Status(features.status().code(),
                           absl::StrCat(sides[side], ": ", features.status().message()));
@@ -206,7 +224,7 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
     side_timings[side].features = since(t);
     return absl::OkStatus();
   };
-  if (absl::Status s = BothSides(prepare); !s.ok()) return s;
+  if (absl::Status s = BothSides(stop, prepare); !s.ok()) return s;
   SparseTimings timings;
   for (const SparseTimings& t : side_timings) {
     timings.spectrum += t.spectrum;
@@ -232,25 +250,25 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
     const auto t = std::chrono::steady_clock::now();
     const DenseMatchMeshOptions dense_mesh_options;
     std::shared_ptr<const DenseMatchMesh> prepared[2];
-    auto prepare_dense = [&](int side) -> absl::Status {
+    auto prepare_dense = [&](int side, const StopCondition& side_stop) -> absl::Status {
       const std::shared_ptr<const MeshData>& full = shapes[side].mesh;
       absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> p = data[side].Memo<DenseMatchMesh>(
           "dense_mesh",
           absl::StrCat(full->id, "|dense_mesh|", dense_mesh_options.proxy.target_vertices, ",",
                        dense_mesh_options.eigenpairs, ",", dense_mesh_options.distances.CacheKey()),
-          *full, [&](const StopCondition&) -> DerivedData::Computed {
+          *full, [&](const StopCondition& work) -> DerivedData::Computed {
             absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> m =
-                PrepareDenseMatchMesh(full, dense_mesh_options);
+                PrepareDenseMatchMesh(full, dense_mesh_options, work);
             if (!m.ok()) return m.status();
             const int64_t bytes = static_cast<int64_t>((*m)->MemoryBytes());
             return std::make_pair(std::shared_ptr<const void>(*m), bytes);
           },
-          stop);
+          side_stop);
       if (!p.ok()) return p.status();
       prepared[side] = *p;
       return absl::OkStatus();
     };
-    if (absl::Status s = BothSides(prepare_dense); !s.ok()) return s;
+    if (absl::Status s = BothSides(stop, prepare_dense); !s.ok()) return s;
     std::vector<VertexId> sp, tp;
     std::vector<double> confidence;
     for (const SparseMatch& m : c->best.matches) {

@@ -1,6 +1,7 @@
 #include "core/geodesic/heat_method.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -169,11 +170,21 @@ absl::Status HeatDistanceSolver::Factor(const SparseMatrix& L, const Eigen::Vect
 
 absl::StatusOr<const HeatDistanceSolver::Operators*> HeatDistanceSolver::DelaunayOperators(
     const StopCondition& stop) const {
-  // Called with delaunay_mutex_ held.
-  if (delaunay_ != nullptr) return delaunay_.get();
+  if (const Operators* ready = delaunay_ready_.load(std::memory_order_acquire)) return ready;
+  // One caller builds; the others wait for it, each checking its own stop condition.
+  std::unique_lock<std::timed_mutex> lock(delaunay_build_, std::defer_lock);
+  while (!lock.try_lock_for(std::chrono::milliseconds(10))) {
+    if (absl::Status s = stop.Check(); !s.ok()) {
+      return StoppedIn("the heat method, waiting for the intrinsic Delaunay operators", s);
+    }
+  }
+  if (const Operators* ready = delaunay_ready_.load(std::memory_order_acquire)) return ready;
   const MeshData& data = mesh_data();
   const int nv = data.num_vertices();
   const IntrinsicTriangulation idt = IntrinsicDelaunay(data.mesh, data.topology);
+  if (absl::Status s = stop.Check(); !s.ok()) {
+    return StoppedIn("the heat method, after the intrinsic Delaunay flips", s);
+  }
   auto ops = std::make_unique<Operators>();
   std::vector<Eigen::Triplet<double>> triplets;
   triplets.reserve(12 * idt.faces.size());
@@ -207,6 +218,7 @@ absl::StatusOr<const HeatDistanceSolver::Operators*> HeatDistanceSolver::Delauna
   for (int v = 0; v < nv; ++v) mass[v] = mass[v] > 0 ? mass[v] : mass_floor;
   if (absl::Status s = Factor(L, mass, stop, ops.get()); !s.ok()) return s;
   delaunay_ = std::move(ops);
+  delaunay_ready_.store(delaunay_.get(), std::memory_order_release);
   return delaunay_.get();
 }
 
@@ -216,21 +228,18 @@ size_t HeatDistanceSolver::Operators::MemoryBytes() const {
 }
 
 size_t HeatDistanceSolver::MemoryBytes() const {
-  size_t delaunay = 0;
-  {
-    std::lock_guard<std::mutex> lock(delaunay_mutex_);
-    if (delaunay_ != nullptr) delaunay = delaunay_->MemoryBytes();
-  }
+  // Before the intrinsic operators exist, their expected size (see heat_method.h).
+  const Operators* built = delaunay_ready_.load(std::memory_order_acquire);
+  const size_t delaunay = built != nullptr        ? built->MemoryBytes()
+                          : has_negative_weights_ ? plain_.MemoryBytes()
+                                                  : 0;
   return sizeof(*this) + plain_.MemoryBytes() + delaunay +
          interior_vertices_.size() * sizeof(VertexId) + interior_row_.size() * sizeof(int) +
          neighbor_length_.size() * sizeof(double) +
          massless_vertices_.size() * sizeof(VertexId);
 }
 
-long HeatDistanceSolver::delaunay_sources() const {
-  std::lock_guard<std::mutex> lock(delaunay_mutex_);
-  return delaunay_sources_;
-}
+long HeatDistanceSolver::delaunay_sources() const { return delaunay_sources_.load(); }
 
 absl::StatusOr<Eigen::MatrixXd> HeatDistanceSolver::ComputeDistances(
     absl::Span<const VertexId> sources, const StopCondition& stop) const {
@@ -293,19 +302,14 @@ absl::StatusOr<Eigen::MatrixXd> HeatDistanceSolver::SolveBatch(
       }
   }
   if (!redo.empty()) {
-    const Operators* ops = nullptr;
-    {
-      std::lock_guard<std::mutex> lock(delaunay_mutex_);
-      absl::StatusOr<const Operators*> built = DelaunayOperators(stop);
-      if (!built.ok()) return built.status();
-      ops = *built;  // never replaced once built
-    }
+    absl::StatusOr<const Operators*> built = DelaunayOperators(stop);
+    if (!built.ok()) return built.status();
+    const Operators* ops = *built;  // never replaced once built
     Eigen::MatrixXd again;
     if (absl::Status s = HeatSolve(*ops, redo, stop, progress, &again, nullptr); !s.ok()) {
       return s;
     }
     for (size_t r = 0; r < redo.size(); ++r) phi.col(redo_column[r]) = again.col(r);
-    std::lock_guard<std::mutex> lock(delaunay_mutex_);
     delaunay_sources_ += static_cast<long>(redo.size());
   }
 

@@ -36,8 +36,10 @@
 // triangulation (intrinsic_delaunay.h; Crane et al. Sec. 3.3; Sharp, Soliman and Crane 2019), whose
 // Laplacian has no negative weights, so u > 0 there. Every other source's distances are those of
 // the plain method, bit for bit. The intrinsic operators are built and factored on first use
-// (once per solver, under a lock; MemoryBytes grows by them then), and never on a mesh whose
-// cotan weights are all non-negative.
+// (once per solver; concurrent callers wait for that build, checking their own stop), and never
+// on a mesh whose cotan weights are all non-negative. MemoryBytes counts them from the start on
+// such a mesh, at the plain operators' size until they exist: the cache measures a value once,
+// when it is stored.
 //
 // Poisson system. L is singular (constants), so the solver factors L + eps M with
 // eps = 1e-6 / area: the right-hand side is orthogonal to constants, the shift moves every
@@ -46,6 +48,7 @@
 #define FUZZYGEO_CORE_GEODESIC_HEAT_METHOD_H_
 
 #include <memory>
+#include <atomic>
 #include <mutex>
 #include <vector>
 
@@ -135,9 +138,12 @@ class HeatDistanceSolver final : public DistanceSolver {
   std::vector<VertexId> massless_vertices_;
   std::vector<double> neighbor_length_;  // aligned with topology.neighbors (massless only)
 
-  mutable std::mutex delaunay_mutex_;
-  mutable std::unique_ptr<const Operators> delaunay_;  // guarded by delaunay_mutex_
-  mutable long delaunay_sources_ = 0;                  // guarded by delaunay_mutex_
+  // Held by the one caller that builds the intrinsic Delaunay operators; delaunay_ is set
+  // under it, then published through delaunay_ready_ and never replaced.
+  mutable std::timed_mutex delaunay_build_;
+  mutable std::unique_ptr<const Operators> delaunay_;
+  mutable std::atomic<const Operators*> delaunay_ready_{nullptr};
+  mutable std::atomic<long> delaunay_sources_{0};
 };
 
 }  // namespace fuzzygeo

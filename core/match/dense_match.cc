@@ -51,7 +51,8 @@ size_t DenseMatchMesh::MemoryBytes() const {
 }
 
 absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> PrepareDenseMatchMesh(
-    std::shared_ptr<const MeshData> full, const DenseMatchMeshOptions& options) {
+    std::shared_ptr<const MeshData> full, const DenseMatchMeshOptions& options,
+    const StopCondition& stop) {
   if (full == nullptr) return absl::InvalidArgumentError("PrepareDenseMatchMesh: no mesh");
   if (options.eigenpairs < 2) {
     return absl::InvalidArgumentError(
@@ -60,15 +61,22 @@ absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> PrepareDenseMatchMesh(
   const auto start = Clock::now();
   auto out = std::make_shared<DenseMatchMesh>();
   out->full = full;
-  absl::StatusOr<MeshProxy> proxy = MakeMeshProxy(*full, options.proxy);
+  auto stopped = [&](const char* before) -> absl::Status {
+    absl::Status s = stop.Check();
+    return s.ok() ? s : StoppedIn(absl::StrCat("the dense map's preparation, before ", before), s);
+  };
+  if (absl::Status s = stopped("its proxy mesh"); !s.ok()) return s;
+  absl::StatusOr<MeshProxy> proxy = MakeMeshProxy(*full, options.proxy, stop);
   if (!proxy.ok()) return proxy.status();
   out->proxy = *std::move(proxy);
   if (out->proxy.identity) {
     out->proxy.mesh = Mesh();  // the full mesh is `full`; no second copy
     out->data = full;
   } else {
-    absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(out->proxy.mesh);
+    if (absl::Status s = stopped("the proxy's topology"); !s.ok()) return s;
+    absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(out->proxy.mesh, stop);
     if (!data.ok()) {
+      if (IsStopStatus(data.status())) return data.status();
       return absl::Status(data.status().code(),
                           absl::StrCat("the dense map's proxy mesh: ", data.status().message()));
     }
@@ -77,11 +85,11 @@ absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> PrepareDenseMatchMesh(
   SpectrumOptions spectrum;
   spectrum.num_eigenpairs = std::min(options.eigenpairs, out->data->num_vertices());
   absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
-      LaplaceBeltramiSpectrum::Compute(out->data, spectrum);
+      LaplaceBeltramiSpectrum::Compute(out->data, spectrum, stop);
   if (!s.ok()) return s.status();
   out->spectrum = *std::move(s);
   absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver =
-      CreateDistanceSolver(out->data, options.distances);
+      CreateDistanceSolver(out->data, options.distances, nullptr, stop);
   if (!solver.ok()) return solver.status();
   out->solver = *std::move(solver);
   out->seconds = SecondsSince(start);

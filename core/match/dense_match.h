@@ -52,8 +52,11 @@ struct DenseMatchMesh {
 };
 
 // InvalidArgument for bad options (naming them); the spectrum's and solver's errors otherwise.
+// `stop` is checked between the stages and inside them: the proxy's sampling, its
+// preparation, spectrum and solver.
 absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> PrepareDenseMatchMesh(
-    std::shared_ptr<const MeshData> full, const DenseMatchMeshOptions& options = {});
+    std::shared_ptr<const MeshData> full, const DenseMatchMeshOptions& options = {},
+    const StopCondition& stop = {});
 
 // The dense map of source->full onto target->full from sparse matches given as FULL-resolution
 // vertex ids (source_points[i] -> target_points[i], `confidence` empty or one per match in

@@ -139,8 +139,10 @@ void KeepLargestComponent(std::vector<std::array<int32_t, 3>>* faces, int num_ve
   *faces = std::move(kept);
 }
 
-absl::StatusOr<MeshProxy> VoronoiDual(const MeshData& full, const ProxyOptions& options) {
-  absl::StatusOr<VertexSamples> samples = FarthestPointSamples(full, options.target_vertices);
+absl::StatusOr<MeshProxy> VoronoiDual(const MeshData& full, const ProxyOptions& options,
+                                      const StopCondition& stop) {
+  absl::StatusOr<VertexSamples> samples =
+      FarthestPointSamples(full, options.target_vertices, {}, stop);
   if (!samples.ok()) return samples.status();
   const Mesh& in = full.mesh;
   // Proxy triangles over sample indices, oriented as the first full triangle that makes them.
@@ -184,7 +186,8 @@ absl::StatusOr<MeshProxy> VoronoiDual(const MeshData& full, const ProxyOptions& 
 
 }  // namespace
 
-absl::StatusOr<MeshProxy> MakeMeshProxy(const MeshData& full, const ProxyOptions& options) {
+absl::StatusOr<MeshProxy> MakeMeshProxy(const MeshData& full, const ProxyOptions& options,
+                                        const StopCondition& stop) {
   if (options.target_vertices < 4) {
     return absl::InvalidArgumentError(absl::StrCat("proxy target_vertices = ",
                                                    options.target_vertices, " must be >= 4"));
@@ -210,7 +213,7 @@ absl::StatusOr<MeshProxy> MakeMeshProxy(const MeshData& full, const ProxyOptions
     proxy.identity = true;
     return proxy;
   }
-  if (options.method == ProxyMethod::kVoronoiDual) return VoronoiDual(full, options);
+  if (options.method == ProxyMethod::kVoronoiDual) return VoronoiDual(full, options, stop);
   OmMesh om;
   om.request_vertex_status();
   om.request_edge_status();

@@ -23,6 +23,7 @@
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
 #include "core/mesh/mesh_data.h"
+#include "core/util/stop_condition.h"
 
 namespace fuzzygeo {
 
@@ -53,7 +54,9 @@ struct MeshProxy {
 
 // InvalidArgument for target_vertices < 4 or bad options; Internal if the decimater leaves a
 // mesh without faces.
-absl::StatusOr<MeshProxy> MakeMeshProxy(const MeshData& full, const ProxyOptions& options = {});
+// `stop` is checked during the Voronoi dual's sampling (not inside OpenMesh's decimation).
+absl::StatusOr<MeshProxy> MakeMeshProxy(const MeshData& full, const ProxyOptions& options = {},
+                                        const StopCondition& stop = {});
 
 // Full-resolution source vertex -> full-resolution target vertex from a map between proxies
 // (#V_proxy_source entries). InvalidArgument for sizes or ids that do not fit.

@@ -25,7 +25,8 @@ struct Farther {
 }  // namespace
 
 absl::StatusOr<VertexSamples> FarthestPointSamples(const MeshData& data, int count,
-                                                   absl::Span<const VertexId> seeds) {
+                                                   absl::Span<const VertexId> seeds,
+                                                   const StopCondition& stop) {
   if (count < 1) {
     return absl::InvalidArgumentError(absl::StrCat("sample count = ", count, " must be >= 1"));
   }
@@ -96,6 +97,13 @@ absl::StatusOr<VertexSamples> FarthestPointSamples(const MeshData& data, int cou
     add(far);
   }
   while (static_cast<int>(out.vertices.size()) < count) {
+    if (out.vertices.size() % 64 == 0) {
+      if (absl::Status s = stop.Check(); !s.ok()) {
+        return StoppedIn(absl::StrCat("farthest-point sampling, after ", out.vertices.size(),
+                                      " of ", count, " samples"),
+                         s);
+      }
+    }
     while (!farthest.empty() &&
            (chosen[farthest.top().second] || farthest.top().first != dist[farthest.top().second])) {
       farthest.pop();

@@ -11,6 +11,7 @@
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
 #include "core/mesh/mesh_data.h"
+#include "core/util/stop_condition.h"
 
 namespace fuzzygeo {
 
@@ -34,8 +35,10 @@ struct VertexSamples {
 // O(#V log #V) per sample in the worst case and ~#V / s on average.
 // Repeated seeds count once. InvalidArgument for count < 1 or an out-of-range seed. Vertices on
 // a component without a sample get cell -1 (seeds should cover every component that matters).
+// `stop` is checked every 64 samples.
 absl::StatusOr<VertexSamples> FarthestPointSamples(const MeshData& data, int count,
-                                                   absl::Span<const VertexId> seeds = {});
+                                                   absl::Span<const VertexId> seeds = {},
+                                                   const StopCondition& stop = {});
 
 }  // namespace fuzzygeo
 

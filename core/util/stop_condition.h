@@ -65,6 +65,17 @@ class StopCondition {
     return *this;
   }
 
+  // This condition, and also Cancelled(`what`) once `*flag` is set (owned by the caller, it
+  // must outlive every Check()): one part of a request stops when another part has failed.
+  StopCondition AlsoStoppedBy(const std::atomic<bool>* flag, std::string what) const {
+    StopCondition s = *this;
+    s.checkpoint_ = [inner = checkpoint_, flag, what = std::move(what)]() -> absl::Status {
+      if (flag->load(std::memory_order_relaxed)) return absl::CancelledError(what);
+      return inner ? inner() : absl::OkStatus();
+    };
+    return s;
+  }
+
   // OkStatus, or DeadlineExceeded / Cancelled saying which limit stopped the work.
   absl::Status Check() const {
     if (checkpoint_) {

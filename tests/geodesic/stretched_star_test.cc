@@ -9,7 +9,10 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
+#include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -69,6 +72,32 @@ TEST(HeatMethodOnStretchedMeshTest, TipToTipDistancesOnAStarAreCloseToDijkstra) 
   ASSERT_NE(hs, nullptr);
   EXPECT_TRUE(hs->has_negative_weights());
   EXPECT_EQ(hs->delaunay_sources(), 6);  // every tip needed the intrinsic Delaunay operators
+}
+
+// The cache measures a solver once, when it stores it: the intrinsic operators a stretched mesh
+// will need are counted from the start. Four threads that need them at once (one builds them,
+// the others wait) get the single-threaded distances to the bit.
+TEST(HeatMethodOnStretchedMeshTest, TheIntrinsicOperatorsAreCountedBeforeTheyAreBuilt) {
+  const StarShape star = TestStar();
+  absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(star.mesh);
+  ASSERT_TRUE(data.ok()) << data.status();
+  const Eigen::MatrixXd expected = *Solver(*data, DistanceMethod::kHeat)->Distances(star.tips);
+  auto solver = Solver(*data, DistanceMethod::kHeat);
+  const auto* hs = dynamic_cast<const HeatDistanceSolver*>(solver.get());
+  ASSERT_NE(hs, nullptr);
+  const size_t before = solver->MemoryBytes();
+  std::vector<Eigen::MatrixXd> got(4);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 4; ++i) {
+    threads.emplace_back([&, i] { got[i] = *solver->Distances(star.tips); });
+  }
+  for (std::thread& t : threads) t.join();
+  for (int i = 0; i < 4; ++i) EXPECT_TRUE(got[i] == expected) << "thread " << i;
+  EXPECT_EQ(hs->delaunay_sources(), 4 * 6);
+  const size_t after = solver->MemoryBytes();
+  std::printf("heat solver bytes: %zu counted before the intrinsic operators, %zu after\n",
+              before, after);
+  EXPECT_LE(after, before + before / 10) << "the intrinsic operators were not counted up front";
 }
 
 TEST(HeatMethodOnStretchedMeshTest, WellShapedMeshesNeverUseTheIntrinsicTriangulation) {

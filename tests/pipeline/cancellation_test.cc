@@ -13,6 +13,7 @@
 #include "core/geodesic/distance_solver.h"
 #include "core/geodesic/fuzzy_geodesic.h"
 #include "core/ic/intersection_configuration.h"
+#include "core/match/dense_match.h"
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
 #include "core/pipeline/derived_data.h"
@@ -145,6 +146,21 @@ TEST_F(CancellationTest, SpectrumChecksEveryLanczosStep) {
                               .status()
                               .message()),
               HasSubstr("Lanczos"));
+}
+
+// MatchShapes' dense stage, per mesh: the proxy (farthest-point samples of the 10242-vertex
+// sphere, every 64 samples), its preparation, spectrum and distance solver.
+TEST_F(CancellationTest, DenseMapPreparation) {
+  const auto plain = *PrepareDenseMatchMesh(mesh());
+  ASSERT_FALSE(plain->proxy.identity);
+  CountingStop never;
+  const auto checked = *PrepareDenseMatchMesh(mesh(), {}, never.stop());
+  EXPECT_TRUE(checked->proxy.to_full == plain->proxy.to_full);
+  EXPECT_TRUE(checked->spectrum->eigenvectors() == plain->spectrum->eigenvectors());
+  EXPECT_GE(never.checks(), 3000 / 64);
+  ExpectStopsAtEveryCheck(
+      [&](const StopCondition& s) { return PrepareDenseMatchMesh(mesh(), {}, s).status(); },
+      3000 / 64);
 }
 
 TEST_F(CancellationTest, IntersectionConfigurationChecksPerBlock) {

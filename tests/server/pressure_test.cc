@@ -256,6 +256,42 @@ TEST(PressureTest, DeleteStopsTheMeshsComputationsInFlightAndKeepsThemOut) {
   EXPECT_EQ(server.Stop(), 0);
 }
 
+// MatchShapes prepares both meshes at once; when one side fails the other stops instead of
+// finishing its cold spectrum for nothing. Here the source was never uploaded (NOT_FOUND at
+// once) and the target is a fresh ~41k-vertex torus: when the call returns, the target's side
+// has ended, and its spectrum is not in the cache (it either never started or stops at its
+// next check and logs so). Before, the call returned only once that spectrum was computed
+// and cached.
+TEST(PressureTest, AFailedSideOfMatchShapesStopsTheOther) {
+  ServerProcess server({"--store", "memory", "--threads", "2"});
+  ASSERT_TRUE(server.ok()) << server.log_path();
+  FuzzyGeoClient c(server.address());
+  const std::string heavy = Upload(c, HeavyMesh(7), "heavy");
+  v1::MatchShapesRequest q;
+  q.set_source_mesh_id(std::string(64, 'f'));
+  q.set_target_mesh_id(heavy);
+  absl::StatusOr<client::ShapeMatch> r = c.MatchShapes(q);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kNotFound) << r.status();
+  EXPECT_THAT(r.status().message(), HasSubstr(std::string(12, 'f')));
+  auto spectrum = [&]() {
+    absl::StatusOr<v1::GetServerStatsResponse> stats = c.GetServerStats();
+    EXPECT_TRUE(stats.ok()) << stats.status();
+    v1::CacheKindStats out;
+    for (const v1::CacheKindStats& k : stats->cache()) {
+      if (k.kind() == "spectrum") out = k;
+    }
+    return out;
+  };
+  ASSERT_EQ(spectrum().entries(), 0) << "the target's spectrum must not have been finished";
+  if (spectrum().misses() > 0) {
+    ASSERT_TRUE(WaitForLog(server, "spectrum of mesh " + heavy.substr(0, 12) + ": stopped after"))
+        << ReadLog(server);
+    EXPECT_EQ(spectrum().entries(), 0);
+  }
+  EXPECT_EQ(server.Stop(), 0);
+}
+
 TEST(PressureTest, HealthAnswersPerServiceName) {
   ServerProcess server({"--store", "memory"});
   ASSERT_TRUE(server.ok()) << server.log_path();
