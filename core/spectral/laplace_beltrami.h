@@ -105,8 +105,9 @@ class LaplaceBeltramiSpectrum {
   // area; Internal when Lanczos does not converge, a residual exceeds max_residual or the
   // inertia count disagrees (the message says which, with the numbers). `stop` is checked
   // between the stages (assembly, the factorisation's analysis and numeric phase, every
-  // Lanczos operator application, the inertia check's analysis and factorisation, residuals);
-  // the two numeric factorisations cannot be interrupted.
+  // Lanczos operator application, residuals) and inside the inertia check's LDL^T (every few
+  // million multiply-adds); CHOLMOD's numeric factorisation and a Lanczos restart inside
+  // Spectra cannot be interrupted.
   static absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> Compute(
       std::shared_ptr<const MeshData> data, const SpectrumOptions& options = {},
       const StopCondition& stop = {});
