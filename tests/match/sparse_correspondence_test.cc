@@ -116,9 +116,12 @@ TEST(SparseCorrespondenceTest, RecoversTheArmsOnARemeshedCopy) {
   }
 }
 
-// DISABLED: fails — the mirror map's ranking score is above best (1 + margin) + slack (0.02)
-// although the best is 0; not yet known whether the star's triangulation is not mirror
-// symmetric (Dijkstra distances) or the alternatives logic misses it. See the branch report.
+// DISABLED: fails. The mesh is mirror symmetric and the mirror map is found and verified (the
+// second head), but its ranking score is 0.0257 against a limit of best (0) x 1.1 + the slack
+// 0.02: its ICD is 1.62 (0.006 per term: the two tips' feature points are not exact mirror
+// vertices) and its distance-profile residual 0.019 (the farthest-point samples are not
+// mirror symmetric). So the slack is below the sampling noise of a self-match; raising it
+// would list more alternatives on real pairs too, which needs measuring on SHREC'07 first.
 TEST(SparseCorrespondenceTest, DISABLED_ReportsTheMirrorImageOfASymmetricShapeAsAnAlternative) {
   // Two equal arms mirrored by x -> -x (the icosphere is mirror symmetric), two other arms on
   // the mirror plane: the map that swaps the two equal arms fits exactly as well.
