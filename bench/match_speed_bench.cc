@@ -23,11 +23,14 @@
 // Timing matters: run it under the build lock.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -127,8 +130,8 @@ Call Match(Session& s, bool dense) {
 }
 
 std::string Stages(const v1::MatchStageSeconds& s) {
-  return absl::StrFormat("%.3f / %.3f / %.3f / %.3f / %.3f", s.spectrum(), s.solver(),
-                         s.features(), s.search(), s.dense());
+  return absl::StrFormat("%.3f / %.3f / %.3f / %.3f / %.3f / %.3f", s.spectrum(), s.solver(),
+                         s.features(), s.search(), s.dense(), s.proxy());
 }
 
 // The old route's three calls: seconds of each and the peak over them.
@@ -178,6 +181,46 @@ double LoadAverage() {
   return load;
 }
 
+double SurfaceArea(const Mesh& m) {
+  double area = 0;
+  for (int f = 0; f < m.num_faces(); ++f) {
+    const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)), b = m.vertices.row(m.faces(f, 1)),
+                          c = m.vertices.row(m.faces(f, 2));
+    area += 0.5 * (b - a).cross(c - a).norm();
+  }
+  return area;
+}
+
+// How far a size's sparse matches are from the original size's (level 0), in units of
+// sqrt(area of B): each match s -> t is paired with the level-0 match whose source is nearest
+// to s (Euclidean; subdivision keeps the original vertices where they were), and the distance
+// between the two targets is its error. Mean and largest over the matches.
+std::string AgreementWithLevel0(const v1::MatchShapesResponse& r, const Mesh (&mesh)[2],
+                                const v1::MatchShapesResponse& r0, const Mesh (&base)[2]) {
+  if (r0.best().matches_size() == 0) return "-";
+  const double scale = std::sqrt(SurfaceArea(base[1]));
+  double sum = 0, worst = 0;
+  for (const v1::VertexMatch& m : r.best().matches()) {
+    const Eigen::Vector3d xs = mesh[0].vertices.row(m.source_vertex_id());
+    const v1::VertexMatch* nearest = nullptr;
+    double best = 0;
+    for (const v1::VertexMatch& m0 : r0.best().matches()) {
+      const double d = (xs - Eigen::Vector3d(base[0].vertices.row(m0.source_vertex_id()))).norm();
+      if (nearest == nullptr || d < best) {
+        nearest = &m0;
+        best = d;
+      }
+    }
+    const double e = (Eigen::Vector3d(mesh[1].vertices.row(m.target_vertex_id())) -
+                      Eigen::Vector3d(base[1].vertices.row(nearest->target_vertex_id())))
+                         .norm() /
+                     scale;
+    sum += e;
+    worst = std::max(worst, e);
+  }
+  return absl::StrFormat("%.3f / %.3f", sum / r.best().matches_size(), worst);
+}
+
 template <typename T, typename Key>
 T Median(std::vector<T> v, Key key) {
   std::sort(v.begin(), v.end(), [&](const T& a, const T& b) { return key(a) < key(b); });
@@ -215,7 +258,9 @@ int Main(int argc, char** argv) {
   Table end_to_end({"vertices (A / B)", "upload s", "cold: wall s", "cold: total s", "stages s",
                     "cold peak MB", "warm: wall s", "warm: total s", "warm peak MB",
                     "old route cold / warm s", "MatchShapes / old route, cold / warm",
+                    "matches vs the original size's, mean / max (sqrt area)",
                     "load average, start / end"});
+  v1::MatchShapesResponse level0;  // the first size's cold response
   Table stages({"vertices (A / B)", "step", "seconds", "server peak MB"});
   for (int level : args.levels) {
     Mesh mesh[2] = {base[0], base[1]};
@@ -229,6 +274,7 @@ int Main(int argc, char** argv) {
     // 1. End to end, cold then warm.
     Session e2e = Open(args, mesh);
     const Call cold = Match(e2e, /*dense=*/true);
+    if (level == args.levels.front()) level0 = cold.response;
     std::vector<Call> warm_calls;
     for (int r = 0; r < args.warm; ++r) warm_calls.push_back(Match(e2e, true));
     const Call warm = Median(warm_calls, [](const Call& c) { return c.wall; });
@@ -289,10 +335,12 @@ int Main(int argc, char** argv) {
                        F(cold.response.seconds().total()), Stages(cold.response.seconds()),
                        F(cold.peak_mb, "%.0f"), F(warm.wall), F(warm.response.seconds().total()),
                        F(warm_peak, "%.0f"), old_cell, ratio_cell,
+                       args.levels.front() == 0 ? AgreementWithLevel0(cold.response, mesh, level0, base)
+                                                : std::string("-"),
                        absl::StrFormat("%.1f / %.1f", load_start, LoadAverage())});
   }
-  std::printf("stages s = spectrum / solver / features / search / dense (the cold response's "
-              "timings); wall = the client's, dense map received\n\n");
+  std::printf("stages s = spectrum / solver / features / search / dense / proxy (the cold "
+              "response's timings); wall = the client's, dense map received\n\n");
   end_to_end.Print();
   std::printf("\n");
   stages.Print();

@@ -790,7 +790,7 @@ int Match(const GlobalArgs& g, const MatchArgs& a) {
     j.Key("timings").BeginObject().Key("spectrum").Double(sec.spectrum());
     j.Key("solver").Double(sec.solver()).Key("features").Double(sec.features());
     j.Key("search").Double(sec.search()).Key("dense").Double(sec.dense());
-    j.Key("total").Double(sec.total()).EndObject();
+    j.Key("proxy").Double(sec.proxy()).Key("total").Double(sec.total()).EndObject();
     j.Key("cache").BeginObject().Key("hits").Int(r.cache_hits()).Key("misses").Int(
         r.cache_misses()).EndObject();
     if (!a.dense.empty()) j.Key("dense").String(a.dense);
@@ -814,9 +814,9 @@ int Match(const GlobalArgs& g, const MatchArgs& a) {
     }
     absl::StrAppendFormat(&t,
                           "seconds: spectrum %.3f, solver %.3f, features %.3f, search %.3f, "
-                          "dense %.3f, total %.3f; cache hits %d, misses %d\n",
+                          "dense %.3f, proxy %.3f, total %.3f; cache hits %d, misses %d\n",
                           sec.spectrum(), sec.solver(), sec.features(), sec.search(), sec.dense(),
-                          sec.total(), r.cache_hits(), r.cache_misses());
+                          sec.proxy(), sec.total(), r.cache_hits(), r.cache_misses());
     if (!a.dense.empty()) absl::StrAppend(&t, "wrote ", a.dense, "\n");
     if (!a.html.empty()) absl::StrAppend(&t, "wrote ", a.html, "\n");
     if (!a.picture.empty()) absl::StrAppend(&t, "wrote ", a.picture, "\n");

@@ -101,6 +101,7 @@ fuzzygeo_floor(match
   SOURCES
     match/sparse_features.cc
     match/sparse_correspondence.cc
+    match/sparse_proxy.cc
     match/sparse_verification.cc
     match/dense_sampling.cc
     match/dense_nearest.cc

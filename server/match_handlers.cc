@@ -2,8 +2,9 @@
 // its alternatives and optionally the dense map out. Every per-mesh stage is memoised in the
 // server's cache through the cached pipeline: the spectrum and distance solver (the
 // pipeline's own stages, shared with every other RPC on the mesh), the feature set
-// ("sparse_features") and the dense map's proxy ("dense_mesh"); only the per-pair search and
-// the dense map itself run on every call.
+// ("sparse_features"), the sparse stage's proxy of a mesh above 200k vertices
+// ("sparse_proxy", core/match/sparse_proxy.h) and the dense map's proxy ("dense_mesh"); only
+// the per-pair search and the dense map itself run on every call.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -20,6 +21,7 @@
 #include "core/match/dense_match.h"
 #include "core/match/sparse_correspondence.h"
 #include "core/match/sparse_features.h"
+#include "core/match/sparse_proxy.h"
 #include "server/array_chunks.h"
 #include "server/request_handler.h"
 
@@ -180,13 +182,42 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
   CountingData data[2] = {CountingData(&pipeline_), CountingData(&pipeline_)};
   SparseTimings side_timings[2];
   SparseShape shapes[2];
+  // Each mesh as the sparse stage sees it: itself, or above min_vertices its proxy.
+  std::shared_ptr<const SparseProxyMesh> proxies[2];
+  const SparseProxyOptions proxy_options;
+  double proxy_seconds[2] = {0, 0};
   const std::string* ids[2] = {&request.source_mesh_id(), &request.target_mesh_id()};
   const char* sides[2] = {"source", "target"};
   auto prepare = [&](int side, const StopCondition& side_stop) -> absl::Status {
     absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(*ids[side], side_stop);
     if (!mesh.ok()) return mesh.status();
+    if ((*mesh)->num_vertices() <= proxy_options.min_vertices) {
+      absl::StatusOr<std::shared_ptr<const SparseProxyMesh>> itself =
+          MakeSparseProxy(*mesh, proxy_options, side_stop);
+      if (!itself.ok()) return itself.status();
+      proxies[side] = *itself;
+    } else {
+      const auto t = std::chrono::steady_clock::now();
+      absl::StatusOr<std::shared_ptr<const SparseProxyMesh>> proxy =
+          data[side].Memo<SparseProxyMesh>(
+              "sparse_proxy", absl::StrCat((*mesh)->id, "|", proxy_options.CacheKey()), **mesh,
+              [&](const StopCondition& work) -> DerivedData::Computed {
+                absl::StatusOr<std::shared_ptr<const SparseProxyMesh>> p =
+                    MakeSparseProxy(*mesh, proxy_options, work);
+                if (!p.ok()) return p.status();
+                const int64_t bytes = static_cast<int64_t>((*p)->MemoryBytes());
+                return std::make_pair(std::shared_ptr<const void>(*p), bytes);
+              },
+              side_stop);
+      if (!proxy.ok()) {
+        return absl::Status(proxy.status().code(),
+                            absl::StrCat(sides[side], ": ", proxy.status().message()));
+      }
+      proxies[side] = *proxy;
+      proxy_seconds[side] = since(t);
+    }
     SparseShape& shape = shapes[side];
-    shape.mesh = *mesh;
+    shape.mesh = proxies[side]->data;
     // The spectrum and solver from the pipeline (cached), then the feature set (cached).
     SparseShape stages = shape;
     {
@@ -242,6 +273,7 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
                             *shapes[1].features, *options);
   }
   if (!c.ok()) return c.status();
+  LiftToFull(*proxies[0], *proxies[1], &*c);  // vertex ids of the full meshes from here on
   const double search_seconds = since(search_start);
 
   DenseMap dense;
@@ -251,7 +283,7 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
     const DenseMatchMeshOptions dense_mesh_options;
     std::shared_ptr<const DenseMatchMesh> prepared[2];
     auto prepare_dense = [&](int side, const StopCondition& side_stop) -> absl::Status {
-      const std::shared_ptr<const MeshData>& full = shapes[side].mesh;
+      const std::shared_ptr<const MeshData>& full = proxies[side]->full;
       absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> p = data[side].Memo<DenseMatchMesh>(
           "dense_mesh",
           absl::StrCat(full->id, "|dense_mesh|", dense_mesh_options.proxy.target_vertices, ",",
@@ -281,7 +313,7 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
     absl::StatusOr<DenseMap> d;
     {
       absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(
-          stop, Work{"dense_map", static_cast<double>(shapes[0].mesh->num_vertices())});
+          stop, Work{"dense_map", static_cast<double>(proxies[0]->full->num_vertices())});
       if (!slot.ok()) return slot.status();
       d = MatchDense(*prepared[0], *prepared[1], sp, tp, confidence, dense_options);
     }
@@ -301,10 +333,11 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
   s->set_features(timings.features);
   s->set_search(search_seconds);
   s->set_dense(dense_seconds);
+  s->set_proxy(proxy_seconds[0] + proxy_seconds[1]);
   s->set_total(since(start));
   response.set_cache_hits(data[0].hits + data[1].hits);
   response.set_cache_misses(data[0].misses + data[1].misses);
-  const int nv = shapes[0].mesh->num_vertices();
+  const int nv = proxies[0]->full->num_vertices();
   response.set_source_num_vertices(nv);
   if (!request.dense()) return emit(response);
 

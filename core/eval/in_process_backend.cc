@@ -5,6 +5,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/match/dense_match.h"
 #include "core/match/sparse_correspondence.h"
+#include "core/match/sparse_proxy.h"
 #include "core/mesh/mesh_io.h"
 #include "core/pipeline/scorer_factory.h"
 #include "core/search/beam_search.h"
@@ -93,7 +94,8 @@ absl::StatusOr<std::optional<ScoredMap>> InProcessEvalBackend::BestBeamMap(
 }
 
 struct InProcessEvalBackend::MatchMesh {
-  SparseShape shape;  // mesh, spectrum, solver, features
+  std::shared_ptr<const SparseProxyMesh> proxy;  // the mesh, or its proxy above 200k vertices
+  SparseShape shape;  // on proxy->data: mesh, spectrum, solver, features
   std::shared_ptr<const DenseMatchMesh> dense;
 };
 
@@ -118,7 +120,10 @@ InProcessEvalBackend::PreparedForMatching(const std::string& handle) {
     absl::StatusOr<std::shared_ptr<const MeshData>> mesh = Mesh(handle);
     if (!mesh.ok()) return mesh.status();
     auto m = std::make_shared<MatchMesh>();
-    m->shape.mesh = *mesh;
+    absl::StatusOr<std::shared_ptr<const SparseProxyMesh>> proxy = MakeSparseProxy(*mesh);
+    if (!proxy.ok()) return proxy.status();
+    m->proxy = *std::move(proxy);
+    m->shape.mesh = m->proxy->data;
     if (absl::Status s =
             PrepareSparseShape(SparseShapeOptions(), StopCondition(), &m->shape, nullptr, data_);
         !s.ok()) {
@@ -145,6 +150,7 @@ absl::StatusOr<PairCorrespondence> InProcessEvalBackend::MatchShapes(const EvalM
   absl::StatusOr<SparseCorrespondence> c =
       MatchSparseFeatures(*sa.mesh, *sa.features, *sb.mesh, *sb.features, SparseMatchOptions());
   if (!c.ok()) return c.status();
+  LiftToFull(*(*ma)->proxy, *(*mb)->proxy, &*c);
   PairCorrespondence out;
   std::vector<double> confidence;
   for (const SparseMatch& m : c->best.matches) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/match/sparse_features.h"
+#include "core/match/sparse_proxy.h"
 #include "core/match/sparse_verification.h"
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
@@ -140,6 +141,61 @@ TEST(SparseCorrespondenceTest, DISABLED_ReportsTheMirrorImageOfASymmetricShapeAs
     const VertexId expected = m.source == left ? right : m.source == right ? left : m.source;
     EXPECT_EQ(m.target, expected) << "source " << m.source;
   }
+}
+
+// A mesh above min_vertices is matched on its proxy (sparse_proxy.h): here a 10k-vertex star
+// and a rigidly moved, re-indexed copy on proxies of at most 2500 vertices. Each proxy vertex
+// is a full vertex, the proxy's id is keyed under the full mesh's, and the lifted matches are
+// full-resolution vertices at the right tips.
+TEST(SparseProxyTest, MatchesALargeMeshOnItsProxyAndLiftsTheIdsBack) {
+  const StarShape star = SixArmStar(5);
+  std::vector<VertexId> perm;
+  const Mesh copy = MovedAndReindexed(star.mesh, &perm);
+  std::vector<VertexId> copy_tips;
+  for (VertexId t : star.tips) copy_tips.push_back(perm[t]);
+  const std::shared_ptr<const MeshData> a = Prepare(star.mesh), b = Prepare(copy);
+  SparseProxyOptions po;
+  po.min_vertices = 4000;
+  po.proxy_vertices = 2500;
+  absl::StatusOr<std::shared_ptr<const SparseProxyMesh>> pa = MakeSparseProxy(a, po),
+                                                         pb = MakeSparseProxy(b, po);
+  ASSERT_TRUE(pa.ok() && pb.ok()) << pa.status() << pb.status();
+  ASSERT_FALSE((*pa)->identity());
+  EXPECT_GT(a->num_vertices(), 10000);
+  EXPECT_LE((*pa)->data->num_vertices(), 2500);
+  EXPECT_GT((*pa)->data->num_vertices(), 2000);
+  EXPECT_EQ((*pa)->data->id.rfind(a->id + "|", 0), 0u) << (*pa)->data->id;
+  ASSERT_EQ(static_cast<int>((*pa)->to_full.size()), (*pa)->data->num_vertices());
+  for (int i = 0; i < (*pa)->data->num_vertices(); ++i) {
+    ASSERT_EQ((*pa)->data->mesh.vertices.row(i), a->mesh.vertices.row((*pa)->to_full[i])) << i;
+  }
+  SparseShape sa, sb;
+  sa.mesh = (*pa)->data;
+  sb.mesh = (*pb)->data;
+  absl::StatusOr<SparseCorrespondence> c =
+      MatchShapesSparse(sa, sb, StarOptions(), SparseMatchOptions());
+  ASSERT_TRUE(c.ok()) << c.status();
+  LiftToFull(**pa, **pb, &*c);
+  ASSERT_GE(c->source_count, 5);
+  for (const SparseMatch& m : c->best.matches) {
+    EXPECT_EQ(NearestTip(copy, copy_tips, m.target), NearestTip(star.mesh, star.tips, m.source))
+        << "source " << m.source << " -> " << m.target;
+    // A lifted match sits within a proxy cell (a few edges) of its tip.
+    EXPECT_LT((star.mesh.vertices.row(m.source) -
+               star.mesh.vertices.row(star.tips[NearestTip(star.mesh, star.tips, m.source)]))
+                  .norm(),
+              0.2);
+  }
+  for (VertexId v : c->target_points) EXPECT_LT(v, b->num_vertices());
+  // Up to min_vertices a mesh is its own proxy; bad sizes are refused by name.
+  po.min_vertices = a->num_vertices();
+  absl::StatusOr<std::shared_ptr<const SparseProxyMesh>> itself = MakeSparseProxy(a, po);
+  ASSERT_TRUE(itself.ok());
+  EXPECT_TRUE((*itself)->identity());
+  EXPECT_EQ((*itself)->data, a);
+  po.proxy_vertices = 3;
+  EXPECT_THAT(std::string(MakeSparseProxy(a, po).status().message()),
+              HasSubstr("proxy_vertices = 3 must be >= 4"));
 }
 
 TEST(SparseCorrespondenceTest, TakesTheSpectrumAndSolverFromThePipelinesMemo) {
