@@ -2,7 +2,7 @@
 // its alternatives and optionally the dense map out. Every per-mesh stage is memoised in the
 // server's cache through the cached pipeline: the spectrum and distance solver (the
 // pipeline's own stages, shared with every other RPC on the mesh), the feature set
-// ("sparse_features"), the sparse stage's proxy of a mesh above 200k vertices
+// ("sparse_features"), the sparse stage's proxy of a mesh above 60k vertices
 // ("sparse_proxy", core/match/sparse_proxy.h) and the dense map's proxy ("dense_mesh"); only
 // the per-pair search and the dense map itself run on every call.
 #include <algorithm>

@@ -94,7 +94,7 @@ absl::StatusOr<std::optional<ScoredMap>> InProcessEvalBackend::BestBeamMap(
 }
 
 struct InProcessEvalBackend::MatchMesh {
-  std::shared_ptr<const SparseProxyMesh> proxy;  // the mesh, or its proxy above 200k vertices
+  std::shared_ptr<const SparseProxyMesh> proxy;  // the mesh, or its proxy above 60k vertices
   SparseShape shape;  // on proxy->data: mesh, spectrum, solver, features
   std::shared_ptr<const DenseMatchMesh> dense;
 };

@@ -6,8 +6,8 @@
 // farthest-point samples (dense_proxy.h; every proxy vertex is a full-resolution vertex), and
 // the correspondence is lifted back: every vertex id in it becomes the full vertex at the same
 // position. Meshes up to min_vertices are matched as they are, so SHREC'07's figures and the
-// defaults cross-validated on them are unchanged. Accuracy on a 400k-vertex pair against its
-// own 25k original: bench/match_speed_bench and the README.
+// defaults cross-validated on them are unchanged. Accuracy on 100k- and 400k-vertex pairs
+// against their own 25k original: bench/match_speed_bench and the README.
 #ifndef FUZZYGEO_CORE_MATCH_SPARSE_PROXY_H_
 #define FUZZYGEO_CORE_MATCH_SPARSE_PROXY_H_
 
@@ -23,9 +23,12 @@
 namespace fuzzygeo {
 
 struct SparseProxyOptions {
-  // Meshes with more vertices are matched on a proxy (0: never). Above 8x proxy_vertices,
-  // so a Voronoi cell averages 8 or more full vertices.
-  int min_vertices = 200000;
+  // Meshes with more vertices are matched on a proxy (0: never): above SHREC'07's largest
+  // (25,494) by a wide margin, and 2.4x proxy_vertices, so a Voronoi cell averages 2.4 or
+  // more full vertices. Measured on an Armadillo pair subdivided to 100k and 400k: the
+  // proxies' matches lie within 0.006 / 0.007 sqrt(area) of the 25k original's (0.004 for
+  // the 100k pair matched in full).
+  int min_vertices = 60000;
   int proxy_vertices = 25000;  // SHREC'07's size, where the sparse defaults were tuned
   std::string CacheKey() const;
 };
