@@ -86,7 +86,7 @@ absl::Status GuardedSide(const std::function<absl::Status(int)>& side, int which
 absl::Status BothSides(const StopCondition& stop,
                        const std::function<absl::Status(int, const StopCondition&)>& side) {
   std::atomic<bool> failed[2] = {false, false};
-  std::atomic<int> first = -1;
+  std::atomic<int> first{-1};
   const StopCondition stops[2] = {
       stop.AlsoStoppedBy(&failed[1], "the target mesh failed, so the source's work stopped"),
       stop.AlsoStoppedBy(&failed[0], "the source mesh failed, so the target's work stopped")};
@@ -96,7 +96,7 @@ absl::Status BothSides(const StopCondition& stop,
     if (!status[which].ok()) {
       int none = -1;
       first.compare_exchange_strong(none, which);
-      failed[which] = true;
+      failed[which].store(true, std::memory_order_release);
     }
   };
   std::thread t;
@@ -178,11 +178,12 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
   // Both meshes' stages run at once, one thread each (every stage takes its own compute slot,
   // and the stages are single-threaded): the same computations as one after the other, so the
   // results are the same, in about half the wall time on a cold pair. Each side counts its own
-  // cache lookups and times; the first error is the source's, then the target's.
+  // cache lookups and times; the error is that of the side that failed first (BothSides).
   CountingData data[2] = {CountingData(&pipeline_), CountingData(&pipeline_)};
   SparseTimings side_timings[2];
   SparseShape shapes[2];
-  // Each mesh as the sparse stage sees it: itself, or above min_vertices its proxy.
+  // Each mesh in full, and as the sparse stage sees it: itself, or above min_vertices its proxy.
+  std::shared_ptr<const MeshData> fulls[2];
   std::shared_ptr<const SparseProxyMesh> proxies[2];
   const SparseProxyOptions proxy_options;
   double proxy_seconds[2] = {0, 0};
@@ -191,6 +192,7 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
   auto prepare = [&](int side, const StopCondition& side_stop) -> absl::Status {
     absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(*ids[side], side_stop);
     if (!mesh.ok()) return mesh.status();
+    fulls[side] = *mesh;
     if ((*mesh)->num_vertices() <= proxy_options.min_vertices) {
       absl::StatusOr<std::shared_ptr<const SparseProxyMesh>> itself =
           MakeSparseProxy(*mesh, proxy_options, side_stop);
@@ -283,7 +285,7 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
     const DenseMatchMeshOptions dense_mesh_options;
     std::shared_ptr<const DenseMatchMesh> prepared[2];
     auto prepare_dense = [&](int side, const StopCondition& side_stop) -> absl::Status {
-      const std::shared_ptr<const MeshData>& full = proxies[side]->full;
+      const std::shared_ptr<const MeshData>& full = fulls[side];
       absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> p = data[side].Memo<DenseMatchMesh>(
           "dense_mesh",
           absl::StrCat(full->id, "|dense_mesh|", dense_mesh_options.proxy.target_vertices, ",",
@@ -313,7 +315,7 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
     absl::StatusOr<DenseMap> d;
     {
       absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(
-          stop, Work{"dense_map", static_cast<double>(proxies[0]->full->num_vertices())});
+          stop, Work{"dense_map", static_cast<double>(fulls[0]->num_vertices())});
       if (!slot.ok()) return slot.status();
       d = MatchDense(*prepared[0], *prepared[1], sp, tp, confidence, dense_options);
     }
@@ -337,7 +339,7 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
   s->set_total(since(start));
   response.set_cache_hits(data[0].hits + data[1].hits);
   response.set_cache_misses(data[0].misses + data[1].misses);
-  const int nv = proxies[0]->full->num_vertices();
+  const int nv = fulls[0]->num_vertices();
   response.set_source_num_vertices(nv);
   if (!request.dense()) return emit(response);
 

@@ -228,11 +228,8 @@ size_t HeatDistanceSolver::Operators::MemoryBytes() const {
 }
 
 size_t HeatDistanceSolver::MemoryBytes() const {
-  // Before the intrinsic operators exist, their expected size (see heat_method.h).
   const Operators* built = delaunay_ready_.load(std::memory_order_acquire);
-  const size_t delaunay = built != nullptr        ? built->MemoryBytes()
-                          : has_negative_weights_ ? plain_.MemoryBytes()
-                                                  : 0;
+  const size_t delaunay = built != nullptr ? built->MemoryBytes() : 0;
   return sizeof(*this) + plain_.MemoryBytes() + delaunay +
          interior_vertices_.size() * sizeof(VertexId) + interior_row_.size() * sizeof(int) +
          neighbor_length_.size() * sizeof(double) +

@@ -37,9 +37,12 @@
 // Laplacian has no negative weights, so u > 0 there. Every other source's distances are those of
 // the plain method, bit for bit. The intrinsic operators are built and factored on first use
 // (once per solver; concurrent callers wait for that build, checking their own stop), and never
-// on a mesh whose cotan weights are all non-negative. MemoryBytes counts them from the start on
-// such a mesh, at the plain operators' size until they exist: the cache measures a value once,
-// when it is stored.
+// on a mesh whose cotan weights are all non-negative. MemoryBytes counts them once they exist;
+// the server's cache measures a value once, when it stores it, so it undercounts a solver by
+// them when a later request builds them (on SHREC'07, with the landmarks as sources: 5 of
+// the 120 meshes).
+// Counting them up front instead was tried and reverted: most real meshes have a non-Delaunay
+// edge, so most solvers were counted at twice their size for operators few of them build.
 //
 // Poisson system. L is singular (constants), so the solver factors L + eps M with
 // eps = 1e-6 / area: the right-hand side is orthogonal to constants, the shift moves every
@@ -47,8 +50,8 @@
 #ifndef FUZZYGEO_CORE_GEODESIC_HEAT_METHOD_H_
 #define FUZZYGEO_CORE_GEODESIC_HEAT_METHOD_H_
 
-#include <memory>
 #include <atomic>
+#include <memory>
 #include <mutex>
 #include <vector>
 

@@ -82,8 +82,11 @@ absl::StatusOr<VertexSamples> FarthestPointSamples(const MeshData& data, int cou
     add(s);
   }
   if (out.vertices.empty()) {
-    // No seed: start from the vertex farthest from vertex 0 (a stable, extremal start).
-    add(0);
+    // No seed: start from the vertex farthest from the first vertex with area (a stable,
+    // extremal start; vertex 0 itself may be an unreferenced vertex, alone in its component).
+    VertexId start = 0;
+    while (start + 1 < n && !(data.vertex_areas[start] > 0)) ++start;
+    add(start);
     int far = 0;
     for (int v = 0; v < n; ++v) {
       if (std::isfinite(dist[v]) && dist[v] > dist[far]) far = v;

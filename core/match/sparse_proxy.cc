@@ -29,7 +29,6 @@ absl::StatusOr<std::shared_ptr<const SparseProxyMesh>> MakeSparseProxy(
         absl::StrCat("sparse proxy proxy_vertices = ", options.proxy_vertices, " must be >= 4"));
   }
   auto out = std::make_shared<SparseProxyMesh>();
-  out->full = full;
   out->data = full;
   if (options.min_vertices == 0 || full->num_vertices() <= options.min_vertices) return out;
   ProxyOptions po;

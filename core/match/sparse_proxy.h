@@ -33,16 +33,15 @@ struct SparseProxyOptions {
   std::string CacheKey() const;
 };
 
-// A mesh as the sparse stage sees it: `data` is `full` itself, or its proxy with `to_full`,
-// whose id is full->id + "|" + options.CacheKey() (not a content hash: the keys of what is
-// derived from it start with the full mesh's id).
+// A mesh as the sparse stage sees it: `data` is the full mesh itself (to_full empty), or its
+// proxy, whose id is the full mesh's id + "|" + options.CacheKey() (not a content hash: the
+// keys of what is derived from it start with the full mesh's id). A proxy holds no reference
+// to the full mesh, so a cached proxy does not keep it alive.
 struct SparseProxyMesh {
-  std::shared_ptr<const MeshData> full;
   std::shared_ptr<const MeshData> data;
-  std::vector<VertexId> to_full;  // #V of data: the full vertex at the same position (empty
-                                  // when data is full)
-  bool identity() const { return data == full; }
-  size_t MemoryBytes() const;  // beyond `full`
+  std::vector<VertexId> to_full;  // #V of data: the full vertex at the same position
+  bool identity() const { return to_full.empty(); }
+  size_t MemoryBytes() const;  // a proxy's own; 0 beyond the struct for the mesh itself
 };
 
 // InvalidArgument for proxy_vertices < 4 or min_vertices < 0; the proxy's and its

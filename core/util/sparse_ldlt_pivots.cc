@@ -12,7 +12,7 @@
 namespace fuzzygeo {
 namespace {
 
-// About 5-10 ms of either pass on this machine's cores between two checks.
+// About 10 ms of either pass between two checks on this machine (10-13 ms measured at 100k).
 constexpr int64_t kWorkPerCheck = int64_t{1} << 22;
 
 }  // namespace

@@ -67,10 +67,11 @@ class StopCondition {
 
   // This condition, and also Cancelled(`what`) once `*flag` is set (owned by the caller, it
   // must outlive every Check()): one part of a request stops when another part has failed.
+  // It wraps the checkpoint: a later set_checkpoint on the result replaces the flag's test.
   StopCondition AlsoStoppedBy(const std::atomic<bool>* flag, std::string what) const {
     StopCondition s = *this;
     s.checkpoint_ = [inner = checkpoint_, flag, what = std::move(what)]() -> absl::Status {
-      if (flag->load(std::memory_order_relaxed)) return absl::CancelledError(what);
+      if (flag->load(std::memory_order_acquire)) return absl::CancelledError(what);
       return inner ? inner() : absl::OkStatus();
     };
     return s;

@@ -74,10 +74,9 @@ TEST(HeatMethodOnStretchedMeshTest, TipToTipDistancesOnAStarAreCloseToDijkstra) 
   EXPECT_EQ(hs->delaunay_sources(), 6);  // every tip needed the intrinsic Delaunay operators
 }
 
-// The cache measures a solver once, when it stores it: the intrinsic operators a stretched mesh
-// will need are counted from the start. Four threads that need them at once (one builds them,
-// the others wait) get the single-threaded distances to the bit.
-TEST(HeatMethodOnStretchedMeshTest, TheIntrinsicOperatorsAreCountedBeforeTheyAreBuilt) {
+// Four threads that need the intrinsic operators at once (one builds them, the others wait)
+// get the single-threaded distances to the bit, and the solver's size grows by them then.
+TEST(HeatMethodOnStretchedMeshTest, ConcurrentCallersShareOneBuildOfTheIntrinsicOperators) {
   const StarShape star = TestStar();
   absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(star.mesh);
   ASSERT_TRUE(data.ok()) << data.status();
@@ -95,9 +94,9 @@ TEST(HeatMethodOnStretchedMeshTest, TheIntrinsicOperatorsAreCountedBeforeTheyAre
   for (int i = 0; i < 4; ++i) EXPECT_TRUE(got[i] == expected) << "thread " << i;
   EXPECT_EQ(hs->delaunay_sources(), 4 * 6);
   const size_t after = solver->MemoryBytes();
-  std::printf("heat solver bytes: %zu counted before the intrinsic operators, %zu after\n",
-              before, after);
-  EXPECT_LE(after, before + before / 10) << "the intrinsic operators were not counted up front";
+  std::printf("heat solver bytes: %zu before the intrinsic operators, %zu after\n", before,
+              after);
+  EXPECT_GT(after, before + before / 2) << "the intrinsic operators are about the plain ones' size";
 }
 
 TEST(HeatMethodOnStretchedMeshTest, WellShapedMeshesNeverUseTheIntrinsicTriangulation) {
