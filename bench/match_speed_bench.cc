@@ -335,8 +335,9 @@ int Main(int argc, char** argv) {
                        F(cold.response.seconds().total()), Stages(cold.response.seconds()),
                        F(cold.peak_mb, "%.0f"), F(warm.wall), F(warm.response.seconds().total()),
                        F(warm_peak, "%.0f"), old_cell, ratio_cell,
-                       args.levels.front() == 0 ? AgreementWithLevel0(cold.response, mesh, level0, base)
-                                                : std::string("-"),
+                       args.levels.front() == 0
+                           ? AgreementWithLevel0(cold.response, mesh, level0, base)
+                           : std::string("-"),
                        absl::StrFormat("%.1f / %.1f", load_start, LoadAverage())});
   }
   std::printf("stages s = spectrum / solver / features / search / dense / proxy (the cold "

@@ -226,8 +226,8 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
       // PrepareSparseShape fills only what a shape lacks: a placeholder feature set makes it
       // stop at the stages, and the features come from the cache below.
       stages.features = std::make_shared<const SparseFeatures>();
-      if (absl::Status s =
-              PrepareSparseShape(shape_options, side_stop, &stages, &side_timings[side], &data[side]);
+      if (absl::Status s = PrepareSparseShape(shape_options, side_stop, &stages,
+                                              &side_timings[side], &data[side]);
           !s.ok()) {
         return absl::Status(s.code(), absl::StrCat(sides[side], ": ", s.message()));
       }

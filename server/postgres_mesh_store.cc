@@ -182,6 +182,11 @@ absl::StatusOr<std::unique_ptr<PostgresMeshStore>> PostgresMeshStore::Open(const
     wait = std::min(options.max_backoff, wait * 2);
   }
   store->listener_ = std::thread([s = store.get()] { s->ListenLoop(); });
+  {
+    std::unique_lock<std::mutex> lock(store->first_listen_mu_);
+    store->first_listen_cv_.wait_for(lock, options.startup_wait,
+                                     [&] { return store->first_listen_done_; });
+  }
   return store;
 }
 
@@ -390,6 +395,13 @@ void PostgresMeshStore::ListenLoop() {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   };
+  auto first_attempt_done = [&] {
+    std::lock_guard<std::mutex> lock(first_listen_mu_);
+    if (!first_listen_done_) {
+      first_listen_done_ = true;
+      first_listen_cv_.notify_all();
+    }
+  };
   while (!stopping_) {
     if (conn == nullptr) {
       absl::StatusOr<PGconn*> c = pool_->Connect();
@@ -398,10 +410,12 @@ void PostgresMeshStore::ListenLoop() {
         if (r.status() == PGRES_COMMAND_OK) {
           conn = *c;
           wait = options_.min_backoff;
+          first_attempt_done();
           continue;
         }
         PQfinish(*c);
       }
+      first_attempt_done();  // the database is away: deletions are caught by Contains()
       sleep(wait);
       wait = std::min(options_.max_backoff, wait * 2);
       continue;

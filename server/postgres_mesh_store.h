@@ -69,7 +69,8 @@ class PostgresMeshStore final : public MeshStore {
     std::chrono::milliseconds startup_wait{30000};
   };
 
-  // Connects, creates or checks the schema, and starts the deletion listener.
+  // Connects, creates or checks the schema, and starts the deletion listener (returning once
+  // its first LISTEN has been answered, or has failed).
   // InvalidArgument for a malformed URI; Unavailable when the database cannot be reached
   // within options.startup_wait; FailedPrecondition for a schema newer than this server's.
   static absl::StatusOr<std::unique_ptr<PostgresMeshStore>> Open(const std::string& uri,
@@ -109,6 +110,11 @@ class PostgresMeshStore final : public MeshStore {
   std::function<void(const std::string&)> on_deleted_;  // guarded by listener_mu_
   std::atomic<bool> stopping_{false};
   std::atomic<int64_t> notifications_{0};
+  // Set once the listener's first LISTEN has succeeded or failed: Open() waits for it, so a
+  // deletion made right after Open() is not missed for want of a LISTEN yet.
+  std::mutex first_listen_mu_;
+  std::condition_variable first_listen_cv_;
+  bool first_listen_done_ = false;  // guarded by first_listen_mu_
   std::thread listener_;
 };
 

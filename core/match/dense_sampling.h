@@ -29,8 +29,9 @@ struct VertexSamples {
 };
 
 // Farthest-point sampling on the edge graph (Euclidean edge lengths): starts from `seeds` (may
-// be empty: then from the vertex farthest from the first vertex with area), adds the vertex farthest from every chosen
-// sample until `count` samples are chosen (or every vertex with a finite distance is one).
+// be empty: then from the vertex farthest from the first vertex with area), adds the vertex
+// farthest from every chosen sample until `count` samples are chosen (or every vertex with a
+// finite distance is one).
 // Each addition is an incremental Dijkstra that visits only the vertices it gets closer to,
 // O(#V log #V) per sample in the worst case and ~#V / s on average.
 // Repeated seeds count once. InvalidArgument for count < 1 or an out-of-range seed. Vertices on

@@ -87,13 +87,15 @@ TEST(SparseLdltPivotsTest, AreEigensSimplicialLdltPivotsToTheBit) {
 TEST(SparseLdltPivotsTest, CountsTheNegativeEigenvalues) {
   const SparseMatrix A = RandomIndefinite(200, 7);
   const Eigen::MatrixXd dense = SparseMatrix(A.selfadjointView<Eigen::Lower>()).toDense();
-  const Eigen::VectorXd eigenvalues = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(dense).eigenvalues();
+  const Eigen::VectorXd eigenvalues =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(dense).eigenvalues();
   const int negative = static_cast<int>((eigenvalues.array() < 0).count());
   ASSERT_GT(negative, 20);
   ASSERT_LT(negative, 180);
   std::vector<int> identity(200);
   std::iota(identity.begin(), identity.end(), 0);
-  for (const std::vector<int>& ordering : {std::vector<int>{}, identity, ShuffledOrdering(200, 3)}) {
+  for (const std::vector<int>& ordering :
+       {std::vector<int>{}, identity, ShuffledOrdering(200, 3)}) {
     absl::StatusOr<int> count = CountNegativeEigenvalues(A, ordering);
     ASSERT_TRUE(count.ok()) << count.status();
     EXPECT_EQ(*count, negative) << ordering.size() << "-entry ordering";
@@ -104,7 +106,8 @@ TEST(SparseLdltPivotsTest, CountsTheNegativeEigenvalues) {
 // (l+1)^2 of them lie below a shift between l(l+1) and (l+1)(l+2). The icosphere's stiffness
 // is the sphere's (area about 4 pi, so the lumped-mass shift is the same mu).
 TEST(SparseLdltPivotsTest, CountsTheSpheresEigenvaluesBelowAShift) {
-  for (const auto& [mu, below] : std::vector<std::pair<double, int>>{{1.0, 1}, {4.0, 4}, {9.0, 9}, {15.0, 16}}) {
+  const std::vector<std::pair<double, int>> shifts = {{1.0, 1}, {4.0, 4}, {9.0, 9}, {15.0, 16}};
+  for (const auto& [mu, below] : shifts) {
     absl::StatusOr<int> count = CountNegativeEigenvalues(ShiftedSphereLaplacian(4, mu), {});
     ASSERT_TRUE(count.ok()) << count.status();
     EXPECT_EQ(*count, below) << "mu = " << mu;
