@@ -30,12 +30,11 @@
 #include <utility>
 #include <vector>
 
-#include <Eigen/Geometry>
-
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "bench/bench_util.h"
 #include "client/client.h"
+#include "core/mesh/mesh_data.h"
 #include "core/mesh/mesh_io.h"
 
 namespace fuzzygeo::bench {
@@ -181,24 +180,14 @@ double LoadAverage() {
   return load;
 }
 
-double SurfaceArea(const Mesh& m) {
-  double area = 0;
-  for (int f = 0; f < m.num_faces(); ++f) {
-    const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)), b = m.vertices.row(m.faces(f, 1)),
-                          c = m.vertices.row(m.faces(f, 2));
-    area += 0.5 * (b - a).cross(c - a).norm();
-  }
-  return area;
-}
-
 // How far a size's sparse matches are from the original size's (level 0), in units of
-// sqrt(area of B): each match s -> t is paired with the level-0 match whose source is nearest
-// to s (Euclidean; subdivision keeps the original vertices where they were), and the distance
-// between the two targets is its error. Mean and largest over the matches.
+// `scale` = sqrt(area of B): each match s -> t is paired with the level-0 match whose source
+// is nearest to s (Euclidean; subdivision keeps the original vertices where they were), and
+// the distance between the two targets is its error. Mean and largest over the matches.
 std::string AgreementWithLevel0(const v1::MatchShapesResponse& r, const Mesh (&mesh)[2],
-                                const v1::MatchShapesResponse& r0, const Mesh (&base)[2]) {
+                                const v1::MatchShapesResponse& r0, const Mesh (&base)[2],
+                                double scale) {
   if (r0.best().matches_size() == 0) return "-";
-  const double scale = std::sqrt(SurfaceArea(base[1]));
   double sum = 0, worst = 0;
   for (const v1::VertexMatch& m : r.best().matches()) {
     const Eigen::Vector3d xs = mesh[0].vertices.row(m.source_vertex_id());
@@ -261,6 +250,8 @@ int Main(int argc, char** argv) {
                     "matches vs the original size's, mean / max (sqrt area)",
                     "load average, start / end"});
   v1::MatchShapesResponse level0;  // the first size's cold response
+  const double scale_b =
+      std::sqrt(OrExit(PrepareMesh(base[1]), "prepare mesh B")->stats.surface_area);
   Table stages({"vertices (A / B)", "step", "seconds", "server peak MB"});
   for (int level : args.levels) {
     Mesh mesh[2] = {base[0], base[1]};
@@ -336,7 +327,7 @@ int Main(int argc, char** argv) {
                        F(cold.peak_mb, "%.0f"), F(warm.wall), F(warm.response.seconds().total()),
                        F(warm_peak, "%.0f"), old_cell, ratio_cell,
                        args.levels.front() == 0
-                           ? AgreementWithLevel0(cold.response, mesh, level0, base)
+                           ? AgreementWithLevel0(cold.response, mesh, level0, base, scale_b)
                            : std::string("-"),
                        absl::StrFormat("%.1f / %.1f", load_start, LoadAverage())});
   }
