@@ -251,14 +251,21 @@ std::string Fmt(double v) { return std::isnan(v) ? "-" : absl::StrFormat("%.2f",
 
 // ------------------------------------------------------- what a stop cannot interrupt
 
-// The times of every stop check a computation makes (a checkpoint that only records).
+// The times of every stop check a computation makes (a checkpoint that only records), and
+// the estimated end each look ahead (StopCondition::CheckAhead) asked about, by the index of
+// the check it follows.
 struct CheckTimes {
   std::vector<Clock::time_point> at;
+  std::map<size_t, Clock::time_point> ahead;
   StopCondition Condition() {
     StopCondition s;
     s.set_checkpoint([this] {
       at.push_back(Clock::now());
       return absl::OkStatus();
+    });
+    s.set_stopped_by_callback([this](Clock::time_point finish) {
+      if (!at.empty()) ahead[at.size() - 1] = finish;
+      return false;
     });
     return s;
   }
@@ -267,16 +274,18 @@ struct CheckTimes {
 // The stretches between two checks (or from the start to the first, the last to the end):
 // the longest, ms; how many exceed 50 ms; and the share of deadlines, placed uniformly over
 // the computation, that its next check meets within 100 ms (a deadline t ms before the end
-// of its stretch is noticed t ms late).
+// of its stretch is noticed t ms late). A stretch that a look ahead began is refused at its
+// start for a deadline before its estimated end: only later deadlines can be noticed late.
 struct StretchSummary {
   double worst_ms = 0;
+  double latest_ms = 0;  // the latest a deadline is noticed (the longest unforeseen part)
   int over_50 = 0;
   double within_100 = 1;
 };
-StretchSummary Stretches(Clock::time_point start, const std::vector<Clock::time_point>& at,
+StretchSummary Stretches(Clock::time_point start, const CheckTimes& checks,
                          Clock::time_point end) {
   std::vector<Clock::time_point> t = {start};
-  t.insert(t.end(), at.begin(), at.end());
+  t.insert(t.end(), checks.at.begin(), checks.at.end());
   t.push_back(end);
   StretchSummary s;
   double total = 0, late = 0;
@@ -285,7 +294,16 @@ StretchSummary Stretches(Clock::time_point start, const std::vector<Clock::time_
     s.worst_ms = std::max(s.worst_ms, ms);
     s.over_50 += ms > 50;
     total += ms;
-    late += std::max(0.0, ms - 100);
+    double unforeseen = ms;  // the part of the stretch after its estimated end, if any
+    if (i >= 2) {
+      if (auto a = checks.ahead.find(i - 2); a != checks.ahead.end()) {
+        unforeseen = std::chrono::duration<double, std::milli>(
+                         t[i] - std::clamp(a->second, t[i - 1], t[i]))
+                         .count();
+      }
+    }
+    s.latest_ms = std::max(s.latest_ms, unforeseen);
+    late += std::max(0.0, unforeseen - 100);
   }
   if (total > 0) s.within_100 = 1 - late / total;
   return s;
@@ -300,13 +318,14 @@ void PrintUninterruptibleStretches(const Options& o) {
   const std::string off = EncodeMeshOff(mesh);
   Table t({"stage (" + std::to_string(mesh.num_vertices()) + " vertices)", "total ms",
            "stop checks", "longest stretch without one, ms", "stretches > 50 ms",
-           "deadlines met within 100 ms"});
+           "latest notice of a deadline, ms", "deadlines met within 100 ms"});
   auto add = [&](const std::string& name, Clock::time_point s, const CheckTimes& c,
                  Clock::time_point e) {
-    const StretchSummary r = Stretches(s, c.at, e);
+    const StretchSummary r = Stretches(s, c, e);
     t.AddRow({name, absl::StrFormat("%.0f", std::chrono::duration<double, std::milli>(e - s).count()),
               std::to_string(c.at.size()), absl::StrFormat("%.0f", r.worst_ms),
-              std::to_string(r.over_50), absl::StrFormat("%.0f%%", 100 * r.within_100)});
+              std::to_string(r.over_50), absl::StrFormat("%.0f", r.latest_ms),
+              absl::StrFormat("%.0f%%", 100 * r.within_100)});
   };
   {
     const auto s = Clock::now();
@@ -324,14 +343,18 @@ void PrintUninterruptibleStretches(const Options& o) {
   const auto e1 = Clock::now();
   if (!data.ok()) return;
   add("prepare the mesh (hash, topology, areas)", s1, prepare_checks, e1);
-  CheckTimes spectrum_checks;
-  const auto s2 = Clock::now();
-  absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> spectrum =
-      LaplaceBeltramiSpectrum::Compute(*data, SpectrumOptions{}, spectrum_checks.Condition());
-  const auto e2 = Clock::now();
-  if (!spectrum.ok()) return;
-  add("Laplace-Beltrami spectrum, k = 20 (set-up, CHOLMOD, Lanczos, count check)", s2,
-      spectrum_checks, e2);
+  // Twice: the first in the process estimates its factorisation from an assumed rate and
+  // cannot foresee its first restart; the second has both measured (CheckAhead's estimates).
+  absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> spectrum;
+  for (const char* when : {"first in the process", "again, estimates measured"}) {
+    CheckTimes spectrum_checks;
+    const auto s2 = Clock::now();
+    spectrum =
+        LaplaceBeltramiSpectrum::Compute(*data, SpectrumOptions{}, spectrum_checks.Condition());
+    const auto e2 = Clock::now();
+    if (!spectrum.ok()) return;
+    add(absl::StrCat("Laplace-Beltrami spectrum, k = 20, ", when), s2, spectrum_checks, e2);
+  }
   // Its two factorisations again, alone: L - shift M by CHOLMOD (no check inside its analysis
   // or its numeric phase), and the count check's LDL^T of L - mu M (checked every few
   // million multiply-adds), mu between lambda_19 and lambda_20 as in the spectrum.

@@ -58,6 +58,14 @@ struct DerivedCache::Pending {
     }
     return !(nearly_done && nearly_done());
   }
+  // Whether every waiter will have stopped by `t` (for work that cannot stop once started).
+  bool AbandonedBy(StopCondition::Clock::time_point t) {
+    std::lock_guard<std::mutex> lock(mu);
+    for (const StopCondition* w : waiters) {
+      if (!w->WillHaveStoppedBy(t)) return false;
+    }
+    return !(nearly_done && nearly_done());
+  }
   void Leave(const StopCondition* w) {  // requires mu
     waiters.erase(std::remove(waiters.begin(), waiters.end(), w), waiters.end());
   }
@@ -152,7 +160,11 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::Attempt(
       .set_cancel_flag(&pending->forgotten,
                        absl::StrCat("the mesh was deleted while its ", kind, " was computed"))
       .set_cancel_callback([p] { return p->Abandoned(); },
-                           absl::StrCat("every request waiting for this ", kind, " gave up"));
+                           absl::StrCat("every request waiting for this ", kind, " gave up"))
+      .set_stopped_by_callback(
+          [p](StopCondition::Clock::time_point t) { return p->AbandonedBy(t); },
+          absl::StrCat("the deadline of every request waiting for this ", kind,
+                       " would pass before the computation finished"));
   absl::StatusOr<std::pair<Erased, int64_t>> computed = compute(flight);
   const bool forgotten = pending->forgotten.load();
   absl::StatusOr<Erased> result =

@@ -10,7 +10,9 @@
 //   it included) and stops when the last of them gives up (deadline or cancellation), unless
 //   it declares itself nearly done (Flight::set_nearly_done), in which case it finishes and is
 //   cached for the next request. A request that joined late and finds the computation stopped
-//   for the others' limits starts it again under its own.
+//   for the others' limits starts it again under its own. Work that cannot stop once
+//   started (a sparse factorisation) is not started when every waiter's deadline falls
+//   before its estimated end (StopCondition::CheckAhead on the flight's condition).
 // - Deletion: EraseKeysWithPrefix("<mesh id>|") drops the mesh's entries, stops its
 //   computations in flight (their waiters get NOT_FOUND) and keeps out what requests that
 //   still hold the deleted mesh would compute later, until the mesh is stored again

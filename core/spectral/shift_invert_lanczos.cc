@@ -5,12 +5,22 @@
 
 #include <Spectra/SymEigsShiftSolver.h>
 
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <exception>
 
 #include "absl/strings/str_cat.h"
 
 namespace fuzzygeo {
 namespace {
+
+// Spectra's longest unchecked stretch (a restart's basis rotation, n x ncv times ncv x k)
+// per n ncv^2, measured over this process's runs, so that a run's first restart is foreseen
+// too; 0 until a run large enough to time has been measured (n ncv^2 >= 5e7: ~50 ms here,
+// where a restart at 100k vertices, ncv = 42, takes ~0.19 s).
+constexpr double kTimedRestartUnits = 5e7;
+std::atomic<double> g_restart_seconds_per_unit{0};
 
 // Thrown by the operator when the stop condition fires: Spectra has no other way out of
 // compute(). Caught in ShiftInvertLanczos, so it never crosses the library boundary.
@@ -28,13 +38,27 @@ class ShiftInvertOperator {
   using Scalar = double;
 
   ShiftInvertOperator(const SparseCholesky& factor, const Eigen::VectorXd& sqrt_mass, double shift,
-                      const Eigen::MatrixXd* deflate, const StopCondition& stop)
+                      const Eigen::MatrixXd* deflate, int ncv, const StopCondition& stop)
       : factor_(factor),
         sqrt_mass_(sqrt_mass),
         deflate_(deflate),
         stop_(stop),
         shift_(shift),
-        b_(sqrt_mass.size(), 1) {}
+        restart_units_(static_cast<double>(sqrt_mass.size()) * ncv * ncv),
+        b_(sqrt_mass.size(), 1) {
+    longest_unchecked_ = std::chrono::duration_cast<StopCondition::Clock::duration>(
+        std::chrono::duration<double>(
+            restart_units_ * g_restart_seconds_per_unit.load(std::memory_order_relaxed)));
+  }
+  // Records this run's longest unchecked stretch for the next runs' estimate.
+  void RecordRestarts() const {
+    if (restart_units_ < kTimedRestartUnits || applications_ < 2) return;
+    const double measured =
+        std::chrono::duration<double>(measured_unchecked_).count() / restart_units_;
+    const double old = g_restart_seconds_per_unit.load(std::memory_order_relaxed);
+    g_restart_seconds_per_unit.store(old == 0 ? measured : 0.75 * old + 0.25 * measured,
+                                     std::memory_order_relaxed);
+  }
 
   Eigen::Index rows() const { return sqrt_mass_.size(); }
   Eigen::Index cols() const { return sqrt_mass_.size(); }
@@ -42,9 +66,24 @@ class ShiftInvertOperator {
   void set_shift(double sigma) { shift_matches_ = sigma == shift_; }
   bool shift_matches() const { return shift_matches_; }
 
+  // Checks the stop first. Between two applications Spectra works unchecked, mostly briefly
+  // (one orthogonalisation), but a restart rotates the whole basis, V Q (~0.19 s at 100k
+  // vertices). So the check looks ahead by the longest such stretch seen so far in this run,
+  // or estimated from earlier runs (StopCondition::CheckAhead): a deadline that would pass
+  // inside it stops the run now, not
+  // after it. At worst that is one restart earlier than needed, and only with less than a
+  // restart's time left, less than what still follows the last application anyway (the Ritz
+  // vectors, a product of the same kind, and the eigenvalue count check).
   void perform_op(const double* x_in, double* y_out) const {
     if (stop_.active()) {
-      if (absl::Status s = stop_.Check(); !s.ok()) throw LanczosStopped{s, applications_};
+      const StopCondition::Clock::time_point now = StopCondition::Clock::now();
+      if (applications_ > 0) {
+        measured_unchecked_ = std::max(measured_unchecked_, now - returned_);
+        longest_unchecked_ = std::max(longest_unchecked_, measured_unchecked_);
+      }
+      if (absl::Status s = stop_.CheckAhead(now + longest_unchecked_); !s.ok()) {
+        throw LanczosStopped{s, applications_};
+      }
     }
     ++applications_;
     const Eigen::Map<const Eigen::VectorXd> x(x_in, rows());
@@ -57,6 +96,7 @@ class ShiftInvertOperator {
     factor_.Solve(b_, &solution_);
     y = sqrt_mass_.cwiseProduct(solution_.col(0));
     if (deflate_ != nullptr) y -= *deflate_ * (deflate_->transpose() * y);
+    if (stop_.active()) returned_ = StopCondition::Clock::now();
   }
 
  private:
@@ -65,8 +105,14 @@ class ShiftInvertOperator {
   const Eigen::MatrixXd* deflate_;
   const StopCondition& stop_;
   mutable int applications_ = 0;
+  // When the last application returned; Spectra's longest stretch between two in this run;
+  // and the look-ahead, that or the estimate from earlier runs.
+  mutable StopCondition::Clock::time_point returned_{};
+  mutable StopCondition::Clock::duration measured_unchecked_{};
+  mutable StopCondition::Clock::duration longest_unchecked_{};
   double shift_;
   bool shift_matches_ = false;
+  double restart_units_;  // n ncv^2
   mutable Eigen::MatrixXd b_, solution_;
 };
 
@@ -81,7 +127,7 @@ absl::StatusOr<LanczosEigenpairs> ShiftInvertLanczos(const SparseCholesky& facto
                                                      const StopCondition& stop) {
   LanczosEigenpairs out;
   try {
-    ShiftInvertOperator op(factor, sqrt_mass, options.shift, deflate, stop);
+    ShiftInvertOperator op(factor, sqrt_mass, options.shift, deflate, ncv, stop);
     Spectra::SymEigsShiftSolver<ShiftInvertOperator> eigs(op, nev, ncv, options.shift);
     if (!op.shift_matches()) return absl::InternalError("Spectra changed the shift");
     // Spectra's own fixed-seed start vector (what init() uses), so results are reproducible;
@@ -92,6 +138,7 @@ absl::StatusOr<LanczosEigenpairs> ShiftInvertLanczos(const SparseCholesky& facto
     eigs.init(v0.data());
     eigs.compute(Spectra::SortRule::LargestMagn, options.max_restarts, options.tolerance,
                  Spectra::SortRule::SmallestAlge);
+    op.RecordRestarts();
     stats->restarts += static_cast<int>(eigs.num_iterations());
     stats->operator_applications += static_cast<int>(eigs.num_operations());
     if (eigs.info() != Spectra::CompInfo::Successful) {

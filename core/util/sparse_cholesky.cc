@@ -4,6 +4,8 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <limits>
 #include <mutex>
 
@@ -11,6 +13,7 @@
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 
 namespace fuzzygeo {
 namespace {
@@ -26,6 +29,24 @@ void PinBlasToOneThread() {
       fn(1);
     }
   });
+}
+
+// The numeric factorisation's cost per flop, to estimate a factorisation before it starts
+// (StopCondition::CheckAhead). Flops are LL' flops, the sum over L's columns of their count
+// squared (as CHOLMOD's analysis counts them); the cost is an exponential average over this
+// process's factorisations large enough to time well. Until one is measured it is
+// kAssumedSecondsPerFlop, below what this machine measures (about 0.34 ns at 100k vertices),
+// so that a first estimate errs short: towards starting work, never refusing it wrongly.
+constexpr double kAssumedSecondsPerFlop = 0.2e-9;
+constexpr double kTimedFlops = 1e8;  // ~30 ms: smaller factorisations are not timed
+std::atomic<double> g_seconds_per_flop{kAssumedSecondsPerFlop};
+
+void RecordFactorisation(double flops, double seconds) {
+  if (flops < kTimedFlops) return;
+  const double measured = seconds / flops;
+  const double old = g_seconds_per_flop.load(std::memory_order_relaxed);
+  g_seconds_per_flop.store(old == kAssumedSecondsPerFlop ? measured : 0.75 * old + 0.25 * measured,
+                           std::memory_order_relaxed);
 }
 
 class EigenLdltCholesky final : public SparseCholesky {
@@ -115,8 +136,23 @@ class CholmodCholesky final : public SparseCholesky {
     if (absl::Status s = stop.Check(); !s.ok()) {
       return StoppedIn("the sparse Cholesky factorisation, after its analysis", s);
     }
+    // Not started when the request would stop before it could end (nothing inside it checks).
+    const double flops = Flops(*factor_);
+    const auto start = StopCondition::Clock::now();
+    const double estimate = flops * g_seconds_per_flop.load(std::memory_order_relaxed);
+    if (absl::Status s = stop.CheckAhead(
+            start + std::chrono::duration_cast<StopCondition::Clock::duration>(
+                        std::chrono::duration<double>(estimate)));
+        !s.ok()) {
+      return StoppedIn(absl::StrFormat("the sparse Cholesky factorisation, before its numeric "
+                                       "phase of about %.0f ms",
+                                       1e3 * estimate),
+                       s);
+    }
     cholmod_sparse a = View(lower);
     cholmod_factorize(&a, factor_, &common_);
+    RecordFactorisation(
+        flops, std::chrono::duration<double>(StopCondition::Clock::now() - start).count());
     if (common_.status == CHOLMOD_NOT_POSDEF || factor_->minor < factor_->n) {
       return absl::FailedPreconditionError(absl::StrCat(
           "CHOLMOD factorisation failed: the matrix is not positive definite (column ",
@@ -134,6 +170,15 @@ class CholmodCholesky final : public SparseCholesky {
     factor_bytes_ = values * sizeof(double) + indices * sizeof(int) +
                     static_cast<size_t>(rows()) * 6 * sizeof(int);
     return absl::OkStatus();
+  }
+
+  // LL' flops of the numeric factorisation of an analysed factor: sum_j |L_{*j}|^2.
+  static double Flops(const cholmod_factor& f) {
+    if (f.ColCount == nullptr) return 0;
+    const int* count = static_cast<const int*>(f.ColCount);
+    double flops = 0;
+    for (size_t j = 0; j < f.n; ++j) flops += static_cast<double>(count[j]) * count[j];
+    return flops;
   }
 
   static void Configure(cholmod_common* common) {

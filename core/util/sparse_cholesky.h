@@ -29,7 +29,9 @@ class SparseCholesky {
 
   // Factors the symmetric matrix A (both triangles stored). FailedPrecondition when A is not
   // numerically positive definite. `stop` is checked between the symbolic analysis and the
-  // numeric factorisation (CHOLMOD); neither can be interrupted inside.
+  // numeric factorisation (CHOLMOD); neither can be interrupted inside, so CHOLMOD's numeric
+  // phase is first estimated from its flop count and this process's measured rate, and not
+  // started when `stop` would stop before it ends (StopCondition::CheckAhead).
   static absl::StatusOr<std::unique_ptr<const SparseCholesky>> Factor(
       const Eigen::SparseMatrix<double>& A, CholeskyBackend backend,
       const StopCondition& stop = {});

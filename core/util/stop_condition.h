@@ -11,6 +11,8 @@
 // with a condition that does not fire, every result is bit-identical to an unchecked run.
 // What cannot be interrupted (a sparse factorisation, one block of a dense product) is
 // bounded by the server's limits; the README lists those stages with their measured cost.
+// Where such a stage can estimate its duration (the factorisation: from its flop count), it
+// asks CheckAhead first and is not started when the condition would stop before it ends.
 #ifndef FUZZYGEO_CORE_UTIL_STOP_CONDITION_H_
 #define FUZZYGEO_CORE_UTIL_STOP_CONDITION_H_
 
@@ -57,6 +59,18 @@ class StopCondition {
     return *this;
   }
 
+  // For work that cannot be interrupted once it starts (CheckAhead): whether this condition
+  // will have stopped by time `t` whatever happens meanwhile. The single-flight cache passes
+  // "every request waiting for the value has a deadline before t". Called from the computing
+  // thread; must be thread-safe. `what` is the DeadlineExceeded message (only deadlines can
+  // be foreseen).
+  StopCondition& set_stopped_by_callback(std::function<bool(Clock::time_point)> stopped_by,
+                                         std::string what = "") {
+    stopped_by_ = std::move(stopped_by);
+    stopped_by_what_ = std::move(what);
+    return *this;
+  }
+
   // A point where the work may be held back, run first by every Check(): the server makes a
   // search that has outrun its cheap lane wait here for a compute slot. A status other than
   // OK is Check()'s. Called from the computing thread; it may block.
@@ -97,8 +111,30 @@ class StopCondition {
     return absl::OkStatus();
   }
   bool ShouldStop() const { return !Check().ok(); }
+
+  // Before uninterruptible work expected to end at `finish`: Check(), then DeadlineExceeded
+  // when the deadline falls before `finish`, or when the stopped-by callback says the
+  // condition will have stopped by then. Work whose result could not be used is then not
+  // started, and its thread is free at once instead of after the deadline. An estimate that
+  // is too short only stops as late as Check() would; one that is too long refuses work that
+  // could have finished in time, so estimates should err short.
+  absl::Status CheckAhead(Clock::time_point finish) const {
+    if (absl::Status s = Check(); !s.ok()) return s;
+    if (has_deadline_ && finish > deadline_) {
+      return absl::DeadlineExceededError(
+          absl::StrCat(deadline_what_.empty() ? "the deadline" : deadline_what_,
+                       " would pass before the computation finished"));
+    }
+    if (stopped_by_ && stopped_by_(finish)) {
+      return absl::DeadlineExceededError(
+          stopped_by_what_.empty() ? "the deadline would pass before the computation finished"
+                                   : stopped_by_what_);
+    }
+    return absl::OkStatus();
+  }
+  bool WillHaveStoppedBy(Clock::time_point t) const { return !CheckAhead(t).ok(); }
   bool active() const {
-    return has_deadline_ || cancel_flag_ != nullptr || cancelled_ || checkpoint_;
+    return has_deadline_ || cancel_flag_ != nullptr || cancelled_ || checkpoint_ || stopped_by_;
   }
   // The deadline, if one is set (for callers that plan around it, e.g. a queue that refuses
   // work which could not start in time).
@@ -115,6 +151,8 @@ class StopCondition {
   std::function<bool()> cancelled_;
   std::string callback_what_;
   std::function<absl::Status()> checkpoint_;
+  std::function<bool(Clock::time_point)> stopped_by_;
+  std::string stopped_by_what_;
 };
 
 // `status` (a failed Check) with the stage that noticed it: same code, "<reason> (stopped in

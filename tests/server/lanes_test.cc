@@ -93,6 +93,33 @@ TEST(AbandonmentTest, ASharedComputationGoesOnWhileAnyWaiterRemains) {
   EXPECT_EQ(cache.total_bytes(), 10) << "the value is cached";
 }
 
+// Work that cannot stop once started asks the flight ahead: refused when every waiter's
+// deadline falls before its estimated end, started when one waiter could still use it.
+TEST(AbandonmentTest, UninterruptibleWorkIsNotStartedWhenEveryWaiterWouldGiveUpFirst) {
+  auto ahead = [](std::chrono::minutes work) {
+    return std::function<DerivedCache::Computed<Value>(Flight&)>(
+        [work](Flight& f) -> DerivedCache::Computed<Value> {
+          if (absl::Status s = f.stop().CheckAhead(Clock::now() + work); !s.ok()) return s;
+          return Make(3, 10);
+        });
+  };
+  DerivedCache cache(1000);
+  const StopCondition hour = Timeout(3600 * 1000);
+  const auto refused =
+      cache.GetOrCompute<Value>("x", "m|k", ahead(std::chrono::minutes(120)), hour);
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kDeadlineExceeded) << refused.status();
+  EXPECT_THAT(std::string(refused.status().message()),
+              HasSubstr("the deadline of every request waiting for this x would pass"));
+  EXPECT_EQ(Abandoned(cache, "x"), 1);
+  EXPECT_EQ(cache.total_bytes(), 0);
+  // Within the deadline, or for a request with none, the work is done and cached.
+  EXPECT_TRUE(cache.GetOrCompute<Value>("x", "m|k", ahead(std::chrono::minutes(30)), hour).ok());
+  EXPECT_TRUE(
+      cache.GetOrCompute<Value>("y", "m|k2", ahead(std::chrono::minutes(600)), StopCondition{})
+          .ok());
+  EXPECT_EQ(cache.total_bytes(), 20);
+}
+
 TEST(AbandonmentTest, ANearlyDoneComputationFinishesAndIsCached) {
   DerivedCache cache(1000);
   std::atomic<int> checks{0};

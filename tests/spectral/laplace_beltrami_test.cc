@@ -200,6 +200,36 @@ TEST(LaplaceBeltramiTest, IsolatedVertexGetsZeroEntriesAndDoesNotBreakTheSolve) 
   EXPECT_EQ(s->eigenvectors().row(nv).cwiseAbs().maxCoeff(), 0);
 }
 
+// What cannot stop once started is asked about ahead (StopCondition::CheckAhead): the
+// factorisation with its estimated end, each Lanczos application with Spectra's longest
+// unchecked stretch so far, which is never zero once two applications have run (there is an
+// orthogonalisation between them). A look ahead that does not fire changes nothing.
+TEST(LaplaceBeltramiTest, LooksAheadBeforeUninterruptibleWorkAndChangesNothing) {
+  auto data = Prepare(MakeIcosphere(4));
+  std::vector<StopCondition::Clock::duration> ahead;
+  StopCondition watching;
+  watching.set_stopped_by_callback([&](StopCondition::Clock::time_point t) {
+    ahead.push_back(t - StopCondition::Clock::now());
+    return false;
+  });
+  absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> watched =
+      LaplaceBeltramiSpectrum::Compute(data, SpectrumOptions{}, watching);
+  ASSERT_TRUE(watched.ok()) << watched.status();
+  const auto plain = Spectrum(data, SpectrumOptions{});
+  EXPECT_EQ((*watched)->eigenvalues(), plain->eigenvalues());
+  EXPECT_EQ((*watched)->eigenvectors(), plain->eigenvectors());
+  // One look before the factorisation and one per application.
+  ASSERT_GT(ahead.size(), 2u);
+  EXPECT_GT(*std::max_element(ahead.begin() + 1, ahead.end()), StopCondition::Clock::duration(0));
+
+  // A condition that would stop before any unchecked stretch ends stops the spectrum there.
+  StopCondition refusing;
+  refusing.set_stopped_by_callback([](StopCondition::Clock::time_point) { return true; });
+  const absl::Status refused =
+      LaplaceBeltramiSpectrum::Compute(data, SpectrumOptions{}, refusing).status();
+  EXPECT_EQ(refused.code(), absl::StatusCode::kDeadlineExceeded) << refused;
+}
+
 TEST(LaplaceBeltramiTest, CacheKeyDistinguishesOptions) {
   SpectrumOptions a, b;
   b.num_eigenpairs = 30;

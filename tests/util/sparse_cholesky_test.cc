@@ -157,5 +157,41 @@ TEST(SparseCholeskyTest, FactorsSharingAnAnalysisReportTheirRealSize) {
   }
 }
 
+// CHOLMOD's numeric phase cannot stop once started: it asks its condition ahead, with its
+// estimated end, and is not started when the condition would have stopped by then.
+TEST(SparseCholeskyTest, TheNumericPhaseIsNotStartedWhenTheStopWouldComeFirst) {
+  const Eigen::SparseMatrix<double> a = SphereMatrix(0.5);
+  const StopCondition::Clock::time_point before = StopCondition::Clock::now();
+  std::vector<StopCondition::Clock::time_point> asked;
+  StopCondition refusing;
+  refusing.set_stopped_by_callback([&](StopCondition::Clock::time_point t) {
+    asked.push_back(t);
+    return true;
+  });
+  auto refused = SparseCholesky::Factor(a, CholeskyBackend::kCholmod, refusing);
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kDeadlineExceeded) << refused.status();
+  EXPECT_THAT(std::string(refused.status().message()),
+              HasSubstr("(stopped in the sparse Cholesky factorisation, before its numeric phase"));
+  ASSERT_EQ(asked.size(), 1u);
+  EXPECT_GE(asked[0], before) << "the estimated end lies ahead";
+
+  // A condition that would not stop changes nothing: the same solutions to the bit.
+  StopCondition accepting;
+  accepting.set_stopped_by_callback([](StopCondition::Clock::time_point) { return false; });
+  auto checked = SparseCholesky::Factor(a, CholeskyBackend::kCholmod, accepting);
+  auto plain = SparseCholesky::Factor(a, CholeskyBackend::kCholmod);
+  ASSERT_TRUE(checked.ok()) << checked.status();
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  const Eigen::MatrixXd b = KnownSolution(static_cast<int>(a.rows()), 3, 7);
+  EXPECT_EQ((*checked)->Solve(b), (*plain)->Solve(b));
+
+  // Two factorisations sharing an analysis each ask before their own numeric phase.
+  asked.clear();
+  auto shared = SparseCholesky::FactorSamePattern(a, SphereMatrix(2.0), CholeskyBackend::kCholmod,
+                                                  refusing);
+  EXPECT_EQ(shared.status().code(), absl::StatusCode::kDeadlineExceeded);
+  EXPECT_EQ(asked.size(), 1u) << "the first refusal ends both";
+}
+
 }  // namespace
 }  // namespace fuzzygeo
