@@ -6,6 +6,7 @@
 #include <chrono>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "core/mesh/mesh_hash.h"
 
 namespace fuzzygeo::server {
@@ -24,6 +25,22 @@ std::function<bool()> NearlyDone(const absl::StatusOr<ComputeGate::Slot>& slot) 
     const double left = slot->ExpectedRemainingSeconds();
     return left >= 0 && left <= kNearlyDoneSeconds;
   };
+}
+
+// OK when the slot's work could end before the deadline of some request waiting for it.
+absl::Status StartsInTime(absl::string_view kind, const ComputeGate::Slot& slot,
+                          const StopCondition& stop) {
+  const double expected = slot.ExpectedRemainingSeconds();
+  if (expected <= 0) return absl::OkStatus();
+  const auto finish = std::chrono::steady_clock::now() +
+                      std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                          std::chrono::duration<double>(kStartCountedShare * expected));
+  if (absl::Status s = stop.CheckAhead(finish); !s.ok()) {
+    return StoppedIn(absl::StrFormat("the %s's start, about %.2f s of work expected", kind,
+                                     expected),
+                     s);
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace
@@ -99,7 +116,8 @@ absl::StatusOr<std::shared_ptr<const void>> CachedPipeline::GetOrCompute(
             if (!slot.ok()) return slot.status();
             flight.set_nearly_done(NearlyDone(slot));
             const auto start = std::chrono::steady_clock::now();
-            Computed c = compute(flight.stop());
+            absl::Status in_time = StartsInTime(kind, *slot, flight.stop());
+            Computed c = in_time.ok() ? compute(flight.stop()) : Computed(in_time);
             if (c.ok()) {
               slot->MarkCompleted();
             } else if (IsStopStatus(c.status())) {

@@ -14,7 +14,10 @@
 // Abandonment. A computation runs under its Flight's stop condition: it stops when every
 // request waiting for it has given up, unless its slot's expected remaining time (the running
 // mean of its kind, compute_gate.h) is at most kNearlyDoneSeconds — then it completes and is
-// cached for the next request.
+// cached for the next request. Nor is a computation started that would not end before every
+// waiting request's deadline: once its slot is granted, kStartCountedShare of its expected
+// duration (the same running mean; unknown, and so started, until one of its kind has
+// completed) is looked ahead (StopCondition::CheckAhead), and the slot goes back at once.
 #ifndef FUZZYGEO_SERVER_CACHED_PIPELINE_H_
 #define FUZZYGEO_SERVER_CACHED_PIPELINE_H_
 
@@ -35,6 +38,10 @@ namespace fuzzygeo::server {
 inline constexpr double kCheapLaneCpuSeconds = 0.02;
 // An abandoned computation expected to finish within this is completed and cached.
 inline constexpr double kNearlyDoneSeconds = 0.05;
+// The share of a computation's expected duration that must fit before its waiters' deadlines
+// for it to start: half, so that the estimate errs short (a kind's mean is per vertex, and
+// costs grow faster than the vertex count, so a mean learnt on larger meshes overestimates).
+inline constexpr double kStartCountedShare = 0.5;
 
 class CachedPipeline final : public DerivedData {
  public:

@@ -208,6 +208,31 @@ TEST(PressureTest, ABusyServerRefusesAtOnceWhatCouldNotStartInTime) {
   EXPECT_EQ(server.Stop(), 0);
 }
 
+// Once the server knows what a spectrum costs, a computation whose waiters' deadlines all fall
+// before its expected end is not started: the slot goes back at once, and the caller hears
+// why before its own deadline (without it, the client's deadline would expire first and say
+// nothing).
+TEST(PressureTest, WorkThatCouldNotEndBeforeTheDeadlineIsNotStarted) {
+  ServerProcess server({"--store", "memory", "--threads", "1"});
+  ASSERT_TRUE(server.ok()) << server.log_path();
+  FuzzyGeoClient c(server.address());
+  ASSERT_TRUE(c.DetectFeatures(Features(Upload(c, HeavyMesh(6), "a"))).ok());  // the lesson
+  const std::string fresh = Upload(c, HeavyMesh(7), "b");
+  client::ClientOptions o;
+  o.timeout = std::chrono::milliseconds(60);
+  FuzzyGeoClient hurried(server.address(), o);
+  absl::StatusOr<client::DetectedFeatures> refused = hurried.DetectFeatures(Features(fresh));
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kDeadlineExceeded) << refused.status();
+  EXPECT_THAT(std::string(refused.status().message()),
+              HasSubstr("would pass before the computation finished (stopped in the spectrum's "
+                        "start, about"));
+  // Logged as a stop in the slot, at its start.
+  ASSERT_TRUE(WaitForLog(server, "(stopped in the spectrum's start, about")) << ReadLog(server);
+  // Without a deadline the same computation runs.
+  EXPECT_TRUE(c.DetectFeatures(Features(fresh)).ok());
+  EXPECT_EQ(server.Stop(), 0);
+}
+
 int64_t CacheBytes(FuzzyGeoClient& c) {
   absl::StatusOr<v1::GetServerStatsResponse> s = c.GetServerStats();
   return s.ok() ? s->cache_bytes() : -1;
