@@ -24,7 +24,7 @@ absl::StatusOr<std::vector<VertexId>> ToProxy(const DenseMatchMesh& mesh,
                                               const char* list) {
   std::vector<VertexId> out;
   out.reserve(points.size());
-  const int n = mesh.full->num_vertices();
+  const int n = mesh.full_num_vertices;
   for (size_t i = 0; i < points.size(); ++i) {
     if (points[i] < 0 || points[i] >= n) {
       return absl::InvalidArgumentError(absl::StrCat(list, "[", i, "] = ", points[i],
@@ -43,7 +43,7 @@ size_t DenseMatchMesh::MemoryBytes() const {
   if (!proxy.identity) {
     bytes += proxy.mesh.vertices.size() * sizeof(double) +
              proxy.mesh.faces.size() * sizeof(int32_t);
-    if (data != nullptr && data != full) bytes += data->MemoryBytes();
+    if (data != nullptr) bytes += data->MemoryBytes();
   }
   if (spectrum != nullptr) bytes += spectrum->MemoryBytes();
   if (solver != nullptr) bytes += solver->MemoryBytes();
@@ -60,7 +60,7 @@ absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> PrepareDenseMatchMesh(
   }
   const auto start = Clock::now();
   auto out = std::make_shared<DenseMatchMesh>();
-  out->full = full;
+  out->full_num_vertices = full->num_vertices();
   auto stopped = [&](const char* before) -> absl::Status {
     absl::Status s = stop.Check();
     return s.ok() ? s : StoppedIn(absl::StrCat("the dense map's preparation, before ", before), s);
@@ -101,9 +101,10 @@ absl::StatusOr<DenseMap> MatchDense(const DenseMatchMesh& source, const DenseMat
                                     absl::Span<const VertexId> target_points,
                                     absl::Span<const double> confidence,
                                     const DenseMapOptions& options) {
-  if (source.full == nullptr || target.full == nullptr || source.solver == nullptr ||
+  if (source.data == nullptr || target.data == nullptr || source.solver == nullptr ||
       target.solver == nullptr || source.spectrum == nullptr || target.spectrum == nullptr) {
-    return absl::InvalidArgumentError("MatchDense: a mesh was not prepared (PrepareDenseMatchMesh)");
+    return absl::InvalidArgumentError(
+        "MatchDense: a mesh was not prepared (PrepareDenseMatchMesh)");
   }
   if (source_points.size() != target_points.size()) {
     return absl::InvalidArgumentError(absl::StrCat("source_points has ", source_points.size(),

@@ -41,14 +41,17 @@ struct DenseMatchMeshOptions {
 };
 
 // One mesh's derived data for the dense map. Thread-safe to share (everything const).
+// It keeps no reference to the full mesh beyond its vertex count (a cached proxy must not keep
+// an evicted full mesh alive uncounted), except a mesh small enough to be its own proxy,
+// whose `data` is the full mesh (counted by the mesh's own cache entry, not by MemoryBytes).
 struct DenseMatchMesh {
-  std::shared_ptr<const MeshData> full;
-  MeshProxy proxy;                                    // identity when full is small
-  std::shared_ptr<const MeshData> data;               // the proxy's (== full when identity)
+  int full_num_vertices = 0;
+  MeshProxy proxy;                                    // identity when the mesh is small
+  std::shared_ptr<const MeshData> data;               // the proxy's (the full mesh's when identity)
   std::shared_ptr<const LaplaceBeltramiSpectrum> spectrum;  // on data
   std::shared_ptr<const DistanceSolver> solver;       // on data
   double seconds = 0;                                 // to prepare all of it
-  size_t MemoryBytes() const;                         // beyond `full`, for cache accounting
+  size_t MemoryBytes() const;                         // for cache accounting
 };
 
 // InvalidArgument for bad options (naming them); the spectrum's and solver's errors otherwise.

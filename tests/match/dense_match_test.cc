@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "core/mesh/generators.h"
 
 namespace fuzzygeo {
@@ -143,6 +144,23 @@ TEST(MatchDenseTest, RejectsBadInputNamingIt) {
               ::testing::HasSubstr("eigenpairs = 1"));
   bad = Options(3);
   EXPECT_EQ(PrepareDenseMatchMesh(p.a, bad).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+// A prepared proxy keeps no reference to its full mesh (the cache counts the two apart, so an
+// evicted full mesh must not live on inside a cached proxy), and still checks full ids.
+TEST(MatchDenseTest, APreparedProxyDoesNotKeepTheFullMeshAlive) {
+  StarPair p = MakePair();
+  const int n = p.a->num_vertices();
+  const std::weak_ptr<const MeshData> full = p.a;
+  absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> a =
+      PrepareDenseMatchMesh(std::move(p.a), Options(800));
+  ASSERT_TRUE(a.ok()) << a.status();
+  ASSERT_FALSE((*a)->proxy.identity);
+  EXPECT_TRUE(full.expired()) << "the proxy holds the full mesh";
+  EXPECT_EQ((*a)->full_num_vertices, n);
+  const absl::Status bad = MatchDense(**a, **a, {0, 1, n}, {0, 1, 2}, {}, Dense()).status();
+  EXPECT_THAT(std::string(bad.message()),
+              ::testing::HasSubstr(absl::StrCat("source_points[2] = ", n)));
 }
 
 TEST(MatchDenseTest, StopsAtTheDeadline) {
