@@ -728,6 +728,8 @@ int Match(const GlobalArgs& g, const MatchArgs& a) {
     if (a.extra_target_features >= 0) request.set_extra_target_features(a.extra_target_features);
     request.set_alternative_margin(a.alternative_margin);
     if (a.max_alternatives >= 0) request.set_max_alternatives(a.max_alternatives);
+    if (a.sparse_proxy_above >= 0) request.set_sparse_proxy_above_vertices(a.sparse_proxy_above);
+    if (a.sparse_proxy_vertices >= 0) request.set_sparse_proxy_vertices(a.sparse_proxy_vertices);
     request.set_dense(!a.dense.empty() || !a.html.empty() || !a.picture.empty());
     absl::StatusOr<ShapeMatch> match = client.MatchShapes(request);
     if (!match.ok()) return match.status();

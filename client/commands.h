@@ -64,6 +64,8 @@ struct MatchArgs {
   int extra_target_features = -1;          // -1: unset (core's default)
   double alternative_margin = 0;           // 0: core's default
   int max_alternatives = -1;               // -1: unset
+  int sparse_proxy_above = -1;             // -1: unset (the server's 60000; 0: never)
+  int sparse_proxy_vertices = -1;          // -1: unset (the server's 25000)
   std::string dense;  // optional: the dense map as .npy / .csv (columns target, confidence)
   std::string html;   // optional: the viewer page (matches numbered, dense map as colours)
   std::string picture;  // optional: both meshes in one PLY, coloured by the dense map

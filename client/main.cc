@@ -207,6 +207,11 @@ int main(int argc, char** argv) {
   match->add_option("--alternative-margin", ma.alternative_margin,
                     "relative score margin of the alternatives (0: default)");
   match->add_option("--max-alternatives", ma.max_alternatives, "at most this many (default: core's)");
+  match->add_option("--sparse-proxy-above", ma.sparse_proxy_above,
+                    "match the sparse stage of a mesh with more vertices on a proxy (default "
+                    "60000; 0: never)");
+  match->add_option("--sparse-proxy-vertices", ma.sparse_proxy_vertices,
+                    "the sparse stage's proxy size (default 25000)");
   match->add_option("--dense", ma.dense,
                     "also the dense map, written as .npy or .csv (columns target, confidence)");
   match->add_option("--html", ma.html,

@@ -28,6 +28,10 @@
 namespace fuzzygeo::server {
 namespace {
 
+// The smallest sparse proxy a request may ask for: below it a proxy cell spans several of the
+// extremities' features on a SHREC'07-like shape.
+constexpr int kMinSparseProxyVertices = 1000;
+
 // Forwards to the cached pipeline and counts, per lookup, whether it was answered from the
 // cache (a hit) or computed (a miss), for the response's cache_hits / cache_misses.
 class CountingData final : public DerivedData {
@@ -159,6 +163,34 @@ absl::StatusOr<SparseMatchOptions> MatchOptions(const v1::MatchShapesRequest& r,
   return o;
 }
 
+// The sparse stage's proxy options over core's defaults, naming the field of a bad value.
+absl::StatusOr<SparseProxyOptions> ProxyOptions(const v1::MatchShapesRequest& r) {
+  SparseProxyOptions o;
+  if (r.has_sparse_proxy_above_vertices()) {
+    if (r.sparse_proxy_above_vertices() < 0) {
+      return absl::InvalidArgumentError(absl::StrCat("sparse_proxy_above_vertices = ",
+                                                     r.sparse_proxy_above_vertices(),
+                                                     " must be >= 0 (0: never)"));
+    }
+    o.min_vertices = r.sparse_proxy_above_vertices();
+  }
+  if (r.has_sparse_proxy_vertices()) {
+    if (r.sparse_proxy_vertices() < kMinSparseProxyVertices) {
+      return absl::InvalidArgumentError(absl::StrCat("sparse_proxy_vertices = ",
+                                                     r.sparse_proxy_vertices(), " must be >= ",
+                                                     kMinSparseProxyVertices));
+    }
+    o.proxy_vertices = r.sparse_proxy_vertices();
+  }
+  if (o.min_vertices != 0 && o.proxy_vertices >= o.min_vertices) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("sparse_proxy_vertices = ", o.proxy_vertices,
+                     " must be below sparse_proxy_above_vertices = ", o.min_vertices,
+                     " (a proxy is smaller than its mesh)"));
+  }
+  return o;
+}
+
 }  // namespace
 
 absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
@@ -185,7 +217,9 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
   // Each mesh in full, and as the sparse stage sees it: itself, or above min_vertices its proxy.
   std::shared_ptr<const MeshData> fulls[2];
   std::shared_ptr<const SparseProxyMesh> proxies[2];
-  const SparseProxyOptions proxy_options;
+  absl::StatusOr<SparseProxyOptions> proxy_options_or = ProxyOptions(request);
+  if (!proxy_options_or.ok()) return proxy_options_or.status();
+  const SparseProxyOptions& proxy_options = *proxy_options_or;
   double proxy_seconds[2] = {0, 0};
   const std::string* ids[2] = {&request.source_mesh_id(), &request.target_mesh_id()};
   const char* sides[2] = {"source", "target"};
@@ -193,7 +227,8 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
     absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(*ids[side], side_stop);
     if (!mesh.ok()) return mesh.status();
     fulls[side] = *mesh;
-    if ((*mesh)->num_vertices() <= proxy_options.min_vertices) {
+    if (proxy_options.min_vertices == 0 ||
+        (*mesh)->num_vertices() <= proxy_options.min_vertices) {
       absl::StatusOr<std::shared_ptr<const SparseProxyMesh>> itself =
           MakeSparseProxy(*mesh, proxy_options, side_stop);
       if (!itself.ok()) return itself.status();

@@ -8,7 +8,7 @@
 namespace fuzzygeo {
 
 std::string SparseProxyOptions::CacheKey() const {
-  return absl::StrCat("sparse_proxy:", min_vertices, ",", proxy_vertices);
+  return absl::StrCat("sparse_proxy:", proxy_vertices);  // min_vertices only picks the meshes
 }
 
 size_t SparseProxyMesh::MemoryBytes() const {

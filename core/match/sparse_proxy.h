@@ -30,7 +30,7 @@ struct SparseProxyOptions {
   // the 100k pair matched in full).
   int min_vertices = 60000;
   int proxy_vertices = 25000;  // SHREC'07's size, where the sparse defaults were tuned
-  std::string CacheKey() const;
+  std::string CacheKey() const;  // of the proxy, which depends on proxy_vertices only
 };
 
 // A mesh as the sparse stage sees it: `data` is the full mesh itself (to_full empty), or its

@@ -216,6 +216,11 @@ def test_match_two_stars_without_landmarks(client):
     again = client.match(a, b)
     assert again.dense is None
     np.testing.assert_array_equal(again.target, m.target)
+    # The sparse proxy's options reach the server, which names a bad one.
+    with pytest.raises(fuzzygeo.InvalidArgument, match="sparse_proxy_vertices = 10 must be >= 1000"):
+        client.match(a, b, sparse_proxy_vertices=10)
+    never = client.match(a, b, sparse_proxy_above_vertices=0)  # small meshes: the same answer
+    np.testing.assert_array_equal(never.target, m.target)
 
 
 def test_a_400k_vertex_mesh_through_a_default_limit_client(server):

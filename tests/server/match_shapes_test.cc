@@ -174,6 +174,52 @@ TEST(MatchShapesServerTest, TheCliRecoversARigidlyMovedReindexedStar) {
   EXPECT_GE(carried, 0.99 * unmarked);
 }
 
+// The sparse proxy on request (--sparse-proxy-above / --sparse-proxy-vertices, proto
+// sparse_proxy_*): the star matched on proxies of a quarter of its vertices, the matches lifted
+// back to full vertices each within a proxy cell of the exact image; bad sizes are refused
+// before anything is computed, naming the field.
+TEST(MatchShapesServerTest, TheSparseStageRunsOnAProxyOnRequest) {
+  const StarShape star = MakeTestStar();
+  std::vector<VertexId> perm;
+  const Mesh moved = MovedAndReindexed(star.mesh, &perm);
+  const std::string a = WriteMesh(star.mesh, "star.off");
+  const std::string b = WriteMesh(moved, "moved.off");
+  const int n = star.mesh.num_vertices();
+  const std::string above = std::to_string(n / 2), proxy = std::to_string(std::max(1000, n / 4));
+  ASSERT_LT(std::max(1000, n / 4), n / 2) << "the star is too small for this test";
+  ServerProcess server({"--store", MakeTempDir("store")});
+  ASSERT_TRUE(server.ok()) << server.log_path();
+  const CommandResult r = RunCli({"--server", server.address(), "--json", "match", a, b,
+                                  "--sparse-proxy-above", above, "--sparse-proxy-vertices", proxy});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_GT(j["timings"]["proxy"].get<double>(), 0.0) << r.out;
+  ASSERT_EQ(j["matches"].size(), 6u) << r.out;
+  for (const auto& m : j["matches"]) {
+    const int s = m["source"], t = m["target"];
+    ASSERT_GE(t, 0);
+    ASSERT_LT(t, moved.num_vertices());
+    EXPECT_LT((moved.vertices.row(t) - moved.vertices.row(perm[s])).norm(), 0.25)
+        << "source " << s << " -> " << t << ", exactly " << perm[s];
+  }
+  // Unchanged by default: this star is far below 60000 vertices, matched in full.
+  const CommandResult full = RunCli({"--server", server.address(), "--json", "match", a, b});
+  ASSERT_EQ(full.exit_code, 0) << full.err;
+  EXPECT_EQ(nlohmann::json::parse(full.out)["timings"]["proxy"].get<double>(), 0.0);
+
+  const CommandResult bad = RunCli({"--server", server.address(), "match", a, b,
+                                    "--sparse-proxy-above", "3000", "--sparse-proxy-vertices",
+                                    "5000"});
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_THAT(bad.err, HasSubstr("INVALID_ARGUMENT"));
+  EXPECT_THAT(bad.err,
+              HasSubstr("sparse_proxy_vertices = 5000 must be below sparse_proxy_above_vertices = "
+                        "3000"));
+  const CommandResult tiny = RunCli({"--server", server.address(), "match", a, b,
+                                     "--sparse-proxy-vertices", "10"});
+  EXPECT_THAT(tiny.err, HasSubstr("sparse_proxy_vertices = 10 must be >= 1000"));
+}
+
 TEST(MatchShapesServerTest, TooFewFeaturesIsAFailedPreconditionWithTheCount) {
   const std::string a = WriteMesh(MakeEllipsoid(3, 3.0, 1.0, 0.8), "ellipsoid.off");
   ServerProcess server({"--store", MakeTempDir("store")});

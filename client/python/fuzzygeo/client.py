@@ -549,7 +549,9 @@ class Client:
 
     def match(self, source: MeshArg, target: MeshArg, *, dense: bool = False,
               alternative_margin: Optional[float] = None,
-              max_alternatives: Optional[int] = None) -> Match:
+              max_alternatives: Optional[int] = None,
+              sparse_proxy_above_vertices: Optional[int] = None,
+              sparse_proxy_vertices: Optional[int] = None) -> Match:
         """Automatic correspondence of two meshes, no landmarks (the MatchShapes RPC).
 
         Returns a :class:`Match`: ``source``/``target`` (m,) int32 vertex ids of the matched
@@ -557,14 +559,20 @@ class Client:
         ``alternatives`` (the maps the scorer cannot tell from the best within
         ``alternative_margin``, e.g. the other side of a symmetric shape; at most
         ``max_alternatives``, default 16), and with ``dense`` the (#V_source,) int32 target
-        vertex of every source vertex (``dense_confidence`` alongside). Options left unset are
-        the server's (core's cross-validated) defaults.
+        vertex of every source vertex (``dense_confidence`` alongside). A mesh with more than
+        ``sparse_proxy_above_vertices`` vertices (server default 60000; 0: never) is matched on
+        a proxy of ``sparse_proxy_vertices`` (default 25000), its ids lifted back. Options
+        left unset are the server's (core's cross-validated) defaults.
         """
         src, dst = self._mesh_id(source), self._mesh_id(target)
         request = pb.MatchShapesRequest(source_mesh_id=src, target_mesh_id=dst, dense=dense,
                                         alternative_margin=alternative_margin or 0.0)
         if max_alternatives is not None:
             request.max_alternatives = max_alternatives
+        if sparse_proxy_above_vertices is not None:
+            request.sparse_proxy_above_vertices = sparse_proxy_above_vertices
+        if sparse_proxy_vertices is not None:
+            request.sparse_proxy_vertices = sparse_proxy_vertices
         first, arrays = self._stream(self._stub.MatchShapes, request, src)
 
         def one(c, alternatives=()) -> Match:
