@@ -49,6 +49,34 @@ void RecordFactorisation(double flops, double seconds) {
                            std::memory_order_relaxed);
 }
 
+// The numeric factorisation's stop checks. CHOLMOD's supernodal factorisation has no hook of
+// its own, but it factors each supernode's diagonal block with LAPACK's dpotrf, and with
+// quick_return_if_not_posdef it returns at once when dpotrf reports a failure. So this file
+// defines dpotrf_ (the executable's definition comes before liblapack's for libcholmod's
+// calls): on a thread inside CholmodCholesky::Init it checks the stop (at the first
+// supernode, then after every kSupernodeWorkPerCheck of work) and, when it fires, reports
+// "not positive definite" without touching the block; otherwise, and on every other thread,
+// it calls liblapack's dpotrf unchanged, so the factor is bit for bit what it was. Init tells
+// the stop from a real failure by the status recorded here.
+struct NumericStop {
+  const StopCondition* stop = nullptr;
+  absl::Status status;  // the first check that failed
+  double work = 0;      // since the last check
+  int checks = 0;
+};
+// A supernode of c columns and r rows costs about c r^2 flops (its columns' counts squared, as
+// the factorisation's flop count sums them): a check every 4M, ~1.3 ms at this machine's
+// 0.34 ns per flop, counted rather than timed so that the checks fall at the same supernodes
+// in every run.
+constexpr double kSupernodeWorkPerCheck = 4e6;
+thread_local NumericStop* t_numeric_stop = nullptr;
+
+using PotrfFn = void (*)(const char*, const int*, double*, const int*, int*);
+PotrfFn LapackPotrf() {
+  static const PotrfFn fn = reinterpret_cast<PotrfFn>(dlsym(RTLD_NEXT, "dpotrf_"));
+  return fn;
+}
+
 class EigenLdltCholesky final : public SparseCholesky {
  public:
   explicit EigenLdltCholesky(int rows) : SparseCholesky(rows) {}
@@ -136,7 +164,9 @@ class CholmodCholesky final : public SparseCholesky {
     if (absl::Status s = stop.Check(); !s.ok()) {
       return StoppedIn("the sparse Cholesky factorisation, after its analysis", s);
     }
-    // Not started when the request would stop before it could end (nothing inside it checks).
+    // Not started when the request would stop before it could end. Inside, only a supernodal
+    // factorisation checks (every few million flops, NumericStop); a simplicial one, the
+    // choice for small matrices, does not.
     const double flops = Flops(*factor_);
     const auto start = StopCondition::Clock::now();
     const double estimate = flops * g_seconds_per_flop.load(std::memory_order_relaxed);
@@ -150,7 +180,17 @@ class CholmodCholesky final : public SparseCholesky {
                        s);
     }
     cholmod_sparse a = View(lower);
+    NumericStop numeric;
+    numeric.stop = &stop;
+    if (stop.active()) t_numeric_stop = &numeric;
     cholmod_factorize(&a, factor_, &common_);
+    t_numeric_stop = nullptr;
+    if (!numeric.status.ok()) {
+      return StoppedIn(absl::StrCat("the sparse Cholesky factorisation, in its numeric phase "
+                                    "(supernode check ",
+                                    numeric.checks, ")"),
+                       numeric.status);
+    }
     RecordFactorisation(
         flops, std::chrono::duration<double>(StopCondition::Clock::now() - start).count());
     if (common_.status == CHOLMOD_NOT_POSDEF || factor_->minor < factor_->n) {
@@ -184,7 +224,8 @@ class CholmodCholesky final : public SparseCholesky {
   static void Configure(cholmod_common* common) {
     common->final_asis = 1;
     common->supernodal = CHOLMOD_AUTO;
-    common->quick_return_if_not_posdef = 1;
+    common->quick_return_if_not_posdef = 1;  // also how a stop leaves the numeric phase
+    common->print = 0;  // errors come back as statuses; CHOLMOD would print them to stdout
   }
 
   // A non-owning CHOLMOD view of the lower triangle of a compressed column matrix.
@@ -256,6 +297,27 @@ class CholmodCholesky final : public SparseCholesky {
 };
 
 }  // namespace
+}  // namespace fuzzygeo
+
+// LAPACK's Cholesky factorisation of a dense block, as CHOLMOD declares it (32-bit integers).
+extern "C" void dpotrf_(const char* uplo, const int* n, double* a, const int* lda, int* info) {
+  using fuzzygeo::t_numeric_stop;
+  if (fuzzygeo::NumericStop* f = t_numeric_stop; f != nullptr && f->status.ok()) {
+    f->work += static_cast<double>(*n) * (*lda) * (*lda);
+    if (f->checks == 0 || f->work >= fuzzygeo::kSupernodeWorkPerCheck) {
+      ++f->checks;
+      f->work = 0;
+      if (absl::Status s = f->stop->Check(); !s.ok()) {
+        f->status = std::move(s);
+        *info = 1;
+        return;
+      }
+    }
+  }
+  fuzzygeo::LapackPotrf()(uplo, n, a, lda, info);
+}
+
+namespace fuzzygeo {
 
 absl::StatusOr<CholeskyBackend> ParseCholeskyBackend(absl::string_view name) {
   const std::string n = absl::AsciiStrToLower(name);

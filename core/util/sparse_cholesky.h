@@ -29,9 +29,11 @@ class SparseCholesky {
 
   // Factors the symmetric matrix A (both triangles stored). FailedPrecondition when A is not
   // numerically positive definite. `stop` is checked between the symbolic analysis and the
-  // numeric factorisation (CHOLMOD); neither can be interrupted inside, so CHOLMOD's numeric
-  // phase is first estimated from its flop count and this process's measured rate, and not
-  // started when `stop` would stop before it ends (StopCondition::CheckAhead).
+  // numeric factorisation (CHOLMOD). CHOLMOD's numeric phase is first estimated from its flop
+  // count and this process's measured rate, and not started when `stop` would stop before it
+  // ends (StopCondition::CheckAhead); a supernodal one (CHOLMOD's choice for large matrices)
+  // then checks `stop` at its supernodes, every few million flops. The analysis, Eigen's
+  // factorisation and CHOLMOD's simplicial one cannot be interrupted.
   static absl::StatusOr<std::unique_ptr<const SparseCholesky>> Factor(
       const Eigen::SparseMatrix<double>& A, CholeskyBackend backend,
       const StopCondition& stop = {});

@@ -141,11 +141,20 @@ TEST_F(CancellationTest, SpectrumChecksEveryLanczosStep) {
   ExpectStopsAtEveryCheck(
       [&](const StopCondition& s) { return LaplaceBeltramiSpectrum::Compute(mesh(), o, s).status(); },
       plain->stats().operator_applications);
-  CountingStop in_lanczos(10);  // past the factorisation, inside Spectra
-  EXPECT_THAT(std::string(LaplaceBeltramiSpectrum::Compute(mesh(), o, in_lanczos.stop())
-                              .status()
-                              .message()),
-              HasSubstr("Lanczos"));
+  // The checks come in order: the set-up, the factorisation's (its supernodes too), then
+  // Spectra's; the first that stops inside Lanczos follows one inside the factorisation.
+  bool factorisation = false, lanczos = false;
+  for (int64_t k = 0; k < never.checks() && !lanczos; ++k) {
+    CountingStop firing(k);
+    const std::string m(
+        LaplaceBeltramiSpectrum::Compute(mesh(), o, firing.stop()).status().message());
+    factorisation |= m.find("in its numeric phase (supernode check") != std::string::npos;
+    lanczos = m.find("Lanczos") != std::string::npos;
+    if (lanczos) {
+      EXPECT_TRUE(factorisation) << "no stop inside the numeric factorisation";
+    }
+  }
+  EXPECT_TRUE(lanczos);
 }
 
 // MatchShapes' dense stage, per mesh: the proxy (farthest-point samples of the 10242-vertex

@@ -193,5 +193,46 @@ TEST(SparseCholeskyTest, TheNumericPhaseIsNotStartedWhenTheStopWouldComeFirst) {
   EXPECT_EQ(asked.size(), 1u) << "the first refusal ends both";
 }
 
+// A supernodal factorisation (a 40,000-vertex grid: CHOLMOD's choice at this size) checks
+// its stop inside the numeric phase: a stop that fires at its first check there stops it with
+// the stage named, and one that never fires leaves the factor as it was, to the bit.
+TEST(SparseCholeskyTest, TheSupernodalNumericPhaseStopsAtItsSupernodes) {
+  auto data = PrepareMesh(MakeGrid(200, 200, 1.0, 1.0));
+  ASSERT_TRUE(data.ok());
+  const Eigen::SparseMatrix<double> L = CotanLaplacian((*data)->mesh, (*data)->topology);
+  Eigen::SparseMatrix<double> a(L.rows(), L.cols());
+  a.setIdentity();
+  a = a * 1e-4 + L;
+  // Fires at the first check inside the numeric phase (before it come the checks before and
+  // after the analysis and the look ahead's).
+  int checks = 0;
+  StopCondition stop;
+  stop.set_checkpoint([&]() -> absl::Status {
+    return ++checks > 3 ? absl::CancelledError("test stop") : absl::OkStatus();
+  });
+  auto stopped = SparseCholesky::Factor(a, CholeskyBackend::kCholmod, stop);
+  EXPECT_EQ(stopped.status().code(), absl::StatusCode::kCancelled) << stopped.status();
+  EXPECT_THAT(std::string(stopped.status().message()),
+              HasSubstr("test stop (stopped in the sparse Cholesky factorisation, in its numeric "
+                        "phase (supernode check 1))"));
+  EXPECT_EQ(checks, 4);
+
+  int passed = 0;
+  StopCondition counting;
+  counting.set_checkpoint([&] {
+    ++passed;
+    return absl::OkStatus();
+  });
+  auto checked = SparseCholesky::Factor(a, CholeskyBackend::kCholmod, counting);
+  auto plain = SparseCholesky::Factor(a, CholeskyBackend::kCholmod);
+  ASSERT_TRUE(checked.ok()) << checked.status();
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  EXPECT_GT(passed, 3) << "no check inside the numeric phase";
+  const Eigen::MatrixXd b = KnownSolution(static_cast<int>(a.rows()), 2, 11);
+  EXPECT_EQ((*checked)->Solve(b), (*plain)->Solve(b));
+  // The factorisation after a stop is not disturbed (the stop belongs to its thread's call).
+  ExpectSolves(**plain, a, 1, 12);
+}
+
 }  // namespace
 }  // namespace fuzzygeo
