@@ -355,9 +355,10 @@ void PrintUninterruptibleStretches(const Options& o) {
     if (!spectrum.ok()) return;
     add(absl::StrCat("Laplace-Beltrami spectrum, k = 20, ", when), s2, spectrum_checks, e2);
   }
-  // Its two factorisations again, alone: L - shift M by CHOLMOD (no check inside its analysis
-  // or its numeric phase), and the count check's LDL^T of L - mu M (checked every few
-  // million multiply-adds), mu between lambda_19 and lambda_20 as in the spectrum.
+  // Its two factorisations again, alone: L - shift M by CHOLMOD (no check inside its analysis;
+  // its supernodal numeric phase checked at supernodes), and the count check's LDL^T of
+  // L - mu M (checked every few million multiply-adds), mu between lambda_19 and lambda_20 as
+  // in the spectrum.
   {
     const MeshData& d = **data;
     const Eigen::SparseMatrix<double> L = CotanLaplacian(d.mesh, d.topology);

@@ -185,6 +185,7 @@ absl::StatusOr<SparseProxyOptions> ProxyOptions(const v1::MatchShapesRequest& r)
   if (o.min_vertices != 0 && o.proxy_vertices >= o.min_vertices) {
     return absl::InvalidArgumentError(
         absl::StrCat("sparse_proxy_vertices = ", o.proxy_vertices,
+                     r.has_sparse_proxy_vertices() ? "" : " (the default)",
                      " must be below sparse_proxy_above_vertices = ", o.min_vertices,
                      " (a proxy is smaller than its mesh)"));
   }

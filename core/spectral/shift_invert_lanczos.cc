@@ -4,6 +4,7 @@
 #include "core/spectral/shift_invert_lanczos.h"
 
 #include <Spectra/SymEigsShiftSolver.h>
+#include <time.h>
 
 #include <algorithm>
 #include <atomic>
@@ -21,6 +22,14 @@ namespace {
 // where a restart at 100k vertices, ncv = 42, takes ~0.19 s).
 constexpr double kTimedRestartUnits = 5e7;
 std::atomic<double> g_restart_seconds_per_unit{0};
+
+// This thread's CPU time.
+StopCondition::Clock::duration ThreadCpuTime() {
+  timespec t{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return std::chrono::duration_cast<StopCondition::Clock::duration>(
+      std::chrono::seconds(t.tv_sec) + std::chrono::nanoseconds(t.tv_nsec));
+}
 
 // Thrown by the operator when the stop condition fires: Spectra has no other way out of
 // compute(). Caught in ShiftInvertLanczos, so it never crosses the library boundary.
@@ -52,7 +61,10 @@ class ShiftInvertOperator {
   }
   // Records this run's longest unchecked stretch for the next runs' estimate.
   void RecordRestarts() const {
-    if (restart_units_ < kTimedRestartUnits || applications_ < 2) return;
+    if (!stop_.active() || restart_units_ < kTimedRestartUnits || applications_ < 2 ||
+        measured_unchecked_ <= StopCondition::Clock::duration::zero()) {
+      return;  // not measured (nothing is timed without a stop to serve)
+    }
     const double measured =
         std::chrono::duration<double>(measured_unchecked_).count() / restart_units_;
     const double old = g_restart_seconds_per_unit.load(std::memory_order_relaxed);
@@ -70,15 +82,16 @@ class ShiftInvertOperator {
   // (one orthogonalisation), but a restart rotates the whole basis, V Q (~0.19 s at 100k
   // vertices). So the check looks ahead by the longest such stretch seen so far in this run,
   // or estimated from earlier runs (StopCondition::CheckAhead): a deadline that would pass
-  // inside it stops the run now, not
-  // after it. At worst that is one restart earlier than needed, and only with less than a
-  // restart's time left, less than what still follows the last application anyway (the Ritz
-  // vectors, a product of the same kind, and the eigenvalue count check).
+  // inside it stops the run now, not after it. At worst that is one restart earlier than
+  // needed, and only with less than a restart's time left, less than what still follows the
+  // last application anyway (the Ritz vectors, a product of the same kind, and the eigenvalue
+  // count check).
   void perform_op(const double* x_in, double* y_out) const {
     if (stop_.active()) {
       const StopCondition::Clock::time_point now = StopCondition::Clock::now();
+      const StopCondition::Clock::duration cpu = ThreadCpuTime();
       if (applications_ > 0) {
-        measured_unchecked_ = std::max(measured_unchecked_, now - returned_);
+        measured_unchecked_ = std::max(measured_unchecked_, cpu - returned_cpu_);
         longest_unchecked_ = std::max(longest_unchecked_, measured_unchecked_);
       }
       if (absl::Status s = stop_.CheckAhead(now + longest_unchecked_); !s.ok()) {
@@ -96,7 +109,7 @@ class ShiftInvertOperator {
     factor_.Solve(b_, &solution_);
     y = sqrt_mass_.cwiseProduct(solution_.col(0));
     if (deflate_ != nullptr) y -= *deflate_ * (deflate_->transpose() * y);
-    if (stop_.active()) returned_ = StopCondition::Clock::now();
+    if (stop_.active()) returned_cpu_ = ThreadCpuTime();
   }
 
  private:
@@ -105,9 +118,11 @@ class ShiftInvertOperator {
   const Eigen::MatrixXd* deflate_;
   const StopCondition& stop_;
   mutable int applications_ = 0;
-  // When the last application returned; Spectra's longest stretch between two in this run;
-  // and the look-ahead, that or the estimate from earlier runs.
-  mutable StopCondition::Clock::time_point returned_{};
+  // The thread's CPU time when the last application returned; Spectra's longest stretch
+  // between two in this run, in CPU time (time spent waiting for a core, e.g. at a low
+  // priority, is not Spectra's work); and the look-ahead, that or the estimate from earlier
+  // runs.
+  mutable StopCondition::Clock::duration returned_cpu_{};
   mutable StopCondition::Clock::duration measured_unchecked_{};
   mutable StopCondition::Clock::duration longest_unchecked_{};
   double shift_;

@@ -2,10 +2,13 @@
 
 #include <cholmod.h>
 #include <dlfcn.h>
+#include <time.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <mutex>
 
@@ -34,19 +37,27 @@ void PinBlasToOneThread() {
 // The numeric factorisation's cost per flop, to estimate a factorisation before it starts
 // (StopCondition::CheckAhead). Flops are LL' flops, the sum over L's columns of their count
 // squared (as CHOLMOD's analysis counts them); the cost is an exponential average over this
-// process's factorisations large enough to time well. Until one is measured it is
+// process's factorisations large enough to time well, in the thread's CPU time (a thread
+// that waits for a core, e.g. at a low priority, would otherwise make the next estimate
+// long), each sample moving it by at most a quarter. Until one is measured it is
 // kAssumedSecondsPerFlop, below what this machine measures (about 0.34 ns at 100k vertices),
 // so that a first estimate errs short: towards starting work, never refusing it wrongly.
 constexpr double kAssumedSecondsPerFlop = 0.2e-9;
 constexpr double kTimedFlops = 1e8;  // ~30 ms: smaller factorisations are not timed
 std::atomic<double> g_seconds_per_flop{kAssumedSecondsPerFlop};
 
-void RecordFactorisation(double flops, double seconds) {
-  if (flops < kTimedFlops) return;
-  const double measured = seconds / flops;
+void RecordFactorisation(double flops, double cpu_seconds) {
+  if (flops < kTimedFlops || cpu_seconds <= 0) return;
+  const double measured = cpu_seconds / flops;
   const double old = g_seconds_per_flop.load(std::memory_order_relaxed);
   g_seconds_per_flop.store(old == kAssumedSecondsPerFlop ? measured : 0.75 * old + 0.25 * measured,
                            std::memory_order_relaxed);
+}
+
+double ThreadCpuSeconds() {
+  timespec t{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
 // The numeric factorisation's stop checks. CHOLMOD's supernodal factorisation has no hook of
@@ -65,15 +76,38 @@ struct NumericStop {
   int checks = 0;
 };
 // A supernode of c columns and r rows costs about c r^2 flops (its columns' counts squared, as
-// the factorisation's flop count sums them): a check every 4M, ~1.3 ms at this machine's
-// 0.34 ns per flop, counted rather than timed so that the checks fall at the same supernodes
-// in every run.
+// the factorisation's flop count sums them): a check every 4M of that measure, counted rather
+// than timed so that the checks fall at the same supernodes in every run (at 100k vertices:
+// 127 checks over the ~0.47 s numeric phase; the longest stretch without one, the analysis
+// included, 32 ms).
 constexpr double kSupernodeWorkPerCheck = 4e6;
 thread_local NumericStop* t_numeric_stop = nullptr;
 
+// Sets this thread's NumericStop for one factorisation and restores the previous one.
+class NumericStopScope {
+ public:
+  explicit NumericStopScope(NumericStop* stop) : previous_(t_numeric_stop) {
+    t_numeric_stop = stop;
+  }
+  ~NumericStopScope() { t_numeric_stop = previous_; }
+  NumericStopScope(const NumericStopScope&) = delete;
+  NumericStopScope& operator=(const NumericStopScope&) = delete;
+
+ private:
+  NumericStop* previous_;
+};
+
 using PotrfFn = void (*)(const char*, const int*, double*, const int*, int*);
 PotrfFn LapackPotrf() {
-  static const PotrfFn fn = reinterpret_cast<PotrfFn>(dlsym(RTLD_NEXT, "dpotrf_"));
+  static const PotrfFn fn = [] {
+    auto f = reinterpret_cast<PotrfFn>(dlsym(RTLD_NEXT, "dpotrf_"));
+    if (f == nullptr) {  // no LAPACK after us: libcholmod could not have been loaded
+      std::fprintf(stderr, "fuzzygeo: LAPACK's dpotrf_ not found after our own (dlsym: %s)\n",
+                   dlerror());
+      std::abort();
+    }
+    return f;
+  }();
   return fn;
 }
 
@@ -182,17 +216,19 @@ class CholmodCholesky final : public SparseCholesky {
     cholmod_sparse a = View(lower);
     NumericStop numeric;
     numeric.stop = &stop;
-    if (stop.active()) t_numeric_stop = &numeric;
-    cholmod_factorize(&a, factor_, &common_);
-    t_numeric_stop = nullptr;
+    const double cpu_start = ThreadCpuSeconds();
+    {
+      NumericStopScope scope(stop.active() ? &numeric : nullptr);
+      cholmod_factorize(&a, factor_, &common_);
+    }
+    const double cpu_seconds = ThreadCpuSeconds() - cpu_start;
     if (!numeric.status.ok()) {
       return StoppedIn(absl::StrCat("the sparse Cholesky factorisation, in its numeric phase "
                                     "(supernode check ",
                                     numeric.checks, ")"),
                        numeric.status);
     }
-    RecordFactorisation(
-        flops, std::chrono::duration<double>(StopCondition::Clock::now() - start).count());
+    RecordFactorisation(flops, cpu_seconds);
     if (common_.status == CHOLMOD_NOT_POSDEF || factor_->minor < factor_->n) {
       return absl::FailedPreconditionError(absl::StrCat(
           "CHOLMOD factorisation failed: the matrix is not positive definite (column ",
@@ -300,14 +336,22 @@ class CholmodCholesky final : public SparseCholesky {
 }  // namespace fuzzygeo
 
 // LAPACK's Cholesky factorisation of a dense block, as CHOLMOD declares it (32-bit integers).
-extern "C" void dpotrf_(const char* uplo, const int* n, double* a, const int* lda, int* info) {
+// Nothing may unwind through CHOLMOD's C frames: a check that throws counts as a failure.
+extern "C" void dpotrf_(const char* uplo, const int* n, double* a, const int* lda,
+                        int* info) noexcept {
   using fuzzygeo::t_numeric_stop;
   if (fuzzygeo::NumericStop* f = t_numeric_stop; f != nullptr && f->status.ok()) {
     f->work += static_cast<double>(*n) * (*lda) * (*lda);
     if (f->checks == 0 || f->work >= fuzzygeo::kSupernodeWorkPerCheck) {
       ++f->checks;
       f->work = 0;
-      if (absl::Status s = f->stop->Check(); !s.ok()) {
+      absl::Status s;
+      try {
+        s = f->stop->Check();
+      } catch (...) {
+        s = absl::InternalError("a stop check threw inside the numeric factorisation");
+      }
+      if (!s.ok()) {
         f->status = std::move(s);
         *info = 1;
         return;

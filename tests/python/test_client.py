@@ -219,6 +219,9 @@ def test_match_two_stars_without_landmarks(client):
     # The sparse proxy's options reach the server, which names a bad one.
     with pytest.raises(fuzzygeo.InvalidArgument, match="sparse_proxy_vertices = 10 must be >= 1000"):
         client.match(a, b, sparse_proxy_vertices=10)
+    with pytest.raises(fuzzygeo.InvalidArgument,
+                       match="sparse_proxy_above_vertices = -1 must be >= 0"):
+        client.match(a, b, sparse_proxy_above_vertices=-1)
     never = client.match(a, b, sparse_proxy_above_vertices=0)  # small meshes: the same answer
     np.testing.assert_array_equal(never.target, m.target)
 

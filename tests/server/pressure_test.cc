@@ -219,7 +219,9 @@ TEST(PressureTest, WorkThatCouldNotEndBeforeTheDeadlineIsNotStarted) {
   ASSERT_TRUE(c.DetectFeatures(Features(Upload(c, HeavyMesh(6), "a"))).ok());  // the lesson
   const std::string fresh = Upload(c, HeavyMesh(7), "b");
   client::ClientOptions o;
-  o.timeout = std::chrono::milliseconds(60);
+  // Well under half the lesson's cost (~1 s here), and long enough for the refusal to be sent
+  // on a busy machine.
+  o.timeout = std::chrono::milliseconds(200);
   FuzzyGeoClient hurried(server.address(), o);
   absl::StatusOr<client::DetectedFeatures> refused = hurried.DetectFeatures(Features(fresh));
   EXPECT_EQ(refused.status().code(), absl::StatusCode::kDeadlineExceeded) << refused.status();

@@ -185,7 +185,7 @@ TEST(SparseCholeskyTest, TheNumericPhaseIsNotStartedWhenTheStopWouldComeFirst) {
   const Eigen::MatrixXd b = KnownSolution(static_cast<int>(a.rows()), 3, 7);
   EXPECT_EQ((*checked)->Solve(b), (*plain)->Solve(b));
 
-  // Two factorisations sharing an analysis each ask before their own numeric phase.
+  // Two factorisations sharing an analysis: the first one's refusal ends the call.
   asked.clear();
   auto shared = SparseCholesky::FactorSamePattern(a, SphereMatrix(2.0), CholeskyBackend::kCholmod,
                                                   refusing);

@@ -61,7 +61,7 @@ TEST(StopConditionTest, TheStoppedByCallbackIsAskedWithTheEstimatedEnd) {
 }
 
 // A condition derived by AlsoStoppedBy keeps looking ahead.
-TEST(StopConditionTest, AlsoStoppedByKeepsTheDeadlineAndTheCallback) {
+TEST(StopConditionTest, AlsoStoppedByKeepsTheDeadline) {
   std::atomic<bool> failed{false};
   StopCondition base;
   base.set_deadline(Clock::now() + hours(1));
