@@ -120,6 +120,47 @@ TEST(AbandonmentTest, UninterruptibleWorkIsNotStartedWhenEveryWaiterWouldGiveUpF
   EXPECT_EQ(cache.total_bytes(), 20);
 }
 
+// With two waiters, the look ahead asks for both: a request with an hour left and one with no
+// deadline; work expected to take two hours starts for the second and both get the value.
+TEST(AbandonmentTest, UninterruptibleWorkStartsWhenAnyWaiterCouldUseIt) {
+  DerivedCache cache(1000);
+  std::atomic<bool> looked{false};
+  absl::Status ahead = absl::UnknownError("not asked");
+  absl::StatusOr<std::shared_ptr<const Value>> owner_result;
+  std::thread owner([&] {
+    owner_result = cache.GetOrCompute<Value>(
+        "x", "m|k",
+        std::function<DerivedCache::Computed<Value>(Flight&)>(
+            [&](Flight& f) -> DerivedCache::Computed<Value> {
+              WaitFor([&] {  // until the second request waits too
+                for (const CacheKindStats& k : cache.Stats()) {
+                  if (k.kind == "x" && k.waits == 1) return true;
+                }
+                return false;
+              });
+              ahead = f.stop().CheckAhead(Clock::now() + std::chrono::hours(2));
+              looked = true;
+              if (!ahead.ok()) return ahead;
+              return Make(5, 10);
+            }),
+        Timeout(3600 * 1000));
+  });
+  WaitFor([&] {  // the first request's computation is in flight
+    for (const CacheKindStats& k : cache.Stats()) {
+      if (k.kind == "x" && k.misses == 1) return true;
+    }
+    return false;
+  });
+  const auto waiter_result = cache.GetOrCompute<Value>(
+      "x", "m|k", std::function<DerivedCache::Computed<Value>()>([] { return Make(-1, 10); }));
+  owner.join();
+  ASSERT_TRUE(looked.load());
+  EXPECT_TRUE(ahead.ok()) << ahead;
+  ASSERT_TRUE(owner_result.ok()) << owner_result.status();
+  ASSERT_TRUE(waiter_result.ok()) << waiter_result.status();
+  EXPECT_EQ((**waiter_result)[0], 5) << "the waiter got the shared computation's value";
+}
+
 TEST(AbandonmentTest, ANearlyDoneComputationFinishesAndIsCached) {
   DerivedCache cache(1000);
   std::atomic<int> checks{0};
