@@ -1,22 +1,16 @@
 #include "server/cached_pipeline.h"
 
 #include <spdlog/spdlog.h>
-#include <time.h>
 
 #include <chrono>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/mesh/mesh_hash.h"
+#include "core/util/thread_cpu_time.h"
 
 namespace fuzzygeo::server {
 namespace {
-
-double ThreadCpuSeconds() {
-  timespec t{};
-  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
 
 // A slot's work is nearly done when its kind's history says it ends within
 // kNearlyDoneSeconds.

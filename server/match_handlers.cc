@@ -228,8 +228,7 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
     absl::StatusOr<std::shared_ptr<const MeshData>> mesh = LoadMesh(*ids[side], side_stop);
     if (!mesh.ok()) return mesh.status();
     fulls[side] = *mesh;
-    if (proxy_options.min_vertices == 0 ||
-        (*mesh)->num_vertices() <= proxy_options.min_vertices) {
+    if (!proxy_options.UsesProxy((*mesh)->num_vertices())) {
       absl::StatusOr<std::shared_ptr<const SparseProxyMesh>> itself =
           MakeSparseProxy(*mesh, proxy_options, side_stop);
       if (!itself.ok()) return itself.status();

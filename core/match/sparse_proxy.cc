@@ -30,7 +30,7 @@ absl::StatusOr<std::shared_ptr<const SparseProxyMesh>> MakeSparseProxy(
   }
   auto out = std::make_shared<SparseProxyMesh>();
   out->data = full;
-  if (options.min_vertices == 0 || full->num_vertices() <= options.min_vertices) return out;
+  if (!options.UsesProxy(full->num_vertices())) return out;
   ProxyOptions po;
   po.method = ProxyMethod::kVoronoiDual;
   po.target_vertices = options.proxy_vertices;

@@ -31,6 +31,10 @@ struct SparseProxyOptions {
   int min_vertices = 60000;
   int proxy_vertices = 25000;  // SHREC'07's size, where the sparse defaults were tuned
   std::string CacheKey() const;  // of the proxy, which depends on proxy_vertices only
+  // Whether a mesh of this many vertices is matched on a proxy.
+  bool UsesProxy(int num_vertices) const {
+    return min_vertices > 0 && num_vertices > min_vertices;
+  }
 };
 
 // A mesh as the sparse stage sees it: `data` is the full mesh itself (to_full empty), or its

@@ -4,7 +4,6 @@
 #include "core/spectral/shift_invert_lanczos.h"
 
 #include <Spectra/SymEigsShiftSolver.h>
-#include <time.h>
 
 #include <algorithm>
 #include <atomic>
@@ -12,6 +11,7 @@
 #include <exception>
 
 #include "absl/strings/str_cat.h"
+#include "core/util/thread_cpu_time.h"
 
 namespace fuzzygeo {
 namespace {
@@ -23,12 +23,10 @@ namespace {
 constexpr double kTimedRestartUnits = 5e7;
 std::atomic<double> g_restart_seconds_per_unit{0};
 
-// This thread's CPU time.
+// This thread's CPU time, as a duration of the stop condition's clock.
 StopCondition::Clock::duration ThreadCpuTime() {
-  timespec t{};
-  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return std::chrono::duration_cast<StopCondition::Clock::duration>(
-      std::chrono::seconds(t.tv_sec) + std::chrono::nanoseconds(t.tv_nsec));
+      std::chrono::duration<double>(ThreadCpuSeconds()));
 }
 
 // Thrown by the operator when the stop condition fires: Spectra has no other way out of

@@ -2,7 +2,6 @@
 
 #include <cholmod.h>
 #include <dlfcn.h>
-#include <time.h>
 
 #include <algorithm>
 #include <atomic>
@@ -17,6 +16,7 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/util/thread_cpu_time.h"
 
 namespace fuzzygeo {
 namespace {
@@ -54,11 +54,6 @@ void RecordFactorisation(double flops, double cpu_seconds) {
                            std::memory_order_relaxed);
 }
 
-double ThreadCpuSeconds() {
-  timespec t{};
-  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
 
 // The numeric factorisation's stop checks. CHOLMOD's supernodal factorisation has no hook of
 // its own, but it factors each supernode's diagonal block with LAPACK's dpotrf, and with
