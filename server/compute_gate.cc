@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "absl/strings/str_format.h"
+#include "spdlog/spdlog.h"
 
 namespace fuzzygeo::server {
 namespace {
@@ -20,6 +21,8 @@ namespace {
 constexpr double kMeanWeight = 0.3;
 // How often a queued request checks its cancellation (its deadline wakes it exactly).
 constexpr std::chrono::milliseconds kQueuePoll(20);
+// How often the watcher tests whether a lowered holder's work was abandoned.
+constexpr std::chrono::milliseconds kAbandonedPoll(10);
 
 double SecondsBetween(ComputeGate::Clock::time_point a, ComputeGate::Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
@@ -58,6 +61,47 @@ bool ComputeGate::MayLowerHeavyPriority(int heavy_nice) {
   });
   probe.join();
   return restored;
+}
+
+ComputeGate::ComputeGate(int slots, int heavy_nice)
+    : slots_(slots < 1 ? 1 : slots), heavy_nice_(heavy_nice) {
+  if (heavy_nice_ > 0) watcher_ = std::thread([this] { WatchAbandoned(); });
+}
+
+ComputeGate::~ComputeGate() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  if (watcher_.joinable()) watcher_.join();
+}
+
+void ComputeGate::WatchAbandoned() {
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!stopping_) {
+    std::vector<std::shared_ptr<Lowered>> lowered;
+    for (const Holder& h : holders_) {
+      if (h.lowered != nullptr && !h.lowered->restored.load()) lowered.push_back(h.lowered);
+    }
+    if (lowered.empty()) {
+      cv_.wait(lock);  // a grant or the destructor wakes it
+      continue;
+    }
+    // The stop conditions call back into other locks (the cache's): tested without ours.
+    lock.unlock();
+    for (const std::shared_ptr<Lowered>& l : lowered) {
+      std::lock_guard<std::mutex> held(l->mu);  // the slot, and so the tid, stays meanwhile
+      if (l->released || !l->stop.LimitReached()) continue;
+      if (SetNice(l->thread, l->previous_nice)) {
+        l->restored.store(true);
+        restored_.fetch_add(1);
+        spdlog::debug("abandoned heavy work on thread {} gets its priority back", l->thread);
+      }
+    }
+    lock.lock();
+    cv_.wait_for(lock, kAbandonedPoll, [&] { return stopping_; });
+  }
 }
 
 ComputeGate::Slot& ComputeGate::Slot::operator=(Slot&& o) noexcept {
@@ -117,13 +161,16 @@ absl::StatusOr<ComputeGate::Slot> ComputeGate::Acquire(const StopCondition& wait
   if (absl::Status s = wait.Check(); !s.ok()) return s;  // no slot for work already stopped
   std::unique_lock<std::mutex> lock(mu_);
   auto grant = [&]() {
-    Holder holder{std::move(work), Clock::now(), false};
+    Holder holder{std::move(work), Clock::now(), false, nullptr};
     if (heavy_nice_ > 0) {
       const int tid = CurrentThreadId();
       int before = 0;
       if (GetNice(tid, &before) && before < heavy_nice_ && SetNice(tid, heavy_nice_)) {
-        holder.thread = tid;
-        holder.previous_nice = before;
+        holder.lowered = std::make_shared<Lowered>();
+        holder.lowered->stop = wait;
+        holder.lowered->thread = tid;
+        holder.lowered->previous_nice = before;
+        cv_.notify_all();  // the watcher
       }
     }
     holders_.push_back(std::move(holder));
@@ -171,6 +218,11 @@ absl::StatusOr<ComputeGate::Slot> ComputeGate::Acquire(const StopCondition& wait
 }
 
 void ComputeGate::Release(std::list<Holder>::iterator holder) {
+  // Not under mu_: the watcher holds a Lowered's mu while it tests the stop condition.
+  if (Lowered* l = holder->lowered.get(); l != nullptr) {
+    std::lock_guard<std::mutex> held(l->mu);
+    l->released = true;
+  }
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (holder->completed) {
@@ -181,8 +233,9 @@ void ComputeGate::Release(std::list<Holder>::iterator holder) {
     }
     // Only on the thread that took the slot (today every slot is released there): the tid of
     // a thread that has exited may belong to another thread by now.
-    if (holder->thread != 0 && holder->thread == CurrentThreadId()) {
-      (void)SetNice(holder->thread, holder->previous_nice);
+    if (const Lowered* l = holder->lowered.get();
+        l != nullptr && l->thread == CurrentThreadId()) {
+      (void)SetNice(l->thread, l->previous_nice);
     }
     holders_.erase(holder);
   }
@@ -197,6 +250,7 @@ ComputeGate::Stats ComputeGate::stats() const {
   s.queued = static_cast<int>(queue_.size());
   s.acquired = acquired_;
   s.refused = refused_;
+  s.restored = restored_.load();
   return s;
 }
 

@@ -20,16 +20,23 @@
 // RLIMIT_NICE of at least 20 (systemd LimitNICE=20, podman/docker --ulimit nice=20:20), so
 // MayLowerHeavyPriority() tries it once on a probe thread and the server turns the feature
 // off (and says so) where it would leave threads at the low priority.
+// Work nobody waits for any more gets its priority back: a watcher thread tests each
+// lowered holder's stop condition (the `wait` of Acquire) every kAbandonedPoll and restores
+// the holder's nice value once it fires, so the abandoned work reaches its next stop check,
+// and gives its slot back, at the cheap lane's priority instead of starved by it.
 #ifndef FUZZYGEO_SERVER_COMPUTE_GATE_H_
 #define FUZZYGEO_SERVER_COMPUTE_GATE_H_
 
 #include <chrono>
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <list>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
@@ -51,8 +58,10 @@ class ComputeGate {
   using Clock = std::chrono::steady_clock;
 
   // heavy_nice: the nice value of slot holders, 1..19; 0 leaves priorities alone.
-  explicit ComputeGate(int slots, int heavy_nice = 0)
-      : slots_(slots < 1 ? 1 : slots), heavy_nice_(heavy_nice) {}
+  explicit ComputeGate(int slots, int heavy_nice = 0);
+  ~ComputeGate();
+  ComputeGate(const ComputeGate&) = delete;
+  ComputeGate& operator=(const ComputeGate&) = delete;
 
   // Whether this process may give a thread a lower priority and take it back (raises the
   // soft RLIMIT_NICE to its hard limit first). Nothing changes for the calling thread.
@@ -96,17 +105,26 @@ class ComputeGate {
     int queued = 0;
     int64_t acquired = 0;
     int64_t refused = 0;  // refused at once as busy
+    int64_t restored = 0;  // abandoned holders given their priority back (--heavy-nice)
   };
   Stats stats() const;
   int slots() const { return slots_; }
 
  private:
+  // A holder whose priority was lowered, shared with the watcher thread.
+  struct Lowered {
+    std::mutex mu;
+    StopCondition stop;     // a copy of Acquire's `wait`
+    int thread = 0;         // the acquiring thread (Linux tid)
+    int previous_nice = 0;  // its nice value before
+    bool released = false;  // guarded by mu: the slot is gone (the tid may be reused)
+    std::atomic<bool> restored{false};  // the watcher gave the priority back
+  };
   struct Holder {
     Work work;
     Clock::time_point since;
     bool completed = false;
-    int thread = 0;         // the acquiring thread (Linux tid) when its priority was lowered
-    int previous_nice = 0;  // its nice value before
+    std::shared_ptr<Lowered> lowered;  // null unless its priority was lowered
   };
   struct Waiter {
     Work work;
@@ -116,6 +134,7 @@ class ComputeGate {
   // Seconds `work` is expected to take, or a negative number when its kind has no history.
   double ExpectedSecondsLocked(const Work& work) const;  // requires mu_
   double PredictedWaitLocked(Clock::time_point now) const;  // requires mu_
+  void WatchAbandoned();  // the watcher thread's loop (heavy_nice_ > 0)
 
   const int slots_;
   const int heavy_nice_;
@@ -126,6 +145,9 @@ class ComputeGate {
   std::map<std::string, double> mean_seconds_per_unit_;  // guarded by mu_
   int64_t acquired_ = 0;                      // guarded by mu_
   int64_t refused_ = 0;                       // guarded by mu_
+  bool stopping_ = false;                     // guarded by mu_
+  std::atomic<int64_t> restored_{0};
+  std::thread watcher_;  // started last, when heavy_nice_ > 0
 };
 
 }  // namespace fuzzygeo::server

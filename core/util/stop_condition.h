@@ -9,10 +9,11 @@
 // status of the first check that fails, its code unchanged (Cancelled or DeadlineExceeded)
 // and the stage named after the reason (StoppedIn). A check never changes what is computed:
 // with a condition that does not fire, every result is bit-identical to an unchecked run.
-// What cannot be interrupted (a sparse factorisation, one block of a dense product) is
-// bounded by the server's limits; the README lists those stages with their measured cost.
-// Where such a stage can estimate its duration (the factorisation: from its flop count), it
-// asks CheckAhead first and is not started when the condition would stop before it ends.
+// What cannot be interrupted (a sparse factorisation's symbolic analysis, a simplicial
+// factorisation, one block of a dense product) is bounded by the server's limits; the README
+// lists those stages with their measured cost. Where such a stage can estimate its duration
+// (a numeric factorisation: from its flop count), it asks CheckAhead first and is not started
+// when the condition would stop before it ends.
 #ifndef FUZZYGEO_CORE_UTIL_STOP_CONDITION_H_
 #define FUZZYGEO_CORE_UTIL_STOP_CONDITION_H_
 
@@ -96,21 +97,12 @@ class StopCondition {
     if (checkpoint_) {
       if (absl::Status s = checkpoint_(); !s.ok()) return s;
     }
-    if (cancel_flag_ != nullptr && cancel_flag_->load(std::memory_order_relaxed)) {
-      return absl::CancelledError(flag_what_.empty() ? "the request was cancelled" : flag_what_);
-    }
-    if (cancelled_ && cancelled_()) {
-      return absl::CancelledError(callback_what_.empty() ? "the request was cancelled"
-                                                         : callback_what_);
-    }
-    if (has_deadline_ && Clock::now() >= deadline_) {
-      return absl::DeadlineExceededError(
-          absl::StrCat(deadline_what_.empty() ? "the deadline" : deadline_what_,
-                       " passed before the computation finished"));
-    }
-    return absl::OkStatus();
+    return CheckLimits();
   }
   bool ShouldStop() const { return !Check().ok(); }
+  // From a thread other than the computing one: whether the flag, the callback or the
+  // deadline has stopped the work (the checkpoint, which may block, is not run).
+  bool LimitReached() const { return !CheckLimits().ok(); }
 
   // Before uninterruptible work expected to end at `finish`: Check(), then DeadlineExceeded
   // when the deadline falls before `finish`, or when the stopped-by callback says the
@@ -143,6 +135,22 @@ class StopCondition {
   }
 
  private:
+  absl::Status CheckLimits() const {
+    if (cancel_flag_ != nullptr && cancel_flag_->load(std::memory_order_relaxed)) {
+      return absl::CancelledError(flag_what_.empty() ? "the request was cancelled" : flag_what_);
+    }
+    if (cancelled_ && cancelled_()) {
+      return absl::CancelledError(callback_what_.empty() ? "the request was cancelled"
+                                                         : callback_what_);
+    }
+    if (has_deadline_ && Clock::now() >= deadline_) {
+      return absl::DeadlineExceededError(
+          absl::StrCat(deadline_what_.empty() ? "the deadline" : deadline_what_,
+                       " passed before the computation finished"));
+    }
+    return absl::OkStatus();
+  }
+
   Clock::time_point deadline_{};
   bool has_deadline_ = false;
   std::string deadline_what_;

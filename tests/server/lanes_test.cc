@@ -330,6 +330,51 @@ TEST(ComputeGateTest, ASlotHolderRunsAtTheHeavyPriorityUntilItReleases) {
   }).join();
 }
 
+TEST(ComputeGateTest, AbandonedWorkGetsItsPriorityBackBeforeItReleases) {
+  if (!ComputeGate::MayLowerHeavyPriority(7)) {
+    GTEST_SKIP() << "this process may not restore a thread's priority (needs CAP_SYS_NICE or "
+                    "RLIMIT_NICE 20)";
+  }
+  ComputeGate gate(2, 7);
+  std::atomic<bool> abandoned{false};
+  std::thread worker([&] {
+    const int before = ThreadNice();
+    ASSERT_LT(before, 7);
+    StopCondition wait;
+    wait.set_cancel_flag(&abandoned);
+    absl::StatusOr<ComputeGate::Slot> slot = gate.Acquire(wait, Work{"w", 1});
+    ASSERT_TRUE(slot.ok());
+    // Still wanted: the watcher leaves the low priority alone.
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    EXPECT_EQ(ThreadNice(), 7);
+    EXPECT_EQ(gate.stats().restored, 0);
+    // Abandoned, the slot still held (the work has not reached its next check): the watcher
+    // gives the thread its priority back.
+    abandoned = true;
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (ThreadNice() != before && std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    EXPECT_EQ(ThreadNice(), before);
+    EXPECT_EQ(gate.stats().restored, 1);
+    EXPECT_EQ(gate.stats().busy, 1);
+    slot->Reset();
+    EXPECT_EQ(ThreadNice(), before);
+  });
+  worker.join();
+  // A condition that fires after its slot was released is not acted on (the thread's tid
+  // may belong to another thread by then).
+  std::thread([&] {
+    std::atomic<bool> later{false};
+    StopCondition wait;
+    wait.set_cancel_flag(&later);
+    { ASSERT_TRUE(gate.Acquire(wait, Work{"w", 1}).ok()); }
+    later = true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    EXPECT_EQ(gate.stats().restored, 1);
+  }).join();
+}
+
 TEST(CheapLaneTest, CheapWorkNeedsNoSlotAndLongWorkTakesOne) {
   ComputeGate gate(1);
   absl::StatusOr<ComputeGate::Slot> held = gate.Acquire({}, Work{"heavy", 1});
