@@ -8,6 +8,8 @@
 // persistence and the distance to the nearest manifest point (units of sqrt(area)).
 // --phase match (default) prints, per manifest, the fraction of matches within 0.05 / 0.10 /
 // 0.25 (plain and with the group), the pairs whose map is wrong, and the time.
+// --phase dense [--jobs N] scores the dense map instead (eval --auto's figures) and
+// cross-validates the grid by leaving one category out (DenseCrossValidation).
 // Options (key=value): see ParseOption.
 #include <algorithm>
 #include <chrono>
@@ -16,6 +18,7 @@
 #include <cstdlib>
 #include <limits>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -27,6 +30,9 @@
 #include "bench/bench_util.h"
 #include "bench/sparse_eval.h"
 #include "core/eval/benchmark_error.h"
+#include "core/eval/dense_benchmark.h"
+#include "core/eval/in_process_backend.h"
+#include "core/eval/manifest_eval.h"
 #include "core/match/sparse_correspondence.h"
 
 namespace fuzzygeo::bench {
@@ -284,12 +290,88 @@ void Apply(const std::vector<std::string>& settings, PrepareOptions* prep,
   }
 }
 
+// --phase dense: every pair through MatchShapes as the server runs it (sparse correspondence,
+// then the dense map; core/eval/in_process_backend.h) under each configuration, scored by the
+// benchmark protocol of `eval --auto` (the manifest's points with its group, within 0.10 and
+// 0.25; every landmark with the category's flip, within 0.25). Then leave one category out:
+// per held-out manifest, the configuration with the best mean "points, group, within 0.10" over
+// the other manifests (ties: the earlier configuration), and its figure on the held-out one.
+int DenseCrossValidation(const std::string& shrec, const std::vector<std::string>& names,
+                         const std::vector<std::string>& base,
+                         const std::vector<std::vector<std::string>>& configs, int jobs) {
+  std::vector<Manifest> manifests;
+  for (const std::string& name : names) {
+    manifests.push_back(OrExit(LoadEvalManifest(shrec, name), name).manifest);
+  }
+  EvalOptions eval;
+  eval.automatic = true;
+  eval.jobs = jobs;
+  InMemoryDerivedData data;  // spectra and solvers, shared by every configuration
+  std::map<std::string, std::unique_ptr<InProcessEvalBackend>> backends;  // by shape options
+  std::vector<std::vector<double>> g10(configs.size());  // [config][manifest]
+  std::vector<std::string> labels;
+  for (size_t ci = 0; ci < configs.size(); ++ci) {
+    PrepareOptions prep;
+    SparseMatchOptions match;
+    Apply(base, &prep, &match);
+    Apply(configs[ci], &prep, &match);
+    labels.push_back(configs[ci].empty() ? "base" : absl::StrJoin(configs[ci], " "));
+    std::unique_ptr<InProcessEvalBackend>& backend = backends[prep.shape.CacheKey()];
+    if (backend == nullptr) backend = std::make_unique<InProcessEvalBackend>(
+        &data, std::map<std::string, ScoringOptions>());
+    backend->SetMatchOptions(prep.shape, match);
+    for (const Manifest& m : manifests) {
+      const ManifestResult r = OrExit(EvaluateManifest(m, shrec, *backend, eval), m.name);
+      const DenseManifestSummary& sum = r.automatic->summary;
+      const auto points = FractionWithin(sum.dense.symmetric, kThresholds);
+      const auto landmarks = FractionWithin(sum.dense_landmarks.symmetric, kThresholds);
+      g10[ci].push_back(points[1]);
+      std::printf("D %zu %-18s points-group10 %.3f points-group25 %.3f landmarks-flip25 %.3f "
+                  "failed %zu s/pair %.3f | %s\n",
+                  ci, m.name.c_str(), points[1], points[2], landmarks[2],
+                  sum.failed_pairs.size(), sum.seconds_per_pair, labels.back().c_str());
+      std::fflush(stdout);
+    }
+  }
+  auto mean_over = [&](size_t ci, size_t held_out) {
+    double sum = 0;
+    int n = 0;
+    for (size_t k = 0; k < manifests.size(); ++k) {
+      if (k == held_out) continue;
+      sum += g10[ci][k];
+      ++n;
+    }
+    return n == 0 ? 0.0 : sum / n;
+  };
+  auto best_config = [&](size_t held_out) {
+    size_t best = 0;
+    for (size_t ci = 1; ci < configs.size(); ++ci) {
+      if (mean_over(ci, held_out) > mean_over(best, held_out)) best = ci;
+    }
+    return best;
+  };
+  const size_t none = manifests.size();  // no category held out
+  const size_t chosen = best_config(none);
+  Table t({"manifest", "in sample (config chosen on all)", "out of sample (chosen on the others)",
+           "config chosen on the others"});
+  for (size_t k = 0; k < manifests.size(); ++k) {
+    const size_t fold = best_config(k);
+    t.AddRow({manifests[k].name, absl::StrFormat("%.3f", g10[chosen][k]),
+              absl::StrFormat("%.3f", g10[fold][k]), labels[fold]});
+  }
+  std::printf("\n## Leave one category out: points with the group, within 0.10 (dense map); "
+              "in-sample choice: %s\n\n", labels[chosen].c_str());
+  t.Print();
+  return 0;
+}
+
 int Main(int argc, char** argv) {
   std::string cache_dir;
   std::vector<std::string> base;
   std::vector<std::string> names = kAllManifests;
   std::string phase = "match", grid;
   bool verbose = false;
+  int jobs = 2;
   std::vector<std::string> debug_pairs;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -303,6 +385,8 @@ int Main(int argc, char** argv) {
       grid = argv[++i];
     } else if (arg == "--debug" && i + 1 < argc) {
       debug_pairs = absl::StrSplit(argv[++i], ',');
+    } else if (arg == "--jobs" && i + 1 < argc) {
+      jobs = std::stoi(argv[++i]);
     } else if (arg == "-v") {
       verbose = true;
     } else if (arg.find('=') != std::string::npos) {
@@ -331,6 +415,7 @@ int Main(int argc, char** argv) {
     return loaded.emplace(key, std::move(md)).first->second;
   };
   const std::vector<std::vector<std::string>> configs = Grid(grid);
+  if (phase == "dense") return DenseCrossValidation(shrec, names, base, configs, jobs);
   for (size_t ci = 0; ci < configs.size(); ++ci) {
     PrepareOptions prep;
     prep.cache_dir = cache_dir;

@@ -125,7 +125,7 @@ InProcessEvalBackend::PreparedForMatching(const std::string& handle) {
     m->proxy = *std::move(proxy);
     m->shape.mesh = m->proxy->data;
     if (absl::Status s =
-            PrepareSparseShape(SparseShapeOptions(), StopCondition(), &m->shape, nullptr, data_);
+            PrepareSparseShape(shape_options_, StopCondition(), &m->shape, nullptr, data_);
         !s.ok()) {
       return s;
     }
@@ -148,7 +148,7 @@ absl::StatusOr<PairCorrespondence> InProcessEvalBackend::MatchShapes(const EvalM
   const SparseShape& sa = (*ma)->shape;
   const SparseShape& sb = (*mb)->shape;
   absl::StatusOr<SparseCorrespondence> c =
-      MatchSparseFeatures(*sa.mesh, *sa.features, *sb.mesh, *sb.features, SparseMatchOptions());
+      MatchSparseFeatures(*sa.mesh, *sa.features, *sb.mesh, *sb.features, match_options_);
   if (!c.ok()) return c.status();
   LiftToFull(*(*ma)->proxy, *(*mb)->proxy, &*c);
   PairCorrespondence out;

@@ -3,7 +3,8 @@
 // tuning: the same figures the service produces for `fuzzygeo eval`, without a server.
 // Defaults follow the service's: top_k = the number of correct maps, exact search, beam pruning
 // from min(5, m); MatchShapes as the RPC runs it (server/match_handlers.cc: core's default
-// SparseShapeOptions, SparseMatchOptions, DenseMatchMeshOptions and DenseMapOptions). Each mesh
+// SparseShapeOptions, SparseMatchOptions, DenseMatchMeshOptions and DenseMapOptions, unless
+// SetMatchOptions says otherwise, for tuning). Each mesh
 // file is read and prepared once, and each mesh's matching data computed once, whatever the
 // number of evaluations.
 #ifndef FUZZYGEO_CORE_EVAL_IN_PROCESS_BACKEND_H_
@@ -16,6 +17,7 @@
 
 #include "core/eval/manifest_eval.h"
 #include "core/geodesic/distance_solver.h"
+#include "core/match/sparse_correspondence.h"
 #include "core/pipeline/derived_data.h"
 #include "core/pipeline/scoring_options.h"
 
@@ -47,6 +49,13 @@ class InProcessEvalBackend final : public EvalBackend {
   // the RPC backend's. Tests on generated meshes may ask for another (not while running).
   void SetTruthDistance(const DistanceOptions& options) { truth_distance_ = options; }
 
+  // The automatic mode's options (MatchShapes), core's defaults unless set: `match` may change
+  // between evaluations; `shape` (the features) only before the first MatchShapes.
+  void SetMatchOptions(const SparseShapeOptions& shape, const SparseMatchOptions& match) {
+    shape_options_ = shape;
+    match_options_ = match;
+  }
+
   // Adds or replaces a scorer's configuration (not while an evaluation runs).
   void SetScorer(const std::string& name, const ScoringOptions& options) {
     scorers_[name] = options;
@@ -63,6 +72,8 @@ class InProcessEvalBackend final : public EvalBackend {
   DerivedData* data_;
   std::map<std::string, ScoringOptions> scorers_;
   DistanceOptions truth_distance_;
+  SparseShapeOptions shape_options_;
+  SparseMatchOptions match_options_;
   mutable std::mutex mu_;
   std::map<std::string, std::shared_ptr<const MeshData>> meshes_;  // by handle (mesh id)
   std::map<std::string, std::string> handles_;  // by path: each file is read once

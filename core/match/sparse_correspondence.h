@@ -72,7 +72,9 @@ struct FeatureCountOptions {
   FeatureCountRule rule = FeatureCountRule::kThreshold;
   int min_count = 3;   // fewer features on a mesh is FailedPrecondition (an ICD needs 3 points)
   int max_count = 12;  // the search's cost grows like m'^5 for the beam
-  double min_relative_persistence = 0.05;  // kThreshold only, in (0, 1]
+  // kThreshold only, in (0, 1]: chosen for the dense figure by leave-one-category-out
+  // cross-validation over {0.05, 0.03, 0.02, 0.01} (README, "The benchmark protocol").
+  double min_relative_persistence = 0.01;
 };
 
 // The count the rule reads off `relative_persistence` (decreasing, as SparseFeatures holds it),
