@@ -8,8 +8,9 @@
 // persistence and the distance to the nearest manifest point (units of sqrt(area)).
 // --phase match (default) prints, per manifest, the fraction of matches within 0.05 / 0.10 /
 // 0.25 (plain and with the group), the pairs whose map is wrong, and the time.
-// --phase dense [--jobs N] scores the dense map instead (eval --auto's figures) and
-// cross-validates the grid by leaving one category out (DenseCrossValidation).
+// --phase dense [--jobs N] scores the dense map instead (eval --auto's figures, computed in
+// memory: --cache does not apply) and cross-validates the grid by leaving one category out
+// (DenseCrossValidation).
 // Options (key=value): see ParseOption.
 #include <algorithm>
 #include <chrono>
@@ -386,7 +387,8 @@ int Main(int argc, char** argv) {
     } else if (arg == "--debug" && i + 1 < argc) {
       debug_pairs = absl::StrSplit(argv[++i], ',');
     } else if (arg == "--jobs" && i + 1 < argc) {
-      jobs = std::stoi(argv[++i]);
+      jobs = static_cast<int>(Num("--jobs", argv[++i]));
+      if (jobs < 1) Die("--jobs must be at least 1");
     } else if (arg == "-v") {
       verbose = true;
     } else if (arg.find('=') != std::string::npos) {

@@ -27,8 +27,8 @@
 #ifndef FUZZYGEO_SERVER_COMPUTE_GATE_H_
 #define FUZZYGEO_SERVER_COMPUTE_GATE_H_
 
-#include <chrono>
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <list>
