@@ -2,10 +2,12 @@
 
 #include <cholmod.h>
 #include <dlfcn.h>
+#include <sys/mman.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
@@ -21,16 +23,57 @@
 namespace fuzzygeo {
 namespace {
 
-// CHOLMOD's supernodal kernels call BLAS. With OpenBLAS (Debian's libopenblas0-pthread, the
-// thread-safe build) each call would otherwise start its own thread team, oversubscribing
-// the cores the server already spreads requests over: pin it to one thread per call.
-void PinBlasToOneThread() {
+// CHOLMOD's large arrays on transparent huge pages. When a stop fires in the numeric phase
+// (dpotrf_ below), CHOLMOD zeroes every supernode it has not factored yet before it returns:
+// on 4 KB pages that is a page fault per 4 KB of the rest of the factor, 130-145 ms at 100k
+// vertices on this 2-core machine between the check that fired and CHOLMOD's return; on
+// 2 MB pages 1-45 ms (pressure_bench). Where the kernel's THP mode is "madvise" (Debian's
+// default) a mapping gets huge pages only when asked, so the blocks of at least
+// kHugeAdviceBytes CHOLMOD allocates (through SuiteSparse_config's functions) are advised
+// MADV_HUGEPAGE on their 2 MB-aligned interior. Where THP is "never" the advice does nothing;
+// nothing computed changes either way.
+constexpr uintptr_t kHugePageBytes = uintptr_t{2} << 20;
+constexpr size_t kHugeAdviceBytes = size_t{8} << 20;
+
+void AdviseHugePages(void* p, size_t bytes) {
+  if (p == nullptr || bytes < kHugeAdviceBytes) return;
+  const uintptr_t start = reinterpret_cast<uintptr_t>(p);
+  const uintptr_t begin = (start + kHugePageBytes - 1) & ~(kHugePageBytes - 1);
+  const uintptr_t end = (start + bytes) & ~(kHugePageBytes - 1);
+  if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+void* HugeMalloc(size_t bytes) {
+  void* p = std::malloc(bytes);
+  AdviseHugePages(p, bytes);
+  return p;
+}
+void* HugeCalloc(size_t count, size_t size) {
+  void* p = std::calloc(count, size);
+  if (size != 0 && count <= std::numeric_limits<size_t>::max() / size) {
+    AdviseHugePages(p, count * size);
+  }
+  return p;
+}
+void* HugeRealloc(void* old, size_t bytes) {
+  void* p = std::realloc(old, bytes);
+  AdviseHugePages(p, bytes);
+  return p;
+}
+
+// Once per process, before the first CHOLMOD call. CHOLMOD's supernodal kernels call BLAS;
+// with OpenBLAS (Debian's libopenblas0-pthread, the thread-safe build) each call would
+// otherwise start its own thread team, oversubscribing the cores the server already spreads
+// requests over: pin it to one thread per call. And CHOLMOD's allocations as above.
+void PrepareCholmod() {
   static std::once_flag once;
   std::call_once(once, [] {
     using SetThreads = void (*)(int);
     if (auto fn = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
       fn(1);
     }
+    SuiteSparse_config.malloc_func = HugeMalloc;
+    SuiteSparse_config.calloc_func = HugeCalloc;
+    SuiteSparse_config.realloc_func = HugeRealloc;
   });
 }
 
@@ -148,7 +191,7 @@ class EigenLdltCholesky final : public SparseCholesky {
 class CholmodCholesky final : public SparseCholesky {
  public:
   explicit CholmodCholesky(int rows) : SparseCholesky(rows) {
-    PinBlasToOneThread();
+    PrepareCholmod();
     cholmod_start(&common_);
   }
   ~CholmodCholesky() override {
@@ -408,6 +451,7 @@ SparseCholesky::FactorSamePattern(const Eigen::SparseMatrix<double>& A,
   // Analyse the union of both patterns, so the shared ordering is valid for each.
   Eigen::SparseMatrix<double> pattern =
       CholmodCholesky::LowerTriangle(A.cwiseAbs() + B.cwiseAbs());
+  PrepareCholmod();
   cholmod_common common;
   cholmod_start(&common);
   CholmodCholesky::Configure(&common);

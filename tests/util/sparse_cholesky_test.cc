@@ -1,6 +1,13 @@
 #include "core/util/sparse_cholesky.h"
 
+#include <SuiteSparse_config.h>
+
+#include <cstdint>
+#include <cstdlib>
+#include <fstream>
 #include <ostream>
+#include <sstream>
+#include <string>
 #include <random>
 #include <thread>
 #include <vector>
@@ -20,6 +27,7 @@ void PrintTo(CholeskyBackend backend, std::ostream* os) { *os << CholeskyBackend
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 // M + L on a sphere: symmetric positive definite, with the pattern of the mesh's edges.
 Eigen::SparseMatrix<double> SphereMatrix(double t) {
@@ -191,6 +199,48 @@ TEST(SparseCholeskyTest, TheNumericPhaseIsNotStartedWhenTheStopWouldComeFirst) {
                                                   refusing);
   EXPECT_EQ(shared.status().code(), absl::StatusCode::kDeadlineExceeded);
   EXPECT_EQ(asked.size(), 1u) << "the first refusal ends both";
+}
+
+// The flags of the mapping that holds `address`, from /proc/self/smaps ("" if none).
+std::string MappingFlags(const void* address) {
+  std::ifstream smaps("/proc/self/smaps");
+  const auto a = reinterpret_cast<uintptr_t>(address);
+  std::string line;
+  bool inside = false;
+  while (std::getline(smaps, line)) {
+    uintptr_t begin = 0, end = 0;
+    char dash = 0;
+    std::istringstream head(line);
+    if (head >> std::hex >> begin >> dash >> end && dash == '-') {
+      inside = begin <= a && a < end;
+    } else if (inside && line.rfind("VmFlags:", 0) == 0) {
+      return line;
+    }
+  }
+  return "";
+}
+
+// CHOLMOD allocates through SuiteSparse_config; once a factorisation has run, a large block
+// it allocates is advised huge pages ("hg" among its mapping's flags).
+TEST(SparseCholeskyTest, CholmodsLargeArraysAreAdvisedHugePages) {
+  if (!std::ifstream("/sys/kernel/mm/transparent_hugepage/enabled")) {
+    GTEST_SKIP() << "this kernel has no transparent huge pages";
+  }
+  Eigen::SparseMatrix<double> a(3, 3);
+  a.setIdentity();
+  ASSERT_TRUE(SparseCholesky::Factor(a, CholeskyBackend::kCholmod).ok());
+  constexpr size_t kBytes = size_t{32} << 20;
+  char* large = static_cast<char*>(SuiteSparse_config.malloc_func(kBytes));
+  ASSERT_NE(large, nullptr);
+  const std::string flags = MappingFlags(large + kBytes / 2);
+  SuiteSparse_config.free_func(large);
+  EXPECT_THAT(flags, HasSubstr(" hg")) << flags;
+  // The same block from plain malloc carries no such advice: the flag is CHOLMOD's doing.
+  char* plain = static_cast<char*>(std::malloc(kBytes));
+  ASSERT_NE(plain, nullptr);
+  const std::string plain_flags = MappingFlags(plain + kBytes / 2);
+  std::free(plain);
+  EXPECT_THAT(plain_flags, Not(HasSubstr(" hg"))) << plain_flags;
 }
 
 // A supernodal factorisation (a 40,000-vertex grid: CHOLMOD's choice at this size) checks
