@@ -355,11 +355,16 @@ int DenseCrossValidation(const std::string& shrec, const std::vector<std::string
   const size_t chosen = best_config(none);
   Table t({"manifest", "in sample (config chosen on all)", "out of sample (chosen on the others)",
            "config chosen on the others"});
+  double in_sample = 0, held_out = 0;  // means over the manifests
   for (size_t k = 0; k < manifests.size(); ++k) {
     const size_t fold = best_config(k);
+    in_sample += g10[chosen][k] / manifests.size();
+    held_out += g10[fold][k] / manifests.size();
     t.AddRow({manifests[k].name, absl::StrFormat("%.3f", g10[chosen][k]),
               absl::StrFormat("%.3f", g10[fold][k]), labels[fold]});
   }
+  // The held-out mean estimates the procedure (choosing on this grid), not one setting.
+  t.AddRow({"mean", absl::StrFormat("%.3f", in_sample), absl::StrFormat("%.3f", held_out), ""});
   std::printf("\n## Leave one category out: points with the group, within 0.10 (dense map); "
               "in-sample choice: %s\n\n", labels[chosen].c_str());
   t.Print();

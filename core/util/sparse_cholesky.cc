@@ -49,9 +49,7 @@ void* HugeMalloc(size_t bytes) {
 }
 void* HugeCalloc(size_t count, size_t size) {
   void* p = std::calloc(count, size);
-  if (size != 0 && count <= std::numeric_limits<size_t>::max() / size) {
-    AdviseHugePages(p, count * size);
-  }
+  AdviseHugePages(p, count * size);  // null when count * size overflows
   return p;
 }
 void* HugeRealloc(void* old, size_t bytes) {

@@ -6,9 +6,9 @@
 #include <cstdlib>
 #include <fstream>
 #include <ostream>
+#include <random>
 #include <sstream>
 #include <string>
-#include <random>
 #include <thread>
 #include <vector>
 
