@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/geodesic/distance_solver.h"
 #include "core/mesh/mesh_hash.h"
 #include "core/util/thread_cpu_time.h"
 
@@ -45,6 +46,15 @@ absl::Status CheckMeshId(const std::string& id, absl::string_view field) {
         field, " = '", id.substr(0, 80), "' is not a mesh id (64 lower-case hex digits)"));
   }
   return absl::OkStatus();
+}
+
+CachedPipeline::CachedPipeline(MeshStore* store, DerivedCache* cache, int compute_threads,
+                               int heavy_nice)
+    : store_(store), cache_(cache), gate_(compute_threads, heavy_nice) {
+  // A heat solver grows when a request first needs its intrinsic-Delaunay operators.
+  cache_->SetMeasure(std::string(kSolver), [](const void* v) {
+    return static_cast<int64_t>(static_cast<const DistanceSolver*>(v)->MemoryBytes());
+  });
 }
 
 absl::StatusOr<std::shared_ptr<const MeshData>> CachedPipeline::LoadMesh(

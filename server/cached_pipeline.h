@@ -45,8 +45,8 @@ inline constexpr double kStartCountedShare = 0.5;
 
 class CachedPipeline final : public DerivedData {
  public:
-  CachedPipeline(MeshStore* store, DerivedCache* cache, int compute_threads, int heavy_nice = 0)
-      : store_(store), cache_(cache), gate_(compute_threads, heavy_nice) {}
+  // Registers the solvers as growing values of the cache (DerivedCache::SetMeasure).
+  CachedPipeline(MeshStore* store, DerivedCache* cache, int compute_threads, int heavy_nice = 0);
 
   // The prepared mesh for an id: from the cache, or read from the store and verified against
   // its id (DataLoss if it hashes to another), in a compute slot. InvalidArgument for a

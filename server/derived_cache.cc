@@ -116,7 +116,12 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::Attempt(
       ++ks.hits;
       if (ms != nullptr) ++ms->hits;
       lru_.splice(lru_.begin(), lru_, it->second.lru);
-      return it->second.value;
+      Erased value = it->second.value;
+      if (it->second.measure != nullptr) {
+        RemeasureLocked(it->second);
+        EvictLocked();  // may drop this entry if it outgrew the budget: the caller has it
+      }
+      return value;
     }
     auto p = pending_.find(key);
     if (p != pending_.end()) {
@@ -190,6 +195,10 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::Attempt(
       e.mesh = MeshOfKey(key);
       e.value = computed->first;
       e.bytes = std::max<int64_t>(computed->second, 1);
+      if (auto m = measures_.find(kind); m != measures_.end()) {
+        e.measure = &m->second;
+        measured_.insert(key);
+      }
       lru_.push_front(key);
       e.lru = lru_.begin();
       total_bytes_ += e.bytes;
@@ -218,19 +227,46 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::Attempt(
   return result;
 }
 
+void DerivedCache::SetMeasure(const std::string& kind,
+                              std::function<int64_t(const void*)> measure) {
+  std::lock_guard<std::mutex> lock(mu_);
+  measures_[kind] = std::move(measure);
+}
+
+void DerivedCache::RemeasureLocked(Entry& e) {
+  const int64_t now = std::max<int64_t>((*e.measure)(e.value.get()), 1);
+  const int64_t growth = now - e.bytes;
+  if (growth == 0) return;
+  e.bytes = now;
+  total_bytes_ += growth;
+  stats_[e.kind].bytes += growth;
+  if (!e.mesh.empty()) {
+    if (auto it = mesh_stats_.find(e.mesh); it != mesh_stats_.end()) it->second.bytes += growth;
+  }
+}
+
+void DerivedCache::DropLocked(absl::flat_hash_map<std::string, Entry>::iterator it) {
+  CacheKindStats& ks = stats_[it->second.kind];
+  --ks.entries;
+  ks.bytes -= it->second.bytes;
+  ForgetEntryLocked(it->second);
+  total_bytes_ -= it->second.bytes;
+  if (it->second.measure != nullptr) measured_.erase(it->first);
+  entries_.erase(it);
+}
+
 void DerivedCache::EvictLocked() {
+  // What the growing entries hold now (a handful: one solver per mesh and method).
+  for (const std::string& key : measured_) {
+    if (auto it = entries_.find(key); it != entries_.end()) RemeasureLocked(it->second);
+  }
   while (total_bytes_ > budget_bytes_ && !lru_.empty()) {
     const std::string key = lru_.back();
     lru_.pop_back();
     auto it = entries_.find(key);
     if (it == entries_.end()) continue;
-    CacheKindStats& ks = stats_[it->second.kind];
-    --ks.entries;
-    ks.bytes -= it->second.bytes;
-    ++ks.evictions;
-    ForgetEntryLocked(it->second);
-    total_bytes_ -= it->second.bytes;
-    entries_.erase(it);
+    ++stats_[it->second.kind].evictions;
+    DropLocked(it);
   }
 }
 
@@ -245,13 +281,9 @@ int64_t DerivedCache::EraseKeysWithPrefix(const std::string& prefix) {
     if (it->compare(0, prefix.size(), prefix) == 0) {
       auto e = entries_.find(*it);
       if (e != entries_.end()) {
-        CacheKindStats& ks = stats_[e->second.kind];
-        --ks.entries;
-        ks.bytes -= e->second.bytes;
-        ForgetEntryLocked(e->second);
-        total_bytes_ -= e->second.bytes;
+        if (e->second.measure != nullptr) RemeasureLocked(e->second);
         freed += e->second.bytes;
-        entries_.erase(e);
+        DropLocked(e);
       }
       it = lru_.erase(it);
     } else {

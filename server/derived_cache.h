@@ -17,6 +17,10 @@
 //   computations in flight (their waiters get NOT_FOUND) and keeps out what requests that
 //   still hold the deleted mesh would compute later, until the mesh is stored again
 //   (Revive).
+// - Growing values: a kind whose values can grow after they are stored (a heat solver builds
+//   its intrinsic-Delaunay operators when a later request first needs them) is given a measure
+//   (SetMeasure); such entries are measured again at every hit and before every eviction, so
+//   the byte total and the budget follow what they hold now, not what they held when stored.
 // - Counters per kind: entries, bytes, hits, misses (computations), waits, evictions; and per
 //   mesh (the key's prefix before its first '|', a mesh id by convention), which show where a
 //   cluster's router sent each mesh's work.
@@ -35,6 +39,7 @@
 #include <vector>
 
 #include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
 #include "absl/status/statusor.h"
 #include "core/util/stop_condition.h"
 
@@ -114,6 +119,11 @@ class DerivedCache {
         kind, key, std::function<Computed<T>(Flight&)>([&](Flight&) { return compute(); }), stop);
   }
 
+  // Values of `kind` may grow after they are stored: `measure` (called under the cache's lock,
+  // so it must be quick and take no lock of the cache) returns one's current size in bytes.
+  // Set it before the first value of the kind is stored.
+  void SetMeasure(const std::string& kind, std::function<int64_t(const void*)> measure);
+
   // Drops every entry whose key starts with `prefix` (a deleted mesh's "<id>|": keys are
   // "<mesh id>|..."), stops the computations in flight under it (their waiters get NOT_FOUND),
   // and refuses to keep values computed under it until Revive(prefix). Returns the bytes freed.
@@ -137,6 +147,7 @@ class DerivedCache {
     Erased value;
     int64_t bytes = 0;
     std::list<std::string>::iterator lru;  // position in lru_ (front = most recent)
+    const std::function<int64_t(const void*)>* measure = nullptr;  // its kind's, if it grows
   };
 
   absl::StatusOr<Erased> GetOrComputeErased(
@@ -150,6 +161,9 @@ class DerivedCache {
       const std::function<absl::StatusOr<std::pair<Erased, int64_t>>(Flight&)>& compute,
       const StopCondition& stop, bool* retry);
   void EvictLocked();                                // requires mu_
+  void RemeasureLocked(Entry& e);                    // requires mu_: a growing entry's bytes
+  // Removes an entry (its counters included) from entries_ and measured_; not from lru_.
+  void DropLocked(absl::flat_hash_map<std::string, Entry>::iterator it);  // requires mu_
   bool RefusedLocked(const std::string& key) const;  // requires mu_: under an erased prefix
   void ForgetEntryLocked(const Entry& e);  // per-mesh entries and bytes; requires mu_
 
@@ -158,6 +172,8 @@ class DerivedCache {
   absl::flat_hash_map<std::string, Entry> entries_;                     // guarded by mu_
   absl::flat_hash_map<std::string, std::shared_ptr<Pending>> pending_;  // guarded by mu_
   std::list<std::string> lru_;                                          // guarded by mu_
+  std::map<std::string, std::function<int64_t(const void*)>> measures_;  // by kind; mu_
+  absl::flat_hash_set<std::string> measured_;  // keys of entries that have one; mu_
   int64_t total_bytes_ = 0;                                             // guarded by mu_
   std::map<std::string, CacheKindStats> stats_;                         // guarded by mu_
   // Erased prefixes not yet revived (at most kMaxErasedPrefixes, the oldest forgotten first),

@@ -322,7 +322,7 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
     auto prepare_dense = [&](int side, const StopCondition& side_stop) -> absl::Status {
       const std::shared_ptr<const MeshData>& full = fulls[side];
       absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> p = data[side].Memo<DenseMatchMesh>(
-          "dense_mesh",
+          kDenseMeshKind,
           absl::StrCat(full->id, "|dense_mesh|", dense_mesh_options.proxy.target_vertices, ",",
                        dense_mesh_options.eigenpairs, ",", dense_mesh_options.distances.CacheKey()),
           *full, [&](const StopCondition& work) -> DerivedData::Computed {

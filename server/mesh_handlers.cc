@@ -4,6 +4,7 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "core/match/dense_match.h"
 #include "core/mesh/mesh_io.h"
 #include "core/mesh/raw_mesh.h"
 #include "server/array_chunks.h"
@@ -31,7 +32,12 @@ RequestHandler::RequestHandler(MeshStore* store, DerivedCache* cache, int comput
     : store_(store),
       cache_(cache),
       pipeline_(store, cache, compute_threads, heavy_nice),
-      limits_(limits) {}
+      limits_(limits) {
+  // A dense-map proxy's heat solver grows like any other (CachedPipeline's constructor).
+  cache_->SetMeasure(kDenseMeshKind, [](const void* v) {
+    return static_cast<int64_t>(static_cast<const DenseMatchMesh*>(v)->MemoryBytes());
+  });
+}
 
 int64_t RequestHandler::ChunkBytes() const {
   return ArrayChunkBytes(limits_.max_response_bytes);

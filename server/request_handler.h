@@ -34,6 +34,9 @@ namespace v1 = ::fuzzygeo::v1;
 template <typename Response>
 using Emit = std::function<absl::Status(const Response&)>;
 
+// The cache kind of the dense map's per-mesh data (DenseMatchMesh, core/match/dense_match.h).
+inline constexpr char kDenseMeshKind[] = "dense_mesh";
+
 class RequestHandler {
  public:
   // heavy_nice: the CPU priority of compute slot holders (compute_gate.h); 0 = unchanged.

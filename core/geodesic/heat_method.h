@@ -37,10 +37,10 @@
 // Laplacian has no negative weights, so u > 0 there. Every other source's distances are those of
 // the plain method, bit for bit. The intrinsic operators are built and factored on first use
 // (once per solver; concurrent callers wait for that build, checking their own stop), and never
-// on a mesh whose cotan weights are all non-negative. MemoryBytes counts them once they exist;
-// the server's cache measures a value once, when it stores it, so it undercounts a solver by
-// them when a later request builds them (on SHREC'07, with the landmarks as sources: 5 of
-// the 120 meshes).
+// on a mesh whose cotan weights are all non-negative. MemoryBytes counts them once they exist,
+// so a solver can grow after the server's cache stored it (on SHREC'07, with the landmarks as
+// sources: 5 of the 120 meshes); the cache measures solvers again at each hit and before each
+// eviction (server/derived_cache.h, growing values).
 // Counting them up front instead was tried and reverted: most real meshes have a non-Delaunay
 // edge, so most solvers were counted at twice their size for operators few of them build.
 //

@@ -12,9 +12,11 @@
 #include <gtest/gtest.h>
 
 #include "absl/strings/str_cat.h"
+#include "core/geodesic/heat_method.h"
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
 #include "core/mesh/mesh_hash.h"
+#include "server/cached_pipeline.h"
 #include "server/derived_cache.h"
 #include "server/mesh_store.h"
 #include "tests/server/server_process.h"
@@ -160,6 +162,108 @@ TEST(DerivedCacheTest, WaiterGivesUpAtItsDeadline) {
   auto after = cache.GetOrCompute<Value>("x", "slow", [] { return Make(3, 10); });
   ASSERT_TRUE(after.ok());
   EXPECT_EQ((**after)[0], 1);
+}
+
+// A value that grows after it is stored, as a heat solver does when its intrinsic-Delaunay
+// operators are first needed.
+struct Growing {
+  mutable std::atomic<int64_t> bytes{0};
+};
+
+int64_t KindBytes(const DerivedCache& cache, const std::string& kind) {
+  for (const CacheKindStats& k : cache.Stats()) {
+    if (k.kind == kind) return k.bytes;
+  }
+  return -1;
+}
+
+int64_t MeshBytes(const DerivedCache& cache, const std::string& mesh) {
+  for (const MeshCacheStats& m : cache.MeshStats()) {
+    if (m.mesh_id == mesh) return m.bytes;
+  }
+  return -1;
+}
+
+TEST(DerivedCacheTest, GrowingValuesAreMeasuredAgainAndTheBudgetFollows) {
+  DerivedCache cache(500);
+  cache.SetMeasure("solver", [](const void* v) {
+    return static_cast<const Growing*>(v)->bytes.load();
+  });
+  auto grow = std::make_shared<Growing>();
+  grow->bytes = 100;
+  ASSERT_TRUE(cache
+                  .GetOrCompute<Growing>("solver", "m|solver",
+                                         [&]() -> DerivedCache::Computed<Growing> {
+                                           return std::make_pair(grow, int64_t{100});
+                                         })
+                  .ok());
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE(cache.GetOrCompute<Value>("x", absl::StrCat("m|x", k), [&] { return Make(k, 100); })
+                    .ok());
+  }
+  EXPECT_EQ(cache.total_bytes(), 400);
+  // It grows; the next hit measures it again, and the least recently used entries go.
+  grow->bytes = 250;
+  int recomputed = 0;
+  ASSERT_TRUE(cache
+                  .GetOrCompute<Growing>("solver", "m|solver",
+                                         [&]() -> DerivedCache::Computed<Growing> {
+                                           ++recomputed;
+                                           return std::make_pair(grow, int64_t{1});
+                                         })
+                  .ok());
+  EXPECT_EQ(recomputed, 0);
+  EXPECT_EQ(KindBytes(cache, "solver"), 250);
+  EXPECT_EQ(MeshBytes(cache, "m"), cache.total_bytes());
+  EXPECT_LE(cache.total_bytes(), 500);
+  EXPECT_EQ(cache.total_bytes(), 450);  // x0 evicted: 250 + 2 x 100
+  ASSERT_TRUE(cache.GetOrCompute<Value>("x", "m|x0", [&] { ++recomputed; return Make(0, 100); })
+                  .ok());
+  EXPECT_EQ(recomputed, 1) << "x0 was the least recently used and must have been evicted";
+  // Growth without a hit is measured before the next eviction.
+  grow->bytes = 300;
+  ASSERT_TRUE(cache.GetOrCompute<Value>("x", "m|x3", [&] { return Make(3, 100); }).ok());
+  EXPECT_EQ(KindBytes(cache, "solver"), 300);
+  EXPECT_LE(cache.total_bytes(), 500);
+  EXPECT_EQ(MeshBytes(cache, "m"), cache.total_bytes());
+  // Deleting the mesh frees what the value holds now.
+  grow->bytes = 320;
+  const int64_t before = cache.total_bytes();
+  EXPECT_EQ(cache.EraseKeysWithPrefix("m|"), before + 20);
+  EXPECT_EQ(cache.total_bytes(), 0);
+  EXPECT_EQ(KindBytes(cache, "solver"), 0);
+}
+
+// The real case: the server's pipeline stores a heat solver, a later request needs the
+// intrinsic-Delaunay operators (a star's obtuse arms, tests/geodesic/stretched_star_test.cc),
+// and the cache counts them from the next lookup on.
+TEST(CachedPipelineTest, CountsTheHeatSolversOperatorsBuiltAfterItWasStored) {
+  const std::vector<Eigen::Vector3d> ico = IcosahedronDirections();
+  const StarShape star = MakeStar({ico[0], ico[3], ico[4], ico[7], ico[8], ico[11]},
+                                  {0.8, 1.0, 1.2, 1.4, 1.6, 1.8}, 0.45, 4);
+  absl::StatusOr<std::shared_ptr<const MeshData>> mesh = PrepareMesh(star.mesh);
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  MemoryMeshStore store;
+  DerivedCache cache(int64_t{1} << 30);
+  CachedPipeline pipeline(&store, &cache, 1);
+  DistanceOptions heat;
+  heat.method = DistanceMethod::kHeat;
+  absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver = pipeline.Solver(*mesh, heat, {});
+  ASSERT_TRUE(solver.ok()) << solver.status();
+  const std::string kind(DerivedData::kSolver);
+  const int64_t stored = KindBytes(cache, kind);
+  EXPECT_EQ(stored, static_cast<int64_t>((*solver)->MemoryBytes()));
+  ASSERT_TRUE((*solver)->Distances(star.tips).ok());
+  const auto* h = dynamic_cast<const HeatDistanceSolver*>(solver->get());
+  ASSERT_NE(h, nullptr);
+  ASSERT_GT(h->delaunay_sources(), 0) << "the star's tips should need the fallback";
+  const int64_t grown = static_cast<int64_t>((*solver)->MemoryBytes());
+  ASSERT_GT(grown, stored);
+  ASSERT_TRUE(pipeline.Solver(*mesh, heat, {}).ok());  // a hit
+  EXPECT_EQ(KindBytes(cache, kind), grown);
+  int64_t sum = 0;
+  for (const CacheKindStats& k : cache.Stats()) sum += k.bytes;
+  EXPECT_EQ(cache.total_bytes(), sum);
 }
 
 }  // namespace
