@@ -120,6 +120,8 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
     match->outlier_candidates = static_cast<int>(Num(key, v));
   } else if (key == "outlier_gain") {
     match->outlier_gain = Num(key, v);
+  } else if (key == "orientation") {
+    match->orientation_weight = Num(key, v);
   } else if (key == "alt_margin") {
     match->alternative_margin = Num(key, v);
   } else if (key == "max_alt") {

@@ -102,6 +102,7 @@ fuzzygeo_floor(match
     match/sparse_features.cc
     match/sparse_correspondence.cc
     match/sparse_proxy.cc
+    match/sparse_orientation.cc
     match/sparse_verification.cc
     match/dense_sampling.cc
     match/dense_nearest.cc

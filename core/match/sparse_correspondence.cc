@@ -12,6 +12,7 @@
 #include "core/features/hks_descriptor.h"
 #include "core/ic/icd_scorer.h"
 #include "core/ic/unary_term_scorer.h"
+#include "core/match/sparse_orientation.h"
 #include "core/match/sparse_verification.h"
 #include "core/search/beam_search.h"
 #include "core/search/permutation_ranking.h"
@@ -87,6 +88,10 @@ absl::Status ValidateOptions(const SparseMatchOptions& o) {
     return absl::InvalidArgumentError(
         absl::StrCat("verify_margin = ", o.verify_margin, " must be a finite number >= 0"));
   }
+  if (!(o.orientation_weight >= 0) || !std::isfinite(o.orientation_weight)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "orientation_weight = ", o.orientation_weight, " must be a finite number >= 0"));
+  }
   if (!(o.residual_weight >= 0) || !std::isfinite(o.residual_weight)) {
     return absl::InvalidArgumentError(
         absl::StrCat("residual_weight = ", o.residual_weight, " must be a finite number >= 0"));
@@ -147,8 +152,10 @@ std::vector<double> ChangeCosts(const CorrespondenceScorer& scorer, const std::v
 // A map of the search with its ranking score.
 struct Ranked {
   const ScoredMap* found;
-  double score;
+  double score;              // what the maps are ranked by
   double residual;
+  double orientation = 0;    // O(h)
+  double unoriented = 0;     // score without the orientation term (alternatives' margin)
 };
 
 SparseMap MakeMap(const CorrespondenceScorer& scorer, const Ranked& r,
@@ -161,6 +168,7 @@ SparseMap MakeMap(const CorrespondenceScorer& scorer, const Ranked& r,
   out.score = r.score;
   out.score_icd = score;
   out.residual = r.residual;
+  out.orientation = r.orientation;
   const std::vector<double> delta = ChangeCosts(scorer, map, score);
   const double scale = confidence_scale * std::max(score, std::numeric_limits<double>::min());
   for (size_t i = 0; i < map.size(); ++i) {
@@ -226,7 +234,8 @@ std::string SparseMatchOptions::CacheKey() const {
       static_cast<int>(ic.weighting), ",s", static_cast<int>(ic.sigma.kind), ",", ic.sigma.value,
       ",n", static_cast<int>(ic.normalization), ":hks=", hks_weight, ":dd=", distance_weight,
       ":search=", SparseSearchMethodName(search), ",", prune_from_level, ",", beam_width, ",",
-      top_k, ":verify=", verify_candidates, ",", verify_margin, ",", residual_weight,
+      top_k, ":verify=", verify_candidates, ",", verify_margin, ",", residual_weight, ",",
+      orientation_weight,
       ":outliers=", max_outliers, ",", outlier_gain, ",", outlier_candidates,
       ":out=", alternative_margin, ",", alternative_slack, ",", max_alternatives, ",", confidence_scale);
 }
@@ -245,6 +254,7 @@ struct Problem {
   IntersectionConfiguration ic_source;  // the m source points
   IntersectionConfiguration ic_target;  // the m' target points
   Eigen::MatrixXd unary;                // m x m': lambda HKS + mu distance distribution
+  TripleOrientations orient_source, orient_target;  // when orientation_weight > 0
 };
 
 // The source points [subset] of the problem's m as their own intersection configuration: the
@@ -353,9 +363,15 @@ absl::StatusOr<Solution> Solve(const Problem& p, std::vector<int> subset,
     if (verify && static_cast<int>(i) < options.verify_candidates && h->score <= verify_limit) {
       if (absl::Status s = options.stop.Check(); !s.ok()) return s;
       const double r = ProfileResidual(p.source->samples, sol.subset, p.target->samples, h->map);
-      sol.ranked.push_back({h, h->score / m4 + options.residual_weight * r, r});
+      const double unoriented = h->score / m4 + options.residual_weight * r;
+      const double o = options.orientation_weight > 0
+                           ? OrientationAgreement(p.orient_source, sol.subset, p.orient_target,
+                                                  h->map)
+                           : 0.0;
+      sol.ranked.push_back(
+          {h, unoriented + options.orientation_weight * (1.0 - std::abs(o)), r, o, unoriented});
     } else if (!verify) {
-      sol.ranked.push_back({h, h->score / m4, 0.0});
+      sol.ranked.push_back({h, h->score / m4, 0.0, 0.0, h->score / m4});
     }
   }
   std::stable_sort(sol.ranked.begin(), sol.ranked.end(),
@@ -433,6 +449,10 @@ absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
     p.unary += options.distance_weight * HksDescriptorDistances(fs.distance_quantiles.topRows(m),
                                                                 ft.distance_quantiles.topRows(mt));
   }
+  if (options.orientation_weight > 0) {
+    p.orient_source = TripleOrientations(source, fs.distances.fields, m);
+    p.orient_target = TripleOrientations(target, ft.distances.fields, mt);
+  }
   out.timings.ic = Since(t);
 
   // 3. The search on all m points, then (outliers) without one of the least certain points at
@@ -490,11 +510,13 @@ absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
   for (int i : sol.subset) out.source_points.push_back(fs.vertices[i]);
   out.target_points.assign(ft.vertices.begin(), ft.vertices.begin() + mt);
   std::vector<const Ranked*> kept = {&sol.ranked[0]};
+  // Alternatives are the maps the distances cannot tell apart from the best: the margin is on
+  // the score without the orientation term (the list is what the distances leave open).
   const double limit =
-      sol.ranked[0].score * (1.0 + options.alternative_margin) + options.alternative_slack;
+      sol.ranked[0].unoriented * (1.0 + options.alternative_margin) + options.alternative_slack;
   for (size_t i = 1; i < sol.ranked.size(); ++i) {
     if (static_cast<int>(kept.size()) > options.max_alternatives) break;
-    if (sol.ranked[i].score > limit) break;
+    if (sol.ranked[i].unoriented > limit) continue;
     kept.push_back(&sol.ranked[i]);
   }
   out.best = MakeMap(*sol.scorer, *kept[0], out.source_points, out.target_points,

@@ -131,6 +131,13 @@ struct SparseMatchOptions {
   int verify_candidates = 32;
   double verify_margin = 0.5;
   double residual_weight = 1.0;
+  // ... + orientation_weight * (1 - |O(h)|), O the map's orientation agreement
+  // (sparse_orientation.h: +1 keeps the surface's orientation, -1 mirrors all of it): a map
+  // that mirrors part of the shape ranks below one that keeps or mirrors all of it. Off (0) by
+  // default: leave-one-category-out over {0, 0.03, 0.1, 0.3} chooses 0 (octopus 0.896 -> 0.912
+  // at 0.1, fourleg 0.684 -> 0.657, human 0.838 -> 0.824; README). Its one-sided form,
+  // (1 - O) / 2, is wrong on SHREC'07: 6 of its 20 hands are mirror images of the others.
+  double orientation_weight = 0.0;
 
   // --- 5. outliers: up to max_outliers source points are left out, one at a time, when the
   // best map without one of them has a mean term (score / k^4) lower by more than the fraction
@@ -169,6 +176,8 @@ struct SparseMap {
   double score = 0;
   double score_icd = 0;  // ICD + lambda HKS (CorrespondenceScorer::Score)
   double residual = 0;   // R(h), sparse_verification.h (0 when verification is off)
+  // O(h), sparse_orientation.h, in [-1, 1] (0 when verification or orientation_weight is off)
+  double orientation = 0;
 };
 
 struct SparseTimings {  // seconds, wall clock

@@ -104,6 +104,35 @@ TEST(SparseCorrespondenceTest, RecoversARigidlyMovedReindexedCopy) {
   EXPECT_GE(c->timings.total, c->timings.spectrum + c->timings.search);
 }
 
+// With the orientation term on (sparse_orientation.h), the rigid copy keeps every triple's
+// orientation (O = 1, no penalty), so the map is the same; a mirrored copy (x -> -x, faces
+// rewound outwards) is matched with O = -1 (all of it mirrored, no penalty either).
+TEST(SparseCorrespondenceTest, TheOrientationTermKeepsRigidAndMirroredCopiesAndIsValidated) {
+  const StarShape star = SixArmStar();
+  std::vector<VertexId> perm;
+  const Mesh copy = MovedAndReindexed(star.mesh, &perm);
+  SparseMatchOptions options;
+  options.orientation_weight = 0.1;
+  absl::StatusOr<SparseCorrespondence> c =
+      MatchShapesSparse(Shape(star.mesh), Shape(copy), SparseShapeOptions(), options);
+  ASSERT_TRUE(c.ok()) << c.status();
+  for (const SparseMatch& m : c->best.matches) EXPECT_EQ(m.target, perm[m.source]);
+  EXPECT_GT(c->best.orientation, 0.99);
+  Mesh mirror = star.mesh;
+  mirror.vertices.col(0) *= -1;
+  mirror.faces.col(1).swap(mirror.faces.col(2));
+  c = MatchShapesSparse(Shape(star.mesh), Shape(mirror), SparseShapeOptions(), options);
+  ASSERT_TRUE(c.ok()) << c.status();
+  for (const SparseMatch& m : c->best.matches) EXPECT_EQ(m.target, m.source);
+  EXPECT_LT(c->best.orientation, -0.99);
+  options.orientation_weight = -1;
+  EXPECT_THAT(std::string(MatchShapesSparse(Shape(star.mesh), Shape(copy), SparseShapeOptions(),
+                                            options)
+                              .status()
+                              .message()),
+              HasSubstr("orientation_weight = -1 must be a finite number >= 0"));
+}
+
 TEST(SparseCorrespondenceTest, RecoversTheArmsOnARemeshedCopy) {
   // The same star built on a finer icosphere: other vertices, the same arms.
   const StarShape a = SixArmStar(4), b = SixArmStar(5);
