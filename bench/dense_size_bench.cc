@@ -105,7 +105,6 @@ int Main(int argc, char** argv) {
   DenseMapOptions dense;
   dense.k_end = args.k;
   dense.samples = 500;
-  dense.geodesic_weight = 3;
   std::printf("Armadillo %d -> %d, dense: ZoomOut 10..%d, %d samples, w %g; proxy %d vertices\n\n",
               ids[0], ids[1], args.k, dense.samples, dense.geodesic_weight, args.proxy);
 

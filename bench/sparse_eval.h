@@ -23,6 +23,7 @@
 #include "absl/status/statusor.h"
 #include "core/eval/manifest.h"
 #include "core/geodesic/distance_solver.h"
+#include "core/match/dense_map.h"
 #include "core/match/sparse_correspondence.h"
 #include "core/match/sparse_features.h"
 #include "core/mesh/mesh_data.h"
@@ -45,6 +46,7 @@ struct EvalMesh {
 struct PrepareOptions {
   std::string cache_dir;     // "" = no disk cache
   SparseShapeOptions shape;  // what core/match computes per mesh
+  DenseMapOptions dense;     // --phase dense: the dense map's (MatchShapes' defaults unless set)
 };
 
 // The manifest with its group as landmark rows: rows_b[g][i] is the row on B that position i of

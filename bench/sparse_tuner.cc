@@ -120,6 +120,14 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
     match->outlier_candidates = static_cast<int>(Num(key, v));
   } else if (key == "outlier_gain") {
     match->outlier_gain = Num(key, v);
+  } else if (key == "dense_w") {
+    prep->dense.geodesic_weight = Num(key, v);
+  } else if (key == "dense_distortion") {
+    prep->dense.max_distortion = Num(key, v);
+  } else if (key == "dense_k_start") {
+    prep->dense.k_start = static_cast<int>(Num(key, v));
+  } else if (key == "dense_samples") {
+    prep->dense.samples = static_cast<int>(Num(key, v));
   } else if (key == "orientation") {
     match->orientation_weight = Num(key, v);
   } else if (key == "alt_margin") {
@@ -327,6 +335,7 @@ int DenseCrossValidation(const std::string& shrec, const std::vector<std::string
     if (backend == nullptr) backend = std::make_unique<InProcessEvalBackend>(
         &data, std::map<std::string, ScoringOptions>());
     backend->SetMatchOptions(prep.shape, match);
+    backend->SetDenseOptions(prep.dense);
     for (const Manifest& m : manifests) {
       const ManifestResult r = OrExit(EvaluateManifest(m, shrec, *backend, eval), m.name);
       const DenseManifestSummary& sum = r.automatic->summary;

@@ -159,7 +159,7 @@ absl::StatusOr<PairCorrespondence> InProcessEvalBackend::MatchShapes(const EvalM
     confidence.push_back(m.confidence);
   }
   absl::StatusOr<DenseMap> dense = MatchDense(*(*ma)->dense, *(*mb)->dense, out.sparse_source,
-                                              out.sparse_target, confidence, DenseMapOptions());
+                                              out.sparse_target, confidence, dense_options_);
   if (!dense.ok()) return dense.status();
   out.dense = std::move(dense->target);
   return out;

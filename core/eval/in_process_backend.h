@@ -17,6 +17,7 @@
 
 #include "core/eval/manifest_eval.h"
 #include "core/geodesic/distance_solver.h"
+#include "core/match/dense_map.h"
 #include "core/match/sparse_correspondence.h"
 #include "core/pipeline/derived_data.h"
 #include "core/pipeline/scoring_options.h"
@@ -56,6 +57,10 @@ class InProcessEvalBackend final : public EvalBackend {
     match_options_ = match;
   }
 
+  // The dense map's options in the automatic mode (DenseMapOptions{} unless set; between
+  // evaluations).
+  void SetDenseOptions(const DenseMapOptions& dense) { dense_options_ = dense; }
+
   // Adds or replaces a scorer's configuration (not while an evaluation runs).
   void SetScorer(const std::string& name, const ScoringOptions& options) {
     scorers_[name] = options;
@@ -74,6 +79,7 @@ class InProcessEvalBackend final : public EvalBackend {
   DistanceOptions truth_distance_;
   SparseShapeOptions shape_options_;
   SparseMatchOptions match_options_;
+  DenseMapOptions dense_options_;
   mutable std::mutex mu_;
   std::map<std::string, std::shared_ptr<const MeshData>> meshes_;  // by handle (mesh id)
   std::map<std::string, std::string> handles_;  // by path: each file is read once
