@@ -114,6 +114,7 @@ class RpcEvalBackend final : public EvalBackend {
     for (const v1::VertexMatch& m : match->response.best().matches()) {
       out.sparse_source.push_back(m.source_vertex_id());
       out.sparse_target.push_back(m.target_vertex_id());
+      out.sparse_confidence.push_back(m.confidence());
     }
     return out;
   }

@@ -138,6 +138,7 @@ absl::StatusOr<PairScore> ScorePair(const Manifest& manifest, absl::Span<const i
 
   // sparse: each match through its nearest manifest point on A.
   std::vector<int> nearest;
+  const double scale_a = 1.0 / std::sqrt(a.surface_area);
   for (VertexId s : corr.sparse_source) {
     int best = 0;
     for (int i = 1; i < manifest.m(); ++i) {
@@ -147,7 +148,9 @@ absl::StatusOr<PairScore> ScorePair(const Manifest& manifest, absl::Span<const i
       }
     }
     nearest.push_back(best);
+    out.sparse_source_offset.push_back(a.landmark_distances(s, manifest.points[best]) * scale_a);
   }
+  out.sparse_confidence = corr.sparse_confidence;
   auto sparse_errors = [&](const std::vector<int>& c) {
     std::vector<double> e;
     for (size_t j = 0; j < nearest.size(); ++j) {
@@ -176,11 +179,39 @@ void FigureSummary::Add(const std::vector<double>& p, const std::vector<double>&
   symmetric.insert(symmetric.end(), s.begin(), s.end());
 }
 
+void ConfidenceCalibration::Add(const PairScore& score) {
+  const size_t bins = kConfidenceBins.size() - 1;
+  if (matches.empty()) {
+    matches.assign(bins, 0);
+    within.assign(bins, 0);
+  }
+  if (score.sparse_confidence.size() != score.sparse_symmetric.size() ||
+      score.sparse_source_offset.size() != score.sparse_symmetric.size()) {
+    return;  // a failed pair, or no confidences
+  }
+  for (size_t j = 0; j < score.sparse_symmetric.size(); ++j) {
+    if (!(score.sparse_source_offset[j] <= 0.05)) {
+      ++left_out;
+      continue;
+    }
+    const double c = score.sparse_confidence[j];
+    size_t bin = 0;
+    while (bin + 1 < bins && c >= kConfidenceBins[bin + 1]) ++bin;
+    ++matches[bin];
+    within[bin] += score.sparse_symmetric[j] <= 0.10;
+  }
+}
+
+double ConfidenceCalibration::Fraction(int bin) const {
+  return matches[bin] > 0 ? static_cast<double>(within[bin]) / matches[bin] : 0.0;
+}
+
 void DenseManifestSummary::Add(const PairScore& score) {
   ++pairs;
   dense.Add(score.dense_plain, score.dense_symmetric);
   dense_landmarks.Add(score.landmarks_plain, score.landmarks_symmetric);
   sparse.Add(score.sparse_plain, score.sparse_symmetric);
+  confidence.Add(score);
 }
 
 std::string DenseManifestJson(const DenseManifestSummary& s,

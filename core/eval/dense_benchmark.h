@@ -44,6 +44,7 @@ struct BenchmarkMesh {
 struct PairCorrespondence {
   std::vector<VertexId> dense;  // #V_A images on B; empty when the pair failed
   std::vector<VertexId> sparse_source, sparse_target;  // the sparse matches (a_i, b_i)
+  std::vector<double> sparse_confidence;  // one per sparse match in [0, 1], or empty
 };
 
 struct PairScore {
@@ -51,6 +52,10 @@ struct PairScore {
   std::vector<double> dense_plain, dense_symmetric;
   std::vector<double> landmarks_plain, landmarks_symmetric;
   std::vector<double> sparse_plain, sparse_symmetric;
+  // Per sparse match: the distance on A from a_i to its nearest manifest point (sqrt(area of
+  // A)), which sparse_* include: a match is judged through that point.
+  std::vector<double> sparse_source_offset;
+  std::vector<double> sparse_confidence;  // the correspondence's, copied (may be empty)
   int dense_group_element = 0;   // index into manifest.correct chosen for dense_symmetric
   int sparse_group_element = 0;  // ... for sparse_symmetric
   bool landmarks_flipped = false;
@@ -70,19 +75,34 @@ struct FigureSummary {
   void Add(const std::vector<double>& p, const std::vector<double>& s);
 };
 
+// How well the sparse matches' confidences predict their errors: the matches of every pair
+// that did not fail, binned by confidence, each bin's count and fraction within 0.10 (the
+// sparse figure, with the group). Only matches whose source lies within 0.05 of a manifest
+// point count (the others' error is mostly that offset, whatever the match).
+inline const std::vector<double> kConfidenceBins = {0, 0.5, 0.9, 0.99, 0.999, 1};
+struct ConfidenceCalibration {
+  std::vector<int> matches;         // per bin [kConfidenceBins[i], kConfidenceBins[i + 1])
+  std::vector<int> within;          // of them, error <= 0.10 (the last bin includes 1)
+  int left_out = 0;                 // matches farther than 0.05 from every manifest point
+  void Add(const PairScore& score);
+  double Fraction(int bin) const;   // within / matches (0 when empty)
+};
+
 struct DenseManifestSummary {
   std::string name;
   std::string mode = "automatic";  // "automatic" (sparse found by the pipeline) or "landmarks"
   int pairs = 0;
   std::vector<std::string> failed_pairs;  // "a-b: reason"
   FigureSummary dense, dense_landmarks, sparse;
+  ConfidenceCalibration confidence;
   double seconds_per_pair = 0;
   void Add(const PairScore& score);
 };
 
 // The per-manifest JSON: {"name", "mode", "pairs", "failed_pairs", "thresholds",
 // "dense": {"within_plain", "within_symmetric"}, "dense_landmarks": {...}, "sparse": {...},
-// "seconds_per_pair"}; failed_pairs is the list of "a-b: reason" strings.
+// "seconds_per_pair"}; failed_pairs is the list of "a-b: reason" strings. Exactly these keys:
+// the confidence calibration is in the text output and the per-pair report.
 std::string DenseManifestJson(const DenseManifestSummary& summary,
                               const std::vector<double>& thresholds = kDenseThresholds);
 

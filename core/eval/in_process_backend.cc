@@ -162,6 +162,7 @@ absl::StatusOr<PairCorrespondence> InProcessEvalBackend::MatchShapes(const EvalM
                                               out.sparse_target, confidence, dense_options_);
   if (!dense.ok()) return dense.status();
   out.dense = std::move(dense->target);
+  out.sparse_confidence = std::move(confidence);
   return out;
 }
 

@@ -292,6 +292,13 @@ std::string AutoPairsJson(const AutoManifestResult& r) {
     j.Key("landmarks_mean_symmetric").Double(mean(p.score.landmarks_symmetric));
     j.Key("landmarks_flipped").Bool(p.score.landmarks_flipped);
     j.Key("sparse_mean_symmetric").Double(mean(p.score.sparse_symmetric));
+    j.Key("sparse_errors_symmetric").BeginArray();
+    for (double e : p.score.sparse_symmetric) j.Double(e);
+    j.EndArray().Key("sparse_source_offsets").BeginArray();
+    for (double e : p.score.sparse_source_offset) j.Double(e);
+    j.EndArray().Key("sparse_confidences").BeginArray();
+    for (double c : p.score.sparse_confidence) j.Double(c);
+    j.EndArray();
     j.Key("seconds").Double(p.seconds).EndObject();
   }
   return j.EndArray().str();
@@ -645,6 +652,32 @@ std::string ManifestResultsTable(const std::vector<ManifestResult>& results,
       }
     }
     if (!failed.empty()) absl::StrAppend(&out, "\n", failed);
+    std::string calibration;
+    for (const ManifestResult& mr : results) {
+      if (!mr.automatic.has_value()) continue;
+      const ConfidenceCalibration& c = mr.automatic->summary.confidence;
+      if (c.matches.empty()) continue;
+      absl::StrAppendFormat(&calibration, "%-20s", mr.automatic->summary.name);
+      for (size_t i = 0; i < c.matches.size(); ++i) {
+        absl::StrAppendFormat(&calibration, " %5.3f (%4d)", c.Fraction(static_cast<int>(i)),
+                              c.matches[i]);
+      }
+      absl::StrAppendFormat(&calibration, " %8d\n", c.left_out);
+    }
+    if (!calibration.empty()) {
+      absl::StrAppend(&out,
+                      "\nsparse matches by confidence: fraction within 0.10 (with the group) and "
+                      "how many, of the matches whose source is within 0.05 of a manifest "
+                      "point\n\n");
+      absl::StrAppendFormat(&out, "%-20s", "manifest");
+      for (size_t i = 0; i + 1 < kConfidenceBins.size(); ++i) {
+        const bool last = i + 2 == kConfidenceBins.size();
+        absl::StrAppendFormat(&out, " %-12s",
+                              absl::StrCat("[", kConfidenceBins[i], ", ", kConfidenceBins[i + 1],
+                                           last ? "]" : ")"));
+      }
+      absl::StrAppendFormat(&out, " %8s\n%s", "left out", calibration);
+    }
   }
   absl::StrAppendFormat(&out, "\ntotal wall time %.1f s\n", seconds);
   return out;

@@ -98,5 +98,31 @@ TEST(DenseBenchmarkTest, FailedPairsCountAsErrorOneAndAreListed) {
   EXPECT_THAT(svg, ::testing::HasSubstr("all landmarks"));
 }
 
+// The calibration of the sparse confidences: on the path with sqrt(area) = 20, sources 0, 1
+// and 2 all nearest point 0 (vertex 0), at offsets 0, 0.05 and 0.1; targets 0, 3 and 2 give
+// errors 0, 0.15 and 0.1 (the identity is the group element with the smaller mean).
+TEST(DenseBenchmarkTest, ConfidencesAreBinnedWithTheirMatchesErrors) {
+  const BenchmarkMesh a = PathMesh(400), b = PathMesh(400);
+  PairCorrespondence c{{0, 1, 2, 3, 4, 5}, {0, 1, 2}, {0, 3, 2}, {0.995, 0.2, 0.9999}};
+  absl::StatusOr<PairScore> score = ScorePair(TwoPointManifest(), kFlip, a, b, c);
+  ASSERT_TRUE(score.ok()) << score.status();
+  EXPECT_THAT(score->sparse_source_offset,
+              ::testing::Pointwise(::testing::DoubleNear(1e-12), {0.0, 0.05, 0.1}));
+  EXPECT_THAT(score->sparse_symmetric,
+              ::testing::Pointwise(::testing::DoubleNear(1e-12), {0.0, 0.15, 0.1}));
+  DenseManifestSummary s;
+  s.name = "path";
+  s.Add(*score);
+  s.Add(FailedPairScore(TwoPointManifest(), 4));  // no confidences: not counted
+  // 0.995 (error 0) in [0.99, 0.999), 0.2 (error 0.15) in [0, 0.5); 0.9999 is 0.1 from the
+  // manifest point, left out.
+  EXPECT_EQ(s.confidence.matches, (std::vector<int>{1, 0, 0, 1, 0}));
+  EXPECT_EQ(s.confidence.within, (std::vector<int>{0, 0, 0, 1, 0}));
+  EXPECT_EQ(s.confidence.left_out, 1);
+  EXPECT_DOUBLE_EQ(s.confidence.Fraction(3), 1.0);
+  EXPECT_DOUBLE_EQ(s.confidence.Fraction(0), 0.0);
+  EXPECT_DOUBLE_EQ(s.confidence.Fraction(1), 0.0);  // empty
+}
+
 }  // namespace
 }  // namespace fuzzygeo
