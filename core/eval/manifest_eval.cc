@@ -399,6 +399,8 @@ absl::Status RunAutomatic(const Manifest& m, const std::string& shrec,
       if (!score.ok()) return PairError(m, ia, ib, score.status());
       p.score = *std::move(score);
       p.sparse_matches = static_cast<int>(corr->sparse_source.size());
+      p.sparse_source = corr->sparse_source;
+      p.sparse_target = corr->sparse_target;
     }
     progress.Step();
     return absl::OkStatus();

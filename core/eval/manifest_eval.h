@@ -114,6 +114,7 @@ struct AutoPairResult {
   std::string failure;  // non-empty: the pair failed (its score is FailedPairScore's)
   PairScore score;
   int sparse_matches = 0;
+  std::vector<VertexId> sparse_source, sparse_target;  // the matches (for the report's views)
   double seconds = 0;  // the backend's MatchShapes call, wall clock
 };
 

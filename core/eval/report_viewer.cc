@@ -69,7 +69,7 @@ absl::Status WriteReportViewer(const std::string& dir, const std::vector<Manifes
   std::vector<std::string> without_views;
   for (const ManifestResult& mr : results) {
     const Manifest& m = mr.manifest;
-    if (mr.permutation.empty() && mr.beam.empty()) {
+    if (mr.permutation.empty() && mr.beam.empty() && !mr.automatic.has_value()) {
       without_views.push_back(m.name);
       continue;
     }
@@ -79,6 +79,9 @@ absl::Status WriteReportViewer(const std::string& dir, const std::vector<Manifes
     }
     for (const auto& r : mr.beam) {
       for (const BeamPairResult& p : r.pairs) ids.insert({p.a, p.b});
+    }
+    if (mr.automatic.has_value()) {
+      for (const AutoPairResult& p : mr.automatic->pairs) ids.insert({p.a, p.b});
     }
     absl::StatusOr<ManifestMeshes> meshes = LoadMeshes(m, ids, shrec07_dir);
     if (!meshes.ok()) return meshes.status();
@@ -132,6 +135,28 @@ absl::Status WriteReportViewer(const std::string& dir, const std::vector<Manifes
                             p.points_correct, m.m(), p.best_is_correct ? " (correct)" : ""));
       }
     }
+    if (mr.automatic.has_value()) {
+      const auto mean = [](const std::vector<double>& v) {
+        double sum = 0;
+        for (double x : v) sum += x;
+        return v.empty() ? 0.0 : sum / v.size();
+      };
+      for (const AutoPairResult& p : mr.automatic->pairs) {
+        if (p.sparse_source.size() != p.sparse_target.size()) {
+          return absl::InternalError(absl::StrCat(m.name, " ", p.a, " -> ", p.b,
+                                                  ": sparse lists of different lengths"));
+        }
+        const std::string caption =
+            !p.failure.empty()
+                ? absl::StrCat("failed: ", p.failure)
+                : absl::StrFormat(
+                      "MatchShapes: %d sparse matches; the dense map's mean error on the "
+                      "manifest's points %.3f with the group, %.3f plain (sqrt(area))",
+                      p.sparse_matches, mean(p.score.dense_symmetric),
+                      mean(p.score.dense_plain));
+        add("auto", p.a, p.b, NumberedMatches(p.sparse_source, p.sparse_target), caption);
+      }
+    }
     CorrespondencePageOptions options;
     options.title = absl::StrCat("fuzzygeo eval: ", m.name);
     options.three_js_dir = three_js_dir;
@@ -164,7 +189,7 @@ side, matched points numbered in the same colour on both).</p>
 )html";
   for (const std::string& name : without_views) {
     absl::StrAppend(&html, "<p>", Escape(name),
-                    ": automatic-mode results keep no per-pair matches; no views.</p>\n");
+                    ": no pairs to view.</p>\n");
   }
   absl::StrAppend(&html, "<table>\n<thead><tr><th>manifest</th><th>scorer</th><th>pair</th>"
                          "<th>result</th></tr></thead>\n<tbody>\n");

@@ -6,8 +6,10 @@
 // What a view shows: for permutation manifests, the manifest's points matched by the ground
 // truth (the identity), captioned with where the scorer ranked the correct maps; for beam
 // manifests, the best leaf (source point i -> target point best_map[i]), captioned with its
-// score and how many of its points are correct. Automatic-mode results keep no per-pair matches
-// and get no views (the index says so).
+// score and how many of its points are correct; for automatic results (`eval --auto`),
+// MatchShapes' sparse matches, captioned with the dense map's mean error on the manifest's
+// points (or the failure). The dense map itself is not shown (190 pairs of 25k-vertex maps
+// would make the page tens of MB; `fuzzygeo match --html` shows one pair's).
 #ifndef FUZZYGEO_CORE_EVAL_REPORT_VIEWER_H_
 #define FUZZYGEO_CORE_EVAL_REPORT_VIEWER_H_
 

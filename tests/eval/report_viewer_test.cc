@@ -117,6 +117,46 @@ TEST(ReportViewerTest, IndexRowsOpenTheirPairsView) {
   EXPECT_THAT(bv["caption"].get<std::string>(), HasSubstr("1 of 2 points correct"));
 }
 
+// eval --auto: a view per pair with MatchShapes' sparse matches, a failed pair with its reason.
+TEST(ReportViewerTest, AutomaticResultsGetAViewPerPair) {
+  const std::string shrec = MakeBenchmarkFolder();
+  std::vector<ManifestResult> results(1);
+  results[0].manifest = MakeManifest(ManifestTask::kPermutation);
+  AutoManifestResult automatic;
+  AutoPairResult ok;
+  ok.a = 1;
+  ok.b = 2;
+  ok.sparse_matches = 2;
+  ok.sparse_source = {5, 7};
+  ok.sparse_target = {9, 3};
+  ok.score.dense_symmetric = {0.1, 0.2};
+  ok.score.dense_plain = {0.5, 0.7};
+  AutoPairResult failed;
+  failed.a = 2;
+  failed.b = 3;
+  failed.failure = "FAILED_PRECONDITION: the target mesh has 2 feature points";
+  automatic.pairs = {ok, failed};
+  results[0].automatic = automatic;
+  const std::string out = TempDir("auto");
+  ASSERT_TRUE(WriteReportViewer(out, results, shrec).ok());
+  const std::string index = *ReadFileBytes(out + "/index.html");
+  EXPECT_THAT(index, HasSubstr("<a href=\"viewer/spheres.html#view=1\">spheres</a>"));
+  EXPECT_THAT(index, HasSubstr("<td>AUTO</td>"));
+  const nlohmann::json page = PageData(*ReadFileBytes(out + "/viewer/spheres.html"));
+  ASSERT_EQ(page["views"].size(), 2u);
+  const nlohmann::json& v0 = page["views"][0];
+  EXPECT_EQ(v0["name"], "AUTO: 1 -> 2");
+  ASSERT_EQ(v0["matches"].size(), 2u);
+  EXPECT_EQ(v0["matches"][0]["source"], 5);
+  EXPECT_EQ(v0["matches"][0]["target"], 9);
+  EXPECT_EQ(v0["matches"][1]["source"], 7);
+  EXPECT_EQ(v0["matches"][1]["target"], 3);
+  EXPECT_THAT(v0["caption"].get<std::string>(), HasSubstr("0.150 with the group, 0.600 plain"));
+  const nlohmann::json& v1 = page["views"][1];
+  EXPECT_EQ(v1["matches"].size(), 0u);
+  EXPECT_THAT(v1["caption"].get<std::string>(), HasSubstr("failed: FAILED_PRECONDITION"));
+}
+
 TEST(ReportViewerTest, AMissingMeshIsAnError) {
   const std::string shrec = MakeBenchmarkFolder();
   std::filesystem::remove(shrec + "/meshes/3.off");
