@@ -202,6 +202,12 @@ void ConfidenceCalibration::Add(const PairScore& score) {
   }
 }
 
+int ConfidenceCalibration::Counted() const {
+  int n = left_out;
+  for (int m : matches) n += m;
+  return n;
+}
+
 double ConfidenceCalibration::Fraction(int bin) const {
   return matches[bin] > 0 ? static_cast<double>(within[bin]) / matches[bin] : 0.0;
 }

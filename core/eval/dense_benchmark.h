@@ -86,6 +86,7 @@ struct ConfidenceCalibration {
   int left_out = 0;                 // matches farther than 0.05 from every manifest point
   void Add(const PairScore& score);
   double Fraction(int bin) const;   // within / matches (0 when empty)
+  int Counted() const;              // matches in the bins plus left_out: 0 = no confidences
 };
 
 struct DenseManifestSummary {

@@ -658,7 +658,7 @@ std::string ManifestResultsTable(const std::vector<ManifestResult>& results,
     for (const ManifestResult& mr : results) {
       if (!mr.automatic.has_value()) continue;
       const ConfidenceCalibration& c = mr.automatic->summary.confidence;
-      if (c.matches.empty()) continue;
+      if (c.Counted() == 0) continue;  // the backend gave no confidences
       absl::StrAppendFormat(&calibration, "%-20s", mr.automatic->summary.name);
       for (size_t i = 0; i < c.matches.size(); ++i) {
         absl::StrAppendFormat(&calibration, " %5.3f (%4d)", c.Fraction(static_cast<int>(i)),

@@ -96,6 +96,7 @@ TEST(DenseBenchmarkTest, FailedPairsCountAsErrorOneAndAreListed) {
   const std::string svg = DenseErrorCurvesSvg({s}, "test");
   EXPECT_THAT(svg, ::testing::HasSubstr("<svg"));
   EXPECT_THAT(svg, ::testing::HasSubstr("all landmarks"));
+  EXPECT_EQ(s.confidence.Counted(), 0) << "no match carried a confidence";
 }
 
 // The calibration of the sparse confidences: on the path with sqrt(area) = 20, sources 0, 1
@@ -119,6 +120,7 @@ TEST(DenseBenchmarkTest, ConfidencesAreBinnedWithTheirMatchesErrors) {
   EXPECT_EQ(s.confidence.matches, (std::vector<int>{1, 0, 0, 1, 0}));
   EXPECT_EQ(s.confidence.within, (std::vector<int>{0, 0, 0, 1, 0}));
   EXPECT_EQ(s.confidence.left_out, 1);
+  EXPECT_EQ(s.confidence.Counted(), 3);
   EXPECT_DOUBLE_EQ(s.confidence.Fraction(3), 1.0);
   EXPECT_DOUBLE_EQ(s.confidence.Fraction(0), 0.0);
   EXPECT_DOUBLE_EQ(s.confidence.Fraction(1), 0.0);  // empty
