@@ -132,6 +132,8 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
     match->orientation_weight = Num(key, v);
   } else if (key == "alt_margin") {
     match->alternative_margin = Num(key, v);
+  } else if (key == "alt_slack") {
+    match->alternative_slack = Num(key, v);
   } else if (key == "max_alt") {
     match->max_alternatives = static_cast<int>(Num(key, v));
   } else if (key == "top_k") {
@@ -342,10 +344,13 @@ int DenseCrossValidation(const std::string& shrec, const std::vector<std::string
       const auto points = FractionWithin(sum.dense.symmetric, kThresholds);
       const auto landmarks = FractionWithin(sum.dense_landmarks.symmetric, kThresholds);
       g10[ci].push_back(points[1]);
+      const double alternatives =
+          static_cast<double>(backend->TakeAlternatives()) / std::max(1, sum.pairs);
       std::printf("D %zu %-18s points-group10 %.3f points-group25 %.3f landmarks-flip25 %.3f "
-                  "failed %zu s/pair %.3f | %s\n",
+                  "failed %zu s/pair %.3f alternatives/pair %.2f | %s\n",
                   ci, m.name.c_str(), points[1], points[2], landmarks[2],
-                  sum.failed_pairs.size(), sum.seconds_per_pair, labels.back().c_str());
+                  sum.failed_pairs.size(), sum.seconds_per_pair, alternatives,
+                  labels.back().c_str());
       std::fflush(stdout);
     }
   }

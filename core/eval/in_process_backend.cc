@@ -151,6 +151,7 @@ absl::StatusOr<PairCorrespondence> InProcessEvalBackend::MatchShapes(const EvalM
       MatchSparseFeatures(*sa.mesh, *sa.features, *sb.mesh, *sb.features, match_options_);
   if (!c.ok()) return c.status();
   LiftToFull(*(*ma)->proxy, *(*mb)->proxy, &*c);
+  alternatives_ += static_cast<int64_t>(c->alternatives.size());
   PairCorrespondence out;
   std::vector<double> confidence;
   for (const SparseMatch& m : c->best.matches) {

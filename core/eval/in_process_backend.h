@@ -10,6 +10,7 @@
 #ifndef FUZZYGEO_CORE_EVAL_IN_PROCESS_BACKEND_H_
 #define FUZZYGEO_CORE_EVAL_IN_PROCESS_BACKEND_H_
 
+#include <atomic>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -61,6 +62,10 @@ class InProcessEvalBackend final : public EvalBackend {
   // evaluations).
   void SetDenseOptions(const DenseMapOptions& dense) { dense_options_ = dense; }
 
+  // The alternatives MatchShapes listed (SparseCorrespondence::alternatives), summed over the
+  // calls since the last TakeAlternatives(); for measuring the alternatives' margins.
+  int64_t TakeAlternatives() { return alternatives_.exchange(0); }
+
   // Adds or replaces a scorer's configuration (not while an evaluation runs).
   void SetScorer(const std::string& name, const ScoringOptions& options) {
     scorers_[name] = options;
@@ -80,6 +85,7 @@ class InProcessEvalBackend final : public EvalBackend {
   SparseShapeOptions shape_options_;
   SparseMatchOptions match_options_;
   DenseMapOptions dense_options_;
+  std::atomic<int64_t> alternatives_{0};
   mutable std::mutex mu_;
   std::map<std::string, std::shared_ptr<const MeshData>> meshes_;  // by handle (mesh id)
   std::map<std::string, std::string> handles_;  // by path: each file is read once

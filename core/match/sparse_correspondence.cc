@@ -255,6 +255,11 @@ struct Problem {
   IntersectionConfiguration ic_target;  // the m' target points
   Eigen::MatrixXd unary;                // m x m': lambda HKS + mu distance distribution
   TripleOrientations orient_source, orient_target;  // when orientation_weight > 0
+  // The target's samples the residual checks maps against: its own, or when both meshes have
+  // the same face list (a mesh against itself, a moved copy) its offset sample, whose points
+  // differ from the source's (else the identity's samples coincide, R = 0, and its mirror
+  // image, whose do not, is no longer an alternative; sparse_verification.h).
+  const FieldSample* onto = nullptr;
 };
 
 // The source points [subset] of the problem's m as their own intersection configuration: the
@@ -362,7 +367,7 @@ absl::StatusOr<Solution> Solve(const Problem& p, std::vector<int> subset,
     const ScoredMap* h = heads[i];
     if (verify && static_cast<int>(i) < options.verify_candidates && h->score <= verify_limit) {
       if (absl::Status s = options.stop.Check(); !s.ok()) return s;
-      const double r = ProfileResidual(p.source->samples, sol.subset, p.target->samples, h->map);
+      const double r = ProfileResidual(p.source->samples, sol.subset, *p.onto, h->map);
       const double unoriented = h->score / m4 + options.residual_weight * r;
       const double o = options.orientation_weight > 0
                            ? OrientationAgreement(p.orient_source, sol.subset, p.orient_target,
@@ -424,6 +429,9 @@ absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
   Problem p;
   p.source = &fs;
   p.target = &ft;
+  const bool same_faces = source.mesh.faces.rows() == target.mesh.faces.rows() &&
+                          source.mesh.faces == target.mesh.faces;
+  p.onto = same_faces && ft.target_samples.size() > 0 ? &ft.target_samples : &ft.samples;
   if (absl::Status s = options.stop.Check(); !s.ok()) return s;
   absl::StatusOr<IntersectionConfiguration> ic_s =
       ComputeIntersectionConfiguration(source, CandidateSubset(fs, m), options.ic);

@@ -6,7 +6,8 @@
 
 namespace fuzzygeo {
 
-FieldSample SampleFields(const MeshData& data, const Eigen::MatrixXd& fields, int count) {
+FieldSample SampleFields(const MeshData& data, const Eigen::MatrixXd& fields, int count,
+                         bool offset) {
   const Mesh& mesh = data.mesh;
   std::vector<int> with_area;
   std::vector<double> areas;
@@ -26,7 +27,7 @@ FieldSample SampleFields(const MeshData& data, const Eigen::MatrixXd& fields, in
                             ? (total + static_cast<size_t>(count) - 1) / static_cast<size_t>(count)
                             : 1;
   std::vector<size_t> chosen;
-  for (size_t i = 0; i < total; i += stride) {
+  for (size_t i = offset ? stride / 2 : 0; i < total; i += stride) {
     const int f = with_area[i];
     bool finite = true;
     for (int c = 0; c < 3 && finite; ++c) finite = fields.row(mesh.faces(f, c)).allFinite();
@@ -39,9 +40,14 @@ FieldSample SampleFields(const MeshData& data, const Eigen::MatrixXd& fields, in
   for (int k = 0; k < n; ++k) {
     const int f = with_area[chosen[k]];
     s.weights[k] = areas[chosen[k]];
-    s.profiles.row(k) = (fields.row(mesh.faces(f, 0)) + fields.row(mesh.faces(f, 1)) +
-                         fields.row(mesh.faces(f, 2))) *
-                        (scale / 3.0);
+    if (offset && stride == 1) {  // the same faces: their first edges' midpoints instead
+      s.profiles.row(k) =
+          (fields.row(mesh.faces(f, 0)) + fields.row(mesh.faces(f, 1))) * (scale / 2.0);
+    } else {
+      s.profiles.row(k) = (fields.row(mesh.faces(f, 0)) + fields.row(mesh.faces(f, 1)) +
+                           fields.row(mesh.faces(f, 2))) *
+                          (scale / 3.0);
+    }
   }
   const double sum = s.weights.sum();
   if (sum > 0) s.weights /= sum;

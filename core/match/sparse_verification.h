@@ -41,8 +41,13 @@ struct FieldSample {
 
 // About `count` faces spread over the face list (every k-th face with area: deterministic, and
 // for the arbitrary face orders of real models close to a uniform sample), with the fields
-// (#V x n, distances) sampled on them. Faces where a field is not finite are left out.
-FieldSample SampleFields(const MeshData& data, const Eigen::MatrixXd& fields, int count);
+// (#V x n, distances) sampled at their centroids. Faces where a field is not finite are left
+// out. `offset`: another sample of the same density (the faces half-way between, or when every
+// face is taken, each face's first edge midpoint), which a mesh matched onto itself (or onto a
+// copy with the same faces) is checked against, so that the identity's samples do not
+// coincide exactly (R = 0) while its mirror image's cannot.
+FieldSample SampleFields(const MeshData& data, const Eigen::MatrixXd& fields, int count,
+                         bool offset = false);
 
 // R(h) for the map h: column source_columns[i] of `a` (source point i) -> column map[i] of `b`.
 double ProfileResidual(const FieldSample& a, absl::Span<const int> source_columns,

@@ -146,13 +146,12 @@ TEST(SparseCorrespondenceTest, RecoversTheArmsOnARemeshedCopy) {
   }
 }
 
-// DISABLED: fails. The mesh is mirror symmetric and the mirror map is found and verified (the
-// second head), but its ranking score is 0.0257 against a limit of best (0) x 1.1 + the slack
-// 0.02: its ICD is 1.62 (0.006 per term: the two tips' feature points are not exact mirror
-// vertices) and its distance-profile residual 0.019 (the farthest-point samples are not
-// mirror symmetric). So the slack is below the sampling noise of a self-match; raising it
-// would list more alternatives on real pairs too, which needs measuring on SHREC'07 first.
-TEST(SparseCorrespondenceTest, DISABLED_ReportsTheMirrorImageOfASymmetricShapeAsAnAlternative) {
+// A self-match: the identity's samples would coincide with themselves (residual 0) while the
+// mirror's cannot (0.019: the face sample is not mirror symmetric), which put the mirror
+// (ranking score 0.0257, its ICD 1.62 = 0.006 per term) outside best (0) x 1.1 + the slack
+// 0.02. The target side is now checked against its offset sample when both meshes have the
+// same faces (sparse_verification.h): identity 0.0215, mirror 0.0252, within the limit.
+TEST(SparseCorrespondenceTest, ReportsTheMirrorImageOfASymmetricShapeAsAnAlternative) {
   // Two equal arms mirrored by x -> -x (the icosphere is mirror symmetric), two other arms on
   // the mirror plane: the map that swaps the two equal arms fits exactly as well.
   const std::vector<Eigen::Vector3d> ico = IcosahedronDirections();
