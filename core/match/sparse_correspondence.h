@@ -136,7 +136,7 @@ struct SparseMatchOptions {
   // that mirrors part of the shape ranks below one that keeps or mirrors all of it. Off (0) by
   // default: leave-one-category-out over {0, 0.03, 0.1, 0.3} chooses 0 (octopus 0.896 -> 0.912
   // at 0.1, fourleg 0.684 -> 0.657, human 0.838 -> 0.824; README). Its one-sided form,
-  // (1 - O) / 2, is wrong on SHREC'07: 6 of its 20 hands are mirror images of the others.
+  // (1 - O) / 2, is wrong on SHREC'07: 7 of its 20 hands mirror 12 others.
   double orientation_weight = 0.0;
 
   // --- 5. outliers: up to max_outliers source points are left out, one at a time, when the

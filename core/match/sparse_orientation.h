@@ -26,8 +26,8 @@
 // (SparseMatchOptions::orientation_weight).
 //
 // Measured on the ground-truth points of SHREC'07 (every pair of a category, O of the true
-// map): the hands' fingertips give |O| = 0.67-1.00 for 17 of the 20 meshes, but the fourlegs'
-// manifest points 0.15-0.95 and the humans' extremities -1.00-1.00: under articulation the
+// map): the hands' fingertips give |O| >= 0.55 on every pair without mesh 192 (0.11-0.33 with
+// it), but the fourlegs' manifest points 0.15-0.95 and the humans' extremities -1.00-1.00: under articulation the
 // shortest paths from a Fermat point switch sides of a limb, and the triple turns over.
 #ifndef FUZZYGEO_CORE_MATCH_SPARSE_ORIENTATION_H_
 #define FUZZYGEO_CORE_MATCH_SPARSE_ORIENTATION_H_
