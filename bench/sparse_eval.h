@@ -25,6 +25,7 @@
 #include "core/geodesic/distance_solver.h"
 #include "core/match/dense_map.h"
 #include "core/match/sparse_correspondence.h"
+#include "core/match/sparse_proxy.h"
 #include "core/match/sparse_features.h"
 #include "core/mesh/mesh_data.h"
 #include "core/spectral/laplace_beltrami.h"
@@ -47,6 +48,7 @@ struct PrepareOptions {
   std::string cache_dir;     // "" = no disk cache
   SparseShapeOptions shape;  // what core/match computes per mesh
   DenseMapOptions dense;     // --phase dense: the dense map's (MatchShapes' defaults unless set)
+  SparseProxyOptions proxy;  // --phase dense: when the sparse stage runs on a proxy
 };
 
 // The manifest with its group as landmark rows: rows_b[g][i] is the row on B that position i of

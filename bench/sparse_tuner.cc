@@ -128,6 +128,10 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
     prep->dense.k_start = static_cast<int>(Num(key, v));
   } else if (key == "dense_samples") {
     prep->dense.samples = static_cast<int>(Num(key, v));
+  } else if (key == "proxy_above") {
+    prep->proxy.min_vertices = static_cast<int>(Num(key, v));
+  } else if (key == "proxy_vertices") {
+    prep->proxy.proxy_vertices = static_cast<int>(Num(key, v));
   } else if (key == "orientation") {
     match->orientation_weight = Num(key, v);
   } else if (key == "alt_margin") {
@@ -333,9 +337,14 @@ int DenseCrossValidation(const std::string& shrec, const std::vector<std::string
     Apply(base, &prep, &match);
     Apply(configs[ci], &prep, &match);
     labels.push_back(configs[ci].empty() ? "base" : absl::StrJoin(configs[ci], " "));
-    std::unique_ptr<InProcessEvalBackend>& backend = backends[prep.shape.CacheKey()];
-    if (backend == nullptr) backend = std::make_unique<InProcessEvalBackend>(
-        &data, std::map<std::string, ScoringOptions>());
+    std::unique_ptr<InProcessEvalBackend>& backend =
+        backends[absl::StrCat(prep.shape.CacheKey(), "|", prep.proxy.min_vertices, "|",
+                              prep.proxy.CacheKey())];
+    if (backend == nullptr) {
+      backend = std::make_unique<InProcessEvalBackend>(&data,
+                                                       std::map<std::string, ScoringOptions>());
+      backend->SetProxyOptions(prep.proxy);
+    }
     backend->SetMatchOptions(prep.shape, match);
     backend->SetDenseOptions(prep.dense);
     for (const Manifest& m : manifests) {

@@ -120,7 +120,8 @@ InProcessEvalBackend::PreparedForMatching(const std::string& handle) {
     absl::StatusOr<std::shared_ptr<const MeshData>> mesh = Mesh(handle);
     if (!mesh.ok()) return mesh.status();
     auto m = std::make_shared<MatchMesh>();
-    absl::StatusOr<std::shared_ptr<const SparseProxyMesh>> proxy = MakeSparseProxy(*mesh);
+    absl::StatusOr<std::shared_ptr<const SparseProxyMesh>> proxy =
+        MakeSparseProxy(*mesh, proxy_options_);
     if (!proxy.ok()) return proxy.status();
     m->proxy = *std::move(proxy);
     m->shape.mesh = m->proxy->data;

@@ -20,6 +20,7 @@
 #include "core/geodesic/distance_solver.h"
 #include "core/match/dense_map.h"
 #include "core/match/sparse_correspondence.h"
+#include "core/match/sparse_proxy.h"
 #include "core/pipeline/derived_data.h"
 #include "core/pipeline/scoring_options.h"
 
@@ -58,6 +59,10 @@ class InProcessEvalBackend final : public EvalBackend {
     match_options_ = match;
   }
 
+  // When the automatic mode's sparse stage runs on a proxy (core/match/sparse_proxy.h; its
+  // defaults unless set); only before the first MatchShapes.
+  void SetProxyOptions(const SparseProxyOptions& proxy) { proxy_options_ = proxy; }
+
   // The dense map's options in the automatic mode (DenseMapOptions{} unless set; between
   // evaluations).
   void SetDenseOptions(const DenseMapOptions& dense) { dense_options_ = dense; }
@@ -85,6 +90,7 @@ class InProcessEvalBackend final : public EvalBackend {
   SparseShapeOptions shape_options_;
   SparseMatchOptions match_options_;
   DenseMapOptions dense_options_;
+  SparseProxyOptions proxy_options_;
   std::atomic<int64_t> alternatives_{0};
   mutable std::mutex mu_;
   std::map<std::string, std::shared_ptr<const MeshData>> meshes_;  // by handle (mesh id)
