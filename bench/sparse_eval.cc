@@ -18,7 +18,7 @@
 namespace fuzzygeo::bench {
 namespace {
 
-constexpr char kMagic[8] = {'F', 'G', 'S', 'F', '0', '0', '0', '5'};
+constexpr char kMagic[8] = {'F', 'G', 'S', 'F', '0', '0', '0', '4'};
 
 uint64_t Fnv1a(const std::string& s) {
   uint64_t h = 1469598103934665603ull;
@@ -107,9 +107,6 @@ std::string EncodeSparseFeatures(const SparseFeatures& f) {
   Eigen::MatrixXd weights = f.samples.weights;
   w.PutMatrix(weights);
   w.PutMatrix(f.samples.profiles);
-  Eigen::MatrixXd target_weights = f.target_samples.weights;
-  w.PutMatrix(target_weights);
-  w.PutMatrix(f.target_samples.profiles);
   w.PutMatrix(f.distance_quantiles);
   return w.Take();
 }
@@ -129,15 +126,13 @@ absl::StatusOr<SparseFeatures> DecodeSparseFeatures(const std::string& bytes) {
       !r.GetMatrix(&f.distances.fields) || !r.GetMatrix(&f.distances.pairwise)) {
     return absl::DataLossError("truncated or malformed features file");
   }
-  Eigen::MatrixXd weights, target_weights;
+  Eigen::MatrixXd weights;
   if (!r.GetMatrix(&weights) || !r.GetMatrix(&f.samples.profiles) ||
-      !r.GetMatrix(&target_weights) || !r.GetMatrix(&f.target_samples.profiles) ||
       !r.GetMatrix(&f.distance_quantiles) || !r.done()) {
     return absl::DataLossError("truncated or malformed features file");
   }
   f.num_maxima = num_maxima;
   if (weights.cols() > 0) f.samples.weights = weights.col(0);
-  if (target_weights.cols() > 0) f.target_samples.weights = target_weights.col(0);
   return f;
 }
 

@@ -12,11 +12,13 @@
 #include "core/eval/svg_line_chart.h"
 
 namespace fuzzygeo {
-namespace {
 
-double Mean(const std::vector<double>& v) {
-  return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+double MeanError(const std::vector<double>& errors) {
+  return errors.empty() ? 0.0
+                        : std::accumulate(errors.begin(), errors.end(), 0.0) / errors.size();
 }
+
+namespace {
 
 // Rows of B's landmarks that position i of a correct map c refers to.
 const std::vector<int>& TargetRows(const Manifest& m) {
@@ -99,7 +101,7 @@ absl::StatusOr<PairScore> ScorePair(const Manifest& manifest, absl::Span<const i
     *plain = errors(manifest.correct.front());
     for (size_t g = 0; g < manifest.correct.size(); ++g) {
       std::vector<double> e = errors(manifest.correct[g]);
-      if (g == 0 || Mean(e) < Mean(*sym)) {
+      if (g == 0 || MeanError(e) < MeanError(*sym)) {
         *sym = std::move(e);
         *element = static_cast<int>(g);
       }
@@ -133,7 +135,7 @@ absl::StatusOr<PairScore> ScorePair(const Manifest& manifest, absl::Span<const i
     out.landmarks_plain.push_back(b.landmark_distances(image, r) * scale);
     flipped.push_back(b.landmark_distances(image, flip[r]) * scale);
   }
-  out.landmarks_flipped = Mean(flipped) < Mean(out.landmarks_plain);
+  out.landmarks_flipped = MeanError(flipped) < MeanError(out.landmarks_plain);
   out.landmarks_symmetric = out.landmarks_flipped ? flipped : out.landmarks_plain;
 
   // sparse: each match through its nearest manifest point on A.

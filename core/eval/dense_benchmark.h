@@ -67,6 +67,9 @@ absl::StatusOr<PairScore> ScorePair(const Manifest& manifest, absl::Span<const i
                                     const BenchmarkMesh& a, const BenchmarkMesh& b,
                                     const PairCorrespondence& correspondence);
 
+// The mean of a pair's errors (0 for none).
+double MeanError(const std::vector<double>& errors);
+
 // A failed pair: every term 1 (m dense, L landmarks, m sparse).
 PairScore FailedPairScore(const Manifest& manifest, int num_landmarks);
 

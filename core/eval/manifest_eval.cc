@@ -274,11 +274,7 @@ absl::Status WriteReportFiles(const std::string& dir, const std::vector<Manifest
 
 // Per pair: the failure, or the mean errors and the symmetry chosen.
 std::string AutoPairsJson(const AutoManifestResult& r) {
-  auto mean = [](const std::vector<double>& v) {
-    double sum = 0;
-    for (double x : v) sum += x;
-    return v.empty() ? 0.0 : sum / v.size();
-  };
+  const auto mean = MeanError;
   JsonWriter j;
   j.BeginArray();
   for (const AutoPairResult& p : r.pairs) {

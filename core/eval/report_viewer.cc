@@ -136,11 +136,6 @@ absl::Status WriteReportViewer(const std::string& dir, const std::vector<Manifes
       }
     }
     if (mr.automatic.has_value()) {
-      const auto mean = [](const std::vector<double>& v) {
-        double sum = 0;
-        for (double x : v) sum += x;
-        return v.empty() ? 0.0 : sum / v.size();
-      };
       for (const AutoPairResult& p : mr.automatic->pairs) {
         if (p.sparse_source.size() != p.sparse_target.size()) {
           return absl::InternalError(absl::StrCat(m.name, " ", p.a, " -> ", p.b,
@@ -152,8 +147,8 @@ absl::Status WriteReportViewer(const std::string& dir, const std::vector<Manifes
                 : absl::StrFormat(
                       "MatchShapes: %d sparse matches; the dense map's mean error on the "
                       "manifest's points %.3f with the group, %.3f plain (sqrt(area))",
-                      p.sparse_matches, mean(p.score.dense_symmetric),
-                      mean(p.score.dense_plain));
+                      p.sparse_matches, MeanError(p.score.dense_symmetric),
+                      MeanError(p.score.dense_plain));
         add("auto", p.a, p.b, NumberedMatches(p.sparse_source, p.sparse_target), caption);
       }
     }

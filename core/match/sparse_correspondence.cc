@@ -256,10 +256,12 @@ struct Problem {
   Eigen::MatrixXd unary;                // m x m': lambda HKS + mu distance distribution
   TripleOrientations orient_source, orient_target;  // when orientation_weight > 0
   // The target's samples the residual checks maps against: its own, or when both meshes have
-  // the same face list (a mesh against itself, a moved copy) its offset sample, whose points
-  // differ from the source's (else the identity's samples coincide, R = 0, and its mirror
-  // image, whose do not, is no longer an alternative; sparse_verification.h).
+  // the same face list (a mesh against itself, a moved copy) an offset sample of the same
+  // density, whose points differ from the source's (else the identity's samples coincide,
+  // R = 0, and its mirror image, whose do not, is no longer an alternative;
+  // sparse_verification.h).
   const FieldSample* onto = nullptr;
+  FieldSample offset_target;  // that offset sample, when needed
 };
 
 // The source points [subset] of the problem's m as their own intersection configuration: the
@@ -429,9 +431,13 @@ absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
   Problem p;
   p.source = &fs;
   p.target = &ft;
-  const bool same_faces = source.mesh.faces.rows() == target.mesh.faces.rows() &&
-                          source.mesh.faces == target.mesh.faces;
-  p.onto = same_faces && ft.target_samples.size() > 0 ? &ft.target_samples : &ft.samples;
+  p.onto = &ft.samples;
+  if (ft.samples.size() > 0 && source.mesh.faces.rows() == target.mesh.faces.rows() &&
+      source.mesh.faces == target.mesh.faces) {
+    p.offset_target =
+        SampleFields(target, ft.distances.fields, ft.samples.size(), /*offset=*/true);
+    p.onto = &p.offset_target;
+  }
   if (absl::Status s = options.stop.Check(); !s.ok()) return s;
   absl::StatusOr<IntersectionConfiguration> ic_s =
       ComputeIntersectionConfiguration(source, CandidateSubset(fs, m), options.ic);

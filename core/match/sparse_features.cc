@@ -30,8 +30,7 @@ size_t SparseFeatures::MemoryBytes() const {
          sizeof(double) *
              (descriptors.size() + distances.fields.size() + distances.pairwise.size()) +
          sizeof(VertexId) * distances.points.size() +
-         sizeof(double) * (samples.weights.size() + samples.profiles.size() +
-                           target_samples.weights.size() + target_samples.profiles.size());
+         sizeof(double) * (samples.weights.size() + samples.profiles.size());
 }
 
 absl::StatusOr<SparseFeatures> ComputeSparseFeatures(const LaplaceBeltramiSpectrum& spectrum,
@@ -125,7 +124,6 @@ absl::StatusOr<SparseFeatures> ComputeSparseFeatures(const LaplaceBeltramiSpectr
   if (options.verify_samples > 0) {
     if (absl::Status s = stop.Check(); !s.ok()) return s;
     out.samples = SampleFields(data, d.fields, options.verify_samples);
-    out.target_samples = SampleFields(data, d.fields, options.verify_samples, /*offset=*/true);
   }
   return out;
 }

@@ -69,9 +69,6 @@ struct SparseFeatures {
   Eigen::MatrixXd descriptors;      // n x T HKS descriptors (hks_descriptor.h)
   PointSetDistances distances;      // from the n candidates: fields #V x n, pairwise n x n
   FieldSample samples;              // the n fields on verify_samples faces
-  // The same on as many other points (SampleFields' offset): what a map from a mesh with the
-  // same faces (itself, a moved copy) onto this one is checked against (sparse_verification.h).
-  FieldSample target_samples;
   // n x Q: the distance-distribution descriptor of each candidate, the area-weighted quantiles
   // of d(x, candidate) over the surface, over sqrt(area). Intrinsic and global: it tells an
   // extremity near the body's mass (a thumb, near the wrist) from one far out (a little finger).

@@ -34,12 +34,18 @@ DerivedCache::Computed<Value> Make(int v, int64_t bytes) {
   return std::make_pair(std::make_shared<const Value>(1, v), bytes);
 }
 
+// One counter of `kind`'s stats, `absent` when the cache has no such kind.
+int64_t KindStat(const DerivedCache& cache, const std::string& kind,
+                 int64_t CacheKindStats::*counter, int64_t absent) {
+  for (const CacheKindStats& k : cache.Stats()) {
+    if (k.kind == kind) return k.*counter;
+  }
+  return absent;
+}
+
 // The waits counter of `kind` (how many callers are waiting for a computation in flight).
 int64_t Waits(const DerivedCache& cache, const std::string& kind) {
-  for (const CacheKindStats& k : cache.Stats()) {
-    if (k.kind == kind) return k.waits;
-  }
-  return 0;
+  return KindStat(cache, kind, &CacheKindStats::waits, 0);
 }
 
 // Spins until `cache` counts `n` waiters on `kind`; false after a minute (a hang, not a
@@ -171,10 +177,7 @@ struct Growing {
 };
 
 int64_t KindBytes(const DerivedCache& cache, const std::string& kind) {
-  for (const CacheKindStats& k : cache.Stats()) {
-    if (k.kind == kind) return k.bytes;
-  }
-  return -1;
+  return KindStat(cache, kind, &CacheKindStats::bytes, -1);
 }
 
 int64_t MeshBytes(const DerivedCache& cache, const std::string& mesh) {
