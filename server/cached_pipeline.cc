@@ -25,7 +25,7 @@ std::function<bool()> NearlyDone(const absl::StatusOr<ComputeGate::Slot>& slot) 
 // OK when the slot's work could end before the deadline of some request waiting for it.
 absl::Status StartsInTime(absl::string_view kind, const ComputeGate::Slot& slot,
                           const StopCondition& stop) {
-  const double expected = slot.ExpectedRemainingSeconds();
+  const double expected = slot.PredictedRemainingSeconds();
   if (expected <= 0) return absl::OkStatus();
   const auto finish = std::chrono::steady_clock::now() +
                       std::chrono::duration_cast<std::chrono::steady_clock::duration>(

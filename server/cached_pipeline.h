@@ -16,8 +16,9 @@
 // mean of its kind, compute_gate.h) is at most kNearlyDoneSeconds — then it completes and is
 // cached for the next request. Nor is a computation started that would not end before every
 // waiting request's deadline: once its slot is granted, kStartCountedShare of its expected
-// duration (the same running mean; unknown, and so started, until one of its kind has
-// completed) is looked ahead (StopCondition::CheckAhead), and the slot goes back at once.
+// duration (the same running mean, or before one of its kind has completed the least that
+// its stopped holds imply; unknown, and so started, before either) is looked ahead
+// (StopCondition::CheckAhead), and the slot goes back at once.
 #ifndef FUZZYGEO_SERVER_CACHED_PIPELINE_H_
 #define FUZZYGEO_SERVER_CACHED_PIPELINE_H_
 

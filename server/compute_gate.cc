@@ -21,6 +21,8 @@ namespace {
 constexpr double kMeanWeight = 0.3;
 // How often a queued request checks its cancellation (its deadline wakes it exactly).
 constexpr std::chrono::milliseconds kQueuePoll(20);
+// How many holds that ended without completing each kind keeps (the newest).
+constexpr size_t kStoppedKept = 8;
 // How often the watcher tests whether a lowered holder's work was abandoned.
 constexpr std::chrono::milliseconds kAbandonedPoll(10);
 
@@ -133,9 +135,27 @@ double ComputeGate::Slot::ExpectedRemainingSeconds() const {
   return std::max(0.0, expected - SecondsBetween(holder_->since, Clock::now()));
 }
 
+double ComputeGate::Slot::PredictedRemainingSeconds() const {
+  if (gate_ == nullptr) return -1;
+  std::lock_guard<std::mutex> lock(gate_->mu_);
+  const double predicted = gate_->PredictedSecondsLocked(holder_->work);
+  if (predicted < 0) return -1;
+  return std::max(0.0, predicted - SecondsBetween(holder_->since, Clock::now()));
+}
+
 double ComputeGate::ExpectedSecondsLocked(const Work& work) const {
   auto it = mean_seconds_per_unit_.find(work.kind);
   return it == mean_seconds_per_unit_.end() ? -1 : it->second * work.size;
+}
+
+double ComputeGate::PredictedSecondsLocked(const Work& work) const {
+  double predicted = ExpectedSecondsLocked(work);
+  if (auto it = stopped_.find(work.kind); it != stopped_.end()) {
+    for (const StoppedHold& h : it->second) {
+      if (h.size <= work.size) predicted = std::max(predicted, h.seconds * work.size / h.size);
+    }
+  }
+  return predicted;
 }
 
 double ComputeGate::PredictedWaitLocked(Clock::time_point now) const {
@@ -143,14 +163,14 @@ double ComputeGate::PredictedWaitLocked(Clock::time_point now) const {
   // the queue ahead takes the earliest slot in turn.
   std::priority_queue<double, std::vector<double>, std::greater<double>> free_at;
   for (const Holder& h : holders_) {
-    const double expected = ExpectedSecondsLocked(h.work);
+    const double expected = PredictedSecondsLocked(h.work);
     free_at.push(expected < 0 ? 0.0 : std::max(0.0, expected - SecondsBetween(h.since, now)));
   }
   for (size_t i = holders_.size(); i < static_cast<size_t>(slots_); ++i) free_at.push(0.0);
   for (const Waiter& w : queue_) {
     const double t = free_at.top();
     free_at.pop();
-    free_at.push(t + std::max(0.0, ExpectedSecondsLocked(w.work)));
+    free_at.push(t + std::max(0.0, PredictedSecondsLocked(w.work)));
   }
   return free_at.top();
 }
@@ -225,11 +245,15 @@ void ComputeGate::Release(std::list<Holder>::iterator holder) {
   }
   {
     std::lock_guard<std::mutex> lock(mu_);
+    const double held = SecondsBetween(holder->since, Clock::now());
     if (holder->completed) {
-      const double sample =
-          SecondsBetween(holder->since, Clock::now()) / std::max(holder->work.size, 1e-12);
+      const double sample = held / std::max(holder->work.size, 1e-12);
       auto [it, inserted] = mean_seconds_per_unit_.emplace(holder->work.kind, sample);
       if (!inserted) it->second = (1 - kMeanWeight) * it->second + kMeanWeight * sample;
+    } else if (holder->work.size > 0) {
+      std::vector<StoppedHold>& stopped = stopped_[holder->work.kind];
+      if (stopped.size() == kStoppedKept) stopped.erase(stopped.begin());
+      stopped.push_back({holder->work.size, held});
     }
     // Only on the thread that took the slot (today every slot is released there): the tid of
     // a thread that has exited may belong to another thread by now.

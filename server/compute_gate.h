@@ -8,8 +8,11 @@
 // UNAVAILABLE "server busy: N queued ...", not after waiting. The wait is predicted from the
 // running mean duration of each kind of work per unit of size (exponentially weighted, over
 // completed work only): the holders' expected remaining time, then the queue ahead in order.
-// Kinds never seen are predicted to take no time (admitted), so a cold server admits and
-// learns.
+// A kind that has not completed yet is predicted from its holds that ended without
+// completing (stopped, failed): one that held a slot T seconds at size s says work of size at
+// least s takes at least T size / s (costs grow at least linearly), so a server whose first
+// computations of a kind were all abandoned still refuses what cannot finish in time. Kinds
+// never seen are predicted to take no time (admitted), so a cold server admits and learns.
 //
 // Priority (opt-in, `--heavy-nice`; off by default because niced heavy work starves next to
 // other processes). The cheap lane shares the cores with the slot holders; to keep its
@@ -37,6 +40,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
@@ -84,6 +88,9 @@ class ComputeGate {
     // Expected seconds until the work completes (its kind's mean duration minus the time
     // held), or a negative number when the kind has no history yet.
     double ExpectedRemainingSeconds() const;
+    // The same, or failing a completed history the least time its stopped holds imply
+    // (the larger of the two when both are known); negative when neither is.
+    double PredictedRemainingSeconds() const;
     void Reset();  // releases the slot now
 
    private:
@@ -133,6 +140,9 @@ class ComputeGate {
   void Release(std::list<Holder>::iterator holder);
   // Seconds `work` is expected to take, or a negative number when its kind has no history.
   double ExpectedSecondsLocked(const Work& work) const;  // requires mu_
+  // The larger of ExpectedSecondsLocked and the least time the kind's stopped holds imply
+  // for work of this size; negative when neither is known.
+  double PredictedSecondsLocked(const Work& work) const;  // requires mu_
   double PredictedWaitLocked(Clock::time_point now) const;  // requires mu_
   void WatchAbandoned();  // the watcher thread's loop (heavy_nice_ > 0)
 
@@ -143,6 +153,11 @@ class ComputeGate {
   std::list<Holder> holders_;                 // guarded by mu_
   std::list<Waiter> queue_;                   // guarded by mu_ (front = next)
   std::map<std::string, double> mean_seconds_per_unit_;  // guarded by mu_
+  struct StoppedHold {
+    double size;
+    double seconds;
+  };
+  std::map<std::string, std::vector<StoppedHold>> stopped_;  // guarded by mu_; the newest few
   int64_t acquired_ = 0;                      // guarded by mu_
   int64_t refused_ = 0;                       // guarded by mu_
   bool stopping_ = false;                     // guarded by mu_

@@ -18,10 +18,15 @@ namespace {
 
 // Spectra's longest unchecked stretch (a restart's basis rotation, n x ncv times ncv x k)
 // per n ncv^2, measured over this process's runs, so that a run's first restart is foreseen
-// too; 0 until a run large enough to time has been measured (n ncv^2 >= 5e7: ~50 ms here,
-// where a restart at 100k vertices, ncv = 42, takes ~0.19 s).
+// too (runs with n ncv^2 >= 5e7 are timed: ~30 ms here, where a restart at 100k vertices,
+// ncv = 42, takes 0.07-0.12 s of CPU, 0.37-0.62 ns per unit, the first run of a process the
+// slowest; pressure_bench --stretches-only 1). Until one is measured it is
+// kAssumedRestartSecondsPerUnit, below what this machine measures, so that the first run's
+// look ahead errs short (stops no run that would have ended in time) yet foresees part of
+// its first restart, which was otherwise unnoticed for up to ~110 ms.
 constexpr double kTimedRestartUnits = 5e7;
-std::atomic<double> g_restart_seconds_per_unit{0};
+constexpr double kAssumedRestartSecondsPerUnit = 0.3e-9;
+std::atomic<double> g_restart_seconds_per_unit{kAssumedRestartSecondsPerUnit};
 
 // This thread's CPU time, as a duration of the stop condition's clock.
 StopCondition::Clock::duration ThreadCpuTime() {
@@ -66,8 +71,9 @@ class ShiftInvertOperator {
     const double measured =
         std::chrono::duration<double>(measured_unchecked_).count() / restart_units_;
     const double old = g_restart_seconds_per_unit.load(std::memory_order_relaxed);
-    g_restart_seconds_per_unit.store(old == 0 ? measured : 0.75 * old + 0.25 * measured,
-                                     std::memory_order_relaxed);
+    g_restart_seconds_per_unit.store(
+        old == kAssumedRestartSecondsPerUnit ? measured : 0.75 * old + 0.25 * measured,
+        std::memory_order_relaxed);
   }
 
   Eigen::Index rows() const { return sqrt_mass_.size(); }

@@ -264,6 +264,34 @@ TEST(ComputeGateTest, AWaitThatWouldOutlastTheDeadlineIsRefusedAtOnce) {
   EXPECT_EQ(gate.stats().refused, 1);
 }
 
+// A kind whose every hold so far was stopped (abandoned spectra on a fresh server) is
+// predicted from those holds: work of the same or a larger size takes at least as long per
+// unit, so a request that cannot wait that long is refused; smaller work learns nothing.
+TEST(ComputeGateTest, AKindThatOnlyEverStoppedIsPredictedFromItsStoppedHolds) {
+  ComputeGate gate(1);
+  {
+    absl::StatusOr<ComputeGate::Slot> stopped = gate.Acquire({}, Work{"spectrum", 100});
+    ASSERT_TRUE(stopped.ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }  // released without MarkCompleted: at least 0.2 s at size 100
+  absl::StatusOr<ComputeGate::Slot> larger = gate.Acquire({}, Work{"spectrum", 1000});
+  ASSERT_TRUE(larger.ok());
+  EXPECT_LT(larger->ExpectedRemainingSeconds(), 0) << "no completed history";
+  EXPECT_GT(larger->PredictedRemainingSeconds(), 1.0) << "at least 2 s, less the time held";
+  // Waiting behind it (about 2 s) would outlast a 500 ms deadline: refused at once.
+  const auto refused = gate.Acquire(Timeout(500), Work{"spectrum", 1000});
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kUnavailable) << refused.status();
+  EXPECT_EQ(gate.stats().refused, 1);
+  larger->Reset();
+  absl::StatusOr<ComputeGate::Slot> smaller = gate.Acquire({}, Work{"spectrum", 50});
+  ASSERT_TRUE(smaller.ok());
+  EXPECT_LT(smaller->PredictedRemainingSeconds(), 0) << "a larger stopped hold bounds nothing";
+  smaller->Reset();
+  absl::StatusOr<ComputeGate::Slot> other = gate.Acquire({}, Work{"ic", 1000});
+  ASSERT_TRUE(other.ok());
+  EXPECT_LT(other->PredictedRemainingSeconds(), 0) << "another kind";
+}
+
 TEST(ComputeGateTest, UnknownWorkIsAdmittedAndWaitsInTurn) {
   ComputeGate gate(1);
   absl::StatusOr<ComputeGate::Slot> held = gate.Acquire({}, Work{"new", 1});

@@ -221,6 +221,9 @@ TEST(LaplaceBeltramiTest, LooksAheadBeforeUninterruptibleWorkAndChangesNothing) 
   // One look before the factorisation and one per application.
   ASSERT_GT(ahead.size(), 2u);
   EXPECT_GT(*std::max_element(ahead.begin() + 1, ahead.end()), StopCondition::Clock::duration(0));
+  // Even the first application, before any stretch of this run was measured, looks ahead:
+  // by the restarts measured earlier in the process or, before any, an assumed cost per unit.
+  EXPECT_GT(ahead[1], StopCondition::Clock::duration(0));
 
   // A condition that would stop before any unchecked stretch ends stops the spectrum there.
   StopCondition refusing;
