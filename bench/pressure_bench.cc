@@ -7,7 +7,9 @@
 //      deadline each (abandoned by their clients),
 // as p50 / p99 and as ratios to A (the machine is shared and noisy: ratios within one run are
 // the figures to compare). Then, from the server's log, how long after its deadline each
-// abandoned computation gave its compute slot back ("release delay"), per stage.
+// abandoned computation gave its compute slot back ("release delay"), per stage; the same
+// p99 ratio for a chain of thread hand-offs beside two spinning threads, without server or
+// gRPC (the scheduler's own share of B's ratio); and the stop checks of each stage in process.
 //
 //   pressure_bench [--samples 300] [--nu 320 --nv 320] [--threads 2] [--heavy-nice 19]
 //
@@ -15,6 +17,7 @@
 // request frees its slot within 100 ms of its deadline.
 #include <grpcpp/grpcpp.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -23,6 +26,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -391,6 +395,95 @@ void PrintUninterruptibleStretches(const Options& o) {
   t.Print();
 }
 
+// ------------------------------------------------------------- the machine's own floor
+
+// What the scheduler alone does to a cached call's latency: a cached RankPermutations hands
+// off between ~10 threads (the bench's gRPC threads, the server's pollers and its handler).
+// Here a round trip through `hops` threads that wake each other in turn (a condition
+// variable, as gRPC's completion queues do), alone and while two threads spin at the heavy
+// lane's nice value, one per core of this 2-core machine, as the slot holders do in phase B.
+// No server and no gRPC: a p99 ratio here is the floor the server's ratio stands on.
+// With `stream_bytes`, each spinner sweeps an array of that size instead of spinning in its
+// registers: the caches and memory bus a factorisation shares with the cheap lane.
+Latencies MeasureHandOffs(int samples, int hops, int spinners, int nice, size_t stream_bytes) {
+  std::atomic<bool> stop{false};
+  std::vector<std::thread> spin;
+  for (int i = 0; i < spinners; ++i) {
+    spin.emplace_back([&stop, nice, stream_bytes] {
+      (void)::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), nice);
+      std::vector<double> a(stream_bytes / sizeof(double), 1.0);
+      volatile double x = 1;
+      while (!stop.load(std::memory_order_relaxed)) {
+        if (a.empty()) {
+          for (int k = 0; k < 1000; ++k) x = x * 1.0000001 + 1e-9;
+        } else {
+          for (double& v : a) v = v * 0.999 + 1e-3;
+        }
+      }
+    });
+  }
+  std::mutex mu;
+  std::condition_variable cv;
+  int turn = 0;  // 0: the measuring thread's; h: hop h's; -1: done
+  std::vector<std::thread> chain;
+  for (int h = 1; h <= hops; ++h) {
+    chain.emplace_back([&, h] {
+      std::unique_lock<std::mutex> lock(mu);
+      while (true) {
+        cv.wait(lock, [&] { return turn == h || turn < 0; });
+        if (turn < 0) return;
+        turn = h == hops ? 0 : h + 1;
+        cv.notify_all();
+      }
+    });
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the spinners run
+  Latencies l;
+  for (int i = 0; i < samples; ++i) {
+    std::this_thread::sleep_for(std::chrono::microseconds(300));  // the chain sleeps, as idle
+    const auto t0 = Clock::now();
+    {
+      std::unique_lock<std::mutex> lock(mu);
+      turn = 1;
+      cv.notify_all();
+      cv.wait(lock, [&] { return turn == 0; });
+    }
+    l.ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    turn = -1;
+  }
+  cv.notify_all();
+  for (std::thread& t : chain) t.join();
+  stop = true;
+  for (std::thread& t : spin) t.join();
+  return l;
+}
+
+void PrintHandOffFloor(const Options& o) {
+  constexpr int kHops = 6;
+  const int samples = std::max(o.samples, 3000);
+  constexpr size_t kStreamBytes = size_t{64} << 20;
+  const Latencies alone = MeasureHandOffs(samples, kHops, 0, 0, 0);
+  const Latencies beside = MeasureHandOffs(samples, kHops, 2, o.heavy_nice, 0);
+  const Latencies streaming = MeasureHandOffs(samples, kHops, 2, o.heavy_nice, kStreamBytes);
+  const Latencies alone_after = MeasureHandOffs(samples, kHops, 0, 0, 0);
+  std::printf("\nThe machine's own floor (in this process, no server): a round trip through %d "
+              "threads that wake each other, %d times each\n\n",
+              kHops, samples);
+  Table t({"hand-offs", "p50 ms", "p99 ms", "p99 / p99 alone"});
+  const double p99a = alone.Quantile(0.99);
+  auto row = [&](const std::string& name, const Latencies& l) {
+    t.AddRow({name, Fmt(l.Quantile(0.5)), Fmt(l.Quantile(0.99)), Fmt(l.Quantile(0.99) / p99a)});
+  };
+  row("alone", alone);
+  row(absl::StrCat("beside 2 threads spinning at nice ", o.heavy_nice), beside);
+  row(absl::StrCat("beside 2 threads sweeping 64 MB each at nice ", o.heavy_nice), streaming);
+  row("alone again", alone_after);
+  t.Print();
+}
+
 int Main(int argc, char** argv) {
   Options o;
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -547,6 +640,7 @@ int Main(int argc, char** argv) {
               cold.Quantile(0.99) / p99a, storm.Quantile(0.99) / p99a, cold.Quantile(0.99),
               storm.Quantile(0.99), worst);
   std::printf("Server exit status %d (0 expected); log %s\n", status, server->log_path.c_str());
+  PrintHandOffFloor(o);
   PrintUninterruptibleStretches(o);
   return status == 0 ? 0 : 1;
 }
