@@ -149,7 +149,11 @@ double ComputeGate::ExpectedSecondsLocked(const Work& work) const {
 }
 
 double ComputeGate::PredictedSecondsLocked(const Work& work) const {
+  // A completed history wins: a stopped hold bounds its own size only, and an outlier among
+  // them (a large upload stopped late, for a kind whose size does not scale) would otherwise
+  // outweigh every completed run for as long as it is kept.
   double predicted = ExpectedSecondsLocked(work);
+  if (predicted >= 0) return predicted;
   if (auto it = stopped_.find(work.kind); it != stopped_.end()) {
     for (const StoppedHold& h : it->second) {
       if (h.size <= work.size) predicted = std::max(predicted, h.seconds * work.size / h.size);

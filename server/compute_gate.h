@@ -88,8 +88,8 @@ class ComputeGate {
     // Expected seconds until the work completes (its kind's mean duration minus the time
     // held), or a negative number when the kind has no history yet.
     double ExpectedRemainingSeconds() const;
-    // The same, or failing a completed history the least time its stopped holds imply
-    // (the larger of the two when both are known); negative when neither is.
+    // The same or, before any of its kind has completed, the least time its stopped holds
+    // imply for work of this size; negative when neither is known.
     double PredictedRemainingSeconds() const;
     void Reset();  // releases the slot now
 
@@ -140,8 +140,8 @@ class ComputeGate {
   void Release(std::list<Holder>::iterator holder);
   // Seconds `work` is expected to take, or a negative number when its kind has no history.
   double ExpectedSecondsLocked(const Work& work) const;  // requires mu_
-  // The larger of ExpectedSecondsLocked and the least time the kind's stopped holds imply
-  // for work of this size; negative when neither is known.
+  // ExpectedSecondsLocked or, without a completed history, the least time the kind's
+  // stopped holds imply for work of this size; negative when neither is known.
   double PredictedSecondsLocked(const Work& work) const;  // requires mu_
   double PredictedWaitLocked(Clock::time_point now) const;  // requires mu_
   void WatchAbandoned();  // the watcher thread's loop (heavy_nice_ > 0)

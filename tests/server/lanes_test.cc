@@ -290,6 +290,13 @@ TEST(ComputeGateTest, AKindThatOnlyEverStoppedIsPredictedFromItsStoppedHolds) {
   absl::StatusOr<ComputeGate::Slot> other = gate.Acquire({}, Work{"ic", 1000});
   ASSERT_TRUE(other.ok());
   EXPECT_LT(other->PredictedRemainingSeconds(), 0) << "another kind";
+  other->Reset();
+  // Once one has completed, its mean predicts (about 0 s per unit here), not the stopped hold.
+  Teach(gate, "spectrum", 0);
+  absl::StatusOr<ComputeGate::Slot> taught = gate.Acquire({}, Work{"spectrum", 1000});
+  ASSERT_TRUE(taught.ok());
+  EXPECT_GE(taught->PredictedRemainingSeconds(), 0);
+  EXPECT_LT(taught->PredictedRemainingSeconds(), 1.0) << "the completed history wins";
 }
 
 TEST(ComputeGateTest, UnknownWorkIsAdmittedAndWaitsInTurn) {
