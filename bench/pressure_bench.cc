@@ -359,6 +359,7 @@ void PrintUninterruptibleStretches(const Options& o) {
     if (!spectrum.ok()) return;
     add(absl::StrCat("Laplace-Beltrami spectrum, k = 20, ", when), s2, spectrum_checks, e2);
   }
+  std::string stop_line;
   // Its two factorisations again, alone: L - shift M by CHOLMOD (no check inside its analysis;
   // its supernodal numeric phase checked at supernodes), and the count check's LDL^T of
   // L - mu M (checked every few million multiply-adds), mu between lambda_19 and lambda_20 as
@@ -380,6 +381,28 @@ void PrintUninterruptibleStretches(const Options& o) {
     if (!factor.ok()) return;
     add("  of which: CHOLMOD factorisation of L - shift M (analysis, numeric)", s3,
         factor_checks, e3);
+    // The same factorisation stopped at its middle check: what runs between the check that
+    // fired and the return (CHOLMOD's clean-up of a failed factorisation).
+    const size_t middle = factor_checks.at.size() / 2;
+    size_t seen = 0;
+    Clock::time_point fired;
+    StopCondition stopping;
+    stopping.set_checkpoint([&]() -> absl::Status {
+      if (++seen < middle) return absl::OkStatus();
+      fired = Clock::now();
+      return absl::CancelledError("bench stop");
+    });
+    const absl::Status stopped =
+        SparseCholesky::Factor(shifted(SpectrumOptions{}.shift), CholeskyBackend::kCholmod,
+                               stopping)
+            .status();
+    const double cleanup_ms =
+        std::chrono::duration<double, std::milli>(Clock::now() - fired).count();
+    stop_line = absl::StrFormat(
+        "CHOLMOD's factorisation stopped at its middle check (%d of %d): %.1f ms from the check "
+        "to the return (%s)",
+        static_cast<int>(middle), static_cast<int>(factor_checks.at.size()), cleanup_ms,
+        std::string(stopped.message()));
     const Eigen::VectorXd& lambda = (*spectrum)->eigenvalues();
     const double mu = 0.5 * (lambda[19] + lambda[20]);
     const Eigen::SparseMatrix<double> A = shifted(mu);
@@ -393,6 +416,7 @@ void PrintUninterruptibleStretches(const Options& o) {
   }
   std::printf("\nStop checks in-process (one thread):\n\n");
   t.Print();
+  std::printf("\n%s\n", stop_line.c_str());
 }
 
 // ------------------------------------------------------------- the machine's own floor

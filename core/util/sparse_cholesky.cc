@@ -23,15 +23,14 @@
 namespace fuzzygeo {
 namespace {
 
-// CHOLMOD's large arrays on transparent huge pages. When a stop fires in the numeric phase
-// (dpotrf_ below), CHOLMOD zeroes every supernode it has not factored yet before it returns:
-// on 4 KB pages that is a page fault per 4 KB of the rest of the factor, 130-145 ms at 100k
-// vertices on this 2-core machine between the check that fired and CHOLMOD's return; on
-// 2 MB pages 1-45 ms (pressure_bench). Where the kernel's THP mode is "madvise" (Debian's
-// default) a mapping gets huge pages only when asked, so the blocks of at least
-// kHugeAdviceBytes CHOLMOD allocates (through SuiteSparse_config's functions) are advised
-// MADV_HUGEPAGE on their 2 MB-aligned interior. Where THP is "never" the advice does nothing;
-// nothing computed changes either way.
+// CHOLMOD's large arrays on transparent huge pages: the numeric factorisation at 100k vertices
+// takes 385 ms on them against 494 ms on 4 KB pages (in-process, this 2-core machine), fewer
+// page faults as it first writes the factor. (They also made the zeroing CHOLMOD does after
+// a stop cheaper, 1-45 ms against 130-145 ms; that zeroing is now skipped, NumericStop
+// below.) Where the kernel's THP mode is "madvise" (Debian's default) a mapping gets huge
+// pages only when asked, so the blocks of at least kHugeAdviceBytes CHOLMOD allocates
+// (through SuiteSparse_config's functions) are advised MADV_HUGEPAGE on their 2 MB-aligned
+// interior. Where THP is "never" the advice does nothing; nothing computed changes either way.
 constexpr uintptr_t kHugePageBytes = uintptr_t{2} << 20;
 constexpr size_t kHugeAdviceBytes = size_t{8} << 20;
 
@@ -105,11 +104,22 @@ void RecordFactorisation(double flops, double cpu_seconds) {
 // "not positive definite" without touching the block; otherwise, and on every other thread,
 // it calls liblapack's dpotrf unchanged, so the factor is bit for bit what it was. Init tells
 // the stop from a real failure by the status recorded here.
+//
+// A stopped factorisation is thrown away, so what CHOLMOD does next, zeroing every entry of L
+// from the failed supernode to L->xsize (t_cholmod_super_numeric.c; with final_asis nothing
+// else reads L before cholmod_factorize returns), is wasted: 58-60 ms at 100k vertices in
+// process, 34-114 ms in the server under pressure_bench (two factorisations stopping at once
+// beside the cheap lane). When the stop fires, L->xsize is set to the failed supernode's
+// offset, so that loop is empty (0.5-1 ms from the check to the return), and Init puts it back
+// as soon as cholmod_factorize returns, before anything can free L.
 struct NumericStop {
   const StopCondition* stop = nullptr;
   absl::Status status;  // the first check that failed
   double work = 0;      // since the last check
   int checks = 0;
+  cholmod_factor* factor = nullptr;  // the factor being computed
+  size_t xsize = 0;                  // its L->xsize, while shortened
+  bool shortened = false;
 };
 // A supernode of c columns and r rows costs about c r^2 flops (its columns' counts squared, as
 // the factorisation's flop count sums them): a check every 4M of that measure, counted rather
@@ -252,11 +262,13 @@ class CholmodCholesky final : public SparseCholesky {
     cholmod_sparse a = View(lower);
     NumericStop numeric;
     numeric.stop = &stop;
+    numeric.factor = factor_;
     const double cpu_start = ThreadCpuSeconds();
     {
       NumericStopScope scope(stop.active() ? &numeric : nullptr);
       cholmod_factorize(&a, factor_, &common_);
     }
+    if (numeric.shortened) factor_->xsize = numeric.xsize;
     const double cpu_seconds = ThreadCpuSeconds() - cpu_start;
     if (!numeric.status.ok()) {
       return StoppedIn(absl::StrCat("the sparse Cholesky factorisation, in its numeric phase "
@@ -389,6 +401,14 @@ extern "C" void dpotrf_(const char* uplo, const int* n, double* a, const int* ld
       }
       if (!s.ok()) {
         f->status = std::move(s);
+        if (cholmod_factor* L = f->factor; L != nullptr && L->x != nullptr) {
+          const double* x = static_cast<const double*>(L->x);
+          if (a >= x && a < x + L->xsize) {
+            f->xsize = L->xsize;
+            L->xsize = static_cast<size_t>(a - x);
+            f->shortened = true;
+          }
+        }
         *info = 1;
         return;
       }
