@@ -43,8 +43,10 @@ size_t DenseMatchMesh::MemoryBytes() const {
   if (!proxy.identity) {
     bytes += proxy.mesh.vertices.size() * sizeof(double) +
              proxy.mesh.faces.size() * sizeof(int32_t);
-    if (data != nullptr) bytes += data->MemoryBytes();
   }
+  // The full mesh too when it is its own proxy: this value keeps it alive after the mesh's
+  // own cache entry is evicted (counted twice while both are cached; such meshes are small).
+  if (data != nullptr) bytes += data->MemoryBytes();
   if (spectrum != nullptr) bytes += spectrum->MemoryBytes();
   if (solver != nullptr) bytes += solver->MemoryBytes();
   return bytes;

@@ -43,7 +43,8 @@ struct DenseMatchMeshOptions {
 // One mesh's derived data for the dense map. Thread-safe to share (everything const).
 // It keeps no reference to the full mesh beyond its vertex count (a cached proxy must not keep
 // an evicted full mesh alive uncounted), except a mesh small enough to be its own proxy,
-// whose `data` is the full mesh (counted by the mesh's own cache entry, not by MemoryBytes).
+// whose `data` is the full mesh (counted by MemoryBytes too, since it outlives the mesh's own
+// cache entry when that is evicted first).
 struct DenseMatchMesh {
   int full_num_vertices = 0;
   MeshProxy proxy;                                    // identity when the mesh is small

@@ -77,6 +77,9 @@ TEST(MatchDenseTest, ASmallMeshIsItsOwnProxyAndTheMapIsThePermutation) {
   ASSERT_TRUE(a.ok() && b.ok());
   EXPECT_TRUE((*a)->proxy.identity);
   EXPECT_EQ((*a)->data, p.a) << "no second copy of a mesh that is its own proxy";
+  // It keeps the full mesh alive, so it counts it.
+  EXPECT_GE((*a)->MemoryBytes(), p.a->MemoryBytes() + (*a)->spectrum->MemoryBytes() +
+                                     (*a)->solver->MemoryBytes());
   absl::StatusOr<DenseMap> map = MatchDense(**a, **b, p.star.tips, p.tips_b, {}, Dense());
   ASSERT_TRUE(map.ok()) << map.status();
   ASSERT_EQ(map->target.size(), static_cast<size_t>(n));
