@@ -106,17 +106,16 @@ int64_t CachedPipeline::Forget(const std::string& mesh_id) {
 }
 
 absl::StatusOr<std::shared_ptr<const void>> CachedPipeline::GetOrCompute(
-    absl::string_view kind, const std::string& key, const MeshData& mesh, Compute compute,
-    const StopCondition& stop) {
+    absl::string_view kind, const std::string& key, const MeshData& mesh, double units,
+    Compute compute, const StopCondition& stop) {
   return cache_->GetOrCompute<void>(
       std::string(kind), key,
       std::function<DerivedCache::Computed<void>(DerivedCache::Flight&)>(
           [&](DerivedCache::Flight& flight) -> DerivedCache::Computed<void> {
             // Waits while any request still wants the value; admitted against the deadline of
             // the one that started it.
-            absl::StatusOr<ComputeGate::Slot> slot = gate_.Acquire(
-                flight.stop(), Work{std::string(kind), static_cast<double>(mesh.num_vertices())},
-                &stop);
+            absl::StatusOr<ComputeGate::Slot> slot =
+                gate_.Acquire(flight.stop(), Work{std::string(kind), units}, &stop);
             if (!slot.ok()) return slot.status();
             flight.set_nearly_done(NearlyDone(slot));
             const auto start = std::chrono::steady_clock::now();

@@ -40,8 +40,9 @@ inline constexpr double kCheapLaneCpuSeconds = 0.02;
 // An abandoned computation expected to finish within this is completed and cached.
 inline constexpr double kNearlyDoneSeconds = 0.05;
 // The share of a computation's expected duration that must fit before its waiters' deadlines
-// for it to start: half, so that the estimate errs short (a kind's mean is per vertex, and
-// costs grow faster than the vertex count, so a mean learnt on larger meshes overestimates).
+// for it to start: half, so that the estimate errs short (a kind's mean is per unit of size,
+// vertices or vertices x points, and costs grow faster than the vertex count, so a mean learnt
+// on larger meshes overestimates).
 inline constexpr double kStartCountedShare = 0.5;
 
 class CachedPipeline final : public DerivedData {
@@ -66,18 +67,21 @@ class CachedPipeline final : public DerivedData {
   // A value of a kind beyond the pipeline's stages (core/match's feature sets and dense-map
   // proxies), memoised and computed in a slot like them. Keys start with "<mesh id>|".
   // `compute` gets the condition the computation runs under (it stops when no request wants
-  // the value any more); `mesh` is the value's mesh (the slot's size estimate).
+  // the value any more); `mesh` is the value's mesh, `units` its size for the slot's estimate
+  // (DerivedData::GetOrCompute).
   absl::StatusOr<std::shared_ptr<const void>> Memoised(absl::string_view kind,
                                                        const std::string& key,
-                                                       const MeshData& mesh, Compute compute,
+                                                       const MeshData& mesh, double units,
+                                                       Compute compute,
                                                        const StopCondition& stop) {
-    return GetOrCompute(kind, key, mesh, compute, stop);
+    return GetOrCompute(kind, key, mesh, units, compute, stop);
   }
 
  protected:
   absl::StatusOr<std::shared_ptr<const void>> GetOrCompute(absl::string_view kind,
                                                            const std::string& key,
-                                                           const MeshData& mesh, Compute compute,
+                                                           const MeshData& mesh, double units,
+                                                           Compute compute,
                                                            const StopCondition& stop) override;
 
  private:

@@ -44,7 +44,8 @@ class CountingData final : public DerivedData {
   absl::StatusOr<std::shared_ptr<const T>> Memo(absl::string_view kind, const std::string& key,
                                                 const MeshData& mesh, Compute compute,
                                                 const StopCondition& stop) {
-    absl::StatusOr<std::shared_ptr<const void>> v = GetOrCompute(kind, key, mesh, compute, stop);
+    absl::StatusOr<std::shared_ptr<const void>> v =
+        GetOrCompute(kind, key, mesh, mesh.num_vertices(), compute, stop);
     if (!v.ok()) return v.status();
     return std::static_pointer_cast<const T>(*std::move(v));
   }
@@ -52,11 +53,12 @@ class CountingData final : public DerivedData {
  protected:
   absl::StatusOr<std::shared_ptr<const void>> GetOrCompute(absl::string_view kind,
                                                            const std::string& key,
-                                                           const MeshData& mesh, Compute compute,
+                                                           const MeshData& mesh, double units,
+                                                           Compute compute,
                                                            const StopCondition& stop) override {
     bool computed = false;
     absl::StatusOr<std::shared_ptr<const void>> v = inner_->Memoised(
-        kind, key, mesh,
+        kind, key, mesh, units,
         [&](const StopCondition& work) -> Computed {
           computed = true;
           return compute(work);

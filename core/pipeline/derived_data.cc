@@ -1,5 +1,7 @@
 #include "core/pipeline/derived_data.h"
 
+#include <algorithm>
+
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 
@@ -9,11 +11,23 @@ std::string PointsCacheKey(absl::Span<const VertexId> points) {
   return absl::StrJoin(points, ",");
 }
 
+namespace {
+
+// An intersection configuration compares every pair of point pairs over the vertices
+// (core/ic): its cost grows as vertices x pairs^2.
+double IcUnits(const MeshData& mesh, size_t points) {
+  const double pairs = 0.5 * static_cast<double>(points) * static_cast<double>(points - 1);
+  return static_cast<double>(mesh.num_vertices()) * std::max(1.0, pairs * pairs);
+}
+
+}  // namespace
+
 absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> DerivedData::Spectrum(
     const std::shared_ptr<const MeshData>& mesh, const SpectrumOptions& options,
     const StopCondition& stop) {
   return Get<LaplaceBeltramiSpectrum>(
       kSpectrum, absl::StrCat(mesh->id, "|spectrum|", options.CacheKey()), *mesh,
+      mesh->num_vertices(),
       [&](const StopCondition& work) -> Computed {
         absl::StatusOr<std::shared_ptr<const LaplaceBeltramiSpectrum>> s =
             LaplaceBeltramiSpectrum::Compute(mesh, options, work);
@@ -39,6 +53,7 @@ absl::StatusOr<std::shared_ptr<const DistanceSolver>> DerivedData::Solver(
   }
   return Get<DistanceSolver>(
       kSolver, absl::StrCat(mesh->id, "|solver|", options.CacheKey()), *mesh,
+      mesh->num_vertices(),
       [&](const StopCondition& work) -> Computed {
         absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver =
             CreateDistanceSolver(mesh, options, spectrum, work);
@@ -59,6 +74,7 @@ absl::StatusOr<std::shared_ptr<const PointSetDistances>> DerivedData::PointDista
   return Get<PointSetDistances>(
       kPointDistances,
       absl::StrCat(mesh->id, "|points|", options.CacheKey(), "|", PointsCacheKey(points)), *mesh,
+      static_cast<double>(mesh->num_vertices()) * static_cast<double>(points.size()),
       [&](const StopCondition& work) -> Computed {
         absl::StatusOr<PointSetDistances> d = ComputePointSetDistances(**solver, points, work);
         if (!d.ok()) return d.status();
@@ -80,7 +96,7 @@ absl::StatusOr<std::shared_ptr<const IntersectionConfiguration>> DerivedData::Ic
       kIc,
       absl::StrCat(mesh->id, "|ic|", distance.CacheKey(), "|", PointsCacheKey(points), "|",
                    ic.CacheKey()),
-      *mesh,
+      *mesh, IcUnits(*mesh, points.size()),
       [&](const StopCondition& work) -> Computed {
         absl::StatusOr<IntersectionConfiguration> c =
             ComputeIntersectionConfiguration(*mesh, **d, ic, work);
@@ -104,8 +120,8 @@ absl::StatusOr<Eigen::MatrixXd> DerivedData::HksDescriptorsOf(
 }
 
 absl::StatusOr<std::shared_ptr<const void>> InMemoryDerivedData::GetOrCompute(
-    absl::string_view /*kind*/, const std::string& key, const MeshData& /*mesh*/, Compute compute,
-    const StopCondition& stop) {
+    absl::string_view /*kind*/, const std::string& key, const MeshData& /*mesh*/,
+    double /*units*/, Compute compute, const StopCondition& stop) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     auto it = values_.find(key);

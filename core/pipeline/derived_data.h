@@ -91,17 +91,20 @@ class DerivedData {
   // Returns the value memoised under `key` (of cache kind `kind`), or runs `compute` and
   // memoises its result. `stop` is the caller's: it bounds the caller's wait, and the
   // implementation passes `compute` the condition the computation runs under. `mesh` is the
-  // value's mesh (for accounting that depends on its size).
+  // value's mesh; `units` the computation's size in a unit its cost grows in proportion to,
+  // for estimates of its duration (the mesh's vertices, times the point count or the pairs of
+  // pairs for the point-set stages).
   virtual absl::StatusOr<std::shared_ptr<const void>> GetOrCompute(
-      absl::string_view kind, const std::string& key, const MeshData& mesh, Compute compute,
-      const StopCondition& stop) = 0;
+      absl::string_view kind, const std::string& key, const MeshData& mesh, double units,
+      Compute compute, const StopCondition& stop) = 0;
 
  private:
   template <typename T>
   absl::StatusOr<std::shared_ptr<const T>> Get(absl::string_view kind, const std::string& key,
-                                               const MeshData& mesh, Compute compute,
-                                               const StopCondition& stop) {
-    absl::StatusOr<std::shared_ptr<const void>> v = GetOrCompute(kind, key, mesh, compute, stop);
+                                               const MeshData& mesh, double units,
+                                               Compute compute, const StopCondition& stop) {
+    absl::StatusOr<std::shared_ptr<const void>> v =
+        GetOrCompute(kind, key, mesh, units, compute, stop);
     if (!v.ok()) return v.status();
     return std::static_pointer_cast<const T>(*std::move(v));
   }
@@ -117,8 +120,8 @@ class InMemoryDerivedData final : public DerivedData {
 
  protected:
   absl::StatusOr<std::shared_ptr<const void>> GetOrCompute(
-      absl::string_view kind, const std::string& key, const MeshData& mesh, Compute compute,
-      const StopCondition& stop) override;
+      absl::string_view kind, const std::string& key, const MeshData& mesh, double units,
+      Compute compute, const StopCondition& stop) override;
 
  private:
   mutable std::mutex mu_;

@@ -269,5 +269,37 @@ TEST(CachedPipelineTest, CountsTheHeatSolversOperatorsBuiltAfterItWasStored) {
   EXPECT_EQ(cache.total_bytes(), sum);
 }
 
+// The compute gate's estimate of a point-set stage grows with the point count, not only with
+// the mesh: taught that 2 sources take 0.2 s, the pipeline does not start 2000 sources
+// (about 200 s expected) for a request with 5 s left, and says so at once.
+TEST(CachedPipelineTest, APointSetStageIsEstimatedByItsPointCount) {
+  absl::StatusOr<std::shared_ptr<const MeshData>> mesh = PrepareMesh(MakeIcosphere(4));
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  const int nv = (*mesh)->num_vertices();
+  MemoryMeshStore store;
+  DerivedCache cache(int64_t{1} << 30);
+  CachedPipeline pipeline(&store, &cache, 1);
+  DistanceOptions heat;
+  heat.method = DistanceMethod::kHeat;
+  ASSERT_TRUE(pipeline.Solver(*mesh, heat, {}).ok());
+  {
+    const std::string kind(DerivedData::kPointDistances);
+    absl::StatusOr<ComputeGate::Slot> taught =
+        pipeline.gate().Acquire({}, Work{kind, 2.0 * nv});
+    ASSERT_TRUE(taught.ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    taught->MarkCompleted();
+  }
+  std::vector<VertexId> many(2000);
+  for (int i = 0; i < 2000; ++i) many[i] = i;
+  StopCondition five_seconds;
+  five_seconds.set_timeout(std::chrono::seconds(5));
+  const auto refused = pipeline.PointDistances(*mesh, heat, many, five_seconds);
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kDeadlineExceeded) << refused.status();
+  EXPECT_THAT(std::string(refused.status().message()), HasSubstr("point_distances's start"));
+  // Two sources fit: about 0.2 s expected.
+  EXPECT_TRUE(pipeline.PointDistances(*mesh, heat, {0, 1}, five_seconds).ok());
+}
+
 }  // namespace
 }  // namespace fuzzygeo::server
