@@ -464,7 +464,10 @@ TEST(PressureTest, AReflectionOnlyClientResolvesAndCallsEveryService) {
 // ------------------------------------------------------------------------------- drain
 
 TEST(PressureTest, SigtermUnderLoadDrainsAndExitsZero) {
-  ServerProcess server({"--store", "memory", "--grace-seconds", "1"});
+  // A grace period shorter than what is left of the heavy calls' spectra (40,960 vertices,
+  // ~0.8 s of CPU each, SIGTERM ~0.1 s after they start): with 1 s, on a quiet machine a heavy
+  // call could finish inside it and answer OK (seen once in a parallel ctest run).
+  ServerProcess server({"--store", "memory", "--grace-seconds", "0.3"});
   ASSERT_TRUE(server.ok()) << server.log_path();
   FuzzyGeoClient c(server.address());
   const CachedRanking ranking = CachedRanking::Make(c);
