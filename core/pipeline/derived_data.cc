@@ -16,7 +16,8 @@ namespace {
 // An intersection configuration compares every pair of point pairs over the vertices
 // (core/ic): its cost grows as vertices x pairs^2.
 double IcUnits(const MeshData& mesh, size_t points) {
-  const double pairs = 0.5 * static_cast<double>(points) * static_cast<double>(points - 1);
+  const double m = static_cast<double>(points);
+  const double pairs = 0.5 * m * (m - 1);
   return static_cast<double>(mesh.num_vertices()) * std::max(1.0, pairs * pairs);
 }
 
