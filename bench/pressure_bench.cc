@@ -385,7 +385,7 @@ void PrintUninterruptibleStretches(const Options& o) {
     // fired and the return (CHOLMOD's clean-up of a failed factorisation).
     const size_t middle = factor_checks.at.size() / 2;
     size_t seen = 0;
-    Clock::time_point fired;
+    Clock::time_point fired = Clock::now();
     StopCondition stopping;
     stopping.set_checkpoint([&]() -> absl::Status {
       if (++seen < middle) return absl::OkStatus();
@@ -396,13 +396,18 @@ void PrintUninterruptibleStretches(const Options& o) {
         SparseCholesky::Factor(shifted(SpectrumOptions{}.shift), CholeskyBackend::kCholmod,
                                stopping)
             .status();
-    const double cleanup_ms =
-        std::chrono::duration<double, std::milli>(Clock::now() - fired).count();
-    stop_line = absl::StrFormat(
-        "CHOLMOD's factorisation stopped at its middle check (%d of %d): %.1f ms from the check "
-        "to the return (%s)",
-        static_cast<int>(middle), static_cast<int>(factor_checks.at.size()), cleanup_ms,
-        std::string(stopped.message()));
+    if (!IsStopStatus(stopped)) {
+      stop_line = absl::StrCat("CHOLMOD's factorisation did not stop at its middle check: ",
+                               stopped.ToString());
+    } else {
+      const double cleanup_ms =
+          std::chrono::duration<double, std::milli>(Clock::now() - fired).count();
+      stop_line = absl::StrFormat(
+          "CHOLMOD's factorisation stopped at its middle check (%d of %d): %.1f ms from the "
+          "check to the return (%s)",
+          static_cast<int>(middle), static_cast<int>(factor_checks.at.size()), cleanup_ms,
+          std::string(stopped.message()));
+    }
     const Eigen::VectorXd& lambda = (*spectrum)->eigenvalues();
     const double mu = 0.5 * (lambda[19] + lambda[20]);
     const Eigen::SparseMatrix<double> A = shifted(mu);
