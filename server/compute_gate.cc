@@ -30,6 +30,13 @@ double SecondsBetween(ComputeGate::Clock::time_point a, ComputeGate::Clock::time
   return std::chrono::duration<double>(b - a).count();
 }
 
+// What is left of `total` seconds of work held since `since`: at least 0, or -1 when the total
+// is unknown (negative).
+double RemainingSeconds(double total, ComputeGate::Clock::time_point since,
+                        ComputeGate::Clock::time_point now) {
+  return total < 0 ? -1 : std::max(0.0, total - SecondsBetween(since, now));
+}
+
 int CurrentThreadId() { return static_cast<int>(syscall(SYS_gettid)); }
 
 // getpriority returns -1 both as a value and as an error: errno tells them apart.
@@ -130,17 +137,15 @@ void ComputeGate::Slot::MarkCompleted() {
 double ComputeGate::Slot::ExpectedRemainingSeconds() const {
   if (gate_ == nullptr) return -1;
   std::lock_guard<std::mutex> lock(gate_->mu_);
-  const double expected = gate_->ExpectedSecondsLocked(holder_->work);
-  if (expected < 0) return -1;
-  return std::max(0.0, expected - SecondsBetween(holder_->since, Clock::now()));
+  return RemainingSeconds(gate_->ExpectedSecondsLocked(holder_->work), holder_->since,
+                          Clock::now());
 }
 
 double ComputeGate::Slot::PredictedRemainingSeconds() const {
   if (gate_ == nullptr) return -1;
   std::lock_guard<std::mutex> lock(gate_->mu_);
-  const double predicted = gate_->PredictedSecondsLocked(holder_->work);
-  if (predicted < 0) return -1;
-  return std::max(0.0, predicted - SecondsBetween(holder_->since, Clock::now()));
+  return RemainingSeconds(gate_->PredictedSecondsLocked(holder_->work), holder_->since,
+                          Clock::now());
 }
 
 double ComputeGate::ExpectedSecondsLocked(const Work& work) const {
@@ -167,8 +172,7 @@ double ComputeGate::PredictedWaitLocked(Clock::time_point now) const {
   // the queue ahead takes the earliest slot in turn.
   std::priority_queue<double, std::vector<double>, std::greater<double>> free_at;
   for (const Holder& h : holders_) {
-    const double expected = PredictedSecondsLocked(h.work);
-    free_at.push(expected < 0 ? 0.0 : std::max(0.0, expected - SecondsBetween(h.since, now)));
+    free_at.push(std::max(0.0, RemainingSeconds(PredictedSecondsLocked(h.work), h.since, now)));
   }
   for (size_t i = holders_.size(); i < static_cast<size_t>(slots_); ++i) free_at.push(0.0);
   for (const Waiter& w : queue_) {
