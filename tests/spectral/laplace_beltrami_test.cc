@@ -222,8 +222,21 @@ TEST(LaplaceBeltramiTest, LooksAheadBeforeUninterruptibleWorkAndChangesNothing) 
   ASSERT_GT(ahead.size(), 2u);
   EXPECT_GT(*std::max_element(ahead.begin() + 1, ahead.end()), StopCondition::Clock::duration(0));
   // Even the first application, before any stretch of this run was measured, looks ahead:
-  // by the restarts measured earlier in the process or, before any, an assumed cost per unit.
-  EXPECT_GT(ahead[1], StopCondition::Clock::duration(0));
+  // by the restarts measured earlier in the process or, before any, an assumed cost per unit
+  // of n ncv^2. With 300 Lanczos vectors that is ~70 ms here, far more than the time between
+  // the application's clock reading and this callback (ASan under a parallel ctest took
+  // 2 ms once); the run is stopped at that first look, so no Lanczos work is done.
+  SpectrumOptions wide;
+  wide.lanczos_vectors = 300;
+  std::vector<StopCondition::Clock::duration> first;
+  StopCondition stopping_at_first;
+  stopping_at_first.set_stopped_by_callback([&](StopCondition::Clock::time_point t) {
+    first.push_back(t - StopCondition::Clock::now());
+    return first.size() >= 2;  // [0] the factorisation's look, [1] the first application's
+  });
+  EXPECT_FALSE(LaplaceBeltramiSpectrum::Compute(data, wide, stopping_at_first).ok());
+  ASSERT_EQ(first.size(), 2u);
+  EXPECT_GT(first[1], StopCondition::Clock::duration(0));
 
   // A condition that would stop before any unchecked stretch ends stops the spectrum there.
   StopCondition refusing;
