@@ -66,6 +66,8 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
     prep->shape.features.hks_time_factor = Num(key, v);
   } else if (key == "candidates") {
     prep->shape.features.max_candidates = static_cast<int>(Num(key, v));
+  } else if (key == "floor") {
+    match->count.min_feature_persistence = Num(key, v);
   } else if (key == "separation") {
     prep->shape.features.min_separation = Num(key, v);
   } else if (key == "desc_min") {

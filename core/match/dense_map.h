@@ -59,10 +59,11 @@ struct DenseMapOptions {
   int k_end = 30;
   int k_step = 5;
   // w, the weight of the geodesic coordinates (unit-area lengths) against the eigenbasis rows
-  // in ZoomOut's pointwise step; 0 = plain ZoomOut. 1.5: leave-one-category-out on MatchShapes'
-  // own sparse matches over {0.3, 0.5, 1, 1.5, 2, 3, 10} (bench/sparse_tuner --phase dense;
-  // README, "The dense map"); it was 3, chosen on a stand-in for the sparse stage.
-  double geodesic_weight = 1.5;
+  // in ZoomOut's pointwise step; 0 = plain ZoomOut. 1: leave-one-category-out on MatchShapes'
+  // own sparse matches over {1, 1.5, 2} with the feature scale of SparseFeatureOptions (every
+  // fold; README, "The feature scale"); it was 1.5 (over {0.3, 0.5, 1, 1.5, 2, 3, 10} with
+  // the earlier features), and 3 before, chosen on a stand-in for the sparse stage.
+  double geodesic_weight = 1.0;
   // Farthest-point samples per mesh for the iterations (the matched points among them).
   int samples = 500;
   // kFunctionalMap only: the weight of Laplacian commutativity, ||C Lambda_B - Lambda_A C||^2

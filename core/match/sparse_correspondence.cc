@@ -41,6 +41,10 @@ absl::Status ValidateOptions(const SparseMatchOptions& o) {
     return absl::InvalidArgumentError(absl::StrCat(
         "count.min_relative_persistence = ", c.min_relative_persistence, " must be in (0, 1]"));
   }
+  if (!(c.min_feature_persistence >= 0 && c.min_feature_persistence < 1)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "count.min_feature_persistence = ", c.min_feature_persistence, " must be in [0, 1)"));
+  }
   if (o.extra_source_features < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("extra_source_features = ", o.extra_source_features, " must be >= 0"));
@@ -229,7 +233,8 @@ int ChooseFeatureCount(absl::Span<const double> p, const FeatureCountOptions& o)
 std::string SparseMatchOptions::CacheKey() const {
   return absl::StrCat(
       "sm:count=", FeatureCountRuleName(count.rule), ",", count.min_count, ",", count.max_count,
-      ",", count.min_relative_persistence, ":extra=", extra_source_features, ",",
+      ",", count.min_relative_persistence, ",", count.min_feature_persistence,
+      ":extra=", extra_source_features, ",",
       extra_target_features, ",", min_extra_target_features, ":ic=p", ic.p, ",w",
       static_cast<int>(ic.weighting), ",s", static_cast<int>(ic.sigma.kind), ",", ic.sigma.value,
       ",n", static_cast<int>(ic.normalization), ":hks=", hks_weight, ":dd=", distance_weight,
@@ -409,11 +414,15 @@ absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
   const int min_count = options.count.min_count;
   for (const auto& [f, side] :
        {std::pair<const SparseFeatures*, const char*>{&fs, "source"}, {&ft, "target"}}) {
-    if (f->size() < min_count) {
-      return absl::FailedPreconditionError(
-          absl::StrCat("the ", side, " mesh has ", f->size(), " feature point",
-                       f->size() == 1 ? "" : "s", " (HKS maxima: ", f->num_maxima,
-                       "); matching needs at least ", min_count, " (count.min_count)"));
+    const int features = static_cast<int>(
+        std::count_if(f->persistence.begin(), f->persistence.end(),
+                      [&](double p) { return p >= options.count.min_feature_persistence; }));
+    if (features < min_count) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "the ", side, " mesh has ", features, " feature point", features == 1 ? "" : "s",
+          " (HKS maxima of relative persistence >= ", options.count.min_feature_persistence,
+          ", of ", f->num_maxima, " maxima in all); matching needs at least ", min_count,
+          " (count.min_count)"));
     }
   }
   // 1. The counts.

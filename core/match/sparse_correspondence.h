@@ -73,8 +73,16 @@ struct FeatureCountOptions {
   int min_count = 3;   // fewer features on a mesh is FailedPrecondition (an ICD needs 3 points)
   int max_count = 12;  // the search's cost grows like m'^5 for the beam
   // kThreshold only, in (0, 1]: chosen for the dense figure by leave-one-category-out
-  // cross-validation over {0.05, 0.03, 0.02, 0.01} (README, "The benchmark protocol").
-  double min_relative_persistence = 0.01;
+  // cross-validation, first over {0.05, 0.03, 0.02, 0.01} (0.01 at the HKS time factor 1),
+  // then jointly with the HKS time (SparseFeatureOptions::hks_time_factor; README, "The
+  // feature scale").
+  double min_relative_persistence = 0.02;
+  // A candidate whose relative persistence is below this floor is a ripple of the
+  // discretisation (an ellipsoid's equator at the default HKS time: 0.0003), not a feature
+  // point: a mesh with fewer than min_count candidates above it is FailedPrecondition rather
+  // than matched through noise. Such candidates still serve as the target's slack (m' > m;
+  // dropping them costs 0.006-0.009 on human, armadillo and fourleg). In [0, 1).
+  double min_feature_persistence = 1e-3;
 };
 
 // The count the rule reads off `relative_persistence` (decreasing, as SparseFeatures holds it),

@@ -2,7 +2,7 @@
 // points of one mesh and everything about them that matching needs, computed once per mesh and
 // shared by every pair the mesh takes part in (either side).
 //
-//   spectrum -> HKS(., t) at one large time (Sun, Chen, Funkhouser 2010, "Point feature
+//   spectrum -> HKS(., t) at one time (Sun, Chen, Funkhouser 2010, "Point feature
 //   detection") -> its maxima by decreasing persistence (core/features/persistence.h) -> the
 //   n most persistent are the candidates; per candidate its multi-scale HKS descriptor
 //   (core/features/hks_descriptor.h) and its distance field (core/geodesic/distance_solver.h).
@@ -25,7 +25,6 @@
 
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
-#include "core/features/heat_kernel_signature.h"
 #include "core/features/hks_descriptor.h"
 #include "core/spectral/laplace_beltrami.h"
 #include "core/geodesic/distance_solver.h"
@@ -37,8 +36,11 @@ namespace fuzzygeo {
 
 struct SparseFeatureOptions {
   // HKS time of the feature field, t = hks_time_factor / lambda_2 at unit area (the convention of
-  // heat_kernel_signature.h; 1 is core's feature default).
-  double hks_time_factor = kDefaultHksTimeFactor;
+  // heat_kernel_signature.h). 0.25, a finer scale than core's feature default of 1, whose
+  // maxima are only the largest extremities: chosen for the dense figure by leave-one-category-
+  // out cross-validation over {1, 0.5, 0.35, 0.25, 0.2, 0.15} x persistence {0.01, 0.02}
+  // (README, "The feature scale": hands 0.761 -> 0.818, armadillo 0.686 -> 0.732).
+  double hks_time_factor = 0.25;
   // n, the candidates kept (most persistent maxima first); fewer when the field has fewer
   // maxima. Bounds what a correspondence may use on either side (m <= m' <= n), and costs one
   // distance field per candidate (#V doubles each).

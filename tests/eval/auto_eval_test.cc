@@ -91,6 +91,12 @@ class AutoEvalTest : public ::testing::Test {
     DistanceOptions dijkstra;
     dijkstra.method = DistanceMethod::kDijkstra;
     backend_->SetTruthDistance(dijkstra);
+    // The HKS scale at which the star's features are exactly its tips, so that every sparse
+    // figure is known: at the default, finer scale the bare body between the arms adds two
+    // maxima, which are no landmark (MatchShapesServerTest runs the defaults).
+    SparseShapeOptions tips;
+    tips.features.hks_time_factor = 1.0;
+    backend_->SetMatchOptions(tips, SparseMatchOptions());
   }
   static void TearDownTestSuite() {
     delete backend_;

@@ -47,12 +47,21 @@ Mesh MovedAndReindexed(const Mesh& mesh, std::vector<VertexId>* perm) {
                                   Eigen::Vector3d(3.0, -1.0, 0.5), perm);
 }
 
+// The HKS scale at which a star's feature points are exactly its tips: the matcher's tests below
+// know the correspondence of the tips. At the default, finer scale (0.25, cross-validated on
+// SHREC'07) the body between the arms adds maxima of relative persistence 0.03-0.2, which the
+// rigid copy's test covers.
+SparseShapeOptions TipScale(SparseShapeOptions o = {}) {
+  o.features.hks_time_factor = 1.0;
+  return o;
+}
+
 // The generated stars are matched with Dijkstra distances, chosen when the heat method still
 // returned d = 0 over their long, thin arm triangles (it now falls back to an intrinsic
 // Delaunay triangulation there: tests/geodesic/stretched_star_test.cc); the default (heat) is
 // tested on the rigid copy.
 SparseShapeOptions StarOptions() {
-  SparseShapeOptions o;
+  SparseShapeOptions o = TipScale();
   o.distance.method = DistanceMethod::kDijkstra;
   return o;
 }
@@ -82,8 +91,9 @@ TEST(SparseCorrespondenceTest, RecoversARigidlyMovedReindexedCopy) {
   absl::StatusOr<SparseCorrespondence> c =
       MatchShapesSparse(Shape(star.mesh), Shape(copy), SparseShapeOptions(), SparseMatchOptions());
   ASSERT_TRUE(c.ok()) << c.status();
-  // The six tips are the features, and each goes to its own image.
-  ASSERT_EQ(c->source_count, 6);
+  // The six tips are the most persistent features (at the default scale the body between the
+  // arms adds two more), and every feature goes to its own image.
+  ASSERT_GE(c->source_count, 6);
   std::vector<VertexId> sources;
   for (const SparseMatch& m : c->best.matches) {
     sources.push_back(m.source);
@@ -91,6 +101,7 @@ TEST(SparseCorrespondenceTest, RecoversARigidlyMovedReindexedCopy) {
     EXPECT_GE(m.confidence, 0.0);
     EXPECT_LT(m.confidence, 1.0 + 1e-12);
   }
+  sources.resize(6);
   EXPECT_THAT(sources, ::testing::UnorderedElementsAreArray(star.tips));
   // The same intrinsic geometry: the intersection configurations agree up to rounding.
   EXPECT_LT(c->best.score_icd, 1e-6 * std::pow(6.0, 4));
@@ -248,13 +259,27 @@ TEST(SparseCorrespondenceTest, TakesTheSpectrumAndSolverFromThePipelinesMemo) {
 }
 
 TEST(SparseCorrespondenceTest, TooFewFeaturesIsAFailedPreconditionWithTheCount) {
-  // An elongated ellipsoid has two HKS maxima, its poles.
+  // An elongated ellipsoid has two features, its poles; at the default HKS scale its equator
+  // adds two maxima of relative persistence ~0.0003, ripples below min_feature_persistence.
+  const SparseShape star = Shape(SixArmStar().mesh);
+  const SparseShape ellipsoid = Shape(MakeEllipsoid(4, 3.0, 1.0, 0.8));
   absl::StatusOr<SparseCorrespondence> c =
-      MatchShapesSparse(Shape(SixArmStar().mesh), Shape(MakeEllipsoid(4, 3.0, 1.0, 0.8)),
-                        SparseShapeOptions(), SparseMatchOptions());
+      MatchShapesSparse(star, ellipsoid, SparseShapeOptions(), SparseMatchOptions());
   ASSERT_EQ(c.status().code(), absl::StatusCode::kFailedPrecondition) << c.status();
   EXPECT_THAT(c.status().message(), HasSubstr("target mesh has 2 feature points"));
+  EXPECT_THAT(c.status().message(), HasSubstr("relative persistence >= 0.001, of 4 maxima"));
   EXPECT_THAT(c.status().message(), HasSubstr("at least 3"));
+  // Counting the ripples, it would be matched through them.
+  SparseMatchOptions every_maximum;
+  every_maximum.count.min_feature_persistence = 0;
+  EXPECT_TRUE(MatchShapesSparse(star, ellipsoid, SparseShapeOptions(), every_maximum).ok());
+  // Bad floors are refused by name.
+  every_maximum.count.min_feature_persistence = 1;
+  EXPECT_THAT(std::string(MatchShapesSparse(star, ellipsoid, SparseShapeOptions(),
+                                            every_maximum)
+                              .status()
+                              .message()),
+              HasSubstr("count.min_feature_persistence = 1 must be in [0, 1)"));
 }
 
 // A stop condition that cancels at its k-th check (never when k = 0) and counts checks.
@@ -351,9 +376,14 @@ TEST(SparseCorrespondenceTest, CacheKeysChangeWithEveryOption) {
   variants[8].extra_source_features = 1;
   variants.push_back(base);
   variants.back().alternative_slack = 0.1;
+  variants.push_back(base);
+  variants.back().count.min_feature_persistence = 0.01;
   for (const SparseMatchOptions& v : variants) EXPECT_NE(v.CacheKey(), base.CacheKey());
   SparseShapeOptions shape, other;
   other.features.min_separation = 0.3;
+  EXPECT_NE(shape.CacheKey(), other.CacheKey());
+  other = shape;
+  other.features.hks_time_factor = 1.0;
   EXPECT_NE(shape.CacheKey(), other.CacheKey());
   // The stop condition is not an option of the result.
   SparseMatchOptions stopped = base;

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "core/io/field_io.h"
 #include "core/io/vertex_painting.h"
 #include "core/mesh/generators.h"
@@ -75,8 +76,10 @@ TEST(MatchShapesServerTest, TheCliRecoversARigidlyMovedReindexedStar) {
       RunCli({"--server", server.address(), "--json", "match", a, b, "--dense", out});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
-  // The six tips are the features and each goes to its own image.
-  ASSERT_EQ(j["matches"].size(), 6u) << r.out;
+  // The six tips are the most persistent features (the default HKS scale adds maxima on the
+  // bare body between the arms), and every feature goes to its own image.
+  ASSERT_GE(j["matches"].size(), 6u) << r.out;
+  ASSERT_EQ(j["matches"].size(), j["source_features"].get<size_t>()) << r.out;
   std::vector<VertexId> sources;
   for (const auto& m : j["matches"]) {
     const int s = m["source"], t = m["target"];
@@ -85,6 +88,7 @@ TEST(MatchShapesServerTest, TheCliRecoversARigidlyMovedReindexedStar) {
     EXPECT_GE(m["confidence"].get<double>(), 0.0);
     EXPECT_LE(m["confidence"].get<double>(), 1.0);  // 1 when the score is 0 (a rigid copy)
   }
+  sources.resize(6);
   EXPECT_THAT(sources, ::testing::UnorderedElementsAreArray(star.tips));
   EXPECT_GT(j["timings"]["total"].get<double>(), 0.0);
   EXPECT_GT(j["cache"]["misses"].get<int>(), 0);  // nothing was cached before
@@ -109,10 +113,11 @@ TEST(MatchShapesServerTest, TheCliRecoversARigidlyMovedReindexedStar) {
   // The text form names the stages.
   const CommandResult text = RunCli({"--server", server.address(), "match", a, b});
   ASSERT_EQ(text.exit_code, 0) << text.err;
-  EXPECT_THAT(text.out, HasSubstr("6 source features"));
+  EXPECT_THAT(text.out,
+              HasSubstr(absl::StrCat(j["matches"].size(), " source features")));
   EXPECT_THAT(text.out, HasSubstr("seconds: spectrum"));
 
-  // The viewer page: its embedded data holds the six matches, each tip to its image, and
+  // The viewer page: its embedded data holds the matches, each feature to its image, and
   // the dense map (base64 int32 per source vertex).
   const std::string page_path = MakeTempDir("page") + "/match.html";
   const CommandResult html =
@@ -129,7 +134,7 @@ TEST(MatchShapesServerTest, TheCliRecoversARigidlyMovedReindexedStar) {
       nlohmann::json::parse(page->substr(begin + open.size(), end - begin - open.size()));
   ASSERT_EQ(data["views"].size(), 1u);
   const nlohmann::json& view = data["views"][0];
-  ASSERT_EQ(view["matches"].size(), 6u);
+  ASSERT_EQ(view["matches"].size(), j["matches"].size());
   for (const auto& m : view["matches"]) {
     const int s = m["source"], t = m["target"];
     EXPECT_EQ(t, perm[s]) << "source " << s;
@@ -194,7 +199,7 @@ TEST(MatchShapesServerTest, TheSparseStageRunsOnAProxyOnRequest) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_GT(j["timings"]["proxy"].get<double>(), 0.0) << r.out;
-  ASSERT_EQ(j["matches"].size(), 6u) << r.out;
+  ASSERT_GE(j["matches"].size(), 6u) << r.out;  // the tips and maxima on the bare body
   for (const auto& m : j["matches"]) {
     const int s = m["source"], t = m["target"];
     ASSERT_GE(t, 0);
@@ -253,11 +258,23 @@ TEST(MatchShapesServerTest, EvalAutoScoresEveryPairOfAGeneratedManifest) {
               ::testing::StartsWith("1-3: FAILED_PRECONDITION: "));
   EXPECT_THAT(m["failed_pairs"][1].get<std::string>(),
               ::testing::StartsWith("2-3: FAILED_PRECONDITION: "));
-  for (const char* figure : {"dense", "dense_landmarks", "sparse"}) {
+  // The dense map of 1 -> 2 is exact: one pair of three within every threshold.
+  for (const char* figure : {"dense", "dense_landmarks"}) {
     for (const char* kind : {"within_plain", "within_symmetric"}) {
       ASSERT_EQ(m[figure][kind].size(), 3u) << r.out;
       for (double f : m[figure][kind]) EXPECT_DOUBLE_EQ(f, 1.0 / 3) << figure << " " << kind;
     }
+  }
+  // The sparse figure pools the matches: 1 -> 2's k (its six tips, exact, and the maxima on
+  // the bare body, which are no landmark and score the distance to the nearest one's image)
+  // and six at error 1 for each failed pair.
+  const nlohmann::json per_pair =
+      nlohmann::json::parse(*ReadFileBytes(report + "/stars-auto.json"));
+  const int k = per_pair["pairs"][0]["sparse_matches"];
+  ASSERT_GE(k, 6);
+  for (const char* kind : {"within_plain", "within_symmetric"}) {
+    ASSERT_EQ(m["sparse"][kind].size(), 3u) << r.out;
+    for (double f : m["sparse"][kind]) EXPECT_DOUBLE_EQ(f, 6.0 / (k + 12)) << kind;
   }
   EXPECT_GT(m["seconds_per_pair"].get<double>(), 0.0);
   EXPECT_THAT(*ReadFileBytes(report + "/auto-error-curves.svg"), HasSubstr("<svg"));
