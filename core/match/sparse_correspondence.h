@@ -141,7 +141,10 @@ struct SparseMatchOptions {
   // verify_candidates = 0 (or features without samples) keeps the search's order.
   int verify_candidates = 32;
   double verify_margin = 0.5;
-  double residual_weight = 1.0;
+  // 0.3 since the feature scale changed: leave one category out on the dense figure over
+  // {0, 0.1, 0.2, 0.3, 0.5, 1, 3}, every fold's choice (README, "The feature scale"); it was 1
+  // (the sparse figure's grid above, at the earlier scale).
+  double residual_weight = 0.3;
   // ... + orientation_weight * (1 - |O(h)|), O the map's orientation agreement
   // (sparse_orientation.h: +1 keeps the surface's orientation, -1 mirrors all of it): a map
   // that mirrors part of the shape ranks below one that keeps or mirrors all of it. Off (0) by
