@@ -92,8 +92,11 @@ int ChooseFeatureCount(absl::Span<const double> relative_persistence,
                        const FeatureCountOptions& options);
 
 struct SparseMatchOptions {
-  // The defaults of hks_weight, distance_weight, max_outliers, residual_weight and
-  // SparseFeatureOptions::min_separation are cross-validated: of the 48 configurations of the
+  // hks_weight and residual_weight are cross-validated on the dense figure at the finer feature
+  // scale (their own comments; README, "The feature scale"), which also re-checked
+  // distance_weight and max_outliers. Before that, the defaults of hks_weight, distance_weight,
+  // max_outliers, residual_weight and SparseFeatureOptions::min_separation were chosen on the
+  // sparse figure at the coarser scale: of the 48 configurations of the
   // grid min_separation {0, 0.2} x hks_weight {0.1, 0.3} x distance_weight {0, 0.1, 0.3} x
   // max_outliers {0, 1} x residual_weight {1, 3}, the one with the best mean fraction of sparse
   // matches within 0.10 (with the symmetry group) over the six SHREC'07 development manifests

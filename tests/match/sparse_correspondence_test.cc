@@ -49,7 +49,7 @@ Mesh MovedAndReindexed(const Mesh& mesh, std::vector<VertexId>* perm) {
 
 // The HKS scale at which a star's feature points are exactly its tips: the matcher's tests below
 // know the correspondence of the tips. At the default, finer scale (0.25, cross-validated on
-// SHREC'07) the body between the arms adds maxima of relative persistence 0.03-0.2, which the
+// SHREC'07) the body between the arms adds maxima of relative persistence 0.035-0.21, which the
 // rigid copy's test covers.
 SparseShapeOptions TipScale(SparseShapeOptions o = {}) {
   o.features.hks_time_factor = 1.0;
