@@ -24,6 +24,7 @@
 #include "core/eval/manifest.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/match/dense_map.h"
+#include "core/match/dense_match.h"
 #include "core/match/sparse_correspondence.h"
 #include "core/match/sparse_proxy.h"
 #include "core/match/sparse_features.h"
@@ -49,6 +50,7 @@ struct PrepareOptions {
   SparseShapeOptions shape;  // what core/match computes per mesh
   DenseMapOptions dense;     // --phase dense: the dense map's (MatchShapes' defaults unless set)
   SparseProxyOptions proxy;  // --phase dense: when the sparse stage runs on a proxy
+  DenseMatchMeshOptions dense_mesh;  // --phase dense: the dense map's proxy and eigenpairs
 };
 
 // The manifest with its group as landmark rows: rows_b[g][i] is the row on B that position i of

@@ -128,6 +128,16 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
     prep->dense.max_distortion = Num(key, v);
   } else if (key == "dense_k_start") {
     prep->dense.k_start = static_cast<int>(Num(key, v));
+  } else if (key == "dense_k_end") {
+    prep->dense.k_end = static_cast<int>(Num(key, v));
+  } else if (key == "dense_k_step") {
+    prep->dense.k_step = static_cast<int>(Num(key, v));
+  } else if (key == "dense_eigenpairs") {
+    prep->dense_mesh.eigenpairs = static_cast<int>(Num(key, v));
+  } else if (key == "dense_proxy_vertices") {
+    prep->dense_mesh.proxy.target_vertices = static_cast<int>(Num(key, v));
+  } else if (key == "dense_orientation") {
+    prep->dense.orientation_weight = Num(key, v);
   } else if (key == "dense_samples") {
     prep->dense.samples = static_cast<int>(Num(key, v));
   } else if (key == "proxy_above") {
@@ -341,11 +351,13 @@ int DenseCrossValidation(const std::string& shrec, const std::vector<std::string
     labels.push_back(configs[ci].empty() ? "base" : absl::StrJoin(configs[ci], " "));
     std::unique_ptr<InProcessEvalBackend>& backend =
         backends[absl::StrCat(prep.shape.CacheKey(), "|", prep.proxy.min_vertices, "|",
-                              prep.proxy.CacheKey())];
+                              prep.proxy.CacheKey(), "|", prep.dense_mesh.eigenpairs, "|",
+                              prep.dense_mesh.proxy.target_vertices)];
     if (backend == nullptr) {
       backend = std::make_unique<InProcessEvalBackend>(&data,
                                                        std::map<std::string, ScoringOptions>());
       backend->SetProxyOptions(prep.proxy);
+      backend->SetDenseMeshOptions(prep.dense_mesh);
     }
     backend->SetMatchOptions(prep.shape, match);
     backend->SetDenseOptions(prep.dense);
@@ -362,6 +374,19 @@ int DenseCrossValidation(const std::string& shrec, const std::vector<std::string
                   ci, m.name.c_str(), points[1], points[2], landmarks[2],
                   sum.failed_pairs.size(), sum.seconds_per_pair, alternatives,
                   labels.back().c_str());
+      // Per manifest point (position in `points`): the fraction of pairs whose dense error
+      // there, with the group, is within 0.10.
+      std::string per_point;
+      for (size_t k = 0; k < m.points.size(); ++k) {
+        int within = 0, n = 0;
+        for (const AutoPairResult& pr : r.automatic->pairs) {
+          if (k >= pr.score.dense_symmetric.size()) continue;
+          within += pr.score.dense_symmetric[k] <= 0.10;
+          ++n;
+        }
+        absl::StrAppend(&per_point, absl::StrFormat(" %.2f", within / std::max(1.0, 1.0 * n)));
+      }
+      std::printf("P %zu %-18s%s\n", ci, m.name.c_str(), per_point.c_str());
       std::fflush(stdout);
     }
   }

@@ -107,6 +107,7 @@ fuzzygeo_floor(match
     match/dense_sampling.cc
     match/dense_nearest.cc
     match/dense_map.cc
+    match/dense_orientation.cc
     match/dense_proxy.cc
     match/dense_picture.cc
     match/dense_match.cc

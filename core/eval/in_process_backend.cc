@@ -131,7 +131,7 @@ InProcessEvalBackend::PreparedForMatching(const std::string& handle) {
       return s;
     }
     absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> dense =
-        PrepareDenseMatchMesh(*mesh, DenseMatchMeshOptions());
+        PrepareDenseMatchMesh(*mesh, dense_mesh_options_);
     if (!dense.ok()) return dense.status();
     m->dense = *std::move(dense);
     return std::shared_ptr<const MatchMesh>(std::move(m));

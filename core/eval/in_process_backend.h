@@ -19,6 +19,7 @@
 #include "core/eval/manifest_eval.h"
 #include "core/geodesic/distance_solver.h"
 #include "core/match/dense_map.h"
+#include "core/match/dense_match.h"
 #include "core/match/sparse_correspondence.h"
 #include "core/match/sparse_proxy.h"
 #include "core/pipeline/derived_data.h"
@@ -63,6 +64,10 @@ class InProcessEvalBackend final : public EvalBackend {
   // defaults unless set); only before the first MatchShapes.
   void SetProxyOptions(const SparseProxyOptions& proxy) { proxy_options_ = proxy; }
 
+  // The dense map's per-mesh data (its proxy, eigenpairs; DenseMatchMeshOptions{} unless set);
+  // only before the first MatchShapes.
+  void SetDenseMeshOptions(const DenseMatchMeshOptions& options) { dense_mesh_options_ = options; }
+
   // The dense map's options in the automatic mode (DenseMapOptions{} unless set; between
   // evaluations).
   void SetDenseOptions(const DenseMapOptions& dense) { dense_options_ = dense; }
@@ -91,6 +96,7 @@ class InProcessEvalBackend final : public EvalBackend {
   SparseMatchOptions match_options_;
   DenseMapOptions dense_options_;
   SparseProxyOptions proxy_options_;
+  DenseMatchMeshOptions dense_mesh_options_;
   std::atomic<int64_t> alternatives_{0};
   mutable std::mutex mu_;
   std::map<std::string, std::shared_ptr<const MeshData>> meshes_;  // by handle (mesh id)

@@ -9,6 +9,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/match/dense_nearest.h"
+#include "core/match/dense_orientation.h"
 #include "core/match/dense_sampling.h"
 
 namespace fuzzygeo {
@@ -212,6 +213,10 @@ absl::StatusOr<DenseMap> ComputeDenseMap(const DenseMapMesh& source, const Dense
     return absl::InvalidArgumentError(
         absl::StrCat("max_distortion = ", options.max_distortion, " must be finite and >= 0"));
   }
+  if (!(options.orientation_weight >= 0) || !std::isfinite(options.orientation_weight)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "orientation_weight = ", options.orientation_weight, " must be finite and >= 0"));
+  }
   if (options.min_matches < 1) {
     return absl::InvalidArgumentError(
         absl::StrCat("min_matches = ", options.min_matches, " must be >= 1"));
@@ -264,10 +269,10 @@ absl::StatusOr<DenseMap> MapKeptMatches(const DenseMapMesh& source, const DenseM
   // Geodesic coordinates in unit-area lengths, match i scaled by sqrt(confidence_i).
   Eigen::RowVectorXd weight = Eigen::RowVectorXd::Ones(m);
   for (size_t i = 0; i < confidence.size(); ++i) weight[i] = std::sqrt(confidence[i]);
-  const Embedding ga =
+  Embedding ga =
       (source_distances * (1.0 / std::sqrt(a.stats.surface_area))).array().rowwise() *
       weight.array();
-  const Embedding gb =
+  Embedding gb =
       (target_distances * (1.0 / std::sqrt(b.stats.surface_area))).array().rowwise() *
       weight.array();
 
@@ -293,8 +298,8 @@ absl::StatusOr<DenseMap> MapKeptMatches(const DenseMapMesh& source, const DenseM
   };
 
   start = Clock::now();
-  const Embedding ga_s = Rows(ga, sa->vertices, m);
-  const Embedding gb_s = Rows(gb, sb->vertices, m);
+  Embedding ga_s = Rows(ga, sa->vertices, m);
+  Embedding gb_s = Rows(gb, sb->vertices, m);
   std::vector<int32_t> t;  // sample of A -> sample of B
   Eigen::MatrixXd c;
   if (fmap_init) {
@@ -318,6 +323,33 @@ absl::StatusOr<DenseMap> MapKeptMatches(const DenseMapMesh& source, const DenseM
     t = NearestRows(ga_s, gb_s);
   }
   pin(&t);
+  // The orientation columns (dense_orientation.h) join the geodesic coordinates, the target's
+  // turned round when the first map mostly reverses them (a mirror-image pair, or a mesh wound
+  // inside out): the map then keeps, or reverses, the turn of the matched points everywhere.
+  if (options.orientation_weight > 0 && m >= 2) {
+    const double scale = options.orientation_weight / std::sqrt(m * (m - 1) / 2.0);
+    const Eigen::MatrixXd oa = PairOrientationFields(a, source_distances) * scale;
+    Eigen::MatrixXd ob = PairOrientationFields(b, target_distances) * scale;
+    double agreement = 0;
+    for (size_t i = 0; i < t.size(); ++i) {
+      agreement += oa.row(sa->vertices[i]).dot(ob.row(sb->vertices[t[i]]));
+    }
+    out.orientation = agreement < 0 ? -1 : 1;
+    if (agreement < 0) ob = -ob;
+    auto join = [](const Embedding& g, const Eigen::MatrixXd& o) {
+      Embedding j(g.rows(), g.cols() + o.cols());
+      j << g, o;
+      return j;
+    };
+    ga = join(ga, oa);
+    gb = join(gb, ob);
+    ga_s = Rows(ga, sa->vertices, static_cast<int>(ga.cols()));
+    gb_s = Rows(gb, sb->vertices, static_cast<int>(gb.cols()));
+    if (!fmap_init) {
+      t = NearestRows(ga_s, gb_s);
+      pin(&t);
+    }
+  }
   out.seconds.initial = Since(start);
   if (absl::Status s = options.stop.Check(); !s.ok()) return s;
 

@@ -18,7 +18,10 @@
 //
 // In the combined pointwise step every vertex carries both, [Phi_A(x) | w g_A(x)] against
 // [Phi_B(y) C^T | w g_B(y)], so the geodesic coordinates keep ZoomOut away from a symmetric
-// flip and ZoomOut sharpens what the distances leave blunt. The iterations run on
+// flip and ZoomOut sharpens what the distances leave blunt. With orientation_weight > 0 the
+// geodesic coordinates are joined by the orientation columns s_ij(x) (dense_orientation.h),
+// which tell the two sides of the plane the matched points lie near apart (a hand's palm from
+// its back), where distances and eigenfunctions alike see mirror images. The iterations run on
 // farthest-point samples of both meshes (dense_sampling.h); the final map of every vertex is a
 // greedy descent on the target's edges from the image of the vertex's sample
 // (dense_nearest.h), so the cost at full resolution is linear in #V.
@@ -54,9 +57,11 @@ absl::string_view DenseInitName(DenseInit init);
 struct DenseMapOptions {
   DenseInit init = DenseInit::kGeodesic;
   // ZoomOut: k from k_start to k_end in steps of k_step (k_end = 0: no ZoomOut, the map is the
-  // nearest geodesic coordinates alone). k_end must not exceed either basis's columns.
+  // nearest geodesic coordinates alone). k_end must not exceed either basis's columns. 50:
+  // leave one category out on MatchShapes' own matches over {30, 40, 50} x orientation_weight
+  // {0, 2, 4, 6} (README, "The surface's orientation in the dense map"); it was 30.
   int k_start = 10;
-  int k_end = 30;
+  int k_end = 50;
   int k_step = 5;
   // w, the weight of the geodesic coordinates (unit-area lengths) against the eigenbasis rows
   // in ZoomOut's pointwise step; 0 = plain ZoomOut. 1: leave-one-category-out on MatchShapes'
@@ -64,6 +69,12 @@ struct DenseMapOptions {
   // fold; README, "The feature scale"); it was 1.5 (over {0.3, 0.5, 1, 1.5, 2, 3, 10} with
   // the earlier features), and 3 before, chosen on a stand-in for the sparse stage.
   double geodesic_weight = 1.0;
+  // The weight of the orientation columns s_ij (dense_orientation.h; all m(m-1)/2 pairs,
+  // scaled by 1 / sqrt(m(m-1)/2)) beside the geodesic coordinates, which w multiplies with
+  // them; 0 = distances only, which cannot tell a hand's palm from its back. 6: the grid with
+  // k_end above, chosen in sample and by four of the six folds (the hand and fourleg folds
+  // chose 4).
+  double orientation_weight = 6;
   // Farthest-point samples per mesh for the iterations (the matched points among them).
   int samples = 500;
   // kFunctionalMap only: the weight of Laplacian commutativity, ||C Lambda_B - Lambda_A C||^2
@@ -106,6 +117,9 @@ struct DenseMap {
   Eigen::VectorXd confidence;
   Eigen::MatrixXd functional_map;  // the final k_end x k_end C (empty without ZoomOut)
   std::vector<int> rejected;       // indices of the matches outlier rejection dropped
+  // +1 when the map keeps the turn of the matched points, -1 when it reverses it (mirror
+  // images); 0 without orientation columns (DenseMapOptions::orientation_weight).
+  int orientation = 0;
   int source_samples = 0, target_samples = 0;
   double mean_descent_steps = 0;   // greedy moves per vertex at full resolution
   DenseMapTimings seconds;

@@ -131,7 +131,16 @@ absl::StatusOr<DenseMap> MatchDense(const DenseMatchMesh& source, const DenseMat
                         &source.spectrum->eigenvalues()};
   const DenseMapMesh mb{target.data.get(), &target.spectrum->eigenvectors(), &*db,
                         &target.spectrum->eigenvalues()};
-  absl::StatusOr<DenseMap> map = ComputeDenseMap(ma, mb, *ps, *pt, confidence, options);
+  // A proxy with fewer vertices than k_end has fewer eigenpairs (PrepareDenseMatchMesh): ZoomOut
+  // stops at the smaller basis.
+  DenseMapOptions o = options;
+  const int k = static_cast<int>(std::min(source.spectrum->eigenvectors().cols(),
+                                          target.spectrum->eigenvectors().cols()));
+  if (o.k_end > k) {
+    o.k_end = k;
+    o.k_start = std::min(o.k_start, k);
+  }
+  absl::StatusOr<DenseMap> map = ComputeDenseMap(ma, mb, *ps, *pt, confidence, o);
   if (!map.ok()) return map.status();
   map->seconds.distances = distance_seconds;
   if (source.proxy.identity && target.proxy.identity) return map;

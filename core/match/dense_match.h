@@ -34,8 +34,8 @@ struct DenseMatchMeshOptions {
     p.target_vertices = 3000;
     return p;
   }();
-  // Eigenpairs of the proxy's spectrum: at least DenseMapOptions::k_end (30 by default).
-  int eigenpairs = 30;
+  // Eigenpairs of the proxy's spectrum: at least DenseMapOptions::k_end (50 by default).
+  int eigenpairs = 50;
   // The distance solver on the proxy (heat method by default, as ICD uses).
   DistanceOptions distances;
 };
@@ -67,8 +67,10 @@ absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> PrepareDenseMatchMesh(
 // [0, 1]). Returns a DenseMap whose `target` and `confidence` have one entry per full-resolution
 // source vertex (full-resolution target ids); `rejected` indexes the caller's matches;
 // `functional_map`, samples and descent steps are the proxy run's; seconds.distances is the
-// proxy distance fields, seconds.lift the lifting. Errors as ComputeDenseMap's (ids are checked
-// against the full meshes, naming the list and index).
+// proxy distance fields, seconds.lift the lifting. k_end (and k_start) are capped at the proxies'
+// eigenpairs (fewer than DenseMatchMeshOptions::eigenpairs on a mesh with fewer vertices).
+// Errors as ComputeDenseMap's (ids are checked against the full meshes, naming the list and
+// index).
 absl::StatusOr<DenseMap> MatchDense(const DenseMatchMesh& source, const DenseMatchMesh& target,
                                     absl::Span<const VertexId> source_points,
                                     absl::Span<const VertexId> target_points,

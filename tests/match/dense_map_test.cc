@@ -16,6 +16,7 @@
 
 #include "core/spectral/laplace_beltrami.h"
 #include "core/geodesic/distance_solver.h"
+#include "core/match/dense_orientation.h"
 #include "core/mesh/generators.h"
 #include "core/mesh/mesh_data.h"
 
@@ -32,7 +33,7 @@ struct Prepared {
   }
 };
 
-Prepared Prepare(Mesh mesh, const std::vector<VertexId>& points, int k = 30) {
+Prepared Prepare(Mesh mesh, const std::vector<VertexId>& points, int k = 50) {
   Prepared p;
   absl::StatusOr<std::shared_ptr<const MeshData>> data = PrepareMesh(std::move(mesh));
   EXPECT_TRUE(data.ok()) << data.status();
@@ -105,13 +106,16 @@ TEST_P(PermutedCopyTest, TheMapIsThePermutation) {
   EXPECT_LE(map->confidence.maxCoeff(), 1.0);
 }
 
+// The geodesic coordinates alone, and ZoomOut with them, without the orientation columns.
 DenseMapOptions Geodesic() {
   DenseMapOptions o;
   o.k_end = 0;
+  o.orientation_weight = 0;
   return o;
 }
 DenseMapOptions ZoomOut(DenseInit init, double w) {
   DenseMapOptions o;
+  o.orientation_weight = 0;
   o.init = init;
   o.k_start = 6;
   o.k_end = 30;
@@ -160,7 +164,8 @@ TEST(DenseMapTest, RecoversARigidlyMovedReindexedRemeshedStar) {
   for (VertexId t : copy.tips) tips_b.push_back(perm[t]);
   const Prepared a = Prepare(star.mesh, star.tips);
   const Prepared b = Prepare(Permuted(copy.mesh, perm), tips_b);
-  for (const DenseMapOptions& options : {Geodesic(), ZoomOut(DenseInit::kGeodesic, 10)}) {
+  for (const DenseMapOptions& options :
+       {Geodesic(), ZoomOut(DenseInit::kGeodesic, 10), DenseMapOptions()}) {
     absl::StatusOr<DenseMap> map =
         ComputeDenseMap(a.view(), b.view(), star.tips, tips_b, {}, options);
     ASSERT_TRUE(map.ok()) << map.status();
@@ -181,9 +186,12 @@ TEST(DenseMapTest, RecoversARigidlyMovedReindexedRemeshedStar) {
     std::sort(errors.begin(), errors.end());
     const double mean = std::accumulate(errors.begin(), errors.end(), 0.0) / errors.size();
     const double mean_edge = a.data->stats.mean_edge_length / unit;
-    SCOPED_TRACE(options.k_end == 0 ? "geodesic coordinates" : "ZoomOut");
-    // Measured: mean 0.35 edges, 99th percentile 2.3-2.4 edges (on the stretched arms), the
-    // largest 3.4-3.8 edges; arm tips are 0.3 or more apart.
+    SCOPED_TRACE(options.k_end == 0            ? "geodesic coordinates"
+                 : options.orientation_weight > 0 ? "the defaults"
+                                                  : "ZoomOut");
+    // Measured: mean 0.35 edges, 99th percentile 2.2-2.4 edges (on the stretched arms), the
+    // largest 3.3-3.9 edges (the defaults, with the orientation columns: 0.31, 2.2 and 3.9);
+    // arm tips are 0.3 or more apart.
     EXPECT_LT(mean, 0.5 * mean_edge);
     EXPECT_LT(errors[errors.size() * 99 / 100], 3 * mean_edge);
     EXPECT_LT(errors.back(), 0.15) << "no vertex on the wrong arm";
@@ -214,6 +222,93 @@ TEST(DenseMapTest, DropsAMatchThatBreaksTheDistances) {
   EXPECT_NE(map->target[star.tips[2]], perm[star.tips[2]]);
 }
 
+// s_ij on the unit sphere, points at the north pole and on the equator at +x: at +y the way
+// to the pole is +z and the way to +x is +x, so s = y . (z x x) = +1; at -y, -1; on the great
+// circle through both points the two ways are opposite, s = 0.
+TEST(DenseOrientationTest, AnalyticOnTheSphere) {
+  const Mesh sphere = MakeIcosphere(4);
+  auto nearest = [&](const Eigen::RowVector3d& u) {
+    Eigen::Index v;
+    (sphere.vertices * u.transpose()).maxCoeff(&v);
+    return static_cast<VertexId>(v);
+  };
+  const std::vector<VertexId> points = {nearest({0, 0, 1}), nearest({1, 0, 0})};
+  const Prepared p = Prepare(sphere, points, 4);
+  const Eigen::MatrixXd s = PairOrientationFields(*p.data, p.distances);
+  ASSERT_EQ(s.rows(), sphere.num_vertices());
+  ASSERT_EQ(s.cols(), 1);
+  EXPECT_LE(s.cwiseAbs().maxCoeff(), 1.0 + 1e-12);
+  EXPECT_GT(s(nearest({0, 1, 0}), 0), 0.95);
+  EXPECT_LT(s(nearest({0, -1, 0}), 0), -0.95);
+  EXPECT_LT(std::abs(s(nearest(Eigen::RowVector3d(-1, 0, -1).normalized()), 0)), 0.1);
+  // Inside out (the faces rewound): the normals, and so every sign, turn round.
+  Mesh inside_out = sphere;
+  inside_out.faces.col(1).swap(inside_out.faces.col(2));
+  const Prepared q = Prepare(inside_out, points, 4);
+  EXPECT_LT((s + PairOrientationFields(*q.data, q.distances)).cwiseAbs().maxCoeff(), 1e-9);
+  // The mirror image (y -> -y, rewound to face outwards), the points moved with it: every
+  // sign turns round.
+  Mesh mirror = inside_out;
+  mirror.vertices.col(1) *= -1;
+  const Prepared r = Prepare(mirror, points, 4);
+  EXPECT_LT((s + PairOrientationFields(*r.data, r.distances)).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+// A star whose arms lie in one plane is its own mirror image through that plane: a vertex
+// above it and its mirror image below are at the same distances from the tips. Matched onto
+// the same star on another mesh, the distances alone send parts of the upper half to the lower
+// half, and parts not. With the orientation columns the map is one of the two isometries that
+// fix the tips, the same one everywhere.
+TEST(DenseMapTest, OrientationKeepsAFlatStarsTwoSidesApart) {
+  const std::vector<Eigen::Vector3d> flat = {{1, 0.1, 0}, {-0.2, 1, 0}, {-1, -0.3, 0},
+                                             {0.3, -1, 0}, {0.8, -0.7, 0}};
+  const std::vector<double> lengths = {1.4, 0.9, 1.2, 0.7, 1.0};
+  const StarShape star = MakeStar(flat, lengths, 0.5, 4);
+  // The copy: the star built around rotated arm directions and rotated back, so that its
+  // vertices sit elsewhere on the surface; then re-indexed.
+  const Eigen::Matrix3d lattice =
+      Eigen::AngleAxisd(0.37, Eigen::Vector3d(0.2, 0.9, 0.4).normalized()).toRotationMatrix();
+  std::vector<Eigen::Vector3d> rotated;
+  for (const auto& d : flat) rotated.push_back(lattice * d);
+  StarShape copy = MakeStar(rotated, lengths, 0.5, 4);
+  copy.mesh.vertices = copy.mesh.vertices * lattice;  // rows times lattice = lattice^T applied
+  const std::vector<int> perm = RandomPermutation(copy.mesh.num_vertices(), 3);
+  std::vector<int> inverse(perm.size());
+  for (size_t v = 0; v < perm.size(); ++v) inverse[perm[v]] = static_cast<int>(v);
+  std::vector<VertexId> tips_b;
+  for (VertexId t : copy.tips) tips_b.push_back(perm[t]);
+  const Prepared a = Prepare(star.mesh, star.tips);
+  const Prepared b = Prepare(Permuted(copy.mesh, perm), tips_b);
+  // Of the vertices well off the plane, those sent to the same side and to the other side.
+  auto sides = [&](const DenseMap& map) {
+    std::pair<int, int> same_other = {0, 0};
+    for (int v = 0; v < star.mesh.num_vertices(); ++v) {
+      const double z = star.mesh.vertices(v, 2);
+      const double image_z = copy.mesh.vertices(inverse[map.target[v]], 2);
+      if (std::abs(z) < 0.1 || std::abs(image_z) < 0.02) continue;
+      (z * image_z > 0 ? same_other.first : same_other.second) += 1;
+    }
+    return same_other;
+  };
+  DenseMapOptions o = Geodesic();
+  absl::StatusOr<DenseMap> map = ComputeDenseMap(a.view(), b.view(), star.tips, tips_b, {}, o);
+  ASSERT_TRUE(map.ok()) << map.status();
+  const auto [same, other] = sides(*map);
+  EXPECT_EQ(map->orientation, 0);
+  EXPECT_GT(std::min(same, other), (same + other) / 10) << "the distances alone mix the sides";
+  DenseMapOptions oriented = Geodesic();
+  oriented.orientation_weight = 1;
+  for (const DenseMapOptions& options : {oriented, DenseMapOptions()}) {
+    map = ComputeDenseMap(a.view(), b.view(), star.tips, tips_b, {}, options);
+    ASSERT_TRUE(map.ok()) << map.status();
+    const auto [same_o, other_o] = sides(*map);
+    SCOPED_TRACE(options.k_end == 0 ? "geodesic coordinates" : "ZoomOut");
+    EXPECT_LT(std::min(same_o, other_o), (same_o + other_o) / 100) << same_o << " / " << other_o;
+    // The identity keeps the turn of the tips; the mirror image reverses it.
+    EXPECT_EQ(map->orientation, same_o > other_o ? 1 : -1);
+  }
+}
+
 TEST(DenseMapTest, RejectsBadInputNamingIt) {
   const StarShape star = MakeStar(ArmDirections(), kArmLengths, 0.5, 3);
   const Prepared a = Prepare(star.mesh, star.tips, 12);
@@ -242,6 +337,10 @@ TEST(DenseMapTest, RejectsBadInputNamingIt) {
   DenseMapOptions negative = o;
   negative.max_distortion = -1;
   EXPECT_THAT(message(tips, tips, {}, negative), ::testing::HasSubstr("max_distortion = -1"));
+  DenseMapOptions unoriented = o;
+  unoriented.orientation_weight = -0.5;
+  EXPECT_THAT(message(tips, tips, {}, unoriented),
+              ::testing::HasSubstr("orientation_weight = -0.5"));
 }
 
 TEST(DenseMapTest, StopsAtTheDeadline) {
