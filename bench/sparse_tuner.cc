@@ -9,8 +9,9 @@
 // --phase match (default) prints, per manifest, the fraction of matches within 0.05 / 0.10 /
 // 0.25 (plain and with the group), the pairs whose map is wrong, and the time.
 // --phase dense [--jobs N] scores the dense map instead (eval --auto's figures, computed in
-// memory: --cache does not apply) and cross-validates the grid by leaving one category out
-// (DenseCrossValidation).
+// memory: --cache does not apply; a "D" line per manifest and configuration, then a "P" line:
+// per manifest point, the fraction of pairs within 0.10 there) and cross-validates the grid by
+// leaving one category out (DenseCrossValidation).
 // Options (key=value): see ParseOption.
 #include <algorithm>
 #include <chrono>
