@@ -139,6 +139,8 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
     prep->dense_mesh.proxy.target_vertices = static_cast<int>(Num(key, v));
   } else if (key == "dense_orientation") {
     prep->dense.orientation_weight = Num(key, v);
+  } else if (key == "dense_triples") {
+    prep->dense.triple_orientation_threshold = Num(key, v);
   } else if (key == "dense_samples") {
     prep->dense.samples = static_cast<int>(Num(key, v));
   } else if (key == "proxy_above") {

@@ -10,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/match/dense_nearest.h"
 #include "core/match/dense_orientation.h"
+#include "core/match/sparse_orientation.h"
 #include "core/match/dense_sampling.h"
 
 namespace fuzzygeo {
@@ -217,6 +218,11 @@ absl::StatusOr<DenseMap> ComputeDenseMap(const DenseMapMesh& source, const Dense
     return absl::InvalidArgumentError(absl::StrCat(
         "orientation_weight = ", options.orientation_weight, " must be finite and >= 0"));
   }
+  if (!(options.triple_orientation_threshold >= 0 && options.triple_orientation_threshold <= 1)) {
+    return absl::InvalidArgumentError(absl::StrCat("triple_orientation_threshold = ",
+                                                   options.triple_orientation_threshold,
+                                                   " must be in [0, 1]"));
+  }
   if (options.min_matches < 1) {
     return absl::InvalidArgumentError(
         absl::StrCat("min_matches = ", options.min_matches, " must be >= 1"));
@@ -324,8 +330,10 @@ absl::StatusOr<DenseMap> MapKeptMatches(const DenseMapMesh& source, const DenseM
   }
   pin(&t);
   // The orientation columns (dense_orientation.h) join the geodesic coordinates, the target's
-  // turned round when the first map mostly reverses them (a mirror-image pair, or a mesh wound
-  // inside out): the map then keeps, or reverses, the turn of the matched points everywhere.
+  // turned round when the pair reverses them (a mirror-image pair, or a mesh wound inside out):
+  // the map then keeps, or reverses, the turn of the matched points everywhere. Whether the
+  // pair does is read off the first map's samples (the sum of their columns' products) unless
+  // the matched points' triples say it clearly (DenseMapOptions::triple_orientation_threshold).
   if (options.orientation_weight > 0 && m >= 2) {
     const double scale = options.orientation_weight / std::sqrt(m * (m - 1) / 2.0);
     const Eigen::MatrixXd oa = PairOrientationFields(a, source_distances) * scale;
@@ -333,6 +341,15 @@ absl::StatusOr<DenseMap> MapKeptMatches(const DenseMapMesh& source, const DenseM
     double agreement = 0;
     for (size_t i = 0; i < t.size(); ++i) {
       agreement += oa.row(sa->vertices[i]).dot(ob.row(sb->vertices[t[i]]));
+    }
+    // The turn of the matched points' triples at their Fermat points, when it is clear enough,
+    // decides instead (sparse_orientation.h; on SHREC'07's hands it is the more reliable).
+    if (m >= 3 && options.triple_orientation_threshold < 1) {
+      const TripleOrientations ta(a, source_distances, m), tb(b, target_distances, m);
+      std::vector<int> identity(m);
+      std::iota(identity.begin(), identity.end(), 0);
+      const double o = OrientationAgreement(ta, identity, tb, identity);
+      if (std::abs(o) >= options.triple_orientation_threshold) agreement = o;
     }
     out.orientation = agreement < 0 ? -1 : 1;
     if (agreement < 0) ob = -ob;

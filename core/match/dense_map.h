@@ -59,8 +59,9 @@ struct DenseMapOptions {
   // ZoomOut: k from k_start to k_end in steps of k_step (k_end = 0: no ZoomOut, the map is the
   // nearest geodesic coordinates alone). k_end must not exceed either basis's columns. 50:
   // leave one category out on MatchShapes' own matches over {30, 40, 50} x orientation_weight
-  // {0, 2, 4, 6} (README, "The surface's orientation in the dense map"); it was 30.
-  int k_start = 10;
+  // {0, 2, 4, 6} (README, "The surface's orientation in the dense map"); it was 30. k_start 6
+  // (was 10), then, over {5, 6, 7, 8, 10, 15}: in sample and five folds (the hand's chose 8).
+  int k_start = 6;
   int k_end = 50;
   int k_step = 5;
   // w, the weight of the geodesic coordinates (unit-area lengths) against the eigenbasis rows
@@ -75,6 +76,12 @@ struct DenseMapOptions {
   // k_end above, chosen in sample and by four of the six folds (the hand and fourleg folds
   // chose 4).
   double orientation_weight = 6;
+  // Whether the pair keeps or reverses the turn of the matched points (DenseMap::orientation):
+  // from their triples, O of sparse_orientation.h at the triples' Fermat points, when |O| is at
+  // least this (and m >= 3), otherwise from the first pointwise map (the sum over the samples
+  // of their orientation columns' products). In [0, 1]; 1 = practically always the first map.
+  // 0.5: every fold's choice over {1, 0.5, 0.3, 0.2, 0} (README).
+  double triple_orientation_threshold = 0.5;
   // Farthest-point samples per mesh for the iterations (the matched points among them).
   int samples = 500;
   // kFunctionalMap only: the weight of Laplacian commutativity, ||C Lambda_B - Lambda_A C||^2

@@ -254,6 +254,37 @@ TEST(DenseOrientationTest, AnalyticOnTheSphere) {
   EXPECT_LT((s + PairOrientationFields(*r.data, r.distances)).cwiseAbs().maxCoeff(), 1e-9);
 }
 
+// The mirror image (x -> -x, faces rewound to face outwards) is an isometry that reverses the
+// orientation: the map onto it is the reflection, with the turn of the tips reversed, whether
+// the triples or the first map decide it.
+TEST(DenseMapTest, AMirrorImageIsMappedWithItsTurnReversed) {
+  const StarShape star = MakeStar(ArmDirections(), kArmLengths, 0.5, 4);
+  Mesh mirror = star.mesh;
+  mirror.vertices.col(0) *= -1;
+  mirror.faces.col(1).swap(mirror.faces.col(2));
+  const std::vector<int> perm = RandomPermutation(star.mesh.num_vertices(), 13);
+  std::vector<VertexId> tips_b;
+  for (VertexId t : star.tips) tips_b.push_back(perm[t]);
+  const Prepared a = Prepare(star.mesh, star.tips);
+  const Prepared b = Prepare(Permuted(mirror, perm), tips_b);
+  const Prepared c = Prepare(Permuted(star.mesh, perm), tips_b);
+  DenseMapOptions first_map;
+  first_map.triple_orientation_threshold = 1;
+  for (const DenseMapOptions& options : {DenseMapOptions(), first_map}) {
+    SCOPED_TRACE(options.triple_orientation_threshold < 1 ? "triples" : "first map");
+    absl::StatusOr<DenseMap> map =
+        ComputeDenseMap(a.view(), b.view(), star.tips, tips_b, {}, options);
+    ASSERT_TRUE(map.ok()) << map.status();
+    EXPECT_EQ(map->orientation, -1);
+    int wrong = 0;
+    for (size_t v = 0; v < perm.size(); ++v) wrong += map->target[v] != perm[v];
+    EXPECT_EQ(wrong, 0) << "of " << perm.size() << " vertices";
+    map = ComputeDenseMap(a.view(), c.view(), star.tips, tips_b, {}, options);
+    ASSERT_TRUE(map.ok()) << map.status();
+    EXPECT_EQ(map->orientation, 1) << "the unmirrored copy";
+  }
+}
+
 // A star whose arms lie in one plane is its own mirror image through that plane: a vertex
 // above it and its mirror image below are at the same distances from the tips. Matched onto
 // the same star on another mesh, the distances alone send parts of the upper half to the lower
@@ -341,6 +372,10 @@ TEST(DenseMapTest, RejectsBadInputNamingIt) {
   unoriented.orientation_weight = -0.5;
   EXPECT_THAT(message(tips, tips, {}, unoriented),
               ::testing::HasSubstr("orientation_weight = -0.5"));
+  DenseMapOptions triples = o;
+  triples.triple_orientation_threshold = 1.5;
+  EXPECT_THAT(message(tips, tips, {}, triples),
+              ::testing::HasSubstr("triple_orientation_threshold = 1.5 must be in [0, 1]"));
 }
 
 TEST(DenseMapTest, StopsAtTheDeadline) {
