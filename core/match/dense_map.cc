@@ -332,24 +332,28 @@ absl::StatusOr<DenseMap> MapKeptMatches(const DenseMapMesh& source, const DenseM
   // The orientation columns (dense_orientation.h) join the geodesic coordinates, the target's
   // turned round when the pair reverses them (a mirror-image pair, or a mesh wound inside out):
   // the map then keeps, or reverses, the turn of the matched points everywhere. Whether the
-  // pair does is read off the first map's samples (the sum of their columns' products) unless
-  // the matched points' triples say it clearly (DenseMapOptions::triple_orientation_threshold).
+  // pair does is read off the matched points' triples (O at their Fermat points,
+  // sparse_orientation.h) when they say it clearly (DenseMapOptions::
+  // triple_orientation_threshold; on SHREC'07's hands they are the more reliable), else off
+  // the first map's samples (the sum of their columns' products).
   if (options.orientation_weight > 0 && m >= 2) {
     const double scale = options.orientation_weight / std::sqrt(m * (m - 1) / 2.0);
     const Eigen::MatrixXd oa = PairOrientationFields(a, source_distances) * scale;
     Eigen::MatrixXd ob = PairOrientationFields(b, target_distances) * scale;
     double agreement = 0;
-    for (size_t i = 0; i < t.size(); ++i) {
-      agreement += oa.row(sa->vertices[i]).dot(ob.row(sb->vertices[t[i]]));
-    }
-    // The turn of the matched points' triples at their Fermat points, when it is clear enough,
-    // decides instead (sparse_orientation.h; on SHREC'07's hands it is the more reliable).
+    bool by_triples = false;
     if (m >= 3 && options.triple_orientation_threshold < 1) {
       const TripleOrientations ta(a, source_distances, m), tb(b, target_distances, m);
       std::vector<int> identity(m);
       std::iota(identity.begin(), identity.end(), 0);
-      const double o = OrientationAgreement(ta, identity, tb, identity);
-      if (std::abs(o) >= options.triple_orientation_threshold) agreement = o;
+      agreement = OrientationAgreement(ta, identity, tb, identity);
+      by_triples = std::abs(agreement) >= options.triple_orientation_threshold;
+    }
+    if (!by_triples) {
+      agreement = 0;
+      for (size_t i = 0; i < t.size(); ++i) {
+        agreement += oa.row(sa->vertices[i]).dot(ob.row(sb->vertices[t[i]]));
+      }
     }
     out.orientation = agreement < 0 ? -1 : 1;
     if (agreement < 0) ob = -ob;

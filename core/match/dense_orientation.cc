@@ -5,6 +5,8 @@
 
 #include <Eigen/Geometry>
 
+#include "core/mesh/operators.h"
+
 namespace fuzzygeo {
 
 Eigen::MatrixXd PairOrientationFields(const MeshData& data, const Eigen::MatrixXd& fields) {
@@ -22,12 +24,11 @@ Eigen::MatrixXd PairOrientationFields(const MeshData& data, const Eigen::MatrixX
     const Eigen::Vector3d area_vector = (b - a).cross(d - a);  // 2 A n
     const double twice_area = area_vector.norm();
     if (!(twice_area > 0)) continue;
-    const Eigen::Vector3d unit = area_vector / twice_area;
-    // A grad u = (1/2) sum_corners u_c (n x opposite edge), the edges counter-clockwise.
-    const Eigen::Vector3d e[3] = {unit.cross(d - b), unit.cross(a - d), unit.cross(b - a)};
+    // A grad u = A sum_corners u_c grad phi_c.
+    const Eigen::Matrix3d area_hat = 0.5 * twice_area * HatGradients(a, b, d);
     for (int i = 0; i < m; ++i) {
-      const Eigen::Vector3d g = 0.5 * (fields(c[0], i) * e[0] + fields(c[1], i) * e[1] +
-                                       fields(c[2], i) * e[2]);
+      const Eigen::Vector3d g =
+          area_hat * Eigen::Vector3d(fields(c[0], i), fields(c[1], i), fields(c[2], i));
       for (int corner = 0; corner < 3; ++corner) grad.block<1, 3>(c[corner], 3 * i) += g;
     }
     for (int corner = 0; corner < 3; ++corner) normal.row(c[corner]) += area_vector.transpose();
