@@ -35,6 +35,13 @@ if(FUZZYGEO_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link -g)
 endif()
 
+# Eigen puts a product's temporaries up to this size on the stack (its default, 128 KiB, for
+# the packed blocks of a matrix product, one each side): every thread that ever multiplied
+# matrices then keeps up to ~250 KiB of stack resident, and the gRPC server runs calls on ~100
+# threads (issue 16's load bench: 16 MB of thread stacks). Above 16 KiB they come from the heap.
+# One value for every translation unit (Eigen's templates must agree).
+add_compile_definitions(EIGEN_STACK_ALLOCATION_LIMIT=16384)
+
 # Every dependency is a Debian 12 package (scripts/install-deps.sh); nothing is downloaded.
 find_package(Eigen3 3.4 CONFIG REQUIRED)
 find_package(OpenMesh CONFIG REQUIRED)  # no version file in Debian's package

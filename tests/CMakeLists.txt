@@ -32,7 +32,7 @@ fuzzygeo_test(geodesic_test geodesic/geodesic_test.cc geodesic/fuzzy_geodesic_te
 fuzzygeo_test(io_test io/field_io_test.cc io/correspondence_page_test.cc)
 target_link_libraries(io_test PRIVATE nlohmann_json::nlohmann_json)
 fuzzygeo_test(util_test util/sparse_cholesky_test.cc util/sparse_ldlt_pivots_test.cc
-  util/stop_condition_test.cc)
+  util/stop_condition_test.cc util/workspace_pool_test.cc)
 target_link_libraries(util_test PRIVATE fuzzygeo_cholmod)  # SuiteSparse_config (huge pages)
 fuzzygeo_test(eval_stats_test eval/manifest_test.cc eval/figure5_test.cc
               eval/benchmark_error_test.cc eval/dense_benchmark_test.cc)

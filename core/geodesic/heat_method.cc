@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/geodesic/intrinsic_delaunay.h"
+#include "core/util/workspace_pool.h"
 
 namespace fuzzygeo {
 namespace {
@@ -355,16 +356,20 @@ absl::Status HeatDistanceSolver::HeatSolve(const Operators& ops,
   };
   const int nv = mesh_data().num_vertices();
   const int k = static_cast<int>(emitters.size());
-  // Per-thread buffers kept between queries: a batch of 32 sources on a 10k-vertex mesh
-  // needs ~10 MB of temporaries, and fresh allocations of that size cost more in page
-  // faults than the solves themselves.
+  // Buffers kept between queries: a batch of 32 sources on a 10k-vertex mesh needs ~10 MB of
+  // temporaries, and fresh allocations of that size cost more in page faults than the solves
+  // themselves. Pooled, not per thread (core/util/workspace_pool.h).
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   struct Workspace {
     Eigen::MatrixXd rhs, u, divergence, phi, rhs_interior, u_interior;
     RowMajor u_rows, divergence_rows;
     Eigen::ArrayXd gx, gy, gz, scale;
   };
-  thread_local Workspace w;
+  static auto* const pool = new WorkspacePool<Workspace>();  // never destroyed: leases may
+                                                             // outlive static destruction
+  WorkspacePool<Workspace>::Lease lease = pool->Acquire();
+  if (sizeof(double) * 6 * static_cast<size_t>(nv) * k > kMaxKeptWorkspaceBytes) lease.Discard();
+  Workspace& w = *lease;
   w.rhs.setZero(nv, k);
   for (int j = 0; j < k; ++j) w.rhs(emitters[j], j) = 1.0;
 

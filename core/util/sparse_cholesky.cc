@@ -19,6 +19,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/util/thread_cpu_time.h"
+#include "core/util/workspace_pool.h"
 
 namespace fuzzygeo {
 namespace {
@@ -57,21 +58,28 @@ void* HugeRealloc(void* old, size_t bytes) {
   return p;
 }
 
-// Once per process, before the first CHOLMOD call. CHOLMOD's supernodal kernels call BLAS;
-// with OpenBLAS (Debian's libopenblas0-pthread, the thread-safe build) each call would
-// otherwise start its own thread team, oversubscribing the cores the server already spreads
-// requests over: pin it to one thread per call. And CHOLMOD's allocations as above.
+// Before every CHOLMOD factorisation, on its thread. Once per process: CHOLMOD's supernodal
+// kernels call BLAS; with OpenBLAS (Debian's libopenblas0-pthread, the thread-safe build) each
+// call would otherwise start its own thread team, oversubscribing the cores the server
+// already spreads requests over: pin it to one thread per call. And CHOLMOD's allocations as
+// above. On every calling thread: CHOLMOD's own OpenMP loops (zeroing a supernodal factor)
+// would make libgomp keep a team per calling thread, so every gRPC thread that factored a
+// matrix had a team thread too (each new thread touches ~100 KB for its stack and the
+// libraries' static TLS, OpenBLAS's 60 KB among them). At max active levels 0 every
+// parallel region runs on its calling thread alone; that setting is the calling thread's
+// own (an OpenMP 5 ICV per data environment), hence set at every call.
 void PrepareCholmod() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    using SetThreads = void (*)(int);
-    if (auto fn = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
+  using SetInt = void (*)(int);
+  static const SetInt set_max_active_levels = [] {
+    if (auto fn = reinterpret_cast<SetInt>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
       fn(1);
     }
     SuiteSparse_config.malloc_func = HugeMalloc;
     SuiteSparse_config.calloc_func = HugeCalloc;
     SuiteSparse_config.realloc_func = HugeRealloc;
-  });
+    return reinterpret_cast<SetInt>(dlsym(RTLD_DEFAULT, "omp_set_max_active_levels"));
+  }();
+  if (set_max_active_levels != nullptr) set_max_active_levels(0);
 }
 
 // The numeric factorisation's cost per flop, to estimate a factorisation before it starts
@@ -331,8 +339,9 @@ class CholmodCholesky final : public SparseCholesky {
   }
 
   void Solve(const Eigen::MatrixXd& B, Eigen::MatrixXd* X) const override {
-    // One CHOLMOD common and solve workspace per thread, reused across calls and factors
-    // (cholmod_solve2 reallocates them only when the shape changes).
+    // CHOLMOD commons and solve workspaces reused across calls and factors (cholmod_solve2
+    // reallocates them only when the shape changes), pooled, not per thread
+    // (core/util/workspace_pool.h).
     struct Workspace {
       cholmod_common common;
       cholmod_dense* x = nullptr;
@@ -346,7 +355,12 @@ class CholmodCholesky final : public SparseCholesky {
         cholmod_finish(&common);
       }
     };
-    thread_local Workspace ws;
+    static auto* const pool = new WorkspacePool<Workspace>();  // never destroyed
+    WorkspacePool<Workspace>::Lease lease = pool->Acquire();
+    if (sizeof(double) * 3 * static_cast<size_t>(B.size()) > kMaxKeptWorkspaceBytes) {
+      lease.Discard();
+    }
+    Workspace& ws = *lease;
     cholmod_dense b{};
     b.nrow = B.rows();
     b.ncol = B.cols();

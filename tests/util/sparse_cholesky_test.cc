@@ -243,6 +243,37 @@ TEST(SparseCholeskyTest, CholmodsLargeArraysAreAdvisedHugePages) {
   EXPECT_THAT(plain_flags, Not(HasSubstr(" hg"))) << plain_flags;
 }
 
+// The threads of this process (its /proc/self/task entries).
+int ProcessThreads() {
+  int n = 0;
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);) {
+    if (line.rfind("Threads:", 0) == 0) n = std::atoi(line.c_str() + 8);
+  }
+  return n;
+}
+
+// CHOLMOD's supernodal factorisation has OpenMP loops; libgomp would keep a thread team per
+// calling thread, so a server whose calls run on many threads grew a team thread for each.
+// Factoring from a new thread (not the first to use CHOLMOD in the process) starts none.
+TEST(SparseCholeskyTest, TheSupernodalFactorisationStartsNoThreads) {
+  auto data = PrepareMesh(MakeGrid(100, 100, 1.0, 1.0));
+  ASSERT_TRUE(data.ok());
+  const Eigen::SparseMatrix<double> L = CotanLaplacian((*data)->mesh, (*data)->topology);
+  Eigen::SparseMatrix<double> a(L.rows(), L.cols());
+  a.setIdentity();
+  a = a * 1e-4 + L;
+  int before = 0, after = 0;
+  bool ok = false;
+  std::thread([&] {
+    before = ProcessThreads();
+    ok = SparseCholesky::Factor(a, CholeskyBackend::kCholmod).ok();
+    after = ProcessThreads();
+  }).join();
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(after, before);
+}
+
 // A supernodal factorisation (a 40,000-vertex grid: CHOLMOD's choice at this size) checks
 // its stop inside the numeric phase: a stop that fires at its first check there stops it with
 // the stage named, and one that never fires leaves the factor as it was, to the bit.
