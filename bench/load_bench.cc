@@ -422,17 +422,19 @@ int Main(int argc, char** argv) {
               static_cast<long long>(total), secs, total / secs,
               codes.empty() ? "none" : codes.c_str());
   if (after.ok()) {
-    int64_t evictions = 0, misses = 0, hits = 0;
+    int64_t evictions = 0, misses = 0, hits = 0, reclaimed = 0;
     for (const auto& k : after->cache()) {
       evictions += k.evictions();
+      reclaimed += k.reclaimed();
       misses += k.misses();
       hits += k.hits();
     }
     if (after->cache_bytes() > max_cache_bytes) max_cache_bytes = after->cache_bytes();
     std::printf("cache: %.1f MB held at the end, at most %.1f MB (sampled each second) of the "
-                "%.0f MB budget; %lld hits, %lld computations, %lld evictions\n",
+                "%.0f MB budget; %lld hits (%lld of them evicted values still in use, taken "
+                "back), %lld computations, %lld evictions\n",
                 Mb(after->cache_bytes()), Mb(max_cache_bytes.load()), Mb(budget),
-                static_cast<long long>(hits),
+                static_cast<long long>(hits), static_cast<long long>(reclaimed),
                 static_cast<long long>(misses), static_cast<long long>(evictions));
   }
   if (server.pid > 0) {

@@ -432,7 +432,8 @@ int Stats(const GlobalArgs& g) {
     for (const auto& k : r->cache()) {
       j.BeginObject().Key("kind").String(k.kind()).Key("entries").Int(k.entries());
       j.Key("bytes").Int(k.bytes()).Key("hits").Int(k.hits()).Key("misses").Int(k.misses());
-      j.Key("waits").Int(k.waits()).Key("evictions").Int(k.evictions()).EndObject();
+      j.Key("waits").Int(k.waits()).Key("evictions").Int(k.evictions());
+      j.Key("reclaimed").Int(k.reclaimed()).EndObject();
     }
     j.EndArray().EndObject();
     std::string& t = out.text;

@@ -76,6 +76,10 @@ class CachedPipeline final : public DerivedData {
                                                        const StopCondition& stop) {
     return GetOrCompute(kind, key, mesh, units, compute, stop);
   }
+  // The value memoised under `key`, or nullptr (DerivedData::Cached).
+  std::shared_ptr<const void> CachedValue(absl::string_view kind, const std::string& key) {
+    return Cached(kind, key);
+  }
 
  protected:
   absl::StatusOr<std::shared_ptr<const void>> GetOrCompute(absl::string_view kind,
@@ -83,6 +87,9 @@ class CachedPipeline final : public DerivedData {
                                                            const MeshData& mesh, double units,
                                                            Compute compute,
                                                            const StopCondition& stop) override;
+  std::shared_ptr<const void> Cached(absl::string_view kind, const std::string& key) override {
+    return cache_->Lookup(std::string(kind), key);
+  }
 
  private:
   MeshStore* store_;

@@ -98,6 +98,51 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::GetOrComputeErased(
   return result;
 }
 
+DerivedCache::Erased DerivedCache::HitLocked(const std::string& kind, const std::string& key,
+                                             CacheKindStats& ks, MeshCacheStats* ms) {
+  auto it = entries_.find(key);
+  if (it != entries_.end()) {
+    ++ks.hits;
+    if (ms != nullptr) ++ms->hits;
+    lru_.splice(lru_.begin(), lru_, it->second.lru);
+    Erased value = it->second.value;
+    if (it->second.measure != nullptr) {
+      RemeasureLocked(it->second);
+      EvictLocked();  // may drop this entry if it outgrew the budget: the caller has it
+    }
+    return value;
+  }
+  auto ev = evicted_.find(key);
+  if (ev == evicted_.end()) return nullptr;
+  Erased value = ev->second.value.lock();
+  if (value == nullptr || RefusedLocked(key)) {
+    evicted_.erase(ev);
+    return nullptr;
+  }
+  int64_t bytes = ev->second.bytes;
+  if (auto m = measures_.find(kind); m != measures_.end()) {
+    bytes = m->second(value.get());  // it may have grown while it was out
+  }
+  ++ks.hits;
+  ++ks.reclaimed;
+  if (ms != nullptr) ++ms->hits;
+  if (bytes > budget_bytes_) return value;  // too large to keep: it stays remembered
+  evicted_.erase(ev);
+  InsertLocked(kind, key, value, bytes);
+  return value;
+}
+
+std::shared_ptr<const void> DerivedCache::Lookup(const std::string& kind,
+                                                 const std::string& key) {
+  std::lock_guard<std::mutex> lock(mu_);
+  CacheKindStats& ks = stats_[kind];
+  ks.kind = kind;
+  const std::string mesh = MeshOfKey(key);
+  MeshCacheStats* ms = mesh.empty() ? nullptr : &mesh_stats_[mesh];
+  if (ms != nullptr) ms->mesh_id = mesh;
+  return HitLocked(kind, key, ks, ms);
+}
+
 absl::StatusOr<DerivedCache::Erased> DerivedCache::Attempt(
     const std::string& kind, const std::string& key,
     const std::function<absl::StatusOr<std::pair<Erased, int64_t>>(Flight&)>& compute,
@@ -111,18 +156,7 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::Attempt(
     const std::string mesh = MeshOfKey(key);
     MeshCacheStats* ms = mesh.empty() ? nullptr : &mesh_stats_[mesh];
     if (ms != nullptr) ms->mesh_id = mesh;
-    auto it = entries_.find(key);
-    if (it != entries_.end()) {
-      ++ks.hits;
-      if (ms != nullptr) ++ms->hits;
-      lru_.splice(lru_.begin(), lru_, it->second.lru);
-      Erased value = it->second.value;
-      if (it->second.measure != nullptr) {
-        RemeasureLocked(it->second);
-        EvictLocked();  // may drop this entry if it outgrew the budget: the caller has it
-      }
-      return value;
-    }
+    if (Erased value = HitLocked(kind, key, ks, ms); value != nullptr) return value;
     auto p = pending_.find(key);
     if (p != pending_.end()) {
       ++ks.waits;
@@ -189,28 +223,12 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::Attempt(
     pending_.erase(key);
     CacheKindStats& ks = stats_[kind];
     if (for_others && IsStopStatus(computed.status())) ++ks.abandoned;
-    if (computed.ok() && !forgotten && !RefusedLocked(key) && computed->second <= budget_bytes_) {
-      Entry e;
-      e.kind = kind;
-      e.mesh = MeshOfKey(key);
-      e.value = computed->first;
-      e.bytes = std::max<int64_t>(computed->second, 1);
-      if (auto m = measures_.find(kind); m != measures_.end()) {
-        e.measure = &m->second;
-        measured_.insert(key);
+    if (computed.ok() && !forgotten && !RefusedLocked(key)) {
+      if (computed->second <= budget_bytes_) {
+        InsertLocked(kind, key, computed->first, computed->second);
+      } else {
+        RememberEvictedLocked(kind, key, computed->first, computed->second);
       }
-      lru_.push_front(key);
-      e.lru = lru_.begin();
-      total_bytes_ += e.bytes;
-      ++ks.entries;
-      ks.bytes += e.bytes;
-      if (!e.mesh.empty()) {
-        MeshCacheStats& ms = mesh_stats_[e.mesh];
-        ++ms.entries;
-        ms.bytes += e.bytes;
-      }
-      entries_.emplace(key, std::move(e));
-      EvictLocked();
     }
   }
   {
@@ -255,6 +273,43 @@ void DerivedCache::DropLocked(absl::flat_hash_map<std::string, Entry>::iterator 
   entries_.erase(it);
 }
 
+void DerivedCache::InsertLocked(const std::string& kind, const std::string& key, Erased value,
+                                int64_t bytes) {
+  Entry e;
+  e.kind = kind;
+  e.mesh = MeshOfKey(key);
+  e.value = std::move(value);
+  e.bytes = std::max<int64_t>(bytes, 1);
+  if (auto m = measures_.find(kind); m != measures_.end()) {
+    e.measure = &m->second;
+    measured_.insert(key);
+    e.bytes = std::max<int64_t>((*e.measure)(e.value.get()), 1);  // what it holds now
+  }
+  lru_.push_front(key);
+  e.lru = lru_.begin();
+  total_bytes_ += e.bytes;
+  CacheKindStats& ks = stats_[kind];
+  ++ks.entries;
+  ks.bytes += e.bytes;
+  if (!e.mesh.empty()) {
+    MeshCacheStats& ms = mesh_stats_[e.mesh];
+    ++ms.entries;
+    ms.bytes += e.bytes;
+  }
+  entries_.emplace(key, std::move(e));
+  EvictLocked();
+}
+
+void DerivedCache::RememberEvictedLocked(const std::string& kind, const std::string& key,
+                                         const Erased& value, int64_t bytes) {
+  if (value == nullptr || value.use_count() <= 1) return;  // the cache held the last reference
+  if (evicted_.size() >= evicted_sweep_at_) {
+    absl::erase_if(evicted_, [](const auto& kv) { return kv.second.value.expired(); });
+    evicted_sweep_at_ = std::max<size_t>(64, 2 * evicted_.size());
+  }
+  evicted_[key] = Evicted{kind, value, bytes};
+}
+
 void DerivedCache::EvictLocked() {
   // What the growing entries hold now (a handful: one solver per mesh and method).
   for (const std::string& key : measured_) {
@@ -266,6 +321,7 @@ void DerivedCache::EvictLocked() {
     auto it = entries_.find(key);
     if (it == entries_.end()) continue;
     ++stats_[it->second.kind].evictions;
+    RememberEvictedLocked(it->second.kind, key, it->second.value, it->second.bytes);
     DropLocked(it);
   }
 }
@@ -290,6 +346,9 @@ int64_t DerivedCache::EraseKeysWithPrefix(const std::string& prefix) {
       ++it;
     }
   }
+  absl::erase_if(evicted_, [&](const auto& kv) {
+    return kv.first.compare(0, prefix.size(), prefix) == 0;
+  });
   // Computations in flight stop at their next check, and nothing computed under the prefix
   // is kept until it is revived: a request that loaded the mesh before the delete may still
   // ask for more of its stages.

@@ -24,8 +24,12 @@
 // - Counters per kind: entries, bytes, hits, misses (computations), waits, evictions; and per
 //   mesh (the key's prefix before its first '|', a mesh id by convention), which show where a
 //   cluster's router sent each mesh's work.
-// Values are shared as std::shared_ptr<const T>, so an evicted value stays alive for the
-// requests still using it. Behind a small interface so that a shared backend can follow.
+// - Evicted but in use: values are shared as std::shared_ptr<const T>, so an evicted value
+//   stays alive for the requests still using it. The cache remembers it (a weak pointer) and
+//   a lookup that misses takes it back instead of computing a second copy (a hit, counted as
+//   `reclaimed` too): under a budget smaller than the working set, requests in flight then
+//   share one copy of each value rather than each holding its own.
+// Behind a small interface so that a shared backend can follow.
 #ifndef FUZZYGEO_SERVER_DERIVED_CACHE_H_
 #define FUZZYGEO_SERVER_DERIVED_CACHE_H_
 
@@ -53,6 +57,7 @@ struct CacheKindStats {
   int64_t misses = 0;
   int64_t waits = 0;
   int64_t evictions = 0;
+  int64_t reclaimed = 0;  // hits on an evicted value a request still held (taken back)
   int64_t abandoned = 0;  // computations stopped because every waiting request gave up
 };
 
@@ -119,6 +124,11 @@ class DerivedCache {
         kind, key, std::function<Computed<T>(Flight&)>([&](Flight&) { return compute(); }), stop);
   }
 
+  // The cached value of (kind, key), an evicted one a request still holds included, or
+  // nullptr: computes nothing, and counts a hit only when it finds one. For a stage whose
+  // inputs need not be fetched when its own value is there.
+  std::shared_ptr<const void> Lookup(const std::string& kind, const std::string& key);
+
   // Values of `kind` may grow after they are stored: `measure` (called under the cache's lock,
   // so it must be quick and take no lock of the cache) returns one's current size in bytes.
   // Set it before the first value of the kind is stored.
@@ -149,6 +159,12 @@ class DerivedCache {
     std::list<std::string>::iterator lru;  // position in lru_ (front = most recent)
     const std::function<int64_t(const void*)>* measure = nullptr;  // its kind's, if it grows
   };
+  // An evicted (or over-budget) value, alive while some request still holds it.
+  struct Evicted {
+    std::string kind;
+    std::weak_ptr<const void> value;
+    int64_t bytes = 0;
+  };
 
   absl::StatusOr<Erased> GetOrComputeErased(
       const std::string& kind, const std::string& key,
@@ -161,6 +177,15 @@ class DerivedCache {
       const std::function<absl::StatusOr<std::pair<Erased, int64_t>>(Flight&)>& compute,
       const StopCondition& stop, bool* retry);
   void EvictLocked();                                // requires mu_
+  // The entry or reclaimable evicted value of `key` (counted as a hit), else nullptr.
+  Erased HitLocked(const std::string& kind, const std::string& key, CacheKindStats& ks,
+                   MeshCacheStats* ms);  // requires mu_
+  // Stores a computed or revived value as the most recent entry and evicts to the budget.
+  void InsertLocked(const std::string& kind, const std::string& key, Erased value,
+                    int64_t bytes);  // requires mu_
+  // Remembers a value leaving the cache (evicted, or too large to keep) while it is in use.
+  void RememberEvictedLocked(const std::string& kind, const std::string& key,
+                             const Erased& value, int64_t bytes);  // requires mu_
   void RemeasureLocked(Entry& e);                    // requires mu_: a growing entry's bytes
   // Removes an entry (its counters included) from entries_ and measured_; not from lru_.
   void DropLocked(absl::flat_hash_map<std::string, Entry>::iterator it);  // requires mu_
@@ -175,6 +200,9 @@ class DerivedCache {
   std::map<std::string, std::function<int64_t(const void*)>> measures_;  // by kind; mu_
   absl::flat_hash_set<std::string> measured_;  // keys of entries that have one; mu_
   int64_t total_bytes_ = 0;                                             // guarded by mu_
+  // Values evicted while in use, by key; expired ones are swept when the map has doubled.
+  absl::flat_hash_map<std::string, Evicted> evicted_;                   // guarded by mu_
+  size_t evicted_sweep_at_ = 64;                                        // guarded by mu_
   std::map<std::string, CacheKindStats> stats_;                         // guarded by mu_
   // Erased prefixes not yet revived (at most kMaxErasedPrefixes, the oldest forgotten first),
   // with their order; guarded by mu_.

@@ -67,6 +67,11 @@ class CountingData final : public DerivedData {
     ++(computed ? misses : hits);
     return v;
   }
+  std::shared_ptr<const void> Cached(absl::string_view kind, const std::string& key) override {
+    std::shared_ptr<const void> v = inner_->CachedValue(kind, key);
+    if (v != nullptr) ++hits;
+    return v;
+  }
 
  private:
   CachedPipeline* inner_;

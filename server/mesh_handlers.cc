@@ -167,6 +167,7 @@ absl::StatusOr<v1::GetServerStatsResponse> RequestHandler::GetServerStats(
     p->set_misses(k.misses);
     p->set_waits(k.waits);
     p->set_evictions(k.evictions);
+    p->set_reclaimed(k.reclaimed);
   }
   response.set_cache_bytes(cache_->total_bytes());
   response.set_cache_budget_bytes(cache_->budget_bytes());

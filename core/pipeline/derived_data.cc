@@ -70,11 +70,15 @@ absl::StatusOr<std::shared_ptr<const PointSetDistances>> DerivedData::PointDista
     absl::Span<const VertexId> points, const StopCondition& stop) {
   if (points.empty()) return absl::InvalidArgumentError("points: the point set is empty");
   if (absl::Status s = ValidatePointSet(*mesh, points, "points"); !s.ok()) return s;
+  const std::string key =
+      absl::StrCat(mesh->id, "|points|", options.CacheKey(), "|", PointsCacheKey(points));
+  if (std::shared_ptr<const void> v = Cached(kPointDistances, key); v != nullptr) {
+    return std::static_pointer_cast<const PointSetDistances>(std::move(v));
+  }
   absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver = Solver(mesh, options, stop);
   if (!solver.ok()) return solver.status();
   return Get<PointSetDistances>(
-      kPointDistances,
-      absl::StrCat(mesh->id, "|points|", options.CacheKey(), "|", PointsCacheKey(points)), *mesh,
+      kPointDistances, key, *mesh,
       static_cast<double>(mesh->num_vertices()) * static_cast<double>(points.size()),
       [&](const StopCondition& work) -> Computed {
         absl::StatusOr<PointSetDistances> d = ComputePointSetDistances(**solver, points, work);
@@ -90,14 +94,18 @@ absl::StatusOr<std::shared_ptr<const PointSetDistances>> DerivedData::PointDista
 absl::StatusOr<std::shared_ptr<const IntersectionConfiguration>> DerivedData::Ic(
     const std::shared_ptr<const MeshData>& mesh, const DistanceOptions& distance,
     const IcOptions& ic, absl::Span<const VertexId> points, const StopCondition& stop) {
+  if (points.empty()) return absl::InvalidArgumentError("points: the point set is empty");
+  if (absl::Status s = ValidatePointSet(*mesh, points, "points"); !s.ok()) return s;
+  const std::string key = absl::StrCat(mesh->id, "|ic|", distance.CacheKey(), "|",
+                                       PointsCacheKey(points), "|", ic.CacheKey());
+  if (std::shared_ptr<const void> v = Cached(kIc, key); v != nullptr) {
+    return std::static_pointer_cast<const IntersectionConfiguration>(std::move(v));
+  }
   absl::StatusOr<std::shared_ptr<const PointSetDistances>> d =
       PointDistances(mesh, distance, points, stop);
   if (!d.ok()) return d.status();
   return Get<IntersectionConfiguration>(
-      kIc,
-      absl::StrCat(mesh->id, "|ic|", distance.CacheKey(), "|", PointsCacheKey(points), "|",
-                   ic.CacheKey()),
-      *mesh, IcUnits(*mesh, points.size()),
+      kIc, key, *mesh, IcUnits(*mesh, points.size()),
       [&](const StopCondition& work) -> Computed {
         absl::StatusOr<IntersectionConfiguration> c =
             ComputeIntersectionConfiguration(*mesh, **d, ic, work);

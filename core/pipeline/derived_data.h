@@ -97,6 +97,15 @@ class DerivedData {
   virtual absl::StatusOr<std::shared_ptr<const void>> GetOrCompute(
       absl::string_view kind, const std::string& key, const MeshData& mesh, double units,
       Compute compute, const StopCondition& stop) = 0;
+  // The value memoised under `key`, or nullptr: computes nothing. A stage asks it before it
+  // fetches its inputs, so that a memoised value never has them computed again (a distance
+  // solver evicted from a budgeted cache, for point-set distances still cached). The default
+  // knows of none: every lookup then goes through GetOrCompute.
+  virtual std::shared_ptr<const void> Cached(absl::string_view kind, const std::string& key) {
+    (void)kind;
+    (void)key;
+    return nullptr;
+  }
 
  private:
   template <typename T>

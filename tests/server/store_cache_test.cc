@@ -130,6 +130,64 @@ TEST(DerivedCacheTest, ErrorsAreReturnedNotCachedAndPrefixEraseWorks) {
   EXPECT_EQ(cache.total_bytes(), 10);
 }
 
+// A value evicted while a request still holds it is taken back by the next lookup instead of
+// computed a second time (under a budget smaller than the working set, requests in flight
+// share one copy); once nobody holds it, an evicted value is computed again. The same for a
+// value too large to keep, and a deleted mesh's values are never taken back.
+TEST(DerivedCacheTest, AnEvictedValueStillInUseIsTakenBackNotComputedAgain) {
+  DerivedCache cache(250);
+  int computed = 0;
+  auto get = [&](const std::string& key, int v, int64_t bytes) {
+    return cache.GetOrCompute<Value>("x", key, [&] {
+      ++computed;
+      return Make(v, bytes);
+    });
+  };
+  absl::StatusOr<std::shared_ptr<const Value>> held = get("m|a", 1, 100);
+  ASSERT_TRUE(held.ok());
+  ASSERT_TRUE(get("m|b", 2, 100).ok());
+  ASSERT_TRUE(get("m|c", 3, 100).ok());  // evicts a (the least recently used), still held
+  EXPECT_EQ(KindStat(cache, "x", &CacheKindStats::evictions, -1), 1);
+  EXPECT_EQ(computed, 3);
+  absl::StatusOr<std::shared_ptr<const Value>> again = get("m|a", -1, 100);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(computed, 3) << "a was evicted while held and must have been taken back";
+  EXPECT_EQ(again->get(), held->get()) << "the same copy, not a second one";
+  EXPECT_EQ(KindStat(cache, "x", &CacheKindStats::reclaimed, -1), 1);
+  EXPECT_EQ(cache.total_bytes(), 200) << "a is cached again (b evicted for it)";
+  // b was evicted unheld: computed again (and that evicts c, unheld too).
+  ASSERT_TRUE(get("m|b", 2, 100).ok());
+  EXPECT_EQ(computed, 4);
+  held = absl::UnknownError("released");
+  again = absl::UnknownError("released");
+  ASSERT_TRUE(get("m|c", 3, 100).ok());  // evicts a, now held by nobody
+  ASSERT_TRUE(get("m|a", 1, 100).ok());
+  EXPECT_EQ(computed, 6) << "c and a were evicted unheld and must have been computed again";
+  EXPECT_EQ(KindStat(cache, "x", &CacheKindStats::reclaimed, -1), 1);
+
+  // Too large to keep: shared while held, never counted in the budget.
+  absl::StatusOr<std::shared_ptr<const Value>> big = get("m|big", 9, 1000);
+  ASSERT_TRUE(big.ok());
+  absl::StatusOr<std::shared_ptr<const Value>> big2 = get("m|big", -9, 1000);
+  ASSERT_TRUE(big2.ok());
+  EXPECT_EQ(big2->get(), big->get());
+  EXPECT_EQ(computed, 7);
+  EXPECT_LE(cache.total_bytes(), 250);
+  big = big2 = absl::UnknownError("released");
+  ASSERT_TRUE(get("m|big", 9, 1000).ok());
+  EXPECT_EQ(computed, 8);
+
+  // Deleting the mesh forgets its evicted values too: a request that still holds one does
+  // not bring it back.
+  held = get("m|d", 4, 100);
+  ASSERT_TRUE(get("m|e", 5, 100).ok());
+  ASSERT_TRUE(get("m|f", 6, 100).ok());  // evicts d, held
+  cache.EraseKeysWithPrefix("m|");
+  cache.Revive("m|");  // the mesh is stored again
+  ASSERT_TRUE(get("m|d", 4, 100).ok());
+  EXPECT_EQ(computed, 12) << "d belonged to the deleted mesh and must have been computed again";
+}
+
 // A caller waiting for another's computation gives up at its own deadline. The owner's
 // computation starts (a latch) and then holds until the waiter has given up, so the waiter
 // always finds it in flight, whatever the scheduling. (The hold is bounded by a minute, so a
@@ -299,6 +357,40 @@ TEST(CachedPipelineTest, APointSetStageIsEstimatedByItsPointCount) {
   EXPECT_THAT(std::string(refused.status().message()), HasSubstr("point_distances's start"));
   // Two sources fit: about 0.2 s expected.
   EXPECT_TRUE(pipeline.PointDistances(*mesh, heat, {0, 1}, five_seconds).ok());
+}
+
+// A stage whose own value is cached does not fetch its inputs: under a budget that cannot
+// keep the mesh's distance solver, asking again for an intersection configuration (or the
+// point-set distances under it) that is cached computes no second solver.
+TEST(CachedPipelineTest, ACachedStageDoesNotComputeItsInputsAgain) {
+  absl::StatusOr<std::shared_ptr<const MeshData>> mesh = PrepareMesh(MakeIcosphere(4));
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  DistanceOptions heat;
+  heat.method = DistanceMethod::kHeat;
+  constexpr int64_t kBudget = 1 << 20;
+  {
+    absl::StatusOr<std::shared_ptr<const DistanceSolver>> solver =
+        CreateDistanceSolver(*mesh, heat);
+    ASSERT_TRUE(solver.ok()) << solver.status();
+    ASSERT_GT(static_cast<int64_t>((*solver)->MemoryBytes()), kBudget)
+        << "the test needs a solver the budget cannot keep";
+  }
+  MemoryMeshStore store;
+  DerivedCache cache(kBudget);
+  CachedPipeline pipeline(&store, &cache, 1);
+  const std::vector<VertexId> points = {0, 100, 200, 300};
+  const std::string solver_kind(DerivedData::kSolver);
+  ASSERT_TRUE(pipeline.Ic(*mesh, heat, IcOptions{}, points, {}).ok());
+  EXPECT_EQ(KindStat(cache, solver_kind, &CacheKindStats::misses, -1), 1);
+  EXPECT_EQ(KindStat(cache, solver_kind, &CacheKindStats::entries, -1), 0) << "not kept";
+  ASSERT_TRUE(pipeline.Ic(*mesh, heat, IcOptions{}, points, {}).ok());
+  ASSERT_TRUE(pipeline.PointDistances(*mesh, heat, points, {}).ok());
+  EXPECT_EQ(KindStat(cache, solver_kind, &CacheKindStats::misses, -1), 1)
+      << "a cached stage computed its distance solver again";
+  EXPECT_EQ(KindStat(cache, std::string(DerivedData::kIc), &CacheKindStats::hits, -1), 1);
+  // Bad points are still refused before any lookup.
+  EXPECT_EQ(pipeline.Ic(*mesh, heat, IcOptions{}, {0, 999999}, {}).status().code(),
+            absl::StatusCode::kInvalidArgument);
 }
 
 }  // namespace

@@ -593,14 +593,16 @@ class Client:
 
     def stats(self) -> dict:
         """The server's counters: version, uptime_seconds, requests, store and cache sizes,
-        and per cache kind its entries, bytes, hits, misses, waits and evictions."""
+        and per cache kind its entries, bytes, hits, misses, waits, evictions and reclaimed
+        (hits on evicted values a request still held)."""
         r = self._unary(self._stub.GetServerStats, pb.GetServerStatsRequest())
         return {"version": r.version, "uptime_seconds": r.uptime_seconds, "requests": r.requests,
                 "store_meshes": r.store_meshes, "store_bytes": r.store_bytes,
                 "cache_bytes": r.cache_bytes, "cache_budget_bytes": r.cache_budget_bytes,
                 "cache": {k.kind: {"entries": k.entries, "bytes": k.bytes, "hits": k.hits,
                                    "misses": k.misses, "waits": k.waits,
-                                   "evictions": k.evictions} for k in r.cache}}
+                                   "evictions": k.evictions, "reclaimed": k.reclaimed}
+                          for k in r.cache}}
 
     def health(self) -> bool:
         """True if the server's standard health service (grpc.health.v1) says SERVING."""
