@@ -11,7 +11,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
-#include <mutex>
 
 #include <Eigen/SparseCholesky>
 
@@ -203,7 +202,7 @@ class EigenLdltCholesky final : public SparseCholesky {
 };
 
 // CHOLMOD keeps workspace in its cholmod_common, so a shared common would make solves race.
-// The factor is read-only once computed; every Solve gets a fresh common of its own.
+// The factor is read-only once computed; every Solve takes a common of its own (pooled).
 class CholmodCholesky final : public SparseCholesky {
  public:
   explicit CholmodCholesky(int rows) : SparseCholesky(rows) {

@@ -7,8 +7,8 @@
 // vertices the heat method's buffers alone held 19 MB that way under load (issue 16's load
 // bench). A pool keeps at most `max_idle` of them between calls, whichever thread returns
 // them; a caller that finds none idle makes a new one, and a returned one beyond `max_idle`
-// (or one its caller discards: kMaxKeptWorkspaceBytes) is freed. Computations run in at most --threads compute slots at once, so the default keeps
-// as many as the machine has cores.
+// (or one its caller discards: kMaxKeptWorkspaceBytes) is freed. Computations run in at most
+// --threads compute slots at once, so the default keeps as many as the machine has cores.
 #ifndef FUZZYGEO_CORE_UTIL_WORKSPACE_POOL_H_
 #define FUZZYGEO_CORE_UTIL_WORKSPACE_POOL_H_
 
