@@ -98,6 +98,16 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::GetOrComputeErased(
   return result;
 }
 
+std::pair<CacheKindStats&, MeshCacheStats*> DerivedCache::CountersLocked(
+    const std::string& kind, const std::string& key) {
+  CacheKindStats& ks = stats_[kind];
+  ks.kind = kind;
+  const std::string mesh = MeshOfKey(key);
+  MeshCacheStats* ms = mesh.empty() ? nullptr : &mesh_stats_[mesh];
+  if (ms != nullptr) ms->mesh_id = mesh;
+  return {ks, ms};
+}
+
 DerivedCache::Erased DerivedCache::HitLocked(const std::string& kind, const std::string& key,
                                              CacheKindStats& ks, MeshCacheStats* ms) {
   auto it = entries_.find(key);
@@ -135,11 +145,7 @@ DerivedCache::Erased DerivedCache::HitLocked(const std::string& kind, const std:
 std::shared_ptr<const void> DerivedCache::Lookup(const std::string& kind,
                                                  const std::string& key) {
   std::lock_guard<std::mutex> lock(mu_);
-  CacheKindStats& ks = stats_[kind];
-  ks.kind = kind;
-  const std::string mesh = MeshOfKey(key);
-  MeshCacheStats* ms = mesh.empty() ? nullptr : &mesh_stats_[mesh];
-  if (ms != nullptr) ms->mesh_id = mesh;
+  auto [ks, ms] = CountersLocked(kind, key);
   return HitLocked(kind, key, ks, ms);
 }
 
@@ -151,11 +157,7 @@ absl::StatusOr<DerivedCache::Erased> DerivedCache::Attempt(
   bool owner = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    CacheKindStats& ks = stats_[kind];
-    ks.kind = kind;
-    const std::string mesh = MeshOfKey(key);
-    MeshCacheStats* ms = mesh.empty() ? nullptr : &mesh_stats_[mesh];
-    if (ms != nullptr) ms->mesh_id = mesh;
+    auto [ks, ms] = CountersLocked(kind, key);
     if (Erased value = HitLocked(kind, key, ks, ms); value != nullptr) return value;
     auto p = pending_.find(key);
     if (p != pending_.end()) {

@@ -40,6 +40,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/container/flat_hash_map.h"
@@ -177,6 +178,9 @@ class DerivedCache {
       const std::function<absl::StatusOr<std::pair<Erased, int64_t>>(Flight&)>& compute,
       const StopCondition& stop, bool* retry);
   void EvictLocked();                                // requires mu_
+  // The counters a lookup of (kind, key) moves: its kind's and its mesh's (null without one).
+  std::pair<CacheKindStats&, MeshCacheStats*> CountersLocked(const std::string& kind,
+                                                            const std::string& key);  // mu_
   // The entry or reclaimable evicted value of `key` (counted as a hit), else nullptr.
   Erased HitLocked(const std::string& kind, const std::string& key, CacheKindStats& ks,
                    MeshCacheStats* ms);  // requires mu_

@@ -243,7 +243,17 @@ TEST(SparseCholeskyTest, CholmodsLargeArraysAreAdvisedHugePages) {
   EXPECT_THAT(plain_flags, Not(HasSubstr(" hg"))) << plain_flags;
 }
 
-// The threads of this process (its /proc/self/task entries).
+// 1e-4 I + L on an n x n grid: positive definite, factored supernodally by CHOLMOD.
+Eigen::SparseMatrix<double> ShiftedGridLaplacian(int n) {
+  auto data = PrepareMesh(MakeGrid(n, n, 1.0, 1.0));
+  EXPECT_TRUE(data.ok()) << data.status();
+  const Eigen::SparseMatrix<double> L = CotanLaplacian((*data)->mesh, (*data)->topology);
+  Eigen::SparseMatrix<double> a(L.rows(), L.cols());
+  a.setIdentity();
+  return a * 1e-4 + L;
+}
+
+// The threads of this process (the Threads: line of /proc/self/status).
 int ProcessThreads() {
   int n = 0;
   std::ifstream status("/proc/self/status");
@@ -257,12 +267,7 @@ int ProcessThreads() {
 // calling thread, so a server whose calls run on many threads grew a team thread for each.
 // Factoring from a new thread (not the first to use CHOLMOD in the process) starts none.
 TEST(SparseCholeskyTest, TheSupernodalFactorisationStartsNoThreads) {
-  auto data = PrepareMesh(MakeGrid(100, 100, 1.0, 1.0));
-  ASSERT_TRUE(data.ok());
-  const Eigen::SparseMatrix<double> L = CotanLaplacian((*data)->mesh, (*data)->topology);
-  Eigen::SparseMatrix<double> a(L.rows(), L.cols());
-  a.setIdentity();
-  a = a * 1e-4 + L;
+  const Eigen::SparseMatrix<double> a = ShiftedGridLaplacian(100);
   int before = 0, after = 0;
   bool ok = false;
   std::thread([&] {
@@ -278,12 +283,7 @@ TEST(SparseCholeskyTest, TheSupernodalFactorisationStartsNoThreads) {
 // its stop inside the numeric phase: a stop that fires at its first check there stops it with
 // the stage named, and one that never fires leaves the factor as it was, to the bit.
 TEST(SparseCholeskyTest, TheSupernodalNumericPhaseStopsAtItsSupernodes) {
-  auto data = PrepareMesh(MakeGrid(200, 200, 1.0, 1.0));
-  ASSERT_TRUE(data.ok());
-  const Eigen::SparseMatrix<double> L = CotanLaplacian((*data)->mesh, (*data)->topology);
-  Eigen::SparseMatrix<double> a(L.rows(), L.cols());
-  a.setIdentity();
-  a = a * 1e-4 + L;
+  const Eigen::SparseMatrix<double> a = ShiftedGridLaplacian(200);
   // Fires at the first check inside the numeric phase (before it come the checks before and
   // after the analysis and the look ahead's).
   int checks = 0;
