@@ -452,7 +452,16 @@ int Main(int argc, char** argv) {
     // rest of the heap in use + what the allocator holds free (and other private pages).
     const v1::ProcessMemoryStats& m = peak_stats.memory();
     const int64_t cache = peak_stats.cache_bytes();
-    const int64_t other_in_use = std::max<int64_t>(0, m.allocator_in_use_bytes() - cache);
+    int64_t held_evicted = 0;
+    std::string held_kinds;
+    for (const v1::CacheKindStats& k : peak_stats.cache()) {
+      if (k.evicted_in_use() == 0) continue;
+      held_evicted += k.evicted_in_use_bytes();
+      absl::StrAppendFormat(&held_kinds, "%s%d %s %.1f MB", held_kinds.empty() ? "" : ", ",
+                            k.evicted_in_use(), k.kind(), Mb(k.evicted_in_use_bytes()));
+    }
+    const int64_t other_in_use =
+        std::max<int64_t>(0, m.allocator_in_use_bytes() - cache - held_evicted);
     const int64_t free_resident =
         std::max<int64_t>(0, m.anonymous_bytes() - m.allocator_in_use_bytes());
     std::printf("\nThe server's resident memory at its largest sample (GetServerStats.memory, "
@@ -460,8 +469,10 @@ int Main(int argc, char** argv) {
     Table b({"part", "MB"});
     b.AddRow({"resident", absl::StrFormat("%.1f", Mb(m.resident_bytes()))});
     b.AddRow({"  cache values (the cache's accounting)", absl::StrFormat("%.1f", Mb(cache))});
-    b.AddRow({"  heap in use outside the cache (gRPC buffers, requests in flight, evicted "
-              "values still referenced)",
+    b.AddRow({absl::StrCat("  evicted values requests still hold",
+                           held_kinds.empty() ? "" : absl::StrCat(" (", held_kinds, ")")),
+              absl::StrFormat("%.1f", Mb(held_evicted))});
+    b.AddRow({"  other heap in use outside the cache (gRPC buffers, requests in flight)",
               absl::StrFormat("%.1f", Mb(other_in_use))});
     b.AddRow({"  heap held free by the allocator, and other private pages",
               absl::StrFormat("%.1f", Mb(free_resident))});

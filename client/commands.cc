@@ -433,7 +433,8 @@ int Stats(const GlobalArgs& g) {
       j.BeginObject().Key("kind").String(k.kind()).Key("entries").Int(k.entries());
       j.Key("bytes").Int(k.bytes()).Key("hits").Int(k.hits()).Key("misses").Int(k.misses());
       j.Key("waits").Int(k.waits()).Key("evictions").Int(k.evictions());
-      j.Key("reclaimed").Int(k.reclaimed()).EndObject();
+      j.Key("reclaimed").Int(k.reclaimed()).Key("evicted_in_use").Int(k.evicted_in_use());
+      j.Key("evicted_in_use_bytes").Int(k.evicted_in_use_bytes()).EndObject();
     }
     j.EndArray().EndObject();
     std::string& t = out.text;

@@ -383,9 +383,17 @@ void DerivedCache::Revive(const std::string& prefix, const Flight* flight) {
 
 std::vector<CacheKindStats> DerivedCache::Stats() const {
   std::lock_guard<std::mutex> lock(mu_);
-  std::vector<CacheKindStats> out;
-  for (const auto& [kind, s] : stats_) out.push_back(s);
-  return out;
+  std::map<std::string, CacheKindStats> out = stats_;
+  for (const auto& [key, e] : evicted_) {
+    if (e.value.expired()) continue;
+    CacheKindStats& s = out[e.kind];
+    s.kind = e.kind;
+    ++s.evicted_in_use;
+    s.evicted_in_use_bytes += e.bytes;
+  }
+  std::vector<CacheKindStats> list;
+  for (auto& [kind, s] : out) list.push_back(std::move(s));
+  return list;
 }
 
 void DerivedCache::ForgetEntryLocked(const Entry& e) {

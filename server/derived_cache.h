@@ -60,6 +60,9 @@ struct CacheKindStats {
   int64_t evictions = 0;
   int64_t reclaimed = 0;  // hits on an evicted value a request still held (taken back)
   int64_t abandoned = 0;  // computations stopped because every waiting request gave up
+  // Evicted values a request still holds (outside `bytes` and the budget), and their bytes.
+  int64_t evicted_in_use = 0;
+  int64_t evicted_in_use_bytes = 0;
 };
 
 struct MeshCacheStats {

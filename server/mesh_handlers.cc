@@ -168,6 +168,8 @@ absl::StatusOr<v1::GetServerStatsResponse> RequestHandler::GetServerStats(
     p->set_waits(k.waits);
     p->set_evictions(k.evictions);
     p->set_reclaimed(k.reclaimed);
+    p->set_evicted_in_use(k.evicted_in_use);
+    p->set_evicted_in_use_bytes(k.evicted_in_use_bytes);
   }
   response.set_cache_bytes(cache_->total_bytes());
   response.set_cache_budget_bytes(cache_->budget_bytes());

@@ -149,12 +149,15 @@ TEST(DerivedCacheTest, AnEvictedValueStillInUseIsTakenBackNotComputedAgain) {
   ASSERT_TRUE(get("m|c", 3, 100).ok());  // evicts a (the least recently used), still held
   EXPECT_EQ(KindStat(cache, "x", &CacheKindStats::evictions, -1), 1);
   EXPECT_EQ(computed, 3);
+  EXPECT_EQ(KindStat(cache, "x", &CacheKindStats::evicted_in_use, -1), 1);
+  EXPECT_EQ(KindStat(cache, "x", &CacheKindStats::evicted_in_use_bytes, -1), 100);
   absl::StatusOr<std::shared_ptr<const Value>> again = get("m|a", -1, 100);
   ASSERT_TRUE(again.ok());
   EXPECT_EQ(computed, 3) << "a was evicted while held and must have been taken back";
   EXPECT_EQ(again->get(), held->get()) << "the same copy, not a second one";
   EXPECT_EQ(KindStat(cache, "x", &CacheKindStats::reclaimed, -1), 1);
   EXPECT_EQ(cache.total_bytes(), 200) << "a is cached again (b evicted for it)";
+  EXPECT_EQ(KindStat(cache, "x", &CacheKindStats::evicted_in_use, -1), 0) << "b is held by none";
   // b was evicted unheld: computed again (and that evicts c, unheld too).
   ASSERT_TRUE(get("m|b", 2, 100).ok());
   EXPECT_EQ(computed, 4);

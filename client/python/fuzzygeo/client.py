@@ -593,15 +593,18 @@ class Client:
 
     def stats(self) -> dict:
         """The server's counters: version, uptime_seconds, requests, store and cache sizes,
-        and per cache kind its entries, bytes, hits, misses, waits, evictions and reclaimed
-        (hits on evicted values a request still held)."""
+        and per cache kind its entries, bytes, hits, misses, waits, evictions, reclaimed
+        (hits on evicted values a request still held), evicted_in_use and
+        evicted_in_use_bytes (evicted values requests hold now)."""
         r = self._unary(self._stub.GetServerStats, pb.GetServerStatsRequest())
         return {"version": r.version, "uptime_seconds": r.uptime_seconds, "requests": r.requests,
                 "store_meshes": r.store_meshes, "store_bytes": r.store_bytes,
                 "cache_bytes": r.cache_bytes, "cache_budget_bytes": r.cache_budget_bytes,
                 "cache": {k.kind: {"entries": k.entries, "bytes": k.bytes, "hits": k.hits,
                                    "misses": k.misses, "waits": k.waits,
-                                   "evictions": k.evictions, "reclaimed": k.reclaimed}
+                                   "evictions": k.evictions, "reclaimed": k.reclaimed,
+                                   "evicted_in_use": k.evicted_in_use,
+                                   "evicted_in_use_bytes": k.evicted_in_use_bytes}
                           for k in r.cache}}
 
     def health(self) -> bool:
