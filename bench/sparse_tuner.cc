@@ -129,6 +129,8 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
     prep->dense.max_distortion = Num(key, v);
   } else if (key == "dense_k_start") {
     prep->dense.k_start = static_cast<int>(Num(key, v));
+  } else if (key == "dense_k_start_max") {
+    prep->dense.k_start_max = static_cast<int>(Num(key, v));
   } else if (key == "dense_k_end") {
     prep->dense.k_end = static_cast<int>(Num(key, v));
   } else if (key == "dense_k_step") {

@@ -176,6 +176,10 @@ absl::StatusOr<DenseMap> ComputeDenseMap(const DenseMapMesh& source, const Dense
     return absl::InvalidArgumentError(absl::StrCat("k_start = ", options.k_start,
                                                    " must be in 1..k_end = ", options.k_end));
   }
+  if (options.k_start_max < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("k_start_max = ", options.k_start_max, " must be >= 0"));
+  }
   if (zoomout && options.k_step < 1) {
     return absl::InvalidArgumentError(absl::StrCat("k_step = ", options.k_step, " must be >= 1"));
   }
@@ -258,6 +262,28 @@ absl::StatusOr<DenseMap> ComputeDenseMap(const DenseMapMesh& source, const Dense
 
 namespace {
 
+// ZoomOut's first basis size (DenseMapOptions::k_start_max).
+int ZoomOutStart(const DenseMapMesh& source, const DenseMapMesh& target,
+                 const DenseMapOptions& options) {
+  const Eigen::VectorXd* ea = source.eigenvalues;
+  const Eigen::VectorXd* eb = target.eigenvalues;
+  if (options.k_start_max <= options.k_start || ea == nullptr || eb == nullptr) {
+    return options.k_start;
+  }
+  const int last = static_cast<int>(std::min<Eigen::Index>(
+      std::min(options.k_start_max, options.k_end), std::min(ea->size(), eb->size()) - 1));
+  int best = options.k_start;
+  double best_gap = 0;
+  for (int k = std::max(options.k_start, 2); k <= last; ++k) {
+    const double gap = std::sqrt(((*ea)[k] / (*ea)[k - 1]) * ((*eb)[k] / (*eb)[k - 1]));
+    if (std::isfinite(gap) && gap > best_gap) {
+      best_gap = gap;
+      best = k;
+    }
+  }
+  return best;
+}
+
 absl::StatusOr<DenseMap> MapKeptMatches(const DenseMapMesh& source, const DenseMapMesh& target,
                                         const Eigen::MatrixXd& source_distances,
                                         const Eigen::MatrixXd& target_distances,
@@ -271,6 +297,8 @@ absl::StatusOr<DenseMap> MapKeptMatches(const DenseMapMesh& source, const DenseM
   const int na = a.num_vertices();
   const bool zoomout = options.k_end > 0;
   const bool fmap_init = zoomout && options.init == DenseInit::kFunctionalMap;
+  const int k_start = zoomout ? ZoomOutStart(source, target, options) : 0;
+  out.k_start = k_start;
 
   // Geodesic coordinates in unit-area lengths, match i scaled by sqrt(confidence_i).
   Eigen::RowVectorXd weight = Eigen::RowVectorXd::Ones(m);
@@ -309,7 +337,7 @@ absl::StatusOr<DenseMap> MapKeptMatches(const DenseMapMesh& source, const DenseM
   std::vector<int32_t> t;  // sample of A -> sample of B
   Eigen::MatrixXd c;
   if (fmap_init) {
-    const int k = options.k_start;
+    const int k = k_start;
     // Descriptors: the geodesic coordinates and a bump exp(-g^2 / (2 0.1^2)) around each match,
     // projected on the first k modes with the full-resolution mass (unit area).
     auto coefficients = [&](const MeshData& d, const Eigen::MatrixXd& basis, const Embedding& g) {
@@ -378,8 +406,7 @@ absl::StatusOr<DenseMap> MapKeptMatches(const DenseMapMesh& source, const DenseM
   const double w = options.geodesic_weight;
   if (zoomout) {
     const Eigen::VectorXd wa = sa->cell_area / sa->cell_area.sum();
-    int k = fmap_init ? std::min(options.k_start + options.k_step, options.k_end)
-                      : options.k_start;
+    int k = fmap_init ? std::min(k_start + options.k_step, options.k_end) : k_start;
     for (;;) {
       // C = Phi_A^+ Pi_T Phi_B on the samples (cell areas as the mass).
       const Embedding pa = Rows(*source.basis, sa->vertices, k);

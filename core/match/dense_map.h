@@ -59,9 +59,18 @@ struct DenseMapOptions {
   // ZoomOut: k from k_start to k_end in steps of k_step (k_end = 0: no ZoomOut, the map is the
   // nearest geodesic coordinates alone). k_end must not exceed either basis's columns. 50:
   // leave one category out on MatchShapes' own matches over {30, 40, 50} x orientation_weight
-  // {0, 2, 4, 6} (README, "The surface's orientation in the dense map"); it was 30. k_start 6
-  // (was 10), then, over {5, 6, 7, 8, 10, 15}: in sample and five folds (the hand's chose 8).
-  int k_start = 6;
+  // {0, 2, 4, 6} (README, "The surface's orientation in the dense map"); it was 30.
+  // k_start_max <= k_start (0, say): ZoomOut starts at k_start. Otherwise the start is chosen
+  // per pair in [k_start, min(k_start_max, k_end)]: the k whose cut lambda_k / lambda_{k-1}
+  // (the first k eigenpairs kept, the constant one included) is the largest, as the geometric
+  // mean over both meshes, so that the first map is not cut through a cluster of nearly equal
+  // eigenvalues (an octopus's eight arms give eight low ones). Needs both meshes' eigenvalues
+  // (DenseMapMesh::eigenvalues); without them, k_start. 5 and 10 (was k_start 6 alone; 10
+  // before that): leave one category out over k_start {5, 6, 7} x k_start_max {0, 10, 12, 15,
+  // 20}, in sample and every fold (armadillo's chose k_start 6, a tie; README, "ZoomOut's
+  // start at the spectral gap").
+  int k_start = 5;
+  int k_start_max = 10;
   int k_end = 50;
   int k_step = 5;
   // w, the weight of the geodesic coordinates (unit-area lengths) against the eigenbasis rows
@@ -105,7 +114,8 @@ struct DenseMapMesh {
   const Eigen::MatrixXd* basis = nullptr;        // #V x k (k >= options.k_end); may be null
                                                  // when k_end = 0
   const Eigen::MatrixXd* point_distances = nullptr;  // #V x m: column i = d(., point i), mesh unit
-  const Eigen::VectorXd* eigenvalues = nullptr;  // k, unit area; kFunctionalMap only
+  // k, unit area; for kFunctionalMap and DenseMapOptions::k_start_max
+  const Eigen::VectorXd* eigenvalues = nullptr;
 };
 
 struct DenseMapTimings {
@@ -127,6 +137,7 @@ struct DenseMap {
   // +1 when the map keeps the turn of the matched points, -1 when it reverses it (mirror
   // images); 0 without orientation columns (DenseMapOptions::orientation_weight).
   int orientation = 0;
+  int k_start = 0;  // where ZoomOut started (DenseMapOptions::k_start_max); 0 without ZoomOut
   int source_samples = 0, target_samples = 0;
   double mean_descent_steps = 0;   // greedy moves per vertex at full resolution
   DenseMapTimings seconds;

@@ -340,6 +340,37 @@ TEST(DenseMapTest, OrientationKeepsAFlatStarsTwoSidesApart) {
   }
 }
 
+// The unit sphere's Laplace-Beltrami eigenvalues are l(l + 1) with multiplicity 2l + 1: 0 | 2 x 3
+// | 6 x 5 | 12 x 7 | 20 x 9, so the cuts between clusters, after 4, 9 and 16 eigenpairs, have
+// ratios 3, 2 and 5/3, and every cut inside a cluster about 1 (the icosphere's splitting).
+TEST(DenseMapTest, ZoomOutStartsAtTheLargestEigenvalueGapOfItsWindow) {
+  const Mesh sphere = MakeIcosphere(3);
+  const std::vector<VertexId> points = {0, 5, 17, 100};
+  const Prepared a = Prepare(sphere, points, 20);
+  auto start = [&](int k_start, int k_start_max, bool eigenvalues = true, int k_end = 18) {
+    DenseMapOptions o = ZoomOut(DenseInit::kGeodesic, 1);
+    o.k_start = k_start;
+    o.k_start_max = k_start_max;
+    o.k_end = k_end;
+    o.samples = 200;
+    DenseMapMesh view = a.view();
+    if (!eigenvalues) view.eigenvalues = nullptr;
+    absl::StatusOr<DenseMap> map = ComputeDenseMap(view, view, points, points, {}, o);
+    EXPECT_TRUE(map.ok()) << map.status();
+    return map.ok() ? map->k_start : -1;
+  };
+  EXPECT_EQ(start(2, 12), 4);
+  EXPECT_EQ(start(5, 12), 9);
+  EXPECT_EQ(start(10, 18), 16);
+  EXPECT_EQ(start(5, 0), 5) << "k_start_max = 0 is k_start";
+  EXPECT_EQ(start(12, 10), 12) << "a window ending before k_start is k_start";
+  EXPECT_EQ(start(10, 40), 16);
+  const int clamped = start(10, 40, true, 12);
+  EXPECT_GE(clamped, 10);
+  EXPECT_LE(clamped, 12) << "the window ends at k_end, before the cut after 16";
+  EXPECT_EQ(start(5, 12, false), 5) << "without eigenvalues, k_start";
+}
+
 TEST(DenseMapTest, RejectsBadInputNamingIt) {
   const StarShape star = MakeStar(ArmDirections(), kArmLengths, 0.5, 3);
   const Prepared a = Prepare(star.mesh, star.tips, 12);
@@ -361,6 +392,9 @@ TEST(DenseMapTest, RejectsBadInputNamingIt) {
   DenseMapOptions big = o;
   big.k_end = 40;
   EXPECT_THAT(message(tips, tips, {}, big), ::testing::HasSubstr("k >= k_end = 40"));
+  DenseMapOptions window = o;
+  window.k_start_max = -1;
+  EXPECT_THAT(message(tips, tips, {}, window), ::testing::HasSubstr("k_start_max = -1 must be >= 0"));
   DenseMapOptions step = o;
   step.k_step = 0;
   EXPECT_THAT(message(tips, tips, {}, step), ::testing::HasSubstr("k_step = 0"));
