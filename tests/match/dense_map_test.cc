@@ -394,7 +394,8 @@ TEST(DenseMapTest, RejectsBadInputNamingIt) {
   EXPECT_THAT(message(tips, tips, {}, big), ::testing::HasSubstr("k >= k_end = 40"));
   DenseMapOptions window = o;
   window.k_start_max = -1;
-  EXPECT_THAT(message(tips, tips, {}, window), ::testing::HasSubstr("k_start_max = -1 must be >= 0"));
+  EXPECT_THAT(message(tips, tips, {}, window),
+              ::testing::HasSubstr("k_start_max = -1 must be >= 0"));
   DenseMapOptions step = o;
   step.k_step = 0;
   EXPECT_THAT(message(tips, tips, {}, step), ::testing::HasSubstr("k_step = 0"));
