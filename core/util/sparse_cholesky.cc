@@ -289,6 +289,19 @@ class CholmodCholesky final : public SparseCholesky {
           "CHOLMOD factorisation failed: the matrix is not positive definite (column ",
           factor_->minor, ")"));
     }
+    // A simplicial LDL' factorisation (CHOLMOD's choice for small matrices; final_asis keeps
+    // it LDL') succeeds with negative pivots: D, the first entry of each column, must be > 0.
+    if (!factor_->is_super && !factor_->is_ll) {
+      const int* p = static_cast<const int*>(factor_->p);
+      const double* x = static_cast<const double*>(factor_->x);
+      for (size_t j = 0; j < factor_->n; ++j) {
+        if (!(x[p[j]] > 0)) {
+          return absl::FailedPreconditionError(absl::StrCat(
+              "CHOLMOD factorisation failed: the matrix is not positive definite (column ", j,
+              ", pivot ", x[p[j]], ")"));
+        }
+      }
+    }
     if (common_.status < CHOLMOD_OK) {
       return absl::InternalError(absl::StrCat("CHOLMOD factorisation failed (status ",
                                               common_.status, ")"));

@@ -128,12 +128,8 @@ TEST_P(SparseCholeskySolveTest, ConcurrentSolvesShareOneFactor) {
 }
 
 TEST_P(SparseCholeskySolveTest, ANonPositiveDefiniteMatrixIsRefused) {
-  if (GetParam() == CholeskyBackend::kCholmod) {
-    // Known gap, reported to the lead: on this size CHOLMOD picks a simplicial LDL'
-    // factorisation (is_ll = 0), which succeeds with negative pivots, and Init() checks only
-    // cholmod_common::status and minor; the header's FailedPrecondition is not returned.
-    GTEST_SKIP() << "CHOLMOD's simplicial LDL' accepts a negative definite matrix (known gap)";
-  }
+  // On this size CHOLMOD picks a simplicial LDL' factorisation, whose negative pivots are
+  // found only by looking at D.
   const Eigen::SparseMatrix<double> negative = -SphereMatrix(0.5);
   auto factor = SparseCholesky::Factor(negative, GetParam());
   EXPECT_EQ(factor.status().code(), absl::StatusCode::kFailedPrecondition);
