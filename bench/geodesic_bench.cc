@@ -3,8 +3,14 @@
 // exact great-circle distance on icospheres. Everything runs in one process, single-threaded,
 // so the ratio columns can be trusted on a noisy machine.
 //
-//   geodesic_bench [--quick]      (--quick: fewer repetitions and no 40k sphere)
+// A second table sets CHOLMOD's two kinds of factorisation side by side by mesh size (time and
+// bytes of the heat solver's factors, per-source solve cost): what the kCholmod backend's size
+// rule (core/util/sparse_cholesky.h) rests on.
+//
+//   geodesic_bench [--quick] [--kinds]   (--quick: fewer repetitions and no 40k sphere;
+//                                         --kinds: only the second table)
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -53,10 +59,48 @@ std::vector<VertexId> Sources(int n, int count) {
 
 std::string Ms(double seconds) { return absl::StrFormat("%.2f", seconds * 1e3); }
 
+// CHOLMOD's simplicial and supernodal factorisations of the heat solver's systems, by size.
+void PrintCholmodKinds(const std::vector<Case>& cases, int repeats) {
+  std::printf("\n## CHOLMOD's two kinds by size: the heat solver's factors (M + tL, L + eps M), "
+              "single thread, median of %d\n\n", repeats);
+  Table table({"mesh", "#V", "kind", "factor ms", "factors MB", "b=32 ms/src",
+               "simplicial / supernodal: factor", "bytes", "b=32", "cholmod picks"});
+  for (const Case& c : cases) {
+    const std::vector<VertexId> sources = Sources(c.data->num_vertices(), 32);
+    double factor[2], bytes[2], solve[2];
+    const CholeskyBackend kinds[2] = {CholeskyBackend::kCholmodSimplicial,
+                                      CholeskyBackend::kCholmodSupernodal};
+    for (int k = 0; k < 2; ++k) {
+      DistanceOptions o;
+      o.heat_backend = kinds[k];
+      std::shared_ptr<const HeatDistanceSolver> heat;
+      factor[k] = MedianSeconds([&] { heat = *HeatDistanceSolver::Create(c.data, o); }, repeats);
+      bytes[k] = static_cast<double>(heat->MemoryBytes());
+      solve[k] = MedianSeconds([&] { (void)heat->Distances(sources); }, repeats) / 32;
+    }
+    const bool picks_simplicial = c.data->num_vertices() <= kCholmodSimplicialMaxRows;
+    for (int k = 0; k < 2; ++k) {
+      const bool last = k == 1;
+      table.AddRow({c.name, std::to_string(c.data->num_vertices()),
+                    std::string(CholeskyBackendName(kinds[k])), Ms(factor[k]),
+                    absl::StrFormat("%.2f", bytes[k] / 1e6), Ms(solve[k]),
+                    last ? absl::StrFormat("%.2fx", factor[0] / factor[1]) : "",
+                    last ? absl::StrFormat("%.2fx", bytes[0] / bytes[1]) : "",
+                    last ? absl::StrFormat("%.2fx", solve[0] / solve[1]) : "",
+                    last ? (picks_simplicial ? "simplicial" : "CHOLMOD's rule") : ""});
+    }
+  }
+  table.Print();
+}
+
 }  // namespace
 
 int Main(int argc, char** argv) {
-  const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
+  bool quick = false, kinds_only = false;
+  for (int i = 1; i < argc; ++i) {
+    quick |= std::strcmp(argv[i], "--quick") == 0;
+    kinds_only |= std::strcmp(argv[i], "--kinds") == 0;
+  }
   const int repeats = quick ? 3 : 7;
   std::vector<Case> cases;
   cases.push_back({"icosphere-5", *PrepareMesh(MakeIcosphere(5)), true});
@@ -67,6 +111,18 @@ int Main(int argc, char** argv) {
     if (m.ok()) cases.push_back({"shrec07-281 (armadillo)", *PrepareMesh(*std::move(m)), false});
   } else {
     std::printf("note: %s not found, SHREC'07 row skipped\n", shrec.c_str());
+  }
+  std::vector<Case> by_size = {{"icosphere-3", *PrepareMesh(MakeIcosphere(3)), true},
+                               {"icosphere-4", *PrepareMesh(MakeIcosphere(4)), true},
+                               {"grid 60 x 60", *PrepareMesh(MakeGrid(60, 60, 1.0, 1.0)), false},
+                               {"grid 90 x 90", *PrepareMesh(MakeGrid(90, 90, 1.0, 1.0)), false}};
+  by_size.insert(by_size.end(), cases.begin(), cases.end());
+  std::stable_sort(by_size.begin(), by_size.end(), [](const Case& a, const Case& b) {
+    return a.data->num_vertices() < b.data->num_vertices();
+  });
+  if (kinds_only) {
+    PrintCholmodKinds(by_size, repeats);
+    return 0;
   }
 
   std::printf("## Per-source distance cost (ms), single thread, median of %d\n\n", repeats);
@@ -143,6 +199,7 @@ int Main(int argc, char** argv) {
                   absl::StrFormat("%.2f%%", 100 * worst)});
   }
   steps.Print();
+  PrintCholmodKinds(by_size, repeats);
   return 0;
 }
 

@@ -205,7 +205,7 @@ class EigenLdltCholesky final : public SparseCholesky {
 // The factor is read-only once computed; every Solve takes a common of its own (pooled).
 class CholmodCholesky final : public SparseCholesky {
  public:
-  explicit CholmodCholesky(int rows) : SparseCholesky(rows) {
+  CholmodCholesky(int rows, CholeskyBackend backend) : SparseCholesky(rows), backend_(backend) {
     PrepareCholmod();
     cholmod_start(&common_);
   }
@@ -235,7 +235,7 @@ class CholmodCholesky final : public SparseCholesky {
 
   absl::Status Init(const Eigen::SparseMatrix<double>& A, const cholmod_factor* symbolic,
                     const StopCondition& stop) {
-    Configure(&common_);
+    Configure(backend_, rows(), &common_);
     Eigen::SparseMatrix<double> lower = LowerTriangle(A);
     if (symbolic != nullptr) {
       factor_ = cholmod_copy_factor(const_cast<cholmod_factor*>(symbolic), &common_);
@@ -325,9 +325,13 @@ class CholmodCholesky final : public SparseCholesky {
     return flops;
   }
 
-  static void Configure(cholmod_common* common) {
+  static void Configure(CholeskyBackend backend, int rows, cholmod_common* common) {
     common->final_asis = 1;
-    common->supernodal = CHOLMOD_AUTO;
+    common->supernodal = backend == CholeskyBackend::kCholmodSupernodal ? CHOLMOD_SUPERNODAL
+                         : backend == CholeskyBackend::kCholmodSimplicial ||
+                                 rows <= kCholmodSimplicialMaxRows
+                             ? CHOLMOD_SIMPLICIAL
+                             : CHOLMOD_AUTO;
     common->quick_return_if_not_posdef = 1;  // also how a stop leaves the numeric phase
     common->print = 0;  // errors come back as statuses; CHOLMOD would print them to stdout
   }
@@ -393,7 +397,8 @@ class CholmodCholesky final : public SparseCholesky {
       std::copy(src + j * ws.x->d, src + j * ws.x->d + B.rows(), X->col(j).data());
     }
   }
-  CholeskyBackend backend() const override { return CholeskyBackend::kCholmod; }
+  CholeskyBackend backend() const override { return backend_; }
+  bool supernodal() const override { return factor_ != nullptr && factor_->is_super; }
   size_t MemoryBytes() const override { return factor_bytes_; }
   absl::Span<const int> FillReducingOrdering() const override {
     if (factor_ == nullptr || factor_->Perm == nullptr) return {};
@@ -401,6 +406,7 @@ class CholmodCholesky final : public SparseCholesky {
   }
 
  private:
+  CholeskyBackend backend_;
   cholmod_common common_;
   cholmod_factor* factor_ = nullptr;
   size_t factor_bytes_ = 0;
@@ -447,23 +453,41 @@ namespace fuzzygeo {
 
 absl::StatusOr<CholeskyBackend> ParseCholeskyBackend(absl::string_view name) {
   const std::string n = absl::AsciiStrToLower(name);
-  if (n == "cholmod") return CholeskyBackend::kCholmod;
-  if (n == "ldlt" || n == "eigen") return CholeskyBackend::kEigenLdlt;
-  return absl::InvalidArgumentError(
-      absl::StrCat("unknown linear solver '", name, "': expected cholmod or ldlt"));
+  for (CholeskyBackend b : {CholeskyBackend::kCholmod, CholeskyBackend::kCholmodSimplicial,
+                            CholeskyBackend::kCholmodSupernodal, CholeskyBackend::kEigenLdlt}) {
+    if (n == CholeskyBackendName(b)) return b;
+  }
+  if (n == "eigen") return CholeskyBackend::kEigenLdlt;
+  return absl::InvalidArgumentError(absl::StrCat(
+      "unknown linear solver '", name,
+      "': expected cholmod, cholmod-simplicial, cholmod-supernodal or ldlt"));
 }
 
 absl::string_view CholeskyBackendName(CholeskyBackend backend) {
-  return backend == CholeskyBackend::kCholmod ? "cholmod" : "ldlt";
+  switch (backend) {
+    case CholeskyBackend::kCholmod:
+      return "cholmod";
+    case CholeskyBackend::kCholmodSimplicial:
+      return "cholmod-simplicial";
+    case CholeskyBackend::kCholmodSupernodal:
+      return "cholmod-supernodal";
+    case CholeskyBackend::kEigenLdlt:
+      break;
+  }
+  return "ldlt";
 }
+
+namespace {
+bool IsCholmod(CholeskyBackend backend) { return backend != CholeskyBackend::kEigenLdlt; }
+}  // namespace
 
 absl::StatusOr<std::unique_ptr<const SparseCholesky>> SparseCholesky::Factor(
     const Eigen::SparseMatrix<double>& A, CholeskyBackend backend, const StopCondition& stop) {
   if (A.rows() != A.cols() || A.rows() == 0) {
     return absl::InvalidArgumentError("Cholesky factorisation needs a non-empty square matrix");
   }
-  if (backend == CholeskyBackend::kCholmod) {
-    auto chol = std::make_unique<CholmodCholesky>(static_cast<int>(A.rows()));
+  if (IsCholmod(backend)) {
+    auto chol = std::make_unique<CholmodCholesky>(static_cast<int>(A.rows()), backend);
     if (absl::Status s = chol->Init(A, nullptr, stop); !s.ok()) return s;
     return std::unique_ptr<const SparseCholesky>(std::move(chol));
   }
@@ -479,7 +503,7 @@ SparseCholesky::FactorSamePattern(const Eigen::SparseMatrix<double>& A,
   if (A.rows() != B.rows() || A.cols() != B.cols()) {
     return absl::InvalidArgumentError("FactorSamePattern needs two matrices of the same shape");
   }
-  if (backend != CholeskyBackend::kCholmod) {
+  if (!IsCholmod(backend)) {
     auto a = Factor(A, backend, stop);
     if (!a.ok()) return a.status();
     if (absl::Status s = stop.Check(); !s.ok()) {
@@ -498,15 +522,15 @@ SparseCholesky::FactorSamePattern(const Eigen::SparseMatrix<double>& A,
   PrepareCholmod();
   cholmod_common common;
   cholmod_start(&common);
-  CholmodCholesky::Configure(&common);
+  CholmodCholesky::Configure(backend, static_cast<int>(A.rows()), &common);
   absl::StatusOr<cholmod_factor*> symbolic = CholmodCholesky::Analyze(pattern, &common);
   if (!symbolic.ok()) {
     cholmod_finish(&common);
     return symbolic.status();
   }
   const int n = static_cast<int>(A.rows());
-  auto a = std::make_unique<CholmodCholesky>(n);
-  auto b = std::make_unique<CholmodCholesky>(n);
+  auto a = std::make_unique<CholmodCholesky>(n, backend);
+  auto b = std::make_unique<CholmodCholesky>(n, backend);
   absl::Status sa = a->Init(A, *symbolic, stop);
   if (sa.ok()) {
     if (absl::Status s = stop.Check(); !s.ok()) {

@@ -1,7 +1,13 @@
 // Sparse symmetric positive-definite factorisation, factored once and then solved many times
 // from many threads. Two backends, so their cost can be compared on the same matrices:
-//   kCholmod     SuiteSparse CHOLMOD (supernodal, BLAS-3 on multi-column right-hand sides);
+//   kCholmod     SuiteSparse CHOLMOD: simplicial below kCholmodSimplicialMaxRows rows, else
+//                supernodal or simplicial by CHOLMOD's own rule (supernodal, BLAS-3 on
+//                multi-column right-hand sides, on every mesh-sized matrix above it);
+//   kCholmodSimplicial, kCholmodSupernodal   CHOLMOD with that kind forced (benchmarks, tests);
 //   kEigenLdlt   Eigen's SimplicialLDLT (header-only, no external library).
+// Why small matrices go simplicial: a supernodal factor pads its supernodes into dense blocks
+// (65% more than nnz(L) on a 2.5k-vertex mesh's heat system) and its BLAS-3 only pays on larger
+// ones; bench/geodesic_bench's table "CHOLMOD's two kinds by size" measures both.
 #ifndef FUZZYGEO_CORE_UTIL_SPARSE_CHOLESKY_H_
 #define FUZZYGEO_CORE_UTIL_SPARSE_CHOLESKY_H_
 
@@ -18,9 +24,14 @@
 
 namespace fuzzygeo {
 
-enum class CholeskyBackend { kCholmod, kEigenLdlt };
+enum class CholeskyBackend { kCholmod, kCholmodSimplicial, kCholmodSupernodal, kEigenLdlt };
 
-absl::StatusOr<CholeskyBackend> ParseCholeskyBackend(absl::string_view name);  // cholmod|ldlt
+// kCholmod's size rule (rows of the matrix); see above.
+inline constexpr int kCholmodSimplicialMaxRows = 5000;
+
+// cholmod|cholmod-simplicial|cholmod-supernodal|ldlt
+absl::StatusOr<CholeskyBackend> ParseCholeskyBackend(absl::string_view name);
+
 absl::string_view CholeskyBackendName(CholeskyBackend backend);
 
 class SparseCholesky {
@@ -57,6 +68,8 @@ class SparseCholesky {
   }
 
   virtual CholeskyBackend backend() const = 0;
+  // Whether the factor is CHOLMOD's supernodal kind (what kCholmod chose).
+  virtual bool supernodal() const { return false; }
   // Bytes held by the factor (nonzeros of L plus index arrays), for cache accounting.
   virtual size_t MemoryBytes() const = 0;
   // The fill-reducing ordering the factor was computed with: pivot k is row ordering[k] of A

@@ -137,9 +137,22 @@ TEST_P(SparseCholeskySolveTest, ANonPositiveDefiniteMatrixIsRefused) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, SparseCholeskySolveTest,
-                         ::testing::Values(CholeskyBackend::kCholmod, CholeskyBackend::kEigenLdlt),
+                         ::testing::Values(CholeskyBackend::kCholmod,
+                                           CholeskyBackend::kCholmodSimplicial,
+                                           CholeskyBackend::kCholmodSupernodal,
+                                           CholeskyBackend::kEigenLdlt),
                          [](const auto& info) {
-                           return info.param == CholeskyBackend::kCholmod ? "Cholmod" : "EigenLdlt";
+                           switch (info.param) {
+                             case CholeskyBackend::kCholmod:
+                               return "Cholmod";
+                             case CholeskyBackend::kCholmodSimplicial:
+                               return "CholmodSimplicial";
+                             case CholeskyBackend::kCholmodSupernodal:
+                               return "CholmodSupernodal";
+                             case CholeskyBackend::kEigenLdlt:
+                               break;
+                           }
+                           return "EigenLdlt";
                          });
 
 // Regression (fuzzers, UBSan): a factor copied from a shared analysis sized itself from
@@ -309,6 +322,37 @@ TEST(SparseCholeskyTest, TheSupernodalNumericPhaseStopsAtItsSupernodes) {
   EXPECT_EQ((*checked)->Solve(b), (*plain)->Solve(b));
   // The factorisation after a stop is not disturbed (the stop belongs to its thread's call).
   ExpectSolves(**plain, a, 1, 12);
+}
+
+// kCholmod's size rule: simplicial up to kCholmodSimplicialMaxRows rows (a 642-vertex sphere),
+// CHOLMOD's own choice above it (supernodal on a 10,000-vertex grid); the forced kinds are
+// what they say, and a simplicial factor of the sphere is smaller than a supernodal one.
+TEST(SparseCholeskyTest, SmallMatricesAreFactoredSimpliciallyLargeOnesSupernodally) {
+  const Eigen::SparseMatrix<double> sphere = SphereMatrix(0.5);
+  ASSERT_LE(sphere.rows(), kCholmodSimplicialMaxRows);
+  auto by_rule = SparseCholesky::Factor(sphere, CholeskyBackend::kCholmod);
+  auto simplicial = SparseCholesky::Factor(sphere, CholeskyBackend::kCholmodSimplicial);
+  auto supernodal = SparseCholesky::Factor(sphere, CholeskyBackend::kCholmodSupernodal);
+  ASSERT_TRUE(by_rule.ok() && simplicial.ok() && supernodal.ok());
+  EXPECT_FALSE((*by_rule)->supernodal());
+  EXPECT_FALSE((*simplicial)->supernodal());
+  EXPECT_TRUE((*supernodal)->supernodal());
+  EXPECT_LT((*simplicial)->MemoryBytes(), (*supernodal)->MemoryBytes());
+  auto shared = SparseCholesky::FactorSamePattern(sphere, SphereMatrix(2.0),
+                                                  CholeskyBackend::kCholmod);
+  ASSERT_TRUE(shared.ok());
+  EXPECT_FALSE(shared->first->supernodal());
+  EXPECT_FALSE(shared->second->supernodal());
+
+  const Eigen::SparseMatrix<double> grid = ShiftedGridLaplacian(100);
+  ASSERT_GT(grid.rows(), kCholmodSimplicialMaxRows);
+  auto large = SparseCholesky::Factor(grid, CholeskyBackend::kCholmod);
+  ASSERT_TRUE(large.ok());
+  EXPECT_TRUE((*large)->supernodal());
+  auto forced = SparseCholesky::Factor(grid, CholeskyBackend::kCholmodSimplicial);
+  ASSERT_TRUE(forced.ok());
+  EXPECT_FALSE((*forced)->supernodal());
+  ExpectSolves(**forced, grid, 2, 21);
 }
 
 }  // namespace
