@@ -1,13 +1,15 @@
 // Sparse symmetric positive-definite factorisation, factored once and then solved many times
-// from many threads. Two backends, so their cost can be compared on the same matrices:
-//   kCholmod     SuiteSparse CHOLMOD: simplicial below kCholmodSimplicialMaxRows rows, else
-//                supernodal or simplicial by CHOLMOD's own rule (supernodal, BLAS-3 on
-//                multi-column right-hand sides, on every mesh-sized matrix above it);
+// from many threads. Backends, so their cost can be compared on the same matrices:
+//   kCholmod     SuiteSparse CHOLMOD: simplicial up to kCholmodSimplicialMaxRows rows; above
+//                that, CHOLMOD's own rule (supernodal, BLAS-3 on multi-column right-hand
+//                sides, on every mesh-sized matrix measured);
 //   kCholmodSimplicial, kCholmodSupernodal   CHOLMOD with that kind forced (benchmarks, tests);
 //   kEigenLdlt   Eigen's SimplicialLDLT (header-only, no external library).
-// Why small matrices go simplicial: a supernodal factor pads its supernodes into dense blocks
-// (65% more than nnz(L) on a 2.5k-vertex mesh's heat system) and its BLAS-3 only pays on larger
-// ones; bench/geodesic_bench's table "CHOLMOD's two kinds by size" measures both.
+// Why small matrices go simplicial: a supernodal factor pads its supernodes into dense blocks,
+// and its BLAS-3 only pays on larger matrices. bench/geodesic_bench --kinds measures both on
+// the heat solver's factors: up to a few thousand vertices the simplicial ones are 10-25%
+// smaller and faster to compute, with solves as fast; from ~8k vertices their solves cost
+// 1.3-1.6x (README, "Small meshes factored simplicially").
 #ifndef FUZZYGEO_CORE_UTIL_SPARSE_CHOLESKY_H_
 #define FUZZYGEO_CORE_UTIL_SPARSE_CHOLESKY_H_
 

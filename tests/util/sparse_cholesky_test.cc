@@ -128,8 +128,9 @@ TEST_P(SparseCholeskySolveTest, ConcurrentSolvesShareOneFactor) {
 }
 
 TEST_P(SparseCholeskySolveTest, ANonPositiveDefiniteMatrixIsRefused) {
-  // On this size CHOLMOD picks a simplicial LDL' factorisation, whose negative pivots are
-  // found only by looking at D.
+  // kCholmod and kCholmodSimplicial factor this matrix as a simplicial LDL', which succeeds
+  // with negative pivots (they are found by looking at D); the supernodal kind fails in its
+  // first block's dpotrf.
   const Eigen::SparseMatrix<double> negative = -SphereMatrix(0.5);
   auto factor = SparseCholesky::Factor(negative, GetParam());
   EXPECT_EQ(factor.status().code(), absl::StatusCode::kFailedPrecondition);
