@@ -123,6 +123,8 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
     match->outlier_candidates = static_cast<int>(Num(key, v));
   } else if (key == "outlier_gain") {
     match->outlier_gain = Num(key, v);
+  } else if (key == "dense_pin") {
+    prep->dense.pin_matches = Num(key, v) != 0;
   } else if (key == "dense_w") {
     prep->dense.geodesic_weight = Num(key, v);
   } else if (key == "dense_distortion") {
