@@ -580,14 +580,15 @@ std::string ManifestResultsJson(const std::vector<ManifestResult>& results,
   j.BeginObject().Key("settings").String(settings).Key("seconds").Double(seconds);
   j.Key("manifests").BeginArray();
   std::string body;
+  // Appended in two steps: GCC 12 warns (-Wrestrict, a false positive) on `"," + string&&`.
+  auto append = [&body](const std::string& object) {
+    if (!body.empty()) body += ',';
+    body += object;
+  };
   for (const ManifestResult& mr : results) {
-    for (const auto& r : mr.permutation) {
-      body += (body.empty() ? "" : ",") + PermutationJson(mr.manifest, r);
-    }
-    for (const auto& r : mr.beam) body += (body.empty() ? "" : ",") + BeamJson(mr.manifest, r);
-    if (mr.automatic.has_value()) {
-      body += (body.empty() ? "" : ",") + DenseManifestJson(mr.automatic->summary);
-    }
+    for (const auto& r : mr.permutation) append(PermutationJson(mr.manifest, r));
+    for (const auto& r : mr.beam) append(BeamJson(mr.manifest, r));
+    if (mr.automatic.has_value()) append(DenseManifestJson(mr.automatic->summary));
   }
   return absl::StrCat(j.str(), body, "]}");
 }

@@ -34,7 +34,7 @@ const std::vector<int> kFlip = {3, 2, 1, 0};
 
 TEST(DenseBenchmarkTest, TheIdentityHasNoError) {
   const BenchmarkMesh a = PathMesh(4), b = PathMesh(4);
-  PairCorrespondence c{{0, 1, 2, 3, 4, 5}, {0, 5}, {0, 5}};
+  PairCorrespondence c{{0, 1, 2, 3, 4, 5}, {0, 5}, {0, 5}, {}};
   absl::StatusOr<PairScore> s = ScorePair(TwoPointManifest(), kFlip, a, b, c);
   ASSERT_TRUE(s.ok()) << s.status();
   EXPECT_EQ(s->dense_plain, (std::vector<double>{0, 0}));
@@ -48,7 +48,7 @@ TEST(DenseBenchmarkTest, TheIdentityHasNoError) {
 TEST(DenseBenchmarkTest, AMirroredMapIsRightOnlyWithItsSymmetry) {
   const BenchmarkMesh a = PathMesh(4), b = PathMesh(4);  // sqrt(area) = 2
   // The mirror v -> 5 - v, except vertex 3 (landmark 2) sent one step off its mirror image.
-  PairCorrespondence c{{5, 4, 3, 3, 1, 0}, {0, 2}, {5, 4}};
+  PairCorrespondence c{{5, 4, 3, 3, 1, 0}, {0, 2}, {5, 4}, {}};
   absl::StatusOr<PairScore> s = ScorePair(TwoPointManifest(), kFlip, a, b, c);
   ASSERT_TRUE(s.ok()) << s.status();
   EXPECT_EQ(s->dense_plain, (std::vector<double>{2.5, 2.5}));
@@ -65,13 +65,13 @@ TEST(DenseBenchmarkTest, AMirroredMapIsRightOnlyWithItsSymmetry) {
 
 TEST(DenseBenchmarkTest, RejectsMismatchedInput) {
   const BenchmarkMesh a = PathMesh(4), b = PathMesh(4);
-  PairCorrespondence short_map{{0, 1, 2}, {}, {}};
+  PairCorrespondence short_map{{0, 1, 2}, {}, {}, {}};
   EXPECT_THAT(std::string(ScorePair(TwoPointManifest(), kFlip, a, b, short_map).status().message()),
               ::testing::HasSubstr("3 entries for 6 vertices"));
-  PairCorrespondence out_of_range{{0, 1, 2, 3, 4, 6}, {}, {}};
+  PairCorrespondence out_of_range{{0, 1, 2, 3, 4, 6}, {}, {}, {}};
   EXPECT_THAT(std::string(ScorePair(TwoPointManifest(), kFlip, a, b, out_of_range).status().message()),
               ::testing::HasSubstr("dense[5] = 6"));
-  PairCorrespondence ok{{0, 1, 2, 3, 4, 5}, {}, {}};
+  PairCorrespondence ok{{0, 1, 2, 3, 4, 5}, {}, {}, {}};
   EXPECT_FALSE(ScorePair(TwoPointManifest(), {0, 1}, a, b, ok).ok());
 }
 
@@ -79,7 +79,7 @@ TEST(DenseBenchmarkTest, FailedPairsCountAsErrorOneAndAreListed) {
   DenseManifestSummary s;
   s.name = "path";
   const BenchmarkMesh a = PathMesh(4), b = PathMesh(4);
-  PairCorrespondence c{{0, 1, 2, 3, 4, 5}, {0, 5}, {0, 5}};
+  PairCorrespondence c{{0, 1, 2, 3, 4, 5}, {0, 5}, {0, 5}, {}};
   s.Add(*ScorePair(TwoPointManifest(), kFlip, a, b, c));
   s.Add(FailedPairScore(TwoPointManifest(), 4));
   s.failed_pairs.push_back("1-2: too few features");
