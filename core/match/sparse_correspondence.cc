@@ -73,6 +73,10 @@ absl::Status ValidateOptions(const SparseMatchOptions& o) {
     return absl::InvalidArgumentError(
         absl::StrCat("beam_width = ", o.beam_width, " must be >= 0 (0 = the paper's 1/m' rule)"));
   }
+  if (o.min_beam_width < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("min_beam_width = ", o.min_beam_width, " must be >= 0"));
+  }
   if (o.top_k < 1 || o.top_k > 100000) {
     return absl::InvalidArgumentError(absl::StrCat("top_k = ", o.top_k, " must be in 1..100000"));
   }
@@ -239,8 +243,8 @@ std::string SparseMatchOptions::CacheKey() const {
       static_cast<int>(ic.weighting), ",s", static_cast<int>(ic.sigma.kind), ",", ic.sigma.value,
       ",n", static_cast<int>(ic.normalization), ":hks=", hks_weight, ":dd=", distance_weight,
       ":search=", SparseSearchMethodName(search), ",", prune_from_level, ",", beam_width, ",",
-      top_k, ":verify=", verify_candidates, ",", verify_margin, ",", residual_weight, ",",
-      orientation_weight,
+      min_beam_width, ",", top_k, ":verify=", verify_candidates, ",", verify_margin, ",",
+      residual_weight, ",", orientation_weight,
       ":outliers=", max_outliers, ",", outlier_gain, ",", outlier_candidates,
       ":out=", alternative_margin, ",", alternative_slack, ",", max_alternatives, ",", confidence_scale);
 }
@@ -328,6 +332,7 @@ absl::StatusOr<Solution> Solve(const Problem& p, std::vector<int> subset,
     BeamOptions bo;
     bo.prune_from_level = std::min(options.prune_from_level, m);
     bo.beam_width = options.beam_width;
+    bo.min_beam_width = options.min_beam_width;
     bo.top_k = options.top_k;
     bo.stop = options.stop;
     absl::StatusOr<BeamResult> r = BeamSearch(*sol.scorer, bo);

@@ -134,6 +134,12 @@ struct SparseMatchOptions {
   SparseSearchMethod search = SparseSearchMethod::kBeam;
   int prune_from_level = 5;  // beam: first pruned level (clamped to m)
   int64_t beam_width = 0;    // beam: nodes per pruned level; 0 = the paper's 1/m' rule
+  // beam, with beam_width 0: the paper's rule but at least this many nodes. The rule keeps
+  // 1,680 nodes for 6 points into 9 and missed better-scoring maps on fourleg and octopus
+  // pairs. 5000: leave one category out over {0, 2000, 5000, 10000, 30000} on the dense
+  // figure, the in-sample choice and five folds' (the octopus's chose 2000; README, "The
+  // beam's width").
+  int64_t min_beam_width = 5000;
   int top_k = 256;           // maps kept from the search (alternatives are drawn from them)
 
   // --- 4. verification (sparse_verification.h): the distinct solutions among the search's maps

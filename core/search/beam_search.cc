@@ -22,6 +22,10 @@ absl::Status ValidateOptions(const BeamOptions& options) {
     return absl::InvalidArgumentError(absl::StrCat(
         "beam_width = ", options.beam_width, " must be >= 0 (0 = the paper's 1/m' rule)"));
   }
+  if (options.min_beam_width < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("min_beam_width = ", options.min_beam_width, " must be >= 0"));
+  }
   if (options.top_k < 1 || options.top_k > kMaxTopK) {
     return absl::InvalidArgumentError(
         absl::StrCat("top_k = ", options.top_k, " must be in 1..", kMaxTopK));
@@ -106,7 +110,7 @@ absl::StatusOr<BeamResult> BeamSearch(const CorrespondenceScorer& scorer,
     const int64_t count = static_cast<int64_t>(next_scores.size());
     if (next_level >= options.prune_from_level) {
       if (!width_resolved) {  // the paper: keep 1/m' of the first pruned level, then as many
-        result.beam_width = (count + mt - 1) / mt;
+        result.beam_width = std::max((count + mt - 1) / mt, options.min_beam_width);
         width_resolved = true;
       }
       if (count > result.beam_width) {

@@ -30,6 +30,8 @@ inline constexpr int64_t kUnboundedBeam = std::numeric_limits<int64_t>::max();
 struct BeamOptions {
   int prune_from_level = 5;  // >= 1; the paper: 5 (levels 1..4 are complete)
   int64_t beam_width = 0;    // nodes kept per pruned level; 0 = the paper's rule (see above)
+  // With beam_width 0: the paper's rule, but at least this many nodes (0 = the rule alone).
+  int64_t min_beam_width = 0;
   int top_k = 16;            // best leaves to return, 1 .. 100000
   StopCondition stop;        // checked every 4096 nodes
   // How a stop's message names the search ("<label> stopped after N nodes: <reason>"); the

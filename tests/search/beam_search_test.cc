@@ -65,6 +65,34 @@ TEST(BeamSearchTest, PaperRuleKeepsOneInMPrimeOfTheFirstPrunedLevelFromThenOn) {
   }
 }
 
+TEST(BeamSearchTest, AMinimumWidthWidensThePaperRuleButNeverNarrowsIt) {
+  auto scorer = *MakeIcdScorer(RandomIc(5, 1), RandomIc(8, 2));
+  BeamOptions b;
+  b.prune_from_level = 3;
+  b.top_k = 4;
+  b.min_beam_width = 100;  // above the rule's 42 (the test above): 100 nodes on levels 3 and 4
+  const BeamResult wide = *BeamSearch(*scorer, b);
+  EXPECT_EQ(wide.beam_width, 100);
+  EXPECT_EQ(wide.nodes, 8 + 56 + 336 + 100 * 5 + 100 * 4);
+  b.min_beam_width = 10;  // below the rule: the rule's 42
+  EXPECT_EQ(BeamSearch(*scorer, b)->beam_width, 42);
+  // As wide as level 4 (8 * 7 * 6 * 5 nodes): nothing pruned, the exhaustive search's maps.
+  b.min_beam_width = 8 * 7 * 6 * 5;
+  const BeamResult all = *BeamSearch(*scorer, b);
+  RankOptions r;
+  r.method = RankMethod::kExhaustive;
+  r.top_k = 4;
+  const RankResult exhaustive = *RankPermutations(*scorer, r);
+  ASSERT_EQ(all.top.size(), 4u);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(all.top[i].map, exhaustive.top[i].map);
+    EXPECT_EQ(all.top[i].score, exhaustive.top[i].score);
+  }
+  // An explicit beam_width wins over the minimum.
+  b.beam_width = 20;
+  EXPECT_EQ(BeamSearch(*scorer, b)->beam_width, 20);
+}
+
 TEST(BeamSearchTest, ANarrowBeamFindsTheTruthOnAnEasyPair) {
   const testing::StarPair p = MakeStarPair(6, 10, 3);
   auto scorer = *MakeIcdScorer(p.ic_source, p.ic_target);
@@ -103,6 +131,9 @@ TEST(BeamSearchTest, RejectsBadOptionsAndRunawayLevels) {
   b = BeamOptions{};
   b.beam_width = -1;
   EXPECT_THAT(BeamSearch(*scorer, b).status().message(), HasSubstr("beam_width = -1"));
+  b = BeamOptions{};
+  b.min_beam_width = -1;
+  EXPECT_THAT(BeamSearch(*scorer, b).status().message(), HasSubstr("min_beam_width = -1"));
   b = BeamOptions{};
   b.top_k = 0;
   EXPECT_THAT(BeamSearch(*scorer, b).status().message(), HasSubstr("top_k = 0"));
