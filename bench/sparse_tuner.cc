@@ -109,6 +109,8 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
     match->prune_from_level = static_cast<int>(Num(key, v));
   } else if (key == "width") {
     match->beam_width = static_cast<int64_t>(Num(key, v));
+  } else if (key == "reverse") {
+    match->reverse_ratio = Num(key, v);
   } else if (key == "min_width") {
     match->min_beam_width = static_cast<int64_t>(Num(key, v));
   } else if (key == "verify") {

@@ -73,6 +73,10 @@ absl::Status ValidateOptions(const SparseMatchOptions& o) {
     return absl::InvalidArgumentError(
         absl::StrCat("beam_width = ", o.beam_width, " must be >= 0 (0 = the paper's 1/m' rule)"));
   }
+  if (!(o.reverse_ratio >= 0) || !std::isfinite(o.reverse_ratio)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("reverse_ratio = ", o.reverse_ratio, " must be a finite number >= 0"));
+  }
   if (o.min_beam_width < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("min_beam_width = ", o.min_beam_width, " must be >= 0"));
@@ -244,7 +248,7 @@ std::string SparseMatchOptions::CacheKey() const {
       ",n", static_cast<int>(ic.normalization), ":hks=", hks_weight, ":dd=", distance_weight,
       ":search=", SparseSearchMethodName(search), ",", prune_from_level, ",", beam_width, ",",
       min_beam_width, ",", top_k, ":verify=", verify_candidates, ",", verify_margin, ",",
-      residual_weight, ",", orientation_weight,
+      residual_weight, ",", orientation_weight, ":reverse=", reverse_ratio,
       ":outliers=", max_outliers, ",", outlier_gain, ",", outlier_candidates,
       ":out=", alternative_margin, ",", alternative_slack, ",", max_alternatives, ",", confidence_scale);
 }
@@ -400,13 +404,13 @@ absl::StatusOr<Solution> Solve(const Problem& p, std::vector<int> subset,
 
 }  // namespace
 
-absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
-                                                         const SparseFeatures& fs,
-                                                         const MeshData& target,
-                                                         const SparseFeatures& ft,
-                                                         const SparseMatchOptions& options) {
+namespace {
+
+// One direction: m source points into m' target points (the file comment's steps 1-4).
+absl::StatusOr<SparseCorrespondence> MatchOneWay(const MeshData& source, const SparseFeatures& fs,
+                                                 const MeshData& target, const SparseFeatures& ft,
+                                                 const SparseMatchOptions& options) {
   const auto start = Clock::now();
-  if (absl::Status s = ValidateOptions(options); !s.ok()) return s;
   if (fs.distances.fields.rows() != source.num_vertices() ||
       ft.distances.fields.rows() != target.num_vertices()) {
     return absl::InvalidArgumentError("the features were computed on another mesh");
@@ -555,6 +559,56 @@ absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
                                        options.confidence_scale));
   }
   out.timings.output = Since(t);
+  out.timings.total = Since(start);
+  return out;
+}
+
+// `r`, found from the target to the source, as a correspondence from the source to the target
+// (SparseCorrespondence::reversed).
+SparseCorrespondence Inverted(const SparseCorrespondence& r, const SparseFeatures& fs,
+                              const SparseFeatures& ft) {
+  SparseCorrespondence out;
+  out.reversed = true;
+  out.source_count = r.source_count;
+  out.source_candidates = r.best.map;  // r's targets are the source's first candidates
+  for (int i : out.source_candidates) out.source_points.push_back(fs.vertices[i]);
+  out.target_count = 1 + *std::max_element(r.source_candidates.begin(), r.source_candidates.end());
+  out.target_points.assign(ft.vertices.begin(), ft.vertices.begin() + out.target_count);
+  auto invert = [&](const SparseMap& m) {
+    SparseMap o = m;
+    o.map = r.source_candidates;
+    for (SparseMatch& match : o.matches) std::swap(match.source, match.target);
+    return o;
+  };
+  out.best = invert(r.best);
+  for (const SparseMap& alt : r.alternatives) out.alternatives.push_back(invert(alt));
+  out.search_nodes = r.search_nodes;
+  out.timings = r.timings;
+  return out;
+}
+
+}  // namespace
+
+absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
+                                                         const SparseFeatures& fs,
+                                                         const MeshData& target,
+                                                         const SparseFeatures& ft,
+                                                         const SparseMatchOptions& options) {
+  const auto start = Clock::now();
+  if (absl::Status s = ValidateOptions(options); !s.ok()) return s;
+  absl::StatusOr<SparseCorrespondence> forward = MatchOneWay(source, fs, target, ft, options);
+  if (!forward.ok() || options.reverse_ratio == 0) return forward;
+  absl::StatusOr<SparseCorrespondence> reverse = MatchOneWay(target, ft, source, fs, options);
+  if (!reverse.ok()) return reverse.status();
+  SparseCorrespondence out = reverse->best.score < options.reverse_ratio * forward->best.score
+                                 ? Inverted(*reverse, fs, ft)
+                                 : *std::move(forward);
+  const SparseTimings& other = out.reversed ? forward->timings : reverse->timings;
+  out.search_nodes += out.reversed ? forward->search_nodes : reverse->search_nodes;
+  out.timings.ic += other.ic;
+  out.timings.search += other.search;
+  out.timings.verify += other.verify;
+  out.timings.output += other.output;
   out.timings.total = Since(start);
   return out;
 }

@@ -170,7 +170,15 @@ struct SparseMatchOptions {
   double outlier_gain = 0.3;
   int outlier_candidates = 3;
 
-  // --- 6. output
+  // --- 6. direction: the search also runs from the target to the source (m on the target, m'
+  // on the source), and that map, inverted, is taken when its ranking score is below
+  // reverse_ratio times the forward one's (0 = forward only). The counts make the search
+  // one-sided: a target with few candidates leaves it no slack (m' = m), so every spurious
+  // target feature must be matched. 0.85: leave one category out over {0, 1, 0.9, 0.85, 0.8}
+  // on the dense figure, the in-sample choice (README, "Both directions").
+  double reverse_ratio = 0.85;
+
+  // --- 7. output
   // An alternative's ranking score is at most best (1 + alternative_margin) + alternative_slack
   // (the slack in units of the ranking score: mean ICD term + residual). The slack keeps the
   // margin meaningful when the best score is ~0 (a shape against itself or a rigid copy).
@@ -222,6 +230,12 @@ struct SparseCorrespondence {
   std::vector<int> source_candidates;   // m: index into the source's SparseFeatures of each point
   std::vector<VertexId> source_points;  // the m source features
   std::vector<VertexId> target_points;  // the m' target features (its first m' candidates)
+  // The map was found from the target to the source (reverse_ratio) and inverted: every map's
+  // matches still go from source to target, in the order of the target's features; m' is
+  // then the target's first candidates up to the last one matched. The best map's `map` and
+  // source_candidates are as above; an alternative's matches may start from other source
+  // features than the best's, so only its matches (not its `map`) describe it.
+  bool reversed = false;
   int64_t search_nodes = 0;
   SparseTimings timings;
 };

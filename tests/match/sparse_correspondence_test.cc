@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <vector>
@@ -344,6 +345,41 @@ TEST(SparseCorrespondenceTest, LeavesOutASourceFeatureWithoutCounterpart) {
   }
 }
 
+// Forced the other way (every reverse map taken), the target-to-source search is inverted: the
+// matches go from the source to the target, and the source's arm without a counterpart is
+// simply not reached. reverse_ratio 0 keeps the forward search.
+TEST(SparseCorrespondenceTest, TheReverseSearchIsInvertedIntoASourceToTargetMap) {
+  std::vector<Eigen::Vector3d> dirs = kSixDirections;
+  std::vector<double> lengths = kSixLengths;
+  dirs.erase(dirs.begin() + 2);
+  lengths.erase(lengths.begin() + 2);
+  const StarShape a = SixArmStar(), b = MakeStar(dirs, lengths, 0.45, 4);
+  SparseMatchOptions options;
+  options.reverse_ratio = std::numeric_limits<double>::max();
+  absl::StatusOr<SparseCorrespondence> c =
+      MatchShapesSparse(Shape(a.mesh), Shape(b.mesh), StarOptions(), options);
+  ASSERT_TRUE(c.ok()) << c.status();
+  EXPECT_TRUE(c->reversed);
+  ASSERT_EQ(c->best.matches.size(), static_cast<size_t>(c->source_count));
+  EXPECT_GE(c->source_count, 4);
+  for (int i = 0; i < c->source_count; ++i) {
+    const SparseMatch& m = c->best.matches[i];
+    EXPECT_EQ(m.source, c->source_points[i]);
+    EXPECT_EQ(m.target, c->target_points[c->best.map[i]]);
+    const int arm = NearestTip(a.mesh, a.tips, m.source);
+    EXPECT_NE(arm, 2) << "the arm without a counterpart was matched";
+    EXPECT_EQ(NearestTip(b.mesh, b.tips, m.target), arm < 2 ? arm : arm - 1)
+        << "source " << m.source;
+  }
+  options.reverse_ratio = 0;
+  c = MatchShapesSparse(Shape(a.mesh), Shape(b.mesh), StarOptions(), options);
+  ASSERT_TRUE(c.ok()) << c.status();
+  EXPECT_FALSE(c->reversed);
+  options.reverse_ratio = -1;
+  c = MatchShapesSparse(Shape(a.mesh), Shape(b.mesh), StarOptions(), options);
+  EXPECT_THAT(c.status().message(), HasSubstr("reverse_ratio = -1"));
+}
+
 TEST(SparseCorrespondenceTest, BadOptionsNameTheField) {
   const SparseShape s = Shape(SixArmStar().mesh);
   SparseMatchOptions options;
@@ -378,6 +414,10 @@ TEST(SparseCorrespondenceTest, CacheKeysChangeWithEveryOption) {
   variants.back().alternative_slack = 0.1;
   variants.push_back(base);
   variants.back().count.min_feature_persistence = 0.01;
+  variants.push_back(base);
+  variants.back().reverse_ratio = 0;
+  variants.push_back(base);
+  variants.back().min_beam_width = 0;
   for (const SparseMatchOptions& v : variants) EXPECT_NE(v.CacheKey(), base.CacheKey());
   SparseShapeOptions shape, other;
   other.features.min_separation = 0.3;
