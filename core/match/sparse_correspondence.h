@@ -14,7 +14,9 @@
 //     4. the output: the best map with a per-match confidence and its score, and the
 //        alternatives: the other maps the scorer cannot tell apart from it within a stated
 //        margin (the symmetric solutions: the other side of a bilaterally symmetric shape, the
-//        rotations of an octopus), each with its score and confidences.
+//        rotations of an octopus), each with its score and confidences;
+//     5. steps 1-4 again from the target to the source, that result inverted and taken when it
+//        scores clearly better (SparseMatchOptions::reverse_ratio).
 //
 // Alternatives. A map found by the search is an alternative when its score is within
 // alternative_margin of the best (relative) and it differs from the best and from every
@@ -175,7 +177,8 @@ struct SparseMatchOptions {
   // reverse_ratio times the forward one's (0 = forward only). The counts make the search
   // one-sided: a target with few candidates leaves it no slack (m' = m), so every spurious
   // target feature must be matched. 0.85: leave one category out over {0, 1, 0.9, 0.85, 0.8}
-  // on the dense figure, the in-sample choice (README, "Both directions").
+  // on the dense figure, the in-sample choice and five folds' (the fourleg's chose 1; README,
+  // "Both directions").
   double reverse_ratio = 0.85;
 
   // --- 7. output
