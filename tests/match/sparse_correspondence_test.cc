@@ -324,36 +324,40 @@ TEST(SparseCorrespondenceTest, AStopConditionStopsEveryStage) {
             absl::StatusCode::kDeadlineExceeded);
 }
 
-TEST(SparseCorrespondenceTest, LeavesOutASourceFeatureWithoutCounterpart) {
-  // The target lacks the source's 1.2 arm.
+// The six-arm star without its 1.2 arm (arm 2): the target of the two tests below.
+StarShape StarWithoutArm2() {
   std::vector<Eigen::Vector3d> dirs = kSixDirections;
   std::vector<double> lengths = kSixLengths;
   dirs.erase(dirs.begin() + 2);
   lengths.erase(lengths.begin() + 2);
-  const StarShape a = SixArmStar(), b = MakeStar(dirs, lengths, 0.45, 4);
+  return MakeStar(dirs, lengths, 0.45, 4);
+}
+
+// A match of the six-arm star `a` onto StarWithoutArm2 `b` goes to its own arm, never from arm 2.
+void ExpectOwnArmSkippingArm2(const StarShape& a, const StarShape& b, const SparseMatch& m) {
+  const int arm = NearestTip(a.mesh, a.tips, m.source);
+  EXPECT_NE(arm, 2) << "the arm without a counterpart was matched";
+  EXPECT_EQ(NearestTip(b.mesh, b.tips, m.target), arm < 2 ? arm : arm - 1)
+      << "source " << m.source;
+}
+
+TEST(SparseCorrespondenceTest, LeavesOutASourceFeatureWithoutCounterpart) {
+  // The target lacks the source's 1.2 arm.
+  const StarShape a = SixArmStar(), b = StarWithoutArm2();
   SparseMatchOptions options;
   options.max_outliers = 1;
   absl::StatusOr<SparseCorrespondence> c =
       MatchShapesSparse(Shape(a.mesh), Shape(b.mesh), StarOptions(), options);
   ASSERT_TRUE(c.ok()) << c.status();
   EXPECT_EQ(c->source_count, 4);  // 5 (the target's count) less the arm it lacks
-  for (const SparseMatch& m : c->best.matches) {
-    const int arm = NearestTip(a.mesh, a.tips, m.source);
-    EXPECT_NE(arm, 2) << "the arm without a counterpart was matched";
-    EXPECT_EQ(NearestTip(b.mesh, b.tips, m.target), arm < 2 ? arm : arm - 1)
-        << "source " << m.source;
-  }
+  for (const SparseMatch& m : c->best.matches) ExpectOwnArmSkippingArm2(a, b, m);
 }
 
 // Forced the other way (every reverse map taken), the target-to-source search is inverted: the
 // matches go from the source to the target, and the source's arm without a counterpart is
 // simply not reached. reverse_ratio 0 keeps the forward search.
 TEST(SparseCorrespondenceTest, TheReverseSearchIsInvertedIntoASourceToTargetMap) {
-  std::vector<Eigen::Vector3d> dirs = kSixDirections;
-  std::vector<double> lengths = kSixLengths;
-  dirs.erase(dirs.begin() + 2);
-  lengths.erase(lengths.begin() + 2);
-  const StarShape a = SixArmStar(), b = MakeStar(dirs, lengths, 0.45, 4);
+  const StarShape a = SixArmStar(), b = StarWithoutArm2();
   SparseMatchOptions options;
   options.reverse_ratio = std::numeric_limits<double>::max();
   absl::StatusOr<SparseCorrespondence> c =
@@ -366,10 +370,7 @@ TEST(SparseCorrespondenceTest, TheReverseSearchIsInvertedIntoASourceToTargetMap)
     const SparseMatch& m = c->best.matches[i];
     EXPECT_EQ(m.source, c->source_points[i]);
     EXPECT_EQ(m.target, c->target_points[c->best.map[i]]);
-    const int arm = NearestTip(a.mesh, a.tips, m.source);
-    EXPECT_NE(arm, 2) << "the arm without a counterpart was matched";
-    EXPECT_EQ(NearestTip(b.mesh, b.tips, m.target), arm < 2 ? arm : arm - 1)
-        << "source " << m.source;
+    ExpectOwnArmSkippingArm2(a, b, m);
   }
   options.reverse_ratio = 0;
   c = MatchShapesSparse(Shape(a.mesh), Shape(b.mesh), StarOptions(), options);
