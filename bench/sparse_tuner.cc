@@ -111,6 +111,10 @@ void ParseOption(const std::string& key, const std::string& v, PrepareOptions* p
     match->beam_width = static_cast<int64_t>(Num(key, v));
   } else if (key == "reverse") {
     match->reverse_ratio = Num(key, v);
+  } else if (key == "distortion_ratio") {
+    match->reverse_distortion_ratio = Num(key, v);
+  } else if (key == "distortion_samples") {
+    match->distortion_samples = static_cast<int>(Num(key, v));
   } else if (key == "min_width") {
     match->min_beam_width = static_cast<int64_t>(Num(key, v));
   } else if (key == "verify") {

@@ -111,6 +111,7 @@ fuzzygeo_floor(match
     match/dense_proxy.cc
     match/dense_picture.cc
     match/dense_match.cc
+    match/dense_distortion.cc
   PUBLIC fuzzygeo_pipeline
   PRIVATE OpenMeshTools OpenMeshCore absl::str_format absl::flat_hash_map absl::flat_hash_set)
 

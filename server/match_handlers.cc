@@ -12,6 +12,7 @@
 #include <exception>
 #include <functional>
 #include <new>
+#include <optional>
 #include <system_error>
 #include <thread>
 #include <utility>
@@ -307,22 +308,32 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
     timings.features += t.features;
   }
 
-  absl::StatusOr<SparseCorrespondence> c;
+  absl::StatusOr<SparseDirections> both;
   const auto search_start = std::chrono::steady_clock::now();
   {  // a compute slot for the search
     absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(
         stop, Work{"match_search", static_cast<double>(shapes[0].features->vertices.size())});
     if (!slot.ok()) return slot.status();
-    c = MatchSparseFeatures(*shapes[0].mesh, *shapes[0].features, *shapes[1].mesh,
-                            *shapes[1].features, *options);
+    both = MatchSparseBothWays(*shapes[0].mesh, *shapes[0].features, *shapes[1].mesh,
+                               *shapes[1].features, *options);
   }
-  if (!c.ok()) return c.status();
-  LiftToFull(*proxies[0], *proxies[1], &*c);  // vertex ids of the full meshes from here on
+  if (!both.ok()) return both.status();
+  // Vertex ids of the full meshes from here on.
+  LiftToFull(*proxies[0], *proxies[1], &both->forward);
+  if (both->reverse.has_value()) LiftToFull(*proxies[0], *proxies[1], &*both->reverse);
   const double search_seconds = since(search_start);
 
+  // The dense maps judge the two directions (SparseMatchOptions::reverse_distortion_ratio), so
+  // they are computed whenever both searches ran, `dense` or not; the score rule otherwise,
+  // and the dense map only when asked for.
+  const bool judge_by_dense = both->reverse.has_value() && options->reverse_distortion_ratio > 0;
+  std::optional<SparseCorrespondence> c;
   DenseMap dense;
   double dense_seconds = 0;
-  if (request.dense()) {
+  if (!request.dense() && !judge_by_dense) {
+    const bool reversed = ReverseScoresBetter(*both, options->reverse_ratio);
+    c = TakeDirection(*std::move(both), reversed);
+  } else {
     const auto t = std::chrono::steady_clock::now();
     const DenseMatchMeshOptions dense_mesh_options;
     std::shared_ptr<const DenseMatchMesh> prepared[2];
@@ -345,24 +356,19 @@ absl::Status RequestHandler::MatchShapes(const v1::MatchShapesRequest& request,
       return absl::OkStatus();
     };
     if (absl::Status s = BothSides(stop, prepare_dense); !s.ok()) return s;
-    std::vector<VertexId> sp, tp;
-    std::vector<double> confidence;
-    for (const SparseMatch& m : c->best.matches) {
-      sp.push_back(m.source);
-      tp.push_back(m.target);
-      confidence.push_back(m.confidence);
-    }
     DenseMapOptions dense_options;
     dense_options.stop = stop;
-    absl::StatusOr<DenseMap> d;
+    absl::StatusOr<DenseMatch> d;
     {
       absl::StatusOr<ComputeGate::Slot> slot = pipeline_.gate().Acquire(
           stop, Work{"dense_map", static_cast<double>(fulls[0]->num_vertices())});
       if (!slot.ok()) return slot.status();
-      d = MatchDense(*prepared[0], *prepared[1], sp, tp, confidence, dense_options);
+      d = MatchDenseBothWays(*prepared[0], *prepared[1], *std::move(both), *options,
+                             dense_options);
     }
     if (!d.ok()) return d.status();
-    dense = *std::move(d);
+    c = std::move(d->sparse);
+    dense = std::move(d->dense);
     dense_seconds = since(t);
   }
 

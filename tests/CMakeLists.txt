@@ -201,7 +201,7 @@ add_subdirectory(layering)
 fuzzygeo_test(eval_test eval/landmarks_test.cc eval/report_viewer_test.cc)
 target_link_libraries(eval_test PRIVATE fuzzygeo_eval nlohmann_json::nlohmann_json)
 fuzzygeo_test(match_test match/dense_map_test.cc match/dense_sampling_test.cc
-              match/dense_proxy_test.cc match/dense_match_test.cc
+              match/dense_proxy_test.cc match/dense_match_test.cc match/dense_distortion_test.cc
               match/sparse_correspondence_test.cc match/sparse_orientation_test.cc)
 target_link_libraries(match_test PRIVATE fuzzygeo_match)
 if(TARGET fuzzygeo_server)

@@ -148,23 +148,22 @@ absl::StatusOr<PairCorrespondence> InProcessEvalBackend::MatchShapes(const EvalM
   if (!mb.ok()) return absl::Status(mb.status().code(), absl::StrCat("target: ", mb.status().message()));
   const SparseShape& sa = (*ma)->shape;
   const SparseShape& sb = (*mb)->shape;
-  absl::StatusOr<SparseCorrespondence> c =
-      MatchSparseFeatures(*sa.mesh, *sa.features, *sb.mesh, *sb.features, match_options_);
-  if (!c.ok()) return c.status();
-  LiftToFull(*(*ma)->proxy, *(*mb)->proxy, &*c);
-  alternatives_ += static_cast<int64_t>(c->alternatives.size());
+  absl::StatusOr<SparseDirections> both =
+      MatchSparseBothWays(*sa.mesh, *sa.features, *sb.mesh, *sb.features, match_options_);
+  if (!both.ok()) return both.status();
+  LiftToFull(*(*ma)->proxy, *(*mb)->proxy, &both->forward);
+  if (both->reverse.has_value()) LiftToFull(*(*ma)->proxy, *(*mb)->proxy, &*both->reverse);
+  absl::StatusOr<DenseMatch> match = MatchDenseBothWays(
+      *(*ma)->dense, *(*mb)->dense, *std::move(both), match_options_, dense_options_);
+  if (!match.ok()) return match.status();
+  alternatives_ += static_cast<int64_t>(match->sparse.alternatives.size());
   PairCorrespondence out;
-  std::vector<double> confidence;
-  for (const SparseMatch& m : c->best.matches) {
+  for (const SparseMatch& m : match->sparse.best.matches) {
     out.sparse_source.push_back(m.source);
     out.sparse_target.push_back(m.target);
-    confidence.push_back(m.confidence);
+    out.sparse_confidence.push_back(m.confidence);
   }
-  absl::StatusOr<DenseMap> dense = MatchDense(*(*ma)->dense, *(*mb)->dense, out.sparse_source,
-                                              out.sparse_target, confidence, dense_options_);
-  if (!dense.ok()) return dense.status();
-  out.dense = std::move(dense->target);
-  out.sparse_confidence = std::move(confidence);
+  out.dense = std::move(match->dense.target);
   return out;
 }
 

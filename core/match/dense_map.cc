@@ -218,6 +218,10 @@ absl::StatusOr<DenseMap> ComputeDenseMap(const DenseMapMesh& source, const Dense
     return absl::InvalidArgumentError(
         absl::StrCat("max_distortion = ", options.max_distortion, " must be finite and >= 0"));
   }
+  if (options.distortion_samples != 0 && options.distortion_samples < 2) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "distortion_samples = ", options.distortion_samples, " must be 0 (off) or at least 2"));
+  }
   if (!(options.orientation_weight >= 0) || !std::isfinite(options.orientation_weight)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "orientation_weight = ", options.orientation_weight, " must be finite and >= 0"));

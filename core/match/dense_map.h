@@ -105,6 +105,9 @@ struct DenseMapOptions {
   // category differ by a few hundredths.
   double max_distortion = 0;
   int min_matches = 3;
+  // MatchDense only: the map's geodesic distortion (dense_distortion.h) over this many
+  // farthest-point samples of the source proxy, in DenseMap::distortion; 0 = not measured.
+  int distortion_samples = 0;
   StopCondition stop;  // checked between iterations and every 4096 vertices
 };
 
@@ -140,6 +143,9 @@ struct DenseMap {
   int k_start = 0;  // where ZoomOut started (DenseMapOptions::k_start_max); 0 without ZoomOut
   int source_samples = 0, target_samples = 0;
   double mean_descent_steps = 0;   // greedy moves per vertex at full resolution
+  // MatchDense with distortion_samples > 0: GeodesicDistortion on the proxies (unit-area
+  // lengths); -1 when not measured.
+  double distortion = -1;
   DenseMapTimings seconds;
 };
 

@@ -8,6 +8,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "core/match/dense_distortion.h"
 
 namespace fuzzygeo {
 namespace {
@@ -143,6 +144,12 @@ absl::StatusOr<DenseMap> MatchDense(const DenseMatchMesh& source, const DenseMat
   absl::StatusOr<DenseMap> map = ComputeDenseMap(ma, mb, *ps, *pt, confidence, o);
   if (!map.ok()) return map.status();
   map->seconds.distances = distance_seconds;
+  if (options.distortion_samples > 0) {
+    absl::StatusOr<double> d = GeodesicDistortion(*source.solver, *target.solver, map->target,
+                                                  options.distortion_samples, options.stop);
+    if (!d.ok()) return d.status();
+    map->distortion = *d;
+  }
   if (source.proxy.identity && target.proxy.identity) return map;
 
   const auto lift_start = Clock::now();
@@ -159,6 +166,45 @@ absl::StatusOr<DenseMap> MatchDense(const DenseMatchMesh& source, const DenseMat
   map->confidence = std::move(confidence_full);
   map->seconds.lift = SecondsSince(lift_start);
   return map;
+}
+
+absl::StatusOr<DenseMatch> MatchDenseBothWays(const DenseMatchMesh& source,
+                                              const DenseMatchMesh& target,
+                                              SparseDirections directions,
+                                              const SparseMatchOptions& match,
+                                              const DenseMapOptions& options) {
+  auto dense_map = [&](const SparseCorrespondence& c, int distortion_samples) {
+    std::vector<VertexId> sp, tp;
+    std::vector<double> confidence;
+    for (const SparseMatch& m : c.best.matches) {
+      sp.push_back(m.source);
+      tp.push_back(m.target);
+      confidence.push_back(m.confidence);
+    }
+    DenseMapOptions o = options;
+    o.distortion_samples = distortion_samples;
+    return MatchDense(source, target, sp, tp, confidence, o);
+  };
+  DenseMatch out;
+  if (!directions.reverse.has_value() || match.reverse_distortion_ratio == 0) {
+    const bool reversed = ReverseScoresBetter(directions, match.reverse_ratio);
+    out.sparse = TakeDirection(std::move(directions), reversed);
+    absl::StatusOr<DenseMap> d = dense_map(out.sparse, options.distortion_samples);
+    if (!d.ok()) return d.status();
+    out.dense = *std::move(d);
+    return out;
+  }
+  absl::StatusOr<DenseMap> forward = dense_map(directions.forward, match.distortion_samples);
+  if (!forward.ok()) return forward.status();
+  absl::StatusOr<DenseMap> reverse = dense_map(*directions.reverse, match.distortion_samples);
+  if (!reverse.ok()) return reverse.status();
+  out.forward_distortion = forward->distortion;
+  out.reverse_distortion = reverse->distortion;
+  const bool reversed =
+      reverse->distortion < match.reverse_distortion_ratio * forward->distortion;
+  out.sparse = TakeDirection(std::move(directions), reversed);
+  out.dense = reversed ? *std::move(reverse) : *std::move(forward);
+  return out;
 }
 
 }  // namespace fuzzygeo

@@ -21,6 +21,7 @@
 #include "core/geodesic/distance_solver.h"
 #include "core/match/dense_map.h"
 #include "core/match/dense_proxy.h"
+#include "core/match/sparse_correspondence.h"
 #include "core/mesh/mesh_data.h"
 #include "core/spectral/laplace_beltrami.h"
 
@@ -76,6 +77,27 @@ absl::StatusOr<DenseMap> MatchDense(const DenseMatchMesh& source, const DenseMat
                                     absl::Span<const VertexId> target_points,
                                     absl::Span<const double> confidence,
                                     const DenseMapOptions& options = {});
+
+// MatchShapes' last stage: the dense map of the sparse correspondence, the search direction
+// chosen by the dense maps (SparseMatchOptions::reverse_distortion_ratio). Every match is
+// weighted by its confidence.
+struct DenseMatch {
+  SparseCorrespondence sparse;  // the direction kept (SparseCorrespondence::reversed)
+  DenseMap dense;               // its dense map (DenseMap::distortion set when measured)
+  // GeodesicDistortion of each direction's dense map on the proxies; -1 when not measured
+  // (one direction only, or the score rule).
+  double forward_distortion = -1, reverse_distortion = -1;
+};
+
+// `directions` (MatchSparseBothWays) with full-resolution vertex ids (LiftToFull). With a
+// reverse result and match.reverse_distortion_ratio > 0, both directions' dense maps and their
+// distortions; otherwise the direction match.reverse_ratio picks (MatchSparseFeatures' rule)
+// and its dense map alone. Errors as MatchDense's.
+absl::StatusOr<DenseMatch> MatchDenseBothWays(const DenseMatchMesh& source,
+                                              const DenseMatchMesh& target,
+                                              SparseDirections directions,
+                                              const SparseMatchOptions& match,
+                                              const DenseMapOptions& options = {});
 
 }  // namespace fuzzygeo
 

@@ -77,6 +77,15 @@ absl::Status ValidateOptions(const SparseMatchOptions& o) {
     return absl::InvalidArgumentError(
         absl::StrCat("reverse_ratio = ", o.reverse_ratio, " must be a finite number >= 0"));
   }
+  if (!(o.reverse_distortion_ratio >= 0) || !std::isfinite(o.reverse_distortion_ratio)) {
+    return absl::InvalidArgumentError(absl::StrCat("reverse_distortion_ratio = ",
+                                                   o.reverse_distortion_ratio,
+                                                   " must be a finite number >= 0"));
+  }
+  if (o.distortion_samples < 2) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("distortion_samples = ", o.distortion_samples, " must be >= 2"));
+  }
   if (o.min_beam_width < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("min_beam_width = ", o.min_beam_width, " must be >= 0"));
@@ -248,7 +257,8 @@ std::string SparseMatchOptions::CacheKey() const {
       ",n", static_cast<int>(ic.normalization), ":hks=", hks_weight, ":dd=", distance_weight,
       ":search=", SparseSearchMethodName(search), ",", prune_from_level, ",", beam_width, ",",
       min_beam_width, ",", top_k, ":verify=", verify_candidates, ",", verify_margin, ",",
-      residual_weight, ",", orientation_weight, ":reverse=", reverse_ratio,
+      residual_weight, ",", orientation_weight, ":reverse=", reverse_ratio, ",",
+      reverse_distortion_ratio, ",", distortion_samples,
       ":outliers=", max_outliers, ",", outlier_gain, ",", outlier_candidates,
       ":out=", alternative_margin, ",", alternative_slack, ",", max_alternatives, ",", confidence_scale);
 }
@@ -589,26 +599,51 @@ SparseCorrespondence Inverted(const SparseCorrespondence& r, const SparseFeature
 
 }  // namespace
 
+absl::StatusOr<SparseDirections> MatchSparseBothWays(const MeshData& source,
+                                                    const SparseFeatures& fs,
+                                                    const MeshData& target,
+                                                    const SparseFeatures& ft,
+                                                    const SparseMatchOptions& options) {
+  if (absl::Status s = ValidateOptions(options); !s.ok()) return s;
+  SparseDirections out;
+  absl::StatusOr<SparseCorrespondence> forward = MatchOneWay(source, fs, target, ft, options);
+  if (!forward.ok()) return forward.status();
+  out.forward = *std::move(forward);
+  if (options.reverse_ratio == 0) return out;
+  absl::StatusOr<SparseCorrespondence> reverse = MatchOneWay(target, ft, source, fs, options);
+  if (!reverse.ok()) return reverse.status();
+  out.reverse = Inverted(*reverse, fs, ft);
+  return out;
+}
+
+bool ReverseScoresBetter(const SparseDirections& directions, double reverse_ratio) {
+  return directions.reverse.has_value() &&
+         directions.reverse->best.score < reverse_ratio * directions.forward.best.score;
+}
+
+SparseCorrespondence TakeDirection(SparseDirections directions, bool reversed) {
+  if (!directions.reverse.has_value()) return std::move(directions.forward);
+  SparseCorrespondence& taken = reversed ? *directions.reverse : directions.forward;
+  const SparseCorrespondence& other = reversed ? directions.forward : *directions.reverse;
+  taken.search_nodes += other.search_nodes;
+  taken.timings.ic += other.timings.ic;
+  taken.timings.search += other.timings.search;
+  taken.timings.verify += other.timings.verify;
+  taken.timings.output += other.timings.output;
+  taken.timings.total += other.timings.total;
+  return std::move(taken);
+}
+
 absl::StatusOr<SparseCorrespondence> MatchSparseFeatures(const MeshData& source,
                                                          const SparseFeatures& fs,
                                                          const MeshData& target,
                                                          const SparseFeatures& ft,
                                                          const SparseMatchOptions& options) {
   const auto start = Clock::now();
-  if (absl::Status s = ValidateOptions(options); !s.ok()) return s;
-  absl::StatusOr<SparseCorrespondence> forward = MatchOneWay(source, fs, target, ft, options);
-  if (!forward.ok() || options.reverse_ratio == 0) return forward;
-  absl::StatusOr<SparseCorrespondence> reverse = MatchOneWay(target, ft, source, fs, options);
-  if (!reverse.ok()) return reverse.status();
-  SparseCorrespondence out = reverse->best.score < options.reverse_ratio * forward->best.score
-                                 ? Inverted(*reverse, fs, ft)
-                                 : *std::move(forward);
-  const SparseTimings& other = out.reversed ? forward->timings : reverse->timings;
-  out.search_nodes += out.reversed ? forward->search_nodes : reverse->search_nodes;
-  out.timings.ic += other.ic;
-  out.timings.search += other.search;
-  out.timings.verify += other.verify;
-  out.timings.output += other.output;
+  absl::StatusOr<SparseDirections> both = MatchSparseBothWays(source, fs, target, ft, options);
+  if (!both.ok()) return both.status();
+  const bool reversed = ReverseScoresBetter(*both, options.reverse_ratio);
+  SparseCorrespondence out = TakeDirection(*std::move(both), reversed);
   out.timings.total = Since(start);
   return out;
 }

@@ -35,6 +35,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -180,6 +181,16 @@ struct SparseMatchOptions {
   // on the dense figure, the in-sample choice and five folds' (the fourleg's chose 1; README,
   // "Both directions").
   double reverse_ratio = 0.85;
+  // With the dense map (MatchShapes: MatchDenseBothWays, dense_match.h) the two directions are
+  // judged by their dense maps instead: the reverse map is taken when its dense map's geodesic
+  // distortion (dense_distortion.h, over distortion_samples farthest-point samples) is below
+  // reverse_distortion_ratio times the forward one's; 0 = by the scores as above. The ranking
+  // scores of the two directions are sums over different point sets (m on one mesh, all of
+  // the other's matched), the distortion is measured on the whole surface, the same way for
+  // both. 1: leave one category out over {0 (the score rule), 0.8, 0.9, 1, 1.1} on the dense
+  // figure (README, "Both directions").
+  double reverse_distortion_ratio = 1.0;
+  int distortion_samples = 64;
 
   // --- 7. output
   // An alternative's ranking score is at most best (1 + alternative_margin) + alternative_slack
@@ -242,6 +253,30 @@ struct SparseCorrespondence {
   int64_t search_nodes = 0;
   SparseTimings timings;
 };
+
+// Both directions' results before one is chosen: `reverse` (absent when reverse_ratio is 0)
+// is the search from the target to the source, inverted (SparseCorrespondence::reversed).
+struct SparseDirections {
+  SparseCorrespondence forward;
+  std::optional<SparseCorrespondence> reverse;
+};
+
+// Steps 1-4 in both directions (the forward search only when options.reverse_ratio is 0); errors
+// as MatchSparseFeatures'. For a caller that judges the directions itself (MatchShapes judges
+// them by their dense maps, dense_direction.h).
+absl::StatusOr<SparseDirections> MatchSparseBothWays(const MeshData& source,
+                                                    const SparseFeatures& source_features,
+                                                    const MeshData& target,
+                                                    const SparseFeatures& target_features,
+                                                    const SparseMatchOptions& options = {});
+
+// Whether the score rule (SparseMatchOptions::reverse_ratio) takes the reverse result: its
+// ranking score below reverse_ratio times the forward one's.
+bool ReverseScoresBetter(const SparseDirections& directions, double reverse_ratio);
+
+// The reverse result when `reversed` (and present), else the forward one, with the other's
+// search nodes and search-stage timings added (both searches ran).
+SparseCorrespondence TakeDirection(SparseDirections directions, bool reversed);
 
 // The pair half, from each mesh's features (computed with the same distance method and
 // descriptor options on both). FailedPrecondition when a mesh has fewer than

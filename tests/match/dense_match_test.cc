@@ -166,6 +166,70 @@ TEST(MatchDenseTest, APreparedProxyDoesNotKeepTheFullMeshAlive) {
               ::testing::HasSubstr(absl::StrCat("source_points[2] = ", n)));
 }
 
+// The tips as a sparse correspondence of the star onto its copy: tip i -> tip order[i].
+SparseCorrespondence TipMap(const StarPair& p, const std::vector<int>& order, double score,
+                            bool reversed) {
+  SparseCorrespondence c;
+  c.reversed = reversed;
+  c.best.score = score;
+  for (size_t i = 0; i < order.size(); ++i) {
+    c.best.matches.push_back({p.star.tips[i], p.tips_b[order[i]], 0.9});
+  }
+  return c;
+}
+
+// The two directions' best maps: the forward one right, the reverse one with the two longest
+// arms (0 and 5) swapped but a better ranking score, the case the dense maps are there for. The
+// score rule takes the wrong map; the distortion rule measures both and keeps the right one,
+// whose dense map is the copy's permutation.
+TEST(MatchDenseTest, BothWaysKeepsTheDirectionWhoseDenseMapIsLessDistorted) {
+  const StarPair p = MakePair();
+  const int n = p.a->num_vertices();
+  absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> a =
+      PrepareDenseMatchMesh(p.a, Options(n));
+  absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> b =
+      PrepareDenseMatchMesh(p.b, Options(n));
+  ASSERT_TRUE(a.ok() && b.ok());
+  auto directions = [&] {
+    SparseDirections d;
+    d.forward = TipMap(p, {0, 1, 2, 3, 4, 5}, 1.0, false);
+    d.reverse = TipMap(p, {5, 1, 2, 3, 4, 0}, 0.5, true);
+    return d;
+  };
+  SparseMatchOptions match;
+  match.reverse_distortion_ratio = 0;  // the score rule: 0.5 < 0.85 x 1
+  absl::StatusOr<DenseMatch> by_score = MatchDenseBothWays(**a, **b, directions(), match, Dense());
+  ASSERT_TRUE(by_score.ok()) << by_score.status();
+  EXPECT_TRUE(by_score->sparse.reversed);
+  EXPECT_EQ(by_score->forward_distortion, -1) << "the score rule measures no distortion";
+
+  match.reverse_distortion_ratio = 1;
+  absl::StatusOr<DenseMatch> by_dense = MatchDenseBothWays(**a, **b, directions(), match, Dense());
+  ASSERT_TRUE(by_dense.ok()) << by_dense.status();
+  EXPECT_FALSE(by_dense->sparse.reversed);
+  EXPECT_LT(by_dense->forward_distortion, 0.5 * by_dense->reverse_distortion);
+  EXPECT_EQ(by_dense->dense.distortion, by_dense->forward_distortion);
+  int wrong = 0;
+  for (int v = 0; v < n; ++v) wrong += by_dense->dense.target[v] != p.perm[v];
+  EXPECT_EQ(wrong, 0);
+
+  // A ratio below the two's keeps the forward map too; one above takes the reverse one.
+  match.reverse_distortion_ratio =
+      2 * by_dense->reverse_distortion / by_dense->forward_distortion;
+  absl::StatusOr<DenseMatch> lenient = MatchDenseBothWays(**a, **b, directions(), match, Dense());
+  ASSERT_TRUE(lenient.ok()) << lenient.status();
+  EXPECT_TRUE(lenient->sparse.reversed);
+  EXPECT_EQ(lenient->dense.distortion, lenient->reverse_distortion);
+
+  // Without a reverse result there is nothing to judge: the forward map, no distortion.
+  SparseDirections forward_only = directions();
+  forward_only.reverse.reset();
+  absl::StatusOr<DenseMatch> one = MatchDenseBothWays(**a, **b, forward_only, match, Dense());
+  ASSERT_TRUE(one.ok()) << one.status();
+  EXPECT_FALSE(one->sparse.reversed);
+  EXPECT_EQ(one->reverse_distortion, -1);
+}
+
 TEST(MatchDenseTest, StopsAtTheDeadline) {
   const StarPair p = MakePair();
   absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> a =
