@@ -6,8 +6,9 @@
 //   1. end to end: upload both meshes (timed apart), MatchShapes with the dense map cold (the
 //      first call: every derived datum computed) and warm (the same call again, both meshes'
 //      derived data cached; median of --warm calls), per stage from the response's timings;
-//   2. per stage, on a second fresh server: MatchShapes without the dense map (spectrum, solver,
-//      features, search), then with it (the sparse stages cached, so the dense stage alone);
+//   2. per stage, on a second fresh server: MatchShapes without the dense map in the response
+//      (spectrum, solver, features, search, and the dense maps that judge the two search
+//      directions), then with it (the sparse stages cached, so the dense stage alone);
 //   3. the baseline, on a third fresh server, the route before MatchShapes: DetectFeatures on
 //      both meshes (m = 10 on the source, m' = 20 on the target) and BeamSearch 10 -> 20 with the
 //      server's default scoring, cold and warm. It has no dense map, so the ratio
@@ -285,9 +286,13 @@ int Main(int argc, char** argv) {
     const Call dense = Match(staged, /*dense=*/true);
     staged.Stop();
     const v1::MatchStageSeconds& ss = sparse.response.seconds();
-    stages.AddRow({size, "MatchShapes without dense, cold (spectrum / solver / features / search)",
-                   absl::StrFormat("%.3f (%.3f / %.3f / %.3f / %.3f)", sparse.wall, ss.spectrum(),
-                                   ss.solver(), ss.features(), ss.search()),
+    // Without the dense map in the response the dense maps still judge the two directions.
+    stages.AddRow({size,
+                   "MatchShapes without dense, cold (spectrum / solver / features / search / "
+                   "dense maps judging the directions)",
+                   absl::StrFormat("%.3f (%.3f / %.3f / %.3f / %.3f / %.3f)", sparse.wall,
+                                   ss.spectrum(), ss.solver(), ss.features(), ss.search(),
+                                   ss.dense()),
                    F(sparse.peak_mb, "%.0f")});
     stages.AddRow({size, "then with dense (sparse cached; dense stage / search)",
                    absl::StrFormat("%.3f (%.3f / %.3f)", dense.wall,

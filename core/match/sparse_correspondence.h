@@ -16,7 +16,8 @@
 //        margin (the symmetric solutions: the other side of a bilaterally symmetric shape, the
 //        rotations of an octopus), each with its score and confidences;
 //     5. steps 1-4 again from the target to the source, that result inverted and taken when it
-//        scores clearly better (SparseMatchOptions::reverse_ratio).
+//        scores clearly better (SparseMatchOptions::reverse_ratio); MatchShapes judges the two
+//        directions by their dense maps instead (MatchDenseBothWays, dense_match.h).
 //
 // Alternatives. A map found by the search is an alternative when its score is within
 // alternative_margin of the best (relative) and it differs from the best and from every
@@ -188,7 +189,8 @@ struct SparseMatchOptions {
   // scores of the two directions are sums over different point sets (m on one mesh, all of
   // the other's matched), the distortion is measured on the whole surface, the same way for
   // both. 1: leave one category out over {0 (the score rule), 0.8, 0.9, 1, 1.1} on the dense
-  // figure (README, "Both directions").
+  // figure, the in-sample choice and four folds' (the hand's and the fourleg's chose 0.9;
+  // README, "Judged by the dense maps").
   double reverse_distortion_ratio = 1.0;
   int distortion_samples = 64;
 
