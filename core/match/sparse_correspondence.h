@@ -169,8 +169,12 @@ struct SparseMatchOptions {
   // --- 5. outliers: up to max_outliers source points are left out, one at a time, when the
   // best map without one of them has a mean term (score / k^4) lower by more than the fraction
   // outlier_gain. Each round tries the outlier_candidates points whose match is least certain
-  // (smallest change cost, see Confidence), one search each.
-  int max_outliers = 1;
+  // (smallest change cost, see Confidence), one search each. 2 (was 1): leave one category out
+  // on the dense figure over max_outliers {1, 2, 3} x outlier_gain {0.2, 0.3, 0.4}, with the
+  // two directions judged by their dense maps; 2, 3 and gain 0.3, 0.4 tie within 0.001, and 2
+  // with 0.3 is the first of them and no category's figure is lower than at 1 (README, "Two
+  // outliers").
+  int max_outliers = 2;
   double outlier_gain = 0.3;
   int outlier_candidates = 3;
 

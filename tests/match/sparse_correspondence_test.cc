@@ -379,6 +379,14 @@ TEST(SparseCorrespondenceTest, TheReverseSearchIsInvertedIntoASourceToTargetMap)
   options.reverse_ratio = -1;
   c = MatchShapesSparse(Shape(a.mesh), Shape(b.mesh), StarOptions(), options);
   EXPECT_THAT(c.status().message(), HasSubstr("reverse_ratio = -1"));
+  options.reverse_ratio = 0.85;
+  options.reverse_distortion_ratio = -1;
+  c = MatchShapesSparse(Shape(a.mesh), Shape(b.mesh), StarOptions(), options);
+  EXPECT_THAT(c.status().message(), HasSubstr("reverse_distortion_ratio = -1"));
+  options.reverse_distortion_ratio = 1;
+  options.distortion_samples = 1;
+  c = MatchShapesSparse(Shape(a.mesh), Shape(b.mesh), StarOptions(), options);
+  EXPECT_THAT(c.status().message(), HasSubstr("distortion_samples = 1"));
 }
 
 TEST(SparseCorrespondenceTest, BadOptionsNameTheField) {
@@ -408,7 +416,7 @@ TEST(SparseCorrespondenceTest, CacheKeysChangeWithEveryOption) {
   variants[3].hks_weight = 0.5;
   variants[4].residual_weight = 0.2;
   variants[5].alternative_margin = 0.3;
-  variants[6].max_outliers = 2;
+  variants[6].max_outliers = 1;
   variants[7].distance_weight = 0.2;
   variants[8].extra_source_features = 1;
   variants.push_back(base);
@@ -419,6 +427,10 @@ TEST(SparseCorrespondenceTest, CacheKeysChangeWithEveryOption) {
   variants.back().reverse_ratio = 0;
   variants.push_back(base);
   variants.back().min_beam_width = 0;
+  variants.push_back(base);
+  variants.back().reverse_distortion_ratio = 0;
+  variants.push_back(base);
+  variants.back().distortion_samples = 32;
   for (const SparseMatchOptions& v : variants) EXPECT_NE(v.CacheKey(), base.CacheKey());
   SparseShapeOptions shape, other;
   other.features.min_separation = 0.3;
