@@ -176,7 +176,9 @@ struct SparseMatchOptions {
   // outliers").
   int max_outliers = 2;
   double outlier_gain = 0.3;
-  int outlier_candidates = 3;
+  // 5 (was 3): leave one category out over {3, 4, 5, 8} at two outliers, the in-sample choice
+  // and four folds' (the armadillo's chose 3, the fourleg's 8; README, "Two outliers").
+  int outlier_candidates = 5;
 
   // --- 6. direction: the search also runs from the target to the source (m on the target, m'
   // on the source), and that map, inverted, is taken when its ranking score is below

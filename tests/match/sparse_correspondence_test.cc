@@ -431,6 +431,8 @@ TEST(SparseCorrespondenceTest, CacheKeysChangeWithEveryOption) {
   variants.back().reverse_distortion_ratio = 0;
   variants.push_back(base);
   variants.back().distortion_samples = 32;
+  variants.push_back(base);
+  variants.back().outlier_candidates = 3;
   for (const SparseMatchOptions& v : variants) EXPECT_NE(v.CacheKey(), base.CacheKey());
   SparseShapeOptions shape, other;
   other.features.min_separation = 0.3;
