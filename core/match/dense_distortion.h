@@ -8,8 +8,8 @@
 // limb, or two limbs onto one, stretches the distances between them and raises it. A symmetry
 // of the target (a flip) is itself an isometry, so the distortion cannot tell a map from its
 // mirror image: it judges whether a map is consistent, not which of the symmetric solutions it
-// is. MatchShapes uses it to choose between the two search directions (sparse_correspondence.h,
-// SparseMatchOptions::reverse_ratio).
+// is. MatchShapes uses it to choose between the two search directions (MatchDenseBothWays in
+// dense_match.h, SparseMatchOptions::reverse_distortion_ratio).
 #ifndef FUZZYGEO_CORE_MATCH_DENSE_DISTORTION_H_
 #define FUZZYGEO_CORE_MATCH_DENSE_DISTORTION_H_
 
