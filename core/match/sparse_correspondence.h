@@ -125,11 +125,13 @@ struct SparseMatchOptions {
                   .weighting = IcWeighting::kAreaNormalized,
                   .sigma = Sigma::FractionOfDiameter(0.05),
                   .normalization = IcNormalization::kCosine};
-  // lambda of ICD + lambda HKS, per ICD term (UnaryWeightPerIcdTerm); 0 = ICD alone. 0.15 since
-  // the feature scale changed (SparseFeatureOptions::hks_time_factor): leave one category out
-  // on the dense figure over {0.1, 0.15, 0.2, 0.3, 0.5} x mu {0.1, 0.3, 0.5} (README, "The
-  // feature scale"); it was 0.3 (the sparse figure's grid below, at the earlier scale).
-  double hks_weight = 0.15;
+  // lambda of ICD + lambda HKS, per ICD term (UnaryWeightPerIcdTerm); 0 = ICD alone. 0.1 since
+  // the directions are judged by the dense maps with two outliers: leave one category out on
+  // the dense figure over {0.05, 0.1, 0.15, 0.2}, the in-sample choice and five folds' (the
+  // octopus's chose 0.2; README, "The HKS term again"). It was 0.15 after the feature scale
+  // changed (SparseFeatureOptions::hks_time_factor; over {0.1, 0.15, 0.2, 0.3, 0.5} x mu {0.1,
+  // 0.3, 0.5}, README "The feature scale"), 0.3 before (the sparse figure's grid below).
+  double hks_weight = 0.1;
   // mu of a second unary term, mu times the RMS difference of the two points' distance-
   // distribution descriptors (SparseFeatures::distance_quantiles), per ICD term; 0 = off.
   double distance_weight = 0.3;
