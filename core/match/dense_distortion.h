@@ -13,6 +13,10 @@
 #ifndef FUZZYGEO_CORE_MATCH_DENSE_DISTORTION_H_
 #define FUZZYGEO_CORE_MATCH_DENSE_DISTORTION_H_
 
+#include <vector>
+
+#include <Eigen/Core>
+
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
 #include "core/geodesic/distance_solver.h"
@@ -20,12 +24,28 @@
 
 namespace fuzzygeo {
 
-// `map` has one target vertex per vertex of source.mesh_data(). `samples` farthest-point samples
-// of the source (edge-graph sampling from vertex 0, so the same mesh gets the same samples),
-// their distances on the source and their images' on the target, 2 x `samples` distance fields.
-// Pairs at an infinite distance on either mesh (another connected component) are left out;
-// 0 when no pair is left. InvalidArgument for samples < 2, a map of the wrong size or with an
-// out-of-range target vertex; the solvers' errors and `stop`'s otherwise.
+// The source's half, which depends on the source alone (MatchShapes measures both directions'
+// maps from one): `samples` farthest-point samples (edge-graph sampling from vertex 0, so the
+// same mesh gets the same samples) and their distance fields. InvalidArgument for samples < 2;
+// the solver's errors and `stop`'s otherwise.
+struct DistortionSamples {
+  const DistanceSolver* source = nullptr;
+  std::vector<VertexId> vertices;
+  Eigen::MatrixXd distances;  // #V x samples, mesh unit
+};
+absl::StatusOr<DistortionSamples> SampleForDistortion(const DistanceSolver& source, int samples,
+                                                      const StopCondition& stop = {});
+
+// `map` has one target vertex per vertex of the source; the images' distance fields on the
+// target are computed here. Pairs at an infinite distance on either mesh (another connected
+// component) are left out; 0 when no pair is left. InvalidArgument for a map of the wrong size
+// or with an out-of-range target vertex; the solver's errors and `stop`'s otherwise.
+absl::StatusOr<double> GeodesicDistortion(const DistortionSamples& source,
+                                          const DistanceSolver& target,
+                                          absl::Span<const VertexId> map,
+                                          const StopCondition& stop = {});
+
+// Both halves at once.
 absl::StatusOr<double> GeodesicDistortion(const DistanceSolver& source,
                                           const DistanceSolver& target,
                                           absl::Span<const VertexId> map, int samples,

@@ -99,11 +99,17 @@ absl::StatusOr<std::shared_ptr<const DenseMatchMesh>> PrepareDenseMatchMesh(
   return std::shared_ptr<const DenseMatchMesh>(std::move(out));
 }
 
-absl::StatusOr<DenseMap> MatchDense(const DenseMatchMesh& source, const DenseMatchMesh& target,
-                                    absl::Span<const VertexId> source_points,
-                                    absl::Span<const VertexId> target_points,
-                                    absl::Span<const double> confidence,
-                                    const DenseMapOptions& options) {
+namespace {
+
+// MatchDense, its distortion measured from `distortion` (the source proxy's half, computed once
+// for both directions by MatchDenseBothWays) when given, else from options.distortion_samples.
+absl::StatusOr<DenseMap> MatchDenseMeasured(const DenseMatchMesh& source,
+                                            const DenseMatchMesh& target,
+                                            absl::Span<const VertexId> source_points,
+                                            absl::Span<const VertexId> target_points,
+                                            absl::Span<const double> confidence,
+                                            const DenseMapOptions& options,
+                                            const DistortionSamples* distortion) {
   if (source.data == nullptr || target.data == nullptr || source.solver == nullptr ||
       target.solver == nullptr || source.spectrum == nullptr || target.spectrum == nullptr) {
     return absl::InvalidArgumentError(
@@ -144,9 +150,12 @@ absl::StatusOr<DenseMap> MatchDense(const DenseMatchMesh& source, const DenseMat
   absl::StatusOr<DenseMap> map = ComputeDenseMap(ma, mb, *ps, *pt, confidence, o);
   if (!map.ok()) return map.status();
   map->seconds.distances = distance_seconds;
-  if (options.distortion_samples > 0) {
-    absl::StatusOr<double> d = GeodesicDistortion(*source.solver, *target.solver, map->target,
-                                                  options.distortion_samples, options.stop);
+  if (distortion != nullptr || options.distortion_samples > 0) {
+    absl::StatusOr<double> d =
+        distortion != nullptr
+            ? GeodesicDistortion(*distortion, *target.solver, map->target, options.stop)
+            : GeodesicDistortion(*source.solver, *target.solver, map->target,
+                                 options.distortion_samples, options.stop);
     if (!d.ok()) return d.status();
     map->distortion = *d;
   }
@@ -168,12 +177,23 @@ absl::StatusOr<DenseMap> MatchDense(const DenseMatchMesh& source, const DenseMat
   return map;
 }
 
+}  // namespace
+
+absl::StatusOr<DenseMap> MatchDense(const DenseMatchMesh& source, const DenseMatchMesh& target,
+                                    absl::Span<const VertexId> source_points,
+                                    absl::Span<const VertexId> target_points,
+                                    absl::Span<const double> confidence,
+                                    const DenseMapOptions& options) {
+  return MatchDenseMeasured(source, target, source_points, target_points, confidence, options,
+                            nullptr);
+}
+
 absl::StatusOr<DenseMatch> MatchDenseBothWays(const DenseMatchMesh& source,
                                               const DenseMatchMesh& target,
                                               SparseDirections directions,
                                               const SparseMatchOptions& match,
                                               const DenseMapOptions& options) {
-  auto dense_map = [&](const SparseCorrespondence& c, int distortion_samples) {
+  auto dense_map = [&](const SparseCorrespondence& c, const DistortionSamples* distortion) {
     std::vector<VertexId> sp, tp;
     std::vector<double> confidence;
     for (const SparseMatch& m : c.best.matches) {
@@ -181,22 +201,28 @@ absl::StatusOr<DenseMatch> MatchDenseBothWays(const DenseMatchMesh& source,
       tp.push_back(m.target);
       confidence.push_back(m.confidence);
     }
-    DenseMapOptions o = options;
-    o.distortion_samples = distortion_samples;
-    return MatchDense(source, target, sp, tp, confidence, o);
+    return MatchDenseMeasured(source, target, sp, tp, confidence, options, distortion);
   };
   DenseMatch out;
   if (!directions.reverse.has_value() || match.reverse_distortion_ratio == 0) {
     const bool reversed = ReverseScoresBetter(directions, match.reverse_ratio);
     out.sparse = TakeDirection(std::move(directions), reversed);
-    absl::StatusOr<DenseMap> d = dense_map(out.sparse, options.distortion_samples);
+    absl::StatusOr<DenseMap> d = dense_map(out.sparse, nullptr);
     if (!d.ok()) return d.status();
     out.dense = *std::move(d);
     return out;
   }
-  absl::StatusOr<DenseMap> forward = dense_map(directions.forward, match.distortion_samples);
+  // Both maps start from the source proxy: its samples and their fields are measured once.
+  if (source.solver == nullptr) {
+    return absl::InvalidArgumentError(
+        "MatchDense: a mesh was not prepared (PrepareDenseMatchMesh)");
+  }
+  absl::StatusOr<DistortionSamples> samples =
+      SampleForDistortion(*source.solver, match.distortion_samples, options.stop);
+  if (!samples.ok()) return samples.status();
+  absl::StatusOr<DenseMap> forward = dense_map(directions.forward, &*samples);
   if (!forward.ok()) return forward.status();
-  absl::StatusOr<DenseMap> reverse = dense_map(*directions.reverse, match.distortion_samples);
+  absl::StatusOr<DenseMap> reverse = dense_map(*directions.reverse, &*samples);
   if (!reverse.ok()) return reverse.status();
   out.forward_distortion = forward->distortion;
   out.reverse_distortion = reverse->distortion;
