@@ -16,6 +16,7 @@
 // Goals (issue 16): p99 under load within 3x of p99 alone and under 50 ms; every abandoned
 // request frees its slot within 100 ms of its deadline.
 #include <grpcpp/grpcpp.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -434,11 +435,27 @@ void PrintUninterruptibleStretches(const Options& o) {
 // No server and no gRPC: a p99 ratio here is the floor the server's ratio stands on.
 // With `stream_bytes`, each spinner sweeps an array of that size instead of spinning in its
 // registers: the caches and memory bus a factorisation shares with the cheap lane.
-Latencies MeasureHandOffs(int samples, int hops, int spinners, int nice, size_t stream_bytes) {
+// With `one_cpu`, the chain and the measuring thread keep to the first CPU this process may use
+// (the spinners may use every CPU): the hand-offs then wake threads on their own CPU only.
+Latencies MeasureHandOffs(int samples, int hops, int spinners, int nice, size_t stream_bytes,
+                          bool one_cpu = false) {
+  cpu_set_t all;
+  CPU_ZERO(&all);
+  (void)::sched_getaffinity(0, sizeof(all), &all);
+  cpu_set_t first;
+  CPU_ZERO(&first);
+  for (int c = 0; c < CPU_SETSIZE; ++c) {
+    if (CPU_ISSET(c, &all)) {
+      CPU_SET(c, &first);
+      break;
+    }
+  }
+  if (one_cpu) (void)::sched_setaffinity(0, sizeof(first), &first);  // inherited by the chain
   std::atomic<bool> stop{false};
   std::vector<std::thread> spin;
   for (int i = 0; i < spinners; ++i) {
-    spin.emplace_back([&stop, nice, stream_bytes] {
+    spin.emplace_back([&stop, nice, stream_bytes, all] {
+      (void)::sched_setaffinity(0, sizeof(all), &all);
       (void)::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), nice);
       std::vector<double> a(stream_bytes / sizeof(double), 1.0);
       volatile double x = 1;
@@ -487,6 +504,7 @@ Latencies MeasureHandOffs(int samples, int hops, int spinners, int nice, size_t 
   for (std::thread& t : chain) t.join();
   stop = true;
   for (std::thread& t : spin) t.join();
+  (void)::sched_setaffinity(0, sizeof(all), &all);
   return l;
 }
 
@@ -498,6 +516,7 @@ void PrintHandOffFloor(const Options& o) {
   const Latencies beside = MeasureHandOffs(samples, kHops, 2, o.heavy_nice, 0);
   const Latencies streaming = MeasureHandOffs(samples, kHops, 2, o.heavy_nice, kStreamBytes);
   const Latencies alone_after = MeasureHandOffs(samples, kHops, 0, 0, 0);
+  const Latencies one_cpu = MeasureHandOffs(samples, kHops, 2, o.heavy_nice, 0, true);
   std::printf("\nThe machine's own floor (in this process, no server): a round trip through %d "
               "threads that wake each other, %d times each\n\n",
               kHops, samples);
@@ -510,6 +529,8 @@ void PrintHandOffFloor(const Options& o) {
   row(absl::StrCat("beside 2 threads spinning at nice ", o.heavy_nice), beside);
   row(absl::StrCat("beside 2 threads sweeping 64 MB each at nice ", o.heavy_nice), streaming);
   row("alone again", alone_after);
+  row(absl::StrCat("beside 2 threads spinning at nice ", o.heavy_nice, ", the chain on one CPU"),
+      one_cpu);
   t.Print();
 }
 
